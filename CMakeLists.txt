@@ -1,0 +1,38 @@
+cmake_minimum_required(VERSION 3.25)
+project(strapdown VERSION 0.1.0 LANGUAGES CXX)
+
+# Release unless the caller says otherwise: the figures we publish come from optimised code.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+add_compile_options(-Wall -Wextra -Wpedantic -Werror)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(STRAPDOWN_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+if(STRAPDOWN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Every dependency is a Debian package (see README "Libraries").
+list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(GeographicLib REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+
+enable_testing()
+
+add_subdirectory(interfaces)
+add_subdirectory(components)
+add_subdirectory(platform)
+add_subdirectory(tests)

@@ -1,0 +1,17 @@
+# One static library per component folder: folder = class = file.
+function(strapdown_component name)
+  cmake_parse_arguments(ARG "" "" "DEPENDS" ${ARGN})
+  add_library(${name} STATIC ${name}/${name}.cpp)
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PUBLIC strapdown_interfaces ${ARG_DEPENDS})
+endfunction()
+
+strapdown_component(node_config DEPENDS tomlplusplus::tomlplusplus)
+strapdown_component(set_reset_sequencer DEPENDS node_config)
+strapdown_component(sensor_acquisition DEPENDS node_config set_reset_sequencer)
+strapdown_component(attitude_heading DEPENDS node_config sensor_acquisition)
+strapdown_component(accel_monitor DEPENDS attitude_heading)
+strapdown_component(cyclic_executive)
+strapdown_component(output_publisher DEPENDS attitude_heading)
+strapdown_component(node_topology DEPENDS set_reset_sequencer sensor_acquisition attitude_heading
+                    accel_monitor cyclic_executive output_publisher)

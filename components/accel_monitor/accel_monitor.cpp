@@ -1,0 +1,40 @@
+#include "components/accel_monitor/accel_monitor.hpp"
+
+#include <cmath>
+
+namespace strapdown {
+
+AccelMonitor::AccelMonitor(const NodeConfig& config, SolutionQueue& in, SolutionQueue& out)
+    : in_(in),
+      out_(out),
+      accel_threshold_g_(config.monitor.accel_threshold_g),
+      turn_rate_threshold_deg_s_(config.monitor.turn_rate_threshold_deg_s),
+      hold_ns_(from_seconds(config.monitor.hold_time_s)) {}
+
+void AccelMonitor::run(const FrameContext& /*frame*/) {
+  AttitudeSolution solution;
+  if (!in_.pop_latest(solution)) return;  // attitude_heading always publishes; nothing to gate
+  assess(solution);
+  out_.push(solution);
+}
+
+void AccelMonitor::assess(AttitudeSolution& s) {
+  if (!started_) {
+    // At start-up nothing has been quiet for the hold time yet.
+    started_ = true;
+    last_disturbed_ns_ = s.time_ns;
+  }
+  if (!s.acc_g.allFinite() || std::abs(s.acc_g.norm() - 1.0) > accel_threshold_g_) s.flags |= flag::kAccelGate;
+  if (std::abs(s.heading_rate_deg_s) > turn_rate_threshold_deg_s_) s.flags |= flag::kTurnGate;
+
+  const FlagWord disturbing = flag::kHeadingInvalidating & ~flag::kHoldOff;
+  if (s.flags & disturbing) {
+    last_disturbed_ns_ = s.time_ns;
+  } else if (s.time_ns - last_disturbed_ns_ < hold_ns_) {
+    s.flags |= flag::kHoldOff;
+  }
+  s.heading_valid = (s.flags & flag::kHeadingInvalidating) == 0;
+  s.heading_true_valid = (s.flags & flag::kTrueHeadingInvalidating) == 0;
+}
+
+}  // namespace strapdown

@@ -1,0 +1,76 @@
+// attitude_heading: pitch and roll from the tilt sensor, tilt compensation (the note's eq. 2 in
+// body FRD), magnetic heading with atan2 (eq. 3), heading rate, measured field strength and dip.
+#pragma once
+
+#include <array>
+
+#include "components/node_config/node_config.hpp"
+#include "components/sensor_acquisition/sensor_acquisition.hpp"
+#include "interfaces/calibration.hpp"
+#include "interfaces/messages.hpp"
+#include "interfaces/runnable.hpp"
+#include "interfaces/spsc_queue.hpp"
+
+namespace strapdown {
+
+using SolutionQueue = SpscQueue<AttitudeSolution, 4, OverflowPolicy::kReplaceLatest>;
+
+// The geometry, as free functions so tests and the error-budget tool use exactly this code.
+namespace heading_math {
+struct Tilt {
+  double pitch_rad;
+  double roll_rad;
+};
+// theta = atan2(f_x, sqrt(f_y^2 + f_z^2)), phi = atan2(-f_y, -f_z)
+Tilt tilt_from_specific_force(const Eigen::Vector3d& acc_g);
+// eq. 2 in FRD: Xh = mx cos(theta) + (my sin(phi) + mz cos(phi)) sin(theta), Yh = my cos(phi) - mz sin(phi)
+Eigen::Vector2d horizontal_field(const Eigen::Vector3d& mag, const Tilt& tilt);
+// eq. 3 written as atan2: heading = atan2(-Yh, Xh), in [0, 360)
+double heading_deg(const Eigen::Vector2d& horizontal);
+// The same heading with no tilt compensation (what Figure 4 plots the error of).
+double uncompensated_heading_deg(const Eigen::Vector3d& mag);
+}  // namespace heading_math
+
+// Heading rate as the change of the unwrapped heading over a fixed time window: a plain
+// difference of two samples 0.5 s apart is far quieter than a per-sample derivative and still
+// follows a roll-in within the window.
+class HeadingRateEstimator {
+ public:
+  static constexpr std::size_t kCapacity = 1024;
+  explicit HeadingRateEstimator(double window_s) : window_ns_(from_seconds(window_s)) {}
+  // Returns the rate in deg/s, or 0 until half a window of history exists.
+  double update(TimeNs time_ns, double heading_deg);
+  void reset() { count_ = 0; }
+  bool ready() const { return ready_; }
+
+ private:
+  struct Entry {
+    TimeNs time_ns;
+    double unwrapped_deg;
+  };
+  TimeNs window_ns_;
+  std::array<Entry, kCapacity> ring_{};
+  std::size_t head_ = 0;   // next write
+  std::size_t count_ = 0;
+  bool ready_ = false;
+};
+
+class AttitudeHeading final : public Runnable {
+ public:
+  AttitudeHeading(const NodeConfig& config, const CalibrationSource& calibration, SampleQueue& in,
+                  SolutionQueue& out);
+  void run(const FrameContext& frame) override;
+
+  // One sample to one solution, without the queues (used by run, tests and tools).
+  AttitudeSolution solve(const SensorSample& sample);
+
+ private:
+  const CalibrationSource& calibration_;
+  SampleQueue& in_;
+  SolutionQueue& out_;
+  TiltSensorKind tilt_sensor_;
+  double pitch_limit_deg_;
+  HeadingRateEstimator rate_;
+};
+
+}  // namespace strapdown

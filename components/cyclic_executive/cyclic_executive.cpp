@@ -1,0 +1,60 @@
+#include "components/cyclic_executive/cyclic_executive.hpp"
+
+#include <cmath>
+
+namespace strapdown {
+
+CyclicExecutive::CyclicExecutive(ClockPort& schedule, ClockPort& timer, double rate_Hz)
+    : schedule_(schedule), timer_(timer), period_ns_(static_cast<TimeNs>(std::llround(1e9 / rate_Hz))) {}
+
+bool CyclicExecutive::add_task(std::string_view name, Runnable& task, double budget_us, int divisor) {
+  if (task_count_ == kMaxTasks || divisor < 1) return false;
+  Task& t = tasks_[task_count_++];
+  t.runnable = &task;
+  t.divisor = divisor;
+  t.stats.name = name;
+  t.stats.budget_us = budget_us;
+  return true;
+}
+
+void CyclicExecutive::run_frame(TimeNs frame_time_ns) {
+  FrameContext frame{frame_index_, frame_time_ns, to_seconds(period_ns_)};
+  for (std::size_t i = 0; i < task_count_; ++i) {
+    Task& t = tasks_[i];
+    if (frame_index_ % static_cast<std::uint64_t>(t.divisor) != 0) continue;
+    const TimeNs start_ns = timer_.now_ns();
+    t.runnable->run(frame);
+    const double elapsed_us = static_cast<double>(timer_.now_ns() - start_ns) * 1e-3;
+    t.stats.last_us = elapsed_us;
+    if (elapsed_us > t.stats.max_us) t.stats.max_us = elapsed_us;
+    ++t.stats.runs;
+    if (elapsed_us > t.stats.budget_us) {
+      ++t.stats.overruns;
+      ++overrun_count_;
+    }
+  }
+  ++frame_index_;
+}
+
+void CyclicExecutive::run_realtime(std::uint64_t frames, const std::atomic<bool>* stop) {
+  TimeNs next_ns = schedule_.now_ns();
+  TimeNs previous_start_ns = next_ns;
+  const std::uint64_t end = frames == 0 ? 0 : frame_index_ + frames;
+  while ((end == 0 || frame_index_ < end) && !(stop != nullptr && stop->load())) {
+    schedule_.sleep_until_ns(next_ns);
+    const TimeNs now_ns = schedule_.now_ns();
+    if (now_ns < previous_start_ns || now_ns - next_ns > kNsPerSecond) {
+      ++clock_jump_count_;
+      next_ns = now_ns;
+    } else if (now_ns - next_ns > period_ns_) {
+      ++frame_late_count_;
+      ++overrun_count_;
+      next_ns = now_ns;
+    }
+    previous_start_ns = now_ns;
+    run_frame(next_ns);
+    next_ns += period_ns_;
+  }
+}
+
+}  // namespace strapdown

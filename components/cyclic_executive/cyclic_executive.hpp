@@ -1,0 +1,70 @@
+// cyclic_executive: runs the components in a fixed order every minor frame, times each one
+// against its budget, and keeps the schedule on absolute times (no drift, no catch-up bursts).
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <string_view>
+
+#include "interfaces/clock_port.hpp"
+#include "interfaces/runnable.hpp"
+
+namespace strapdown {
+
+struct TaskStats {
+  std::string_view name;
+  double budget_us = 0.0;
+  double last_us = 0.0;
+  double max_us = 0.0;
+  std::uint64_t runs = 0;
+  std::uint32_t overruns = 0;
+};
+
+class CyclicExecutive {
+ public:
+  static constexpr std::size_t kMaxTasks = 16;
+
+  // schedule: the frame clock (sleeps happen on it). timer: measures execution time; on the
+  // node both are CLOCK_MONOTONIC, in replay the schedule clock is the recording's.
+  CyclicExecutive(ClockPort& schedule, ClockPort& timer, double rate_Hz);
+
+  // Start-up only. `divisor`: the task runs on frames whose index is a multiple of it.
+  bool add_task(std::string_view name, Runnable& task, double budget_us, int divisor = 1);
+
+  // Runs one frame scheduled at frame_time_ns (replay calls this at each recorded time stamp).
+  void run_frame(TimeNs frame_time_ns);
+
+  // Runs frames on the schedule clock until `frames` have run (0 = forever) or stop is set.
+  // A frame that starts more than one period late is counted and the schedule re-anchors on
+  // now (missed frames are skipped, not run in a burst); a clock that jumps backward or more
+  // than a second forward is counted and re-anchored the same way.
+  void run_realtime(std::uint64_t frames, const std::atomic<bool>* stop = nullptr);
+
+  std::size_t task_count() const { return task_count_; }
+  const TaskStats& stats(std::size_t index) const { return tasks_[index].stats; }
+  std::uint64_t frame_count() const { return frame_index_; }
+  std::uint32_t overrun_count() const { return overrun_count_; }
+  std::uint32_t frame_late_count() const { return frame_late_count_; }
+  std::uint32_t clock_jump_count() const { return clock_jump_count_; }
+  TimeNs period_ns() const { return period_ns_; }
+  double period_s() const { return to_seconds(period_ns_); }
+
+ private:
+  struct Task {
+    Runnable* runnable = nullptr;
+    int divisor = 1;
+    TaskStats stats;
+  };
+  ClockPort& schedule_;
+  ClockPort& timer_;
+  TimeNs period_ns_;
+  std::array<Task, kMaxTasks> tasks_{};
+  std::size_t task_count_ = 0;
+  std::uint64_t frame_index_ = 0;
+  std::uint32_t overrun_count_ = 0;
+  std::uint32_t frame_late_count_ = 0;
+  std::uint32_t clock_jump_count_ = 0;
+};
+
+}  // namespace strapdown

@@ -1,0 +1,313 @@
+#include "components/node_config/node_config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+namespace strapdown {
+namespace {
+
+// Binds the keys of one [section]: each bind records the key as known and checks type and range;
+// finish() reports every key nobody bound.
+class Section {
+ public:
+  Section(const toml::table* table, std::string name, std::vector<std::string>& errors)
+      : table_(table), name_(std::move(name)), errors_(errors) {}
+
+  void number(const char* key, double& out, double min, double max) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    double value = 0.0;
+    if (auto f = node->as_floating_point()) {
+      value = f->get();
+    } else if (auto i = node->as_integer()) {
+      value = static_cast<double>(i->get());
+    } else {
+      error(key, "must be a number");
+      return;
+    }
+    if (!std::isfinite(value) || value < min || value > max) {
+      range_error(key, value, min, max);
+      return;
+    }
+    out = value;
+  }
+
+  template <typename Int>
+  void integer(const char* key, Int& out, long long min, long long max) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    auto i = node->as_integer();
+    if (!i) {
+      error(key, "must be an integer");
+      return;
+    }
+    const long long value = i->get();
+    if (value < min || value > max) {
+      range_error(key, static_cast<double>(value), static_cast<double>(min), static_cast<double>(max));
+      return;
+    }
+    out = static_cast<Int>(value);
+  }
+
+  void text(const char* key, std::string& out) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    auto s = node->as_string();
+    if (!s) {
+      error(key, "must be a string");
+      return;
+    }
+    out = s->get();
+  }
+
+  void numbers(const char* key, std::vector<double>& out, std::size_t count, double min, double max) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    auto array = node->as_array();
+    if (!array || array->size() != count) {
+      error(key, "must be an array of " + std::to_string(count) + " numbers");
+      return;
+    }
+    std::vector<double> values;
+    for (const toml::node& element : *array) {
+      double value = 0.0;
+      if (auto f = element.as_floating_point()) {
+        value = f->get();
+      } else if (auto i = element.as_integer()) {
+        value = static_cast<double>(i->get());
+      } else {
+        error(key, "must be an array of " + std::to_string(count) + " numbers");
+        return;
+      }
+      if (!std::isfinite(value) || value < min || value > max) {
+        range_error(key, value, min, max);
+        return;
+      }
+      values.push_back(value);
+    }
+    out = values;
+  }
+
+  template <typename Enum>
+  void choice(const char* key, Enum& out, std::initializer_list<std::pair<const char*, Enum>> options) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    auto s = node->as_string();
+    std::string allowed;
+    for (const auto& [label, value] : options) {
+      allowed += (allowed.empty() ? "" : ", ") + std::string("\"") + label + "\"";
+      if (s && s->get() == label) {
+        out = value;
+        return;
+      }
+    }
+    error(key, "must be one of " + allowed);
+  }
+
+  void finish() {
+    if (table_ == nullptr) return;
+    for (const auto& [key, node] : *table_) {
+      if (!known_.contains(std::string(key.str()))) {
+        errors_.push_back("unknown key '" + name_ + "." + std::string(key.str()) + "'");
+      }
+    }
+  }
+
+ private:
+  const toml::node* find(const char* key) {
+    known_.insert(key);
+    return table_ == nullptr ? nullptr : table_->get(key);
+  }
+  void error(const char* key, const std::string& what) {
+    errors_.push_back("key '" + name_ + "." + key + "' " + what);
+  }
+  void range_error(const char* key, double value, double min, double max) {
+    std::ostringstream message;
+    message << "key '" << name_ << "." << key << "' = " << value << " is out of range [" << min
+            << ", " << max << "]";
+    errors_.push_back(message.str());
+  }
+
+  const toml::table* table_;
+  std::string name_;
+  std::vector<std::string>& errors_;
+  std::set<std::string> known_;
+};
+
+void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& errors) {
+  std::set<std::string> sections;
+  auto section = [&](const char* name) {
+    sections.insert(name);
+    const toml::node* node = root.get(name);
+    if (node != nullptr && !node->is_table()) {
+      errors.push_back("key '" + std::string(name) + "' must be a table ([" + name + "])");
+      return Section(nullptr, name, errors);
+    }
+    return Section(node == nullptr ? nullptr : node->as_table(), name, errors);
+  };
+  constexpr double kBig = 1e9;
+  {
+    Section s = section("frame");
+    s.number("rate_Hz", c.frame.rate_Hz, 1.0, 1000.0);
+    s.integer("output_divisor", c.frame.output_divisor, 1, 1000);
+    s.finish();
+  }
+  {
+    Section s = section("budget");
+    s.number("set_reset_sequencer_us", c.budget.set_reset_sequencer_us, 1.0, 1e6);
+    s.number("sensor_acquisition_us", c.budget.sensor_acquisition_us, 1.0, 1e6);
+    s.number("attitude_heading_us", c.budget.attitude_heading_us, 1.0, 1e6);
+    s.number("accel_monitor_us", c.budget.accel_monitor_us, 1.0, 1e6);
+    s.number("output_us", c.budget.output_us, 1.0, 1e6);
+    s.finish();
+  }
+  {
+    Section s = section("mag");
+    s.integer("adc_bits", c.mag.adc_bits, 8, 24);
+    s.number("adc_ref_V", c.mag.adc_ref_V, 1e-3, 10.0);
+    s.number("sensitivity_mV_per_V_per_G", c.mag.sensitivity_mV_per_V_per_G, 1e-3, 100.0);
+    s.number("bridge_supply_V", c.mag.bridge_supply_V, 0.1, 30.0);
+    s.number("amp_gain", c.mag.amp_gain, 1e-3, 1e5);
+    s.integer("saturation_margin_counts", c.mag.saturation_margin_counts, 0, 1000);
+    s.integer("stuck_count", c.mag.stuck_count, 0, 100000);
+    s.number("max_field_G", c.mag.max_field_G, 0.01, 100.0);
+    s.number("sensitivity_tempco_per_C", c.mag.sensitivity_tempco_per_C, -0.1, 0.1);
+    s.number("reference_temp_C", c.mag.reference_temp_C, -100.0, 200.0);
+    s.finish();
+  }
+  {
+    Section s = section("acc");
+    s.integer("adc_bits", c.acc.adc_bits, 8, 24);
+    s.number("full_scale_g", c.acc.full_scale_g, 0.1, 100.0);
+    s.integer("saturation_margin_counts", c.acc.saturation_margin_counts, 0, 1000);
+    s.integer("stuck_count", c.acc.stuck_count, 0, 100000);
+    s.number("max_g", c.acc.max_g, 0.1, 100.0);
+    s.number("tilt_deg_per_count", c.acc.tilt_deg_per_count, 1e-6, 10.0);
+    s.finish();
+  }
+  {
+    Section s = section("temp");
+    s.integer("adc_bits", c.temp.adc_bits, 8, 24);
+    s.number("C_per_count", c.temp.C_per_count, 1e-6, 10.0);
+    s.number("offset_C", c.temp.offset_C, -1000.0, 1000.0);
+    s.number("min_C", c.temp.min_C, -273.0, 1000.0);
+    s.number("max_C", c.temp.max_C, -273.0, 1000.0);
+    s.integer("stuck_count", c.temp.stuck_count, 0, 100000);
+    s.finish();
+  }
+  {
+    Section s = section("set_reset");
+    s.number("set_settle_us", c.set_reset.set_settle_us, 0.0, 5000.0);
+    s.number("reset_settle_us", c.set_reset.reset_settle_us, 0.0, 5000.0);
+    s.number("cycle_period_ms", c.set_reset.cycle_period_ms, 0.1, 60000.0);
+    s.number("offset_filter_tau_s", c.set_reset.offset_filter_tau_s, 0.0, 1e6);
+    s.number("offset_drift_limit_mG", c.set_reset.offset_drift_limit_mG, 0.01, 10000.0);
+    s.finish();
+  }
+  {
+    Section s = section("attitude");
+    s.choice("tilt_sensor", c.attitude.tilt_sensor,
+             {{"accelerometer", TiltSensorKind::kAccelerometer}, {"two_axis", TiltSensorKind::kTwoAxis}});
+    s.number("pitch_limit_deg", c.attitude.pitch_limit_deg, 10.0, 89.9);
+    s.number("heading_rate_window_s", c.attitude.heading_rate_window_s, 0.02, 5.0);
+    s.finish();
+  }
+  {
+    Section s = section("monitor");
+    s.number("accel_threshold_g", c.monitor.accel_threshold_g, 0.001, 1.0);
+    s.number("turn_rate_threshold_deg_s", c.monitor.turn_rate_threshold_deg_s, 0.01, 100.0);
+    s.number("hold_time_s", c.monitor.hold_time_s, 0.0, 600.0);
+    s.finish();
+  }
+  {
+    Section s = section("sim");
+    s.number("field_total_G", c.sim.field_total_G, 0.0, 2.0);
+    s.number("dip_deg", c.sim.dip_deg, -90.0, 90.0);
+    s.number("declination_deg", c.sim.declination_deg, -180.0, 180.0);
+    s.integer("seed", c.sim.seed, 0, 4294967295LL);
+    s.number("mag_noise_G", c.sim.mag_noise_G, 0.0, 0.1);
+    s.number("mag_linearity_fs", c.sim.mag_linearity_fs, 0.0, 0.1);
+    s.number("mag_hysteresis_fs", c.sim.mag_hysteresis_fs, 0.0, 0.1);
+    s.number("mag_repeatability_fs", c.sim.mag_repeatability_fs, 0.0, 0.1);
+    s.number("mag_full_scale_G", c.sim.mag_full_scale_G, 0.01, 10.0);
+    s.number("bridge_offset_mV", c.sim.bridge_offset_mV, -100.0, 100.0);
+    s.number("bridge_offset_tempco_mV_per_C", c.sim.bridge_offset_tempco_mV_per_C, -10.0, 10.0);
+    s.number("amp_offset_mV", c.sim.amp_offset_mV, -1000.0, 1000.0);
+    s.number("sensitivity_tempco_per_C", c.sim.sensitivity_tempco_per_C, -0.1, 0.1);
+    s.number("sensitivity_mismatch_per_C", c.sim.sensitivity_mismatch_per_C, -0.1, 0.1);
+    s.number("acc_noise_g", c.sim.acc_noise_g, 0.0, 1.0);
+    s.number("acc_offset_g", c.sim.acc_offset_g, -1.0, 1.0);
+    s.number("temp_start_C", c.sim.temp_start_C, -55.0, 125.0);
+    s.number("temp_rate_C_per_s", c.sim.temp_rate_C_per_s, -10.0, 10.0);
+    s.numbers("hard_iron_G", c.sim.hard_iron_G, 3, -2.0, 2.0);
+    s.numbers("soft_iron", c.sim.soft_iron, 9, -kBig, kBig);
+    s.finish();
+  }
+  {
+    Section s = section("paths");
+    s.text("calibration_file", c.paths.calibration_file);
+    s.text("can_log_file", c.paths.can_log_file);
+    s.finish();
+  }
+  for (const auto& [key, node] : root) {
+    if (!sections.contains(std::string(key.str()))) {
+      errors.push_back("unknown key '" + std::string(key.str()) + "'");
+    }
+  }
+  // Cross-key rules: each names the keys involved.
+  if (c.temp.min_C >= c.temp.max_C) errors.push_back("key 'temp.min_C' must be below 'temp.max_C'");
+  const double frame_period_ms = 1000.0 / c.frame.rate_Hz;
+  // The heading-rate history holds 1024 samples (attitude_heading's HeadingRateEstimator).
+  if (c.attitude.heading_rate_window_s * c.frame.rate_Hz > 1000.0) {
+    errors.push_back("key 'attitude.heading_rate_window_s' times 'frame.rate_Hz' must not exceed 1000 samples");
+  }
+  if ((c.set_reset.set_settle_us + c.set_reset.reset_settle_us) * 1e-3 >= frame_period_ms) {
+    errors.push_back("keys 'set_reset.set_settle_us' + 'set_reset.reset_settle_us' must fit in one frame");
+  }
+}
+
+}  // namespace
+
+ConfigResult parse_config(const std::string& toml_text, const std::string& source_name) {
+  ConfigResult result;
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, source_name);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream message;
+    message << source_name << ":" << e.source().begin.line << ":" << e.source().begin.column
+            << ": " << e.description();
+    result.errors.push_back(message.str());
+    return result;
+  }
+  NodeConfig config;
+  bind_all(root, config, result.errors);
+  if (result.errors.empty()) result.config = config;
+  return result;
+}
+
+ConfigResult load_config_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    ConfigResult result;
+    result.errors.push_back("cannot read config file '" + path + "'");
+    return result;
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_config(text.str(), path);
+}
+
+double mag_volts_per_count(const MagConfig& mag) {
+  return 2.0 * mag.adc_ref_V / std::ldexp(1.0, mag.adc_bits);
+}
+double mag_volts_per_gauss(const MagConfig& mag) {
+  return mag.sensitivity_mV_per_V_per_G * 1e-3 * mag.bridge_supply_V * mag.amp_gain;
+}
+double mag_counts_per_gauss(const MagConfig& mag) { return mag_volts_per_gauss(mag) / mag_volts_per_count(mag); }
+double acc_g_per_count(const AccConfig& acc) { return 2.0 * acc.full_scale_g / std::ldexp(1.0, acc.adc_bits); }
+
+}  // namespace strapdown

@@ -1,0 +1,151 @@
+// The node's configuration: every rate, budget, threshold, sensor constant and path.
+// Defaults live here (the member initialisers) and are restated, with units, in
+// config/strapdown.toml; a test keeps the two equal.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace strapdown {
+
+enum class TiltSensorKind { kAccelerometer, kTwoAxis };
+
+struct FrameConfig {
+  double rate_Hz = 100.0;          // minor frames per second
+  int output_divisor = 2;          // publish every Nth frame (50 Hz at the default rate)
+  bool operator==(const FrameConfig&) const = default;
+};
+
+struct BudgetConfig {              // execution-time budget per component, microseconds
+  double set_reset_sequencer_us = 400.0;  // includes the two strap settle waits
+  double sensor_acquisition_us = 100.0;
+  double attitude_heading_us = 100.0;
+  double accel_monitor_us = 50.0;
+  double output_us = 2000.0;
+  bool operator==(const BudgetConfig&) const = default;
+};
+
+struct MagConfig {                 // MR bridge, amplifier and ADC
+  int adc_bits = 12;
+  double adc_ref_V = 0.512;        // bipolar ADC input span +/- adc_ref_V
+  double sensitivity_mV_per_V_per_G = 1.0;  // bridge sensitivity (HMC1021-class)
+  double bridge_supply_V = 5.0;
+  double amp_gain = 128.0;         // amplifier gain: 0.64 V/G at the ADC, +/-800 mG full scale
+  int saturation_margin_counts = 2;  // a count this close to a rail is saturated
+  int stuck_count = 50;            // the same count this many times in a row is stuck
+  double max_field_G = 1.0;        // |field| beyond this is not the Earth's (plus installation)
+  // MR sensitivity falls with temperature (about -0.3 %/degC) on all axes alike; the ratio used
+  // for heading cancels it, but the field strength (disturbance monitor) needs it corrected.
+  double sensitivity_tempco_per_C = -0.003;
+  double reference_temp_C = 20.0;  // temperature at which sensitivity_mV_per_V_per_G holds
+  bool operator==(const MagConfig&) const = default;
+};
+
+struct AccConfig {                 // accelerometer (or 2-axis tilt sensor) and its ADC
+  int adc_bits = 16;
+  double full_scale_g = 2.0;       // +/- full scale
+  int saturation_margin_counts = 2;
+  int stuck_count = 50;
+  double max_g = 1.95;             // |specific force| beyond this is out of range
+  double tilt_deg_per_count = 0.01;  // 2-axis tilt sensor scale (tilt_sensor = "two_axis")
+  bool operator==(const AccConfig&) const = default;
+};
+
+struct TempConfig {
+  int adc_bits = 12;
+  double C_per_count = 0.0625;     // TMP-style sensor: 1/16 degC per count
+  double offset_C = 0.0;
+  double min_C = -55.0;
+  double max_C = 125.0;
+  int stuck_count = 0;             // 0 = temperature legitimately holds still; no stuck check
+  bool operator==(const TempConfig&) const = default;
+};
+
+struct SetResetConfig {
+  double set_settle_us = 50.0;     // wait after the SET pulse before converting
+  double reset_settle_us = 50.0;   // wait after the RESET pulse before converting
+  double cycle_period_ms = 10.0;   // a full set/reset cycle this often (at most once per frame);
+                                   // reset-state readings corrected by the tracked offset between
+  double offset_filter_tau_s = 5.0;   // low-pass time constant of the tracked offset
+  double offset_drift_limit_mG = 30.0;  // |offset - start-up offset| beyond this: sensor fault
+  bool operator==(const SetResetConfig&) const = default;
+};
+
+struct AttitudeConfig {
+  TiltSensorKind tilt_sensor = TiltSensorKind::kAccelerometer;
+  double pitch_limit_deg = 80.0;   // beyond this |pitch| the heading is flagged invalid
+  double heading_rate_window_s = 0.5;  // heading rate = change over this window
+  bool operator==(const AttitudeConfig&) const = default;
+};
+
+struct MonitorConfig {
+  double accel_threshold_g = 0.03;       // | |a| - 1 g | above this: tilt reference corrupted
+  double turn_rate_threshold_deg_s = 1.5;  // |heading rate| above this: turning
+  double hold_time_s = 2.0;              // every gate quiet this long before valid again
+  bool operator==(const MonitorConfig&) const = default;
+};
+
+struct SimConfig {                 // the built-in simulator (platform/sim)
+  double field_total_G = 0.5;      // Earth field strength
+  double dip_deg = 60.0;           // inclination, down positive
+  double declination_deg = 0.0;    // rotates the field's horizontal part east of true north
+  std::uint32_t seed = 1;          // pseudo-random seed: same seed, same flight
+  double mag_noise_G = 85e-6;      // Table 1: noise, 10 Hz bandwidth
+  double mag_linearity_fs = 0.0005;    // Table 1: 0.05 %FS
+  double mag_hysteresis_fs = 0.0008;   // Table 1: 0.08 %FS
+  double mag_repeatability_fs = 0.0008;  // Table 1: 0.08 %FS
+  double mag_full_scale_G = 0.4;   // Table 1's FS
+  double bridge_offset_mV = -0.3;  // bridge offset (the note's Figure 6 part shows -3 mV; a
+                                   // 12-bit +/-800 mG design trims it to this order)
+  double bridge_offset_tempco_mV_per_C = 0.002;
+  double amp_offset_mV = 0.05;     // amplifier input offset (referred to its input)
+  double sensitivity_tempco_per_C = -0.003;   // matched on all axes; cancels in the ratio
+  double sensitivity_mismatch_per_C = 0.0001;  // the note's residual 0.01 %/degC
+  double acc_noise_g = 0.0005;
+  double acc_offset_g = 0.0;
+  double temp_start_C = 20.0;
+  double temp_rate_C_per_s = 0.0;
+  std::vector<double> hard_iron_G = {0.0, 0.0, 0.0};
+  std::vector<double> soft_iron = {1, 0, 0, 0, 1, 0, 0, 0, 1};  // row-major 3x3
+  bool operator==(const SimConfig&) const = default;
+};
+
+struct PathsConfig {
+  std::string calibration_file = "strapdown-cal.bin";
+  std::string can_log_file = "strapdown-can.log";
+  bool operator==(const PathsConfig&) const = default;
+};
+
+struct NodeConfig {
+  FrameConfig frame;
+  BudgetConfig budget;
+  MagConfig mag;
+  AccConfig acc;
+  TempConfig temp;
+  SetResetConfig set_reset;
+  AttitudeConfig attitude;
+  MonitorConfig monitor;
+  SimConfig sim;
+  PathsConfig paths;
+  bool operator==(const NodeConfig&) const = default;
+};
+
+struct ConfigResult {
+  std::optional<NodeConfig> config;
+  std::vector<std::string> errors;  // each names the offending key
+};
+
+// Parses TOML text over the defaults. An unknown key, a wrong type or an out-of-range value is an
+// error naming the key; nothing is silently defaulted.
+ConfigResult parse_config(const std::string& toml_text, const std::string& source_name);
+ConfigResult load_config_file(const std::string& path);
+
+// Derived constants used by more than one component.
+double mag_volts_per_count(const MagConfig& mag);
+double mag_volts_per_gauss(const MagConfig& mag);
+double mag_counts_per_gauss(const MagConfig& mag);
+double acc_g_per_count(const AccConfig& acc);
+
+}  // namespace strapdown

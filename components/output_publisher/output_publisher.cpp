@@ -1,0 +1,31 @@
+#include "components/output_publisher/output_publisher.hpp"
+
+namespace strapdown {
+
+OutputPublisher::OutputPublisher(SolutionQueue& in, const NodeStatus& status) : in_(in), status_(status) {}
+
+bool OutputPublisher::add_sink(SolutionSinkPort& sink, int divisor) {
+  if (sink_count_ == kMaxSinks || divisor < 1) return false;
+  sinks_[sink_count_++] = {&sink, divisor};
+  return true;
+}
+
+void OutputPublisher::run(const FrameContext& frame) {
+  AttitudeSolution solution;
+  if (in_.pop_latest(solution)) {
+    latest_ = solution;
+    have_latest_ = true;
+  } else if (have_latest_) {
+    // Nothing new reached us: say so rather than repeat the old solution as valid.
+    latest_.flags |= flag::kNoSample;
+    latest_.heading_valid = latest_.heading_true_valid = latest_.attitude_valid = false;
+  }
+  if (!have_latest_) return;
+  for (std::size_t i = 0; i < sink_count_; ++i) {
+    if (frame.frame_index % static_cast<std::uint64_t>(sinks_[i].divisor) == 0) {
+      sinks_[i].port->publish(latest_, status_);
+    }
+  }
+}
+
+}  // namespace strapdown

@@ -1,0 +1,37 @@
+// output_publisher: hands the newest gated solution and the node status to the output ports
+// (solution.csv, the console line, CAN), each at its own divisor of the frame rate.
+#pragma once
+
+#include <array>
+
+#include "components/attitude_heading/attitude_heading.hpp"
+#include "interfaces/node_status.hpp"
+#include "interfaces/runnable.hpp"
+#include "interfaces/solution_sink_port.hpp"
+
+namespace strapdown {
+
+class OutputPublisher final : public Runnable {
+ public:
+  static constexpr std::size_t kMaxSinks = 4;
+  OutputPublisher(SolutionQueue& in, const NodeStatus& status);
+
+  // Start-up only.
+  bool add_sink(SolutionSinkPort& sink, int divisor);
+  void run(const FrameContext& frame) override;
+  const AttitudeSolution& latest() const { return latest_; }
+
+ private:
+  struct Sink {
+    SolutionSinkPort* port = nullptr;
+    int divisor = 1;
+  };
+  SolutionQueue& in_;
+  const NodeStatus& status_;
+  std::array<Sink, kMaxSinks> sinks_{};
+  std::size_t sink_count_ = 0;
+  AttitudeSolution latest_{};
+  bool have_latest_ = false;
+};
+
+}  // namespace strapdown

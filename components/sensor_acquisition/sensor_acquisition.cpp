@@ -1,0 +1,143 @@
+#include "components/sensor_acquisition/sensor_acquisition.hpp"
+
+#include <cmath>
+
+namespace strapdown {
+namespace {
+bool near_rail(std::int32_t counts, std::int32_t min_count, std::int32_t max_count, int margin) {
+  return counts >= max_count - margin || counts <= min_count + margin;
+}
+}  // namespace
+
+SensorAcquisition::SensorAcquisition(const NodeConfig& config, MeasurementQueue* raw_in,
+                                     PhysicalSamplePort* physical_in, SampleQueue& out)
+    : raw_in_(raw_in),
+      physical_in_(physical_in),
+      out_(out),
+      mag_(config.mag),
+      acc_(config.acc),
+      temp_(config.temp),
+      tilt_sensor_(config.attitude.tilt_sensor),
+      counts_per_G_(mag_counts_per_gauss(config.mag)),
+      g_per_count_(acc_g_per_count(config.acc)),
+      mag_max_count_(static_cast<std::int32_t>((1LL << (config.mag.adc_bits - 1)) - 1)),
+      mag_min_count_(static_cast<std::int32_t>(-(1LL << (config.mag.adc_bits - 1)))),
+      acc_max_count_(static_cast<std::int32_t>((1LL << (config.acc.adc_bits - 1)) - 1)),
+      acc_min_count_(static_cast<std::int32_t>(-(1LL << (config.acc.adc_bits - 1)))),
+      mag_stuck_{StuckDetector(config.mag.stuck_count), StuckDetector(config.mag.stuck_count),
+                 StuckDetector(config.mag.stuck_count)},
+      acc_stuck_{StuckDetector(config.acc.stuck_count), StuckDetector(config.acc.stuck_count),
+                 StuckDetector(config.acc.stuck_count)},
+      temp_stuck_(config.temp.stuck_count) {}
+
+Eigen::Vector3d SensorAcquisition::field_G(const Eigen::Vector3d& field_counts, double temp_C) const {
+  const double sensitivity_scale = 1.0 + mag_.sensitivity_tempco_per_C * (temp_C - mag_.reference_temp_C);
+  return field_counts / (counts_per_G_ * sensitivity_scale);
+}
+
+Eigen::Vector3d SensorAcquisition::acc_g(const AdcFrame& frame) const {
+  return {frame.acc_counts[0] * g_per_count_, frame.acc_counts[1] * g_per_count_,
+          frame.acc_counts[2] * g_per_count_};
+}
+
+double SensorAcquisition::temp_C(std::int32_t counts) const {
+  return counts * temp_.C_per_count + temp_.offset_C;
+}
+
+void SensorAcquisition::run(const FrameContext& frame) {
+  SensorSample sample;
+  bool have = false;
+  if (raw_in_ != nullptr) {
+    SetResetMeasurement m;
+    if (raw_in_->pop_latest(m)) {
+      sample = from_counts(m);
+      have = true;
+    }
+  } else if (physical_in_ != nullptr && physical_in_->read(sample)) {
+    validate_physical(sample);
+    have = true;
+  }
+  if (!have) {
+    // Never let the previous values pass as new: re-send them flagged as missing.
+    ++missed_sample_count_;
+    sample = last_;
+    sample.time_ns = frame.frame_time_ns;
+    sample.flags |= flag::kNoSample;
+  } else {
+    last_ = sample;
+  }
+  out_.push(sample);
+}
+
+SensorSample SensorAcquisition::from_counts(const SetResetMeasurement& m) {
+  SensorSample s;
+  s.time_ns = m.time_ns;
+  s.flags = m.flags;
+  if (m.flags & (flag::kStrapFault | flag::kAdcFault)) {
+    // The conversion did not complete: there is no field to convert.
+    s.mag_G = last_.mag_G;
+    s.acc_g = last_.acc_g;
+    s.temp_C = last_.temp_C;
+    if (m.flags & flag::kAdcFault) s.flags |= flag::kTempInvalid;  // kAdcFault voids tilt too
+    return s;
+  }
+  const AdcFrame& a = m.set_frame;
+  const AdcFrame& b = m.reset_frame;
+  s.temp_C = 0.5 * (temp_C(a.temp_counts) + temp_C(b.temp_counts));
+  s.mag_G = field_G(m.field_counts, s.temp_C);
+  const Eigen::Vector3d acc_a = acc_g(a);
+  const Eigen::Vector3d acc_b = acc_g(b);
+  s.acc_g = 0.5 * (acc_a + acc_b);
+  if (tilt_sensor_ == TiltSensorKind::kTwoAxis) {
+    s.tilt_pitch_deg = 0.5 * (a.acc_counts[0] + b.acc_counts[0]) * acc_.tilt_deg_per_count;
+    s.tilt_roll_deg = 0.5 * (a.acc_counts[1] + b.acc_counts[1]) * acc_.tilt_deg_per_count;
+  }
+  for (int axis = 0; axis < 3; ++axis) {
+    if (near_rail(a.mag_counts[axis], mag_min_count_, mag_max_count_, mag_.saturation_margin_counts) ||
+        near_rail(b.mag_counts[axis], mag_min_count_, mag_max_count_, mag_.saturation_margin_counts)) {
+      s.flags |= flag::kMagSaturated;
+    }
+    const bool acc_axis_used = tilt_sensor_ == TiltSensorKind::kAccelerometer || axis < 2;
+    if (acc_axis_used &&
+        (near_rail(a.acc_counts[axis], acc_min_count_, acc_max_count_, acc_.saturation_margin_counts) ||
+         near_rail(b.acc_counts[axis], acc_min_count_, acc_max_count_, acc_.saturation_margin_counts))) {
+      s.flags |= flag::kAccSaturated;
+    }
+    // Stuck is judged on the raw conversions: a live ADC always dithers by a count or more.
+    if (mag_stuck_[axis].update(a.mag_counts[axis])) s.flags |= flag::kMagStuck;
+    if (acc_axis_used && acc_stuck_[axis].update(a.acc_counts[axis])) s.flags |= flag::kAccStuck;
+  }
+  if (temp_stuck_.update(a.temp_counts)) s.flags |= flag::kTempInvalid;
+  if (s.mag_G.norm() > mag_.max_field_G) s.flags |= flag::kMagOutOfRange;
+  if (tilt_sensor_ == TiltSensorKind::kAccelerometer && s.acc_g.norm() > acc_.max_g) {
+    s.flags |= flag::kAccOutOfRange;
+  }
+  if (s.temp_C < temp_.min_C || s.temp_C > temp_.max_C) s.flags |= flag::kTempInvalid;
+  return s;
+}
+
+void SensorAcquisition::validate_physical(SensorSample& s) {
+  if (!s.mag_G.allFinite()) s.flags |= flag::kMagNotFinite;
+  const bool tilt_direct = tilt_sensor_ == TiltSensorKind::kTwoAxis;
+  if (tilt_direct ? !(std::isfinite(s.tilt_pitch_deg) && std::isfinite(s.tilt_roll_deg))
+                  : !s.acc_g.allFinite()) {
+    s.flags |= flag::kAccNotFinite;
+  }
+  if (!std::isfinite(s.temp_C) || s.temp_C < temp_.min_C || s.temp_C > temp_.max_C) {
+    s.flags |= flag::kTempInvalid;
+  }
+  for (int axis = 0; axis < 3; ++axis) {
+    if (mag_stuck_[axis].update(s.mag_G[axis])) s.flags |= flag::kMagStuck;
+    if (!tilt_direct && acc_stuck_[axis].update(s.acc_g[axis])) s.flags |= flag::kAccStuck;
+  }
+  if (tilt_direct) {
+    if (acc_stuck_[0].update(s.tilt_pitch_deg)) s.flags |= flag::kAccStuck;
+    if (acc_stuck_[1].update(s.tilt_roll_deg)) s.flags |= flag::kAccStuck;
+    if (std::abs(s.tilt_pitch_deg) > 90.0 || std::abs(s.tilt_roll_deg) > 180.0) s.flags |= flag::kAccOutOfRange;
+  }
+  // A NaN compares false, so the range checks below cannot clear what the checks above found.
+  if (s.mag_G.allFinite() && s.mag_G.norm() > mag_.max_field_G) s.flags |= flag::kMagOutOfRange;
+  if (!tilt_direct && s.acc_g.allFinite() && s.acc_g.norm() > acc_.max_g) s.flags |= flag::kAccOutOfRange;
+}
+
+}  // namespace strapdown

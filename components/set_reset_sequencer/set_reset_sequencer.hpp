@@ -1,0 +1,76 @@
+// set_reset_sequencer: the application note's set/reset offset cancellation (eqs. 5-7) as an
+// explicit state machine driving the strap and the ADC through the sensor port.
+#pragma once
+
+#include <cstdint>
+
+#include "components/node_config/node_config.hpp"
+#include "interfaces/clock_port.hpp"
+#include "interfaces/messages.hpp"
+#include "interfaces/runnable.hpp"
+#include "interfaces/sensor_port.hpp"
+#include "interfaces/spsc_queue.hpp"
+
+namespace strapdown {
+
+using MeasurementQueue = SpscQueue<SetResetMeasurement, 4, OverflowPolicy::kReplaceLatest>;
+
+class SetResetSequencer final : public Runnable {
+ public:
+  enum class State : std::uint8_t {
+    kIdle,         // first state; a fault returns here
+    kSetPulse,
+    kSetSettle,
+    kSetSample,
+    kResetPulse,
+    kResetSettle,
+    kResetSample,
+    kCompute,
+  };
+
+  SetResetSequencer(const NodeConfig& config, SensorPort& sensor, ClockPort& clock,
+                    MeasurementQueue& out);
+
+  void run(const FrameContext& frame) override;
+
+  State state() const { return state_; }
+  // Tracked sensor + amplifier offset, expressed as the field it would fake, milligauss.
+  Eigen::Vector3d tracked_offset_mG() const { return tracked_offset_counts_ / counts_per_G_ * 1e3; }
+  bool offset_known() const { return offset_known_; }
+  std::uint32_t strap_fault_count() const { return strap_fault_count_; }
+  std::uint32_t adc_fault_count() const { return adc_fault_count_; }
+  std::uint32_t cycle_count() const { return cycle_count_; }
+
+ private:
+  void full_cycle(TimeNs now_ns);
+  void set_only_reading(TimeNs now_ns);
+  void fault(FlagWord which, TimeNs now_ns);
+  void track_offset(const Eigen::Vector3d& offset_counts, TimeNs now_ns);
+
+  // Subscriptions and publications
+  SensorPort& sensor_;
+  ClockPort& clock_;
+  MeasurementQueue& out_;
+
+  // Configuration, fixed at construction
+  TimeNs set_settle_ns_;
+  TimeNs reset_settle_ns_;
+  TimeNs cycle_period_ns_;
+  double offset_filter_tau_s_;
+  double drift_limit_counts_;
+  double counts_per_G_;
+
+  State state_ = State::kIdle;
+  TimeNs next_cycle_ns_ = 0;
+  bool cycle_pending_ = true;        // the next run starts a full cycle regardless of time
+  bool offset_known_ = false;
+  Eigen::Vector3d tracked_offset_counts_{0, 0, 0};
+  Eigen::Vector3d reference_offset_counts_{0, 0, 0};  // the first offset after start
+  TimeNs last_track_ns_ = 0;
+  FlagWord sticky_faults_ = 0;       // held until a clean full cycle
+  std::uint32_t strap_fault_count_ = 0;
+  std::uint32_t adc_fault_count_ = 0;
+  std::uint32_t cycle_count_ = 0;
+};
+
+}  // namespace strapdown

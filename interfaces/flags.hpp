@@ -1,0 +1,74 @@
+// Every flag the pipeline raises, in one place. A flag is one bit of SolutionFlags; the bit
+// positions are a contract (solution.csv `flags`, the CAN status frame), so bits are only ever
+// added, never renumbered.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string_view>
+
+namespace strapdown {
+
+using FlagWord = std::uint32_t;
+
+namespace flag {
+// Sensor validity (sensor_acquisition, set_reset_sequencer)
+inline constexpr FlagWord kMagSaturated = 1u << 0;    // a magnetometer count at or near an ADC rail
+inline constexpr FlagWord kMagNotFinite = 1u << 1;    // NaN or infinity in the field
+inline constexpr FlagWord kMagStuck = 1u << 2;        // an axis repeated the same value N times
+inline constexpr FlagWord kMagOutOfRange = 1u << 3;   // |field| beyond the physical limit
+inline constexpr FlagWord kAccSaturated = 1u << 4;
+inline constexpr FlagWord kAccNotFinite = 1u << 5;
+inline constexpr FlagWord kAccStuck = 1u << 6;
+inline constexpr FlagWord kAccOutOfRange = 1u << 7;
+inline constexpr FlagWord kTempInvalid = 1u << 8;     // temperature not finite, stuck or out of range
+inline constexpr FlagWord kStrapFault = 1u << 9;      // set/reset strap driver failed
+inline constexpr FlagWord kAdcFault = 1u << 10;       // an ADC conversion failed
+inline constexpr FlagWord kOffsetDrift = 1u << 11;    // set/reset offset moved beyond its limit
+inline constexpr FlagWord kNoSample = 1u << 12;       // no new sensor sample this frame
+// Heading validity (attitude_heading, accel_monitor, geomagnetic checks)
+inline constexpr FlagWord kPitchLimit = 1u << 13;     // |pitch| near 90°: heading undefined
+inline constexpr FlagWord kAccelGate = 1u << 14;      // | |a| - 1 g | above threshold
+inline constexpr FlagWord kTurnGate = 1u << 15;       // |heading rate| above threshold
+inline constexpr FlagWord kHoldOff = 1u << 16;        // gates quiet, waiting out the hold time
+inline constexpr FlagWord kMagDisturbance = 1u << 17; // field strength or dip disagrees with model
+inline constexpr FlagWord kBlackout = 1u << 18;       // horizontal intensity < 2000 nT
+inline constexpr FlagWord kCaution = 1u << 19;        // horizontal intensity 2000-6000 nT
+// Node condition
+inline constexpr FlagWord kUncalibrated = 1u << 20;   // identity calibration in use
+inline constexpr FlagWord kModelExpired = 1u << 21;   // date outside the geomagnetic model window
+inline constexpr FlagWord kNoPosition = 1u << 22;     // no position: true heading unavailable
+
+// Masks: which flags make which output invalid.
+inline constexpr FlagWord kMagFaults = kMagSaturated | kMagNotFinite | kMagStuck | kMagOutOfRange |
+                                       kStrapFault | kAdcFault | kOffsetDrift;
+inline constexpr FlagWord kAccFaults = kAccSaturated | kAccNotFinite | kAccStuck | kAccOutOfRange |
+                                       kAdcFault;
+inline constexpr FlagWord kAttitudeInvalidating = kAccFaults | kNoSample;
+inline constexpr FlagWord kHeadingInvalidating = kMagFaults | kAccFaults | kNoSample | kPitchLimit |
+                                                 kAccelGate | kTurnGate | kHoldOff |
+                                                 kMagDisturbance | kBlackout;
+inline constexpr FlagWord kTrueHeadingInvalidating = kHeadingInvalidating | kNoPosition;
+}  // namespace flag
+
+struct FlagName {
+  FlagWord bit;
+  std::string_view name;
+};
+
+inline constexpr std::array<FlagName, 23> kFlagNames{{
+    {flag::kMagSaturated, "mag_saturated"},     {flag::kMagNotFinite, "mag_not_finite"},
+    {flag::kMagStuck, "mag_stuck"},             {flag::kMagOutOfRange, "mag_out_of_range"},
+    {flag::kAccSaturated, "acc_saturated"},     {flag::kAccNotFinite, "acc_not_finite"},
+    {flag::kAccStuck, "acc_stuck"},             {flag::kAccOutOfRange, "acc_out_of_range"},
+    {flag::kTempInvalid, "temp_invalid"},       {flag::kStrapFault, "strap_fault"},
+    {flag::kAdcFault, "adc_fault"},             {flag::kOffsetDrift, "offset_drift"},
+    {flag::kNoSample, "no_sample"},             {flag::kPitchLimit, "pitch_limit"},
+    {flag::kAccelGate, "accel_gate"},           {flag::kTurnGate, "turn_gate"},
+    {flag::kHoldOff, "hold_off"},               {flag::kMagDisturbance, "mag_disturbance"},
+    {flag::kBlackout, "blackout"},              {flag::kCaution, "caution"},
+    {flag::kUncalibrated, "uncalibrated"},      {flag::kModelExpired, "model_expired"},
+    {flag::kNoPosition, "no_position"},
+}};
+
+}  // namespace strapdown

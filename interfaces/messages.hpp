@@ -1,0 +1,58 @@
+// Messages between components: plain structs, copied by value through SpscQueue.
+// Frames: body FRD (x nose, y right wing, z down), navigation NED. Units in the names.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+
+#include "interfaces/clock_port.hpp"
+#include "interfaces/flags.hpp"
+#include "interfaces/sensor_port.hpp"
+
+namespace strapdown {
+
+// set_reset_sequencer -> sensor_acquisition: one magnetometer measurement in ADC counts.
+struct SetResetMeasurement {
+  TimeNs time_ns = 0;              // mid-point of the set and reset conversions
+  Eigen::Vector3d field_counts{0, 0, 0};   // (Cset - Creset)/2 per axis: S*H, offsets cancelled
+  Eigen::Vector3d offset_counts{0, 0, 0};  // (Cset + Creset)/2 per axis: this cycle's offset Vos
+  Eigen::Vector3d tracked_offset_counts{0, 0, 0};  // low-passed offset
+  AdcFrame set_frame{};            // raw conversions, kept for saturation checks
+  AdcFrame reset_frame{};
+  bool full_cycle = true;          // false: a set-only reading corrected with the tracked offset
+  FlagWord flags = 0;              // kStrapFault, kAdcFault, kOffsetDrift
+};
+
+// sensor_acquisition -> attitude_heading: one validated sample in physical units.
+struct SensorSample {
+  TimeNs time_ns = 0;
+  Eigen::Vector3d mag_G{0, 0, 0};    // magnetic field, body FRD, gauss (not yet calibrated)
+  Eigen::Vector3d acc_g{0, 0, -1};   // specific force, body FRD, g (level at rest: 0, 0, -1)
+  double temp_C = 20.0;
+  // With a 2-axis tilt sensor the angles come directly (config attitude.tilt_sensor).
+  double tilt_pitch_deg = 0.0;
+  double tilt_roll_deg = 0.0;
+  FlagWord flags = 0;
+};
+
+// attitude_heading -> accel_monitor -> outputs: the per-sample solution.
+struct AttitudeSolution {
+  TimeNs time_ns = 0;
+  double heading_mag_deg = 0.0;    // [0, 360), clockwise from magnetic north
+  double heading_true_deg = 0.0;   // [0, 360), magnetic + declination
+  double declination_deg = 0.0;    // east positive
+  double pitch_deg = 0.0;          // nose up +
+  double roll_deg = 0.0;           // right wing down +
+  double heading_rate_deg_s = 0.0; // clockwise +, over the configured window
+  Eigen::Vector3d mag_cal_G{0, 0, 0};  // calibrated field, body FRD
+  Eigen::Vector3d acc_g{0, 0, -1};     // calibrated specific force, body FRD
+  double field_strength_G = 0.0;   // |calibrated field|
+  double dip_deg = 0.0;            // measured inclination: angle of the field below the horizon
+  double temp_C = 20.0;
+  FlagWord flags = 0;
+  bool attitude_valid = false;     // pitch and roll may be used
+  bool heading_valid = false;      // magnetic heading may be used
+  bool heading_true_valid = false; // true heading may be used
+};
+
+}  // namespace strapdown

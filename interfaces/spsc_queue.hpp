@@ -1,0 +1,76 @@
+// Fixed-capacity single-producer / single-consumer queue: the only way components talk.
+//
+// Storage is an in-place array, so a queue costs nothing after construction. The producer and
+// the consumer may run on different threads (acquire/release indices), but in the cyclic
+// executive both run on one thread in a fixed order. Loss is never silent: a push that does not
+// fit is counted, whichever policy the queue declares.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+
+namespace strapdown {
+
+enum class OverflowPolicy {
+  kDropNewest,     // push fails and the new message is discarded (commands, events)
+  kReplaceLatest,  // the newest queued message is overwritten (samples: the newest value wins)
+};
+
+template <typename T, std::size_t Capacity, OverflowPolicy Policy = OverflowPolicy::kDropNewest>
+class SpscQueue {
+  static_assert(Capacity >= 1, "a queue holds at least one message");
+
+ public:
+  static constexpr std::size_t kCapacity = Capacity;
+  static constexpr OverflowPolicy kPolicy = Policy;
+
+  // Returns false when the queue was full. Under kReplaceLatest the message still lands (it
+  // replaces the newest queued one), but the loss of the replaced message is counted and false
+  // is returned so the producer can tell.
+  bool push(const T& message) {
+    const std::size_t head = head_.load(std::memory_order_relaxed);
+    const std::size_t tail = tail_.load(std::memory_order_acquire);
+    if (head - tail == Capacity) {
+      overflow_count_.fetch_add(1, std::memory_order_relaxed);
+      if constexpr (Policy == OverflowPolicy::kReplaceLatest) {
+        slots_[(head - 1) % Capacity] = message;
+      }
+      return false;
+    }
+    slots_[head % Capacity] = message;
+    head_.store(head + 1, std::memory_order_release);
+    return true;
+  }
+
+  bool pop(T& out) {
+    const std::size_t tail = tail_.load(std::memory_order_relaxed);
+    const std::size_t head = head_.load(std::memory_order_acquire);
+    if (head == tail) return false;
+    out = slots_[tail % Capacity];
+    tail_.store(tail + 1, std::memory_order_release);
+    return true;
+  }
+
+  // Drains the queue and keeps only the newest message (for consumers that want the latest value).
+  bool pop_latest(T& out) {
+    bool any = false;
+    while (pop(out)) any = true;
+    return any;
+  }
+
+  std::size_t size() const {
+    return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire);
+  }
+  bool empty() const { return size() == 0; }
+  std::uint32_t overflow_count() const { return overflow_count_.load(std::memory_order_relaxed); }
+
+ private:
+  std::array<T, Capacity> slots_{};
+  std::atomic<std::size_t> head_{0};  // next slot to write (producer)
+  std::atomic<std::size_t> tail_{0};  // next slot to read (consumer)
+  std::atomic<std::uint32_t> overflow_count_{0};
+};
+
+}  // namespace strapdown

@@ -1,0 +1,26 @@
+// The command line: one file per subcommand. Exit codes: 0 success, 1 a result the user must act
+// on (e.g. a rejected calibration), 2 bad input (arguments, config, files).
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "components/node_config/node_config.hpp"
+
+namespace strapdown::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitRejected = 1;
+inline constexpr int kExitBadInput = 2;
+
+// Each add_* registers a subcommand and returns a function that runs it after parsing.
+using Command = std::function<int()>;
+Command add_simulate(CLI::App& app);
+Command add_replay(CLI::App& app);
+Command add_run(CLI::App& app);
+Command add_errbudget(CLI::App& app);
+
+// Loads --config (or the defaults); on error prints every problem and returns nullopt.
+std::optional<NodeConfig> load_config_or_report(const std::string& path);
+
+}  // namespace strapdown::cli

@@ -1,0 +1,68 @@
+// strapdown replay: a recorded sensors.csv through the node's own components and executive, at
+// the file's own time stamps, as fast as the CPU allows; one solution row per input sample.
+#include <cstdio>
+
+#include "components/node_topology/node_topology.hpp"
+#include "platform/linux/cli/commands.hpp"
+#include "platform/linux/monotonic_clock.hpp"
+#include "platform/linux/output_file.hpp"
+#include "platform/linux/sensors_csv.hpp"
+#include "platform/linux/solution_csv_sink.hpp"
+#include "platform/sim/sim_clock.hpp"
+
+namespace strapdown::cli {
+namespace {
+
+struct ReplayArgs {
+  std::string input;
+  std::string output;
+  std::string config;
+};
+
+int replay(const ReplayArgs& a) {
+  std::optional<NodeConfig> config = load_config_or_report(a.config);
+  if (!config) return kExitBadInput;
+  const SensorsCsv csv = read_sensors_csv(a.input, config->attitude.tilt_sensor);
+  if (!csv.error.empty()) {
+    std::fprintf(stderr, "strapdown replay: %s\n", csv.error.c_str());
+    return kExitBadInput;
+  }
+  std::string error;
+  OutputFile out;
+  if (!out.open(a.output, error)) {
+    std::fprintf(stderr, "strapdown replay: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  RecordedSamplePort recording(csv.samples);
+  SimClock schedule;
+  MonotonicClock timer;
+  TopologyPorts ports;
+  ports.recording = &recording;
+  ports.schedule = &schedule;
+  ports.timer = &timer;
+  NodeTopology node(*config, ports);
+  SolutionCsvSink sink(out.get());
+  node.add_sink(sink, 1);
+  for (const SensorSample& sample : csv.samples) {
+    schedule.set_ns(sample.time_ns);
+    node.executive().run_frame(sample.time_ns);
+  }
+  if (!out.commit(error)) {
+    std::fprintf(stderr, "strapdown replay: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_replay(CLI::App& app) {
+  auto args = std::make_shared<ReplayArgs>();
+  CLI::App* sub = app.add_subcommand("replay", "run a recorded sensors.csv through the node, write solution.csv");
+  sub->add_option("--input", args->input, "sensors.csv")->required();
+  sub->add_option("--output", args->output, "solution.csv to write")->required();
+  sub->add_option("--config", args->config, "configuration file (TOML)");
+  return [args] { return replay(*args); };
+}
+
+}  // namespace strapdown::cli

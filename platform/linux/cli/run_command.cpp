@@ -1,0 +1,143 @@
+// strapdown run: the node's main job. Sensors from the simulator (the built-in flight) or a
+// recording played in real time; the frame schedule on CLOCK_MONOTONIC; the live line on a TTY.
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <unistd.h>
+
+#include "components/node_topology/node_topology.hpp"
+#include "platform/linux/cli/commands.hpp"
+#include "platform/linux/cli/sim_options.hpp"
+#include "platform/linux/console_sink.hpp"
+#include "platform/linux/monotonic_clock.hpp"
+#include "platform/linux/sensors_csv.hpp"
+#include "platform/sim/sim_sensor_port.hpp"
+
+namespace strapdown::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop.store(true); }
+
+// The simulator's clock must be the node's clock (so the trajectory time is the frame time), but
+// offset to start at zero.
+class OffsetClock final : public ClockPort {
+ public:
+  explicit OffsetClock(ClockPort& base) : base_(base), start_ns_(base.now_ns()) {}
+  TimeNs now_ns() override { return base_.now_ns() - start_ns_; }
+  void sleep_until_ns(TimeNs t_ns) override { base_.sleep_until_ns(t_ns + start_ns_); }
+
+ private:
+  ClockPort& base_;
+  TimeNs start_ns_;
+};
+
+// Plays a recording at its own time stamps against the node's clock.
+class RealTimeRecordingPort final : public PhysicalSamplePort {
+ public:
+  RealTimeRecordingPort(const std::vector<SensorSample>& samples, ClockPort& clock)
+      : samples_(samples), clock_(clock), start_ns_(clock.now_ns()),
+        first_ns_(samples.empty() ? 0 : samples.front().time_ns) {}
+  bool read(SensorSample& out) override {
+    const TimeNs now_ns = clock_.now_ns() - start_ns_ + first_ns_;
+    bool have = false;
+    while (next_ < samples_.size() && samples_[next_].time_ns <= now_ns) {
+      out = samples_[next_++];
+      have = true;
+    }
+    return have;
+  }
+  bool finished() const { return next_ >= samples_.size(); }
+
+ private:
+  const std::vector<SensorSample>& samples_;
+  ClockPort& clock_;
+  TimeNs start_ns_;
+  TimeNs first_ns_;
+  std::size_t next_ = 0;
+};
+
+struct RunArgs {
+  std::string config;
+  std::string sensors = "sim:turn";
+  double duration_s = 0.0;  // 0 = until stopped
+  SimOptions sim;
+};
+
+int run(const RunArgs& a) {
+  std::optional<NodeConfig> loaded = load_config_or_report(a.config);
+  if (!loaded) return kExitBadInput;
+  NodeConfig config = *loaded;
+  a.sim.apply(config);
+
+  MonotonicClock monotonic;
+  OffsetClock clock(monotonic);
+  TopologyPorts ports;
+  ports.schedule = &clock;
+  ports.timer = &monotonic;
+
+  std::optional<sim::Trajectory> trajectory;
+  std::optional<sim::SimSensorPort> sim_sensor;
+  SensorsCsv recording;
+  std::optional<RealTimeRecordingPort> replay_port;
+  if (a.sensors.rfind("sim:", 0) == 0) {
+    const auto kind = sim::profile_from_name(a.sensors.substr(4));
+    if (!kind) {
+      std::fprintf(stderr, "strapdown run: unknown simulator profile '%s'\n", a.sensors.substr(4).c_str());
+      return kExitBadInput;
+    }
+    sim::ProfileOptions profile = a.sim.profile;
+    profile.kind = *kind;
+    profile.seed = config.sim.seed;
+    trajectory.emplace(profile);
+    sim_sensor.emplace(config, *trajectory, clock);
+    ports.sensor = &*sim_sensor;
+  } else if (a.sensors.rfind("replay:", 0) == 0) {
+    recording = read_sensors_csv(a.sensors.substr(7), config.attitude.tilt_sensor);
+    if (!recording.error.empty()) {
+      std::fprintf(stderr, "strapdown run: %s\n", recording.error.c_str());
+      return kExitBadInput;
+    }
+    replay_port.emplace(recording.samples, clock);
+    ports.recording = &*replay_port;
+  } else {
+    std::fprintf(stderr, "strapdown run: --sensors must be sim:PROFILE or replay:FILE\n");
+    return kExitBadInput;
+  }
+
+  NodeTopology node(config, ports);
+  const bool tty = isatty(STDOUT_FILENO) != 0;
+  ConsoleSink console(stdout, tty);
+  // The live line at 5 Hz on a terminal, 1 Hz into a log.
+  const int console_divisor = std::max(1, static_cast<int>(config.frame.rate_Hz / (tty ? 5.0 : 1.0)));
+  node.add_sink(console, console_divisor);
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  const auto frames = static_cast<std::uint64_t>(std::llround(a.duration_s * config.frame.rate_Hz));
+  node.executive().run_realtime(frames, &g_stop);
+  if (tty) std::fputc('\n', stdout);
+  const CyclicExecutive& e = node.executive();
+  std::printf("strapdown run: %llu frames, %u overruns, %u late frames\n",
+              static_cast<unsigned long long>(e.frame_count()), e.overrun_count(), e.frame_late_count());
+  for (std::size_t i = 0; i < e.task_count(); ++i) {
+    const TaskStats& t = e.stats(i);
+    std::printf("  %-20s budget %8.1f us  max %8.1f us  overruns %u\n", std::string(t.name).c_str(), t.budget_us,
+                t.max_us, t.overruns);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_run(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* sub = app.add_subcommand("run", "run the node (default: the built-in simulated flight)");
+  sub->add_option("--config", args->config, "configuration file (TOML)");
+  sub->add_option("--sensors", args->sensors, "sim:PROFILE (static, swing, tilt-sweep, turn, cruise, tumble) or replay:FILE");
+  sub->add_option("--duration", args->duration_s, "seconds to run (0: until SIGINT/SIGTERM)")->check(CLI::Range(0.0, 1e9));
+  args->sim.add_to(*sub);
+  return [args] { return run(*args); };
+}
+
+}  // namespace strapdown::cli

@@ -1,0 +1,57 @@
+// Simulator options shared by `simulate` and `run --sensors sim:PROFILE`.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "components/node_config/node_config.hpp"
+#include "platform/sim/trajectory.hpp"
+
+namespace strapdown::cli {
+
+struct SimOptions {
+  sim::ProfileOptions profile;
+  std::string sensor_errors = "table1";  // table1 | none
+  std::optional<double> dip_deg;
+  std::optional<double> field_G;
+  std::optional<std::uint32_t> seed;
+
+  void add_to(CLI::App& app) {
+    app.add_option("--heading-deg", profile.heading_deg, "initial heading (static: the heading)");
+    app.add_option("--pitch-deg", profile.pitch_deg, "static pitch");
+    app.add_option("--roll-deg", profile.roll_deg, "static roll");
+    app.add_option("--swing-rate-deg-s", profile.swing_rate_deg_s, "swing: rate of the ground swing");
+    app.add_option("--tilt-limit-deg", profile.tilt_limit_deg, "tilt-sweep: pitch and roll amplitude");
+    app.add_option("--speed-kt", profile.speed_kt, "turn/cruise: true airspeed");
+    app.add_option("--turn-rate-deg-s", profile.turn_rate_deg_s, "turn: rate (3 = standard rate; negative: left)");
+    app.add_option("--roll-rate-deg-s", profile.roll_rate_deg_s, "turn: roll-in/roll-out rate");
+    app.add_option("--straight-s", profile.straight_s, "turn: straight and level before the turn");
+    app.add_option("--turn-s", profile.turn_s, "turn: time at the established bank");
+    app.add_option("--gust-g", profile.gust_g, "cruise: turbulence amplitude");
+    app.add_option("--speed-change-kt", profile.speed_change_kt, "cruise: amplitude of the slow speed changes");
+    app.add_option("--dip-deg", dip_deg, "Earth field inclination (overrides sim.dip_deg)");
+    app.add_option("--field-G", field_G, "Earth field strength (overrides sim.field_total_G)");
+    app.add_option("--seed", seed, "noise seed (overrides sim.seed)");
+    app.add_option("--sensor-errors", sensor_errors,
+                   "table1: the note's Table 1 sensor errors, noise and a 12-bit ADC; none: ideal sensors "
+                   "and a 24-bit ADC")
+        ->check(CLI::IsMember({"table1", "none"}));
+  }
+
+  // Applies the overrides to a configuration.
+  void apply(NodeConfig& config) const {
+    if (dip_deg) config.sim.dip_deg = *dip_deg;
+    if (field_G) config.sim.field_total_G = *field_G;
+    if (seed) config.sim.seed = *seed;
+    if (sensor_errors == "none") {
+      SimConfig& s = config.sim;
+      s.mag_noise_G = s.mag_linearity_fs = s.mag_hysteresis_fs = s.mag_repeatability_fs = 0.0;
+      s.sensitivity_mismatch_per_C = 0.0;
+      s.acc_noise_g = s.acc_offset_g = 0.0;
+      config.mag.adc_bits = 24;
+      config.acc.adc_bits = 24;
+    }
+  }
+};
+
+}  // namespace strapdown::cli

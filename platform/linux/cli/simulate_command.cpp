@@ -1,0 +1,103 @@
+// strapdown simulate: a trajectory through the simulated sensor head, the set/reset sequencer and
+// acquisition -- the same chain as the node -- written as sensors.csv (physical units).
+#include <cstdio>
+
+#include "components/sensor_acquisition/sensor_acquisition.hpp"
+#include "components/set_reset_sequencer/set_reset_sequencer.hpp"
+#include "interfaces/frames.hpp"
+#include "platform/linux/cli/commands.hpp"
+#include "platform/linux/cli/sim_options.hpp"
+#include "platform/linux/output_file.hpp"
+#include "platform/linux/sensors_csv.hpp"
+#include "platform/sim/sim_clock.hpp"
+#include "platform/sim/sim_sensor_port.hpp"
+
+namespace strapdown::cli {
+namespace {
+
+struct SimulateArgs {
+  std::string profile_name;
+  double duration_s = 60.0;
+  double rate_Hz = 100.0;
+  std::string output;
+  std::string truth;
+  std::string config;
+  SimOptions sim;
+};
+
+int simulate(const SimulateArgs& a) {
+  const auto kind = sim::profile_from_name(a.profile_name);
+  if (!kind) {
+    std::fprintf(stderr, "strapdown simulate: unknown profile '%s'\n", a.profile_name.c_str());
+    return kExitBadInput;
+  }
+  std::optional<NodeConfig> loaded = load_config_or_report(a.config);
+  if (!loaded) return kExitBadInput;
+  NodeConfig config = *loaded;
+  config.frame.rate_Hz = a.rate_Hz;
+  a.sim.apply(config);
+  sim::ProfileOptions profile = a.sim.profile;
+  profile.kind = *kind;
+  profile.seed = config.sim.seed;
+
+  const sim::Trajectory trajectory(profile);
+  SimClock clock;
+  sim::SimSensorPort sensor(config, trajectory, clock);
+  MeasurementQueue measurements;
+  SampleQueue samples;
+  SetResetSequencer sequencer(config, sensor, clock, measurements);
+  SensorAcquisition acquisition(config, &measurements, nullptr, samples);
+
+  std::string error;
+  OutputFile out;
+  OutputFile truth;
+  if (!out.open(a.output, error) || (!a.truth.empty() && !truth.open(a.truth, error))) {
+    std::fprintf(stderr, "strapdown simulate: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  SensorsCsvWriter writer(out.get());
+  if (truth.get() != nullptr) {
+    std::fputs("time_s,heading_deg,pitch_deg,roll_deg,turn_rate_deg_s,acc_norm_g,heading_mag_deg\n", truth.get());
+  }
+  const Eigen::Vector3d field = sensor.field_ned_G();
+  const double declination_deg = rad_to_deg(std::atan2(field.y(), field.x()));
+  const auto frames = static_cast<std::uint64_t>(std::llround(a.duration_s * a.rate_Hz));
+  for (std::uint64_t i = 0; i < frames; ++i) {
+    const TimeNs frame_ns = static_cast<TimeNs>(std::llround(static_cast<double>(i) * 1e9 / a.rate_Hz));
+    clock.set_ns(frame_ns);
+    const FrameContext frame{i, frame_ns, 1.0 / a.rate_Hz};
+    sequencer.run(frame);
+    acquisition.run(frame);
+    SensorSample sample;
+    if (!samples.pop(sample)) continue;
+    writer.write(sample);
+    if (truth.get() != nullptr) {
+      const sim::VehicleState s = trajectory.at(to_seconds(sample.time_ns));
+      std::fprintf(truth.get(), "%.9f,%.12f,%.12f,%.12f,%.9f,%.9f,%.12f\n", to_seconds(sample.time_ns), s.heading_deg,
+                   s.pitch_deg, s.roll_deg, s.turn_rate_deg_s, s.specific_force_body_g.norm(),
+                   wrap_360(s.heading_deg - declination_deg));
+    }
+  }
+  if (!out.commit(error) || (truth.get() != nullptr && !truth.commit(error))) {
+    std::fprintf(stderr, "strapdown simulate: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_simulate(CLI::App& app) {
+  auto args = std::make_shared<SimulateArgs>();
+  CLI::App* sub = app.add_subcommand("simulate", "simulate a flight and write sensors.csv (physical units)");
+  sub->add_option("--profile", args->profile_name, "static | swing | tilt-sweep | turn | cruise | tumble")->required();
+  sub->add_option("--duration", args->duration_s, "seconds")->check(CLI::Range(0.0, 1e7));
+  sub->add_option("--rate", args->rate_Hz, "samples per second")->check(CLI::Range(1.0, 1000.0));
+  sub->add_option("--output", args->output, "sensors.csv to write")->required();
+  sub->add_option("--truth", args->truth, "truth.csv to write (true attitude)");
+  sub->add_option("--config", args->config, "configuration file (TOML)");
+  args->sim.add_to(*sub);
+  return [args] { return simulate(*args); };
+}
+
+}  // namespace strapdown::cli

@@ -1,0 +1,196 @@
+#include "components/attitude_heading/attitude_heading.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "interfaces/frames.hpp"
+
+using namespace strapdown;
+namespace hm = strapdown::heading_math;
+
+namespace {
+
+struct Rig {
+  NodeConfig config;
+  IdentityCalibration identity;
+  SampleQueue in;
+  SolutionQueue out;
+  AttitudeHeading attitude{config, identity, in, out};
+};
+
+SensorSample sample_at(double heading_deg, double pitch_deg, double roll_deg, const Eigen::Vector3d& field_ned_G,
+                       TimeNs t_ns = 0) {
+  const Eigen::Matrix3d c_bn = body_from_ned(deg_to_rad(heading_deg), deg_to_rad(pitch_deg), deg_to_rad(roll_deg));
+  SensorSample s;
+  s.time_ns = t_ns;
+  s.mag_G = c_bn * field_ned_G;
+  s.acc_g = c_bn * Eigen::Vector3d(0, 0, -1);
+  return s;
+}
+
+}  // namespace
+
+TEST(AttitudeHeading, SpecificForceConventionsMatchTheDesign) {
+  // level at rest (0,0,-1); nose up 30 deg (+0.5, 0, -0.866); right wing down 30 deg (0, -0.5, -0.866)
+  auto t = hm::tilt_from_specific_force({0, 0, -1});
+  EXPECT_NEAR(rad_to_deg(t.pitch_rad), 0.0, 1e-12);
+  EXPECT_NEAR(rad_to_deg(t.roll_rad), 0.0, 1e-12);
+  t = hm::tilt_from_specific_force({0.5, 0, -std::sqrt(3.0) / 2});
+  EXPECT_NEAR(rad_to_deg(t.pitch_rad), 30.0, 1e-12);
+  t = hm::tilt_from_specific_force({0, -0.5, -std::sqrt(3.0) / 2});
+  EXPECT_NEAR(rad_to_deg(t.roll_rad), 30.0, 1e-12);
+  EXPECT_TRUE((body_from_ned(0, deg_to_rad(30), 0) * Eigen::Vector3d(0, 0, -1)).isApprox(Eigen::Vector3d(0.5, 0, -std::sqrt(3.0) / 2)));
+}
+
+TEST(AttitudeHeading, RecoversThousandsOfRandomAttitudesTo1e9Degrees) {
+  Rig rig;
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> heading(0.0, 360.0), pitch(-85.0, 85.0), roll(-180.0, 180.0),
+      dip(-80.0, 80.0);
+  double worst_heading = 0, worst_pitch = 0, worst_roll = 0;
+  for (int i = 0; i < 5000; ++i) {
+    const double h = heading(rng), p = pitch(rng), r = roll(rng);
+    const Eigen::Vector3d field = field_ned(0.5, dip(rng), 0.0);
+    const AttitudeSolution s = rig.attitude.solve(sample_at(h, p, r, field, i * 10 * kNsPerMs));
+    worst_heading = std::max(worst_heading, std::abs(wrap_180(s.heading_mag_deg - h)));
+    worst_pitch = std::max(worst_pitch, std::abs(s.pitch_deg - p));
+    worst_roll = std::max(worst_roll, std::abs(wrap_180(s.roll_deg - r)));
+  }
+  EXPECT_LT(worst_heading, 1e-9);
+  EXPECT_LT(worst_pitch, 1e-9);
+  EXPECT_LT(worst_roll, 1e-9);
+}
+
+TEST(AttitudeHeading, HeadingIsAlwaysInZeroTo360) {
+  for (double h : {0.0, 1e-13, 90.0, 180.0, 270.0, 359.9999999999, -1e-13}) {
+    const double out = hm::heading_deg({std::cos(deg_to_rad(h)), -std::sin(deg_to_rad(h))});
+    EXPECT_GE(out, 0.0);
+    EXPECT_LT(out, 360.0);
+  }
+}
+
+// The note's eq. 3, case by case (its Yh has the opposite sign to our FRD Yh: heading = atan2(-Yh, Xh)).
+TEST(AttitudeHeading, QuadrantCasesOfEquation3) {
+  EXPECT_DOUBLE_EQ(hm::heading_deg({1, 0}), 0.0);     // Yh = 0, Xh > 0: north
+  EXPECT_DOUBLE_EQ(hm::heading_deg({-1, 0}), 180.0);  // Yh = 0, Xh < 0: south
+  EXPECT_DOUBLE_EQ(hm::heading_deg({0, -1}), 90.0);   // Xh = 0, field to the left: east
+  EXPECT_DOUBLE_EQ(hm::heading_deg({0, 1}), 270.0);   // Xh = 0, field to the right: west
+  EXPECT_NEAR(hm::heading_deg({1, -1}), 45.0, 1e-12);
+  EXPECT_NEAR(hm::heading_deg({-1, -1}), 135.0, 1e-12);
+  EXPECT_NEAR(hm::heading_deg({-1, 1}), 225.0, 1e-12);
+  EXPECT_NEAR(hm::heading_deg({1, 1}), 315.0, 1e-12);
+}
+
+// Figure 4: heading error from pitch without tilt compensation at dip 40 deg. Closed form: a body
+// pitched by theta sees Xb = H cos(psi) cos(theta) - Z sin(theta), Yb = -H sin(psi), so the
+// uncompensated heading is atan2(H sin(psi), H cos(psi) cos(theta) - Z sin(theta)).
+TEST(AttitudeHeading, Figure4UncompensatedPitchErrorMatchesTheClosedFormAndCompensationRemovesIt) {
+  Rig rig;
+  const double dip = 40.0;
+  const Eigen::Vector3d field = field_ned(0.5, dip, 0.0);
+  const double h = field.x(), z = field.z();
+  double largest_uncompensated = 0.0;
+  for (double pitch : {-30.0, -10.0, 5.0, 10.0, 20.0, 30.0}) {
+    for (double heading = 0.0; heading < 360.0; heading += 7.5) {
+      const SensorSample s = sample_at(heading, pitch, 0.0, field);
+      const double th = deg_to_rad(pitch), ps = deg_to_rad(heading);
+      const double closed = rad_to_deg(std::atan2(h * std::sin(ps), h * std::cos(ps) * std::cos(th) - z * std::sin(th)));
+      const double uncompensated = hm::uncompensated_heading_deg(s.mag_G);
+      EXPECT_NEAR(wrap_180(uncompensated - closed), 0.0, 1e-9) << pitch << " " << heading;
+      largest_uncompensated = std::max(largest_uncompensated, std::abs(wrap_180(uncompensated - heading)));
+      EXPECT_NEAR(wrap_180(rig.attitude.solve(s).heading_mag_deg - heading), 0.0, 1e-9);
+    }
+  }
+  // The figure's point: tens of degrees at 30 deg pitch without compensation.
+  EXPECT_GT(largest_uncompensated, 20.0);
+}
+
+TEST(AttitudeHeading, NearVerticalPitchFlagsTheHeadingRatherThanMakingItUp) {
+  Rig rig;
+  const AttitudeSolution s = rig.attitude.solve(sample_at(10.0, 85.0, 0.0, field_ned(0.5, 60, 0)));
+  EXPECT_TRUE(s.flags & flag::kPitchLimit);
+  EXPECT_TRUE(s.attitude_valid);  // pitch itself is still good
+  const AttitudeSolution ok = rig.attitude.solve(sample_at(10.0, 79.0, 0.0, field_ned(0.5, 60, 0), kNsPerMs));
+  EXPECT_FALSE(ok.flags & flag::kPitchLimit);
+}
+
+TEST(AttitudeHeading, MeasuresFieldStrengthAndDip) {
+  Rig rig;
+  const AttitudeSolution s = rig.attitude.solve(sample_at(123.0, 20.0, -35.0, field_ned(0.47, 63.0, 0)));
+  EXPECT_NEAR(s.field_strength_G, 0.47, 1e-12);
+  EXPECT_NEAR(s.dip_deg, 63.0, 1e-9);
+}
+
+TEST(AttitudeHeading, HeadingRateFollowsATurnThroughNorth) {
+  HeadingRateEstimator rate(0.5);
+  double last = 0.0;
+  for (int i = 0; i <= 200; ++i) {
+    const double t = i * 0.01;
+    last = rate.update(from_seconds(t), wrap_360(355.0 + 3.0 * t));  // crosses 360 -> 0
+  }
+  EXPECT_NEAR(last, 3.0, 1e-6);
+  EXPECT_TRUE(rate.ready());
+}
+
+TEST(AttitudeHeading, HeadingRateIsNotReportedUntilHalfAWindowExists) {
+  HeadingRateEstimator rate(0.5);
+  EXPECT_EQ(rate.update(0, 10.0), 0.0);
+  EXPECT_EQ(rate.update(from_seconds(0.1), 20.0), 0.0);
+  EXPECT_FALSE(rate.ready());
+  EXPECT_NEAR(rate.update(from_seconds(0.3), 40.0), 100.0, 1e-9);
+}
+
+TEST(AttitudeHeading, MissingSampleIsPublishedFlaggedNotStale) {
+  Rig rig;
+  rig.in.push(sample_at(10, 0, 0, field_ned(0.5, 60, 0)));
+  rig.attitude.run({0, 0, 0.01});
+  AttitudeSolution s;
+  ASSERT_TRUE(rig.out.pop(s));
+  EXPECT_TRUE(s.attitude_valid);
+  rig.attitude.run({1, 10 * kNsPerMs, 0.01});  // nothing queued
+  ASSERT_TRUE(rig.out.pop(s));
+  EXPECT_TRUE(s.flags & flag::kNoSample);
+  EXPECT_FALSE(s.attitude_valid);
+}
+
+TEST(AttitudeHeading, AppliesTheActiveCalibration) {
+  class Fixed final : public CalibrationSource {
+   public:
+    Calibration c;
+    const Calibration& active() const override { return c; }
+  } cal;
+  cal.c.hard_iron_G = {0.1, -0.05, 0.02};
+  cal.c.calibrated = true;
+  NodeConfig config;
+  SampleQueue in;
+  SolutionQueue out;
+  AttitudeHeading attitude(config, cal, in, out);
+  SensorSample s = sample_at(200.0, 0, 0, field_ned(0.5, 60, 0));
+  s.mag_G += cal.c.hard_iron_G;
+  const AttitudeSolution sol = attitude.solve(s);
+  EXPECT_NEAR(sol.heading_mag_deg, 200.0, 1e-9);
+  EXPECT_FALSE(sol.flags & flag::kUncalibrated);
+}
+
+TEST(AttitudeHeading, IdentityCalibrationIsReportedUncalibrated) {
+  Rig rig;
+  EXPECT_TRUE(rig.attitude.solve(sample_at(0, 0, 0, field_ned(0.5, 60, 0))).flags & flag::kUncalibrated);
+}
+
+TEST(AttitudeHeading, TwoAxisTiltSensorGivesTheAnglesDirectly) {
+  NodeConfig config;
+  config.attitude.tilt_sensor = TiltSensorKind::kTwoAxis;
+  IdentityCalibration identity;
+  SampleQueue in;
+  SolutionQueue out;
+  AttitudeHeading attitude(config, identity, in, out);
+  SensorSample s = sample_at(77.0, 12.0, -8.0, field_ned(0.5, 60, 0));
+  s.acc_g = {0, 0, 0};  // unused
+  s.tilt_pitch_deg = 12.0;
+  s.tilt_roll_deg = -8.0;
+  const AttitudeSolution sol = attitude.solve(s);
+  EXPECT_NEAR(sol.heading_mag_deg, 77.0, 1e-9);
+  EXPECT_NEAR(sol.pitch_deg, 12.0, 1e-12);
+  EXPECT_NEAR(sol.dip_deg, 60.0, 1e-9);
+}

@@ -1,0 +1,159 @@
+#include "components/cyclic_executive/cyclic_executive.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "platform/sim/sim_clock.hpp"
+
+using namespace strapdown;
+
+namespace {
+
+class Probe final : public Runnable {
+ public:
+  Probe(std::string name, std::vector<std::string>& log, SimClock* burn_clock = nullptr, TimeNs burn_ns = 0)
+      : burn_ns_(burn_ns), name_(std::move(name)), log_(log), burn_clock_(burn_clock) {}
+  void run(const FrameContext& f) override {
+    log_.push_back(name_ + std::to_string(f.frame_index));
+    if (burn_clock_ != nullptr) burn_clock_->advance_ns(burn_ns_);
+  }
+  TimeNs burn_ns_;
+
+ private:
+  std::string name_;
+  std::vector<std::string>& log_;
+  SimClock* burn_clock_;
+};
+
+// A clock that can be made to jump while the executive sleeps on it.
+class JumpyClock final : public ClockPort {
+ public:
+  TimeNs now_ns() override { return now_; }
+  void sleep_until_ns(TimeNs t) override {
+    if (t > now_) now_ = t;
+    if (++sleeps == jump_at) now_ += jump_by;
+  }
+  TimeNs now_ = 0;
+  int sleeps = 0;
+  int jump_at = -1;
+  TimeNs jump_by = 0;
+};
+
+}  // namespace
+
+TEST(CyclicExecutive, RunsTasksInTheirFixedOrderEveryFrame) {
+  SimClock clock, timer;
+  std::vector<std::string> log;
+  Probe a("a", log), b("b", log), c("c", log);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("a", a, 100);
+  e.add_task("b", b, 100);
+  e.add_task("c", c, 100);
+  e.run_realtime(2);
+  EXPECT_EQ(log, (std::vector<std::string>{"a0", "b0", "c0", "a1", "b1", "c1"}));
+}
+
+TEST(CyclicExecutive, DivisorRunsATaskOnEveryNthFrame) {
+  SimClock clock, timer;
+  std::vector<std::string> log;
+  Probe fast("f", log), slow("s", log);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("f", fast, 100);
+  e.add_task("s", slow, 100, 2);
+  e.run_realtime(4);
+  EXPECT_EQ(log, (std::vector<std::string>{"f0", "s0", "f1", "f2", "s2", "f3"}));
+}
+
+TEST(CyclicExecutive, FramesFollowTheAbsoluteScheduleWithoutDrift) {
+  SimClock clock, timer;
+  std::vector<std::string> log;
+  Probe a("a", log, &clock, 3 * kNsPerMs);  // each frame spends 3 ms of schedule time
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("a", a, 1e9);
+  e.run_realtime(100);
+  // 100 frames of 10 ms: the last starts at 990 ms and ends 3 ms later, whatever the work took.
+  EXPECT_EQ(clock.now_ns(), 993 * kNsPerMs);
+  EXPECT_EQ(e.frame_late_count(), 0u);
+}
+
+TEST(CyclicExecutive, ComponentOverItsBudgetIsCountedAsAnOverrun) {
+  SimClock clock, timer;
+  std::vector<std::string> log;
+  Probe slow("s", log, &timer, 600 * kNsPerUs), quick("q", log, &timer, 10 * kNsPerUs);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("slow", slow, 500);
+  e.add_task("quick", quick, 50);
+  e.run_realtime(5);
+  EXPECT_EQ(e.overrun_count(), 5u);
+  EXPECT_EQ(e.stats(0).overruns, 5u);
+  EXPECT_EQ(e.stats(1).overruns, 0u);
+  EXPECT_NEAR(e.stats(0).max_us, 600.0, 1e-9);
+}
+
+TEST(CyclicExecutive, LateFrameIsCountedAndTheScheduleReanchorsWithoutABurst) {
+  SimClock clock, timer;
+  // Frame 3 takes 3.5 periods of schedule time; the others take none.
+  class Slow final : public Runnable {
+   public:
+    explicit Slow(SimClock& c) : clock_(c) {}
+    void run(const FrameContext& f) override {
+      starts.push_back(clock_.now_ns());
+      if (f.frame_index == 3) clock_.advance_ns(35 * kNsPerMs);
+    }
+    std::vector<TimeNs> starts;
+
+   private:
+    SimClock& clock_;
+  } slow(clock);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("slow", slow, 1e9);
+  e.run_realtime(8);
+  EXPECT_EQ(e.frame_late_count(), 1u);
+  EXPECT_EQ(e.overrun_count(), 1u);
+  ASSERT_EQ(slow.starts.size(), 8u);
+  EXPECT_EQ(slow.starts[4], 65 * kNsPerMs);  // started at once, late
+  // After re-anchoring, frames are again one period apart (no catch-up burst).
+  for (std::size_t i = 5; i < 8; ++i) EXPECT_EQ(slow.starts[i] - slow.starts[i - 1], 10 * kNsPerMs);
+}
+
+TEST(CyclicExecutive, ClockJumpingBackwardIsCountedAndTheScheduleRecovers) {
+  JumpyClock clock;
+  SimClock timer;
+  std::vector<std::string> log;
+  Probe a("a", log);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("a", a, 1e9);
+  clock.jump_at = 5;
+  clock.jump_by = -3 * kNsPerSecond;
+  clock.now_ = 10 * kNsPerSecond;
+  e.run_realtime(20);
+  EXPECT_EQ(e.clock_jump_count(), 1u);
+  EXPECT_EQ(e.frame_count(), 20u);
+  EXPECT_EQ(log.size(), 20u);
+}
+
+TEST(CyclicExecutive, ClockJumpingFarForwardIsCountedNotRunAsABurst) {
+  JumpyClock clock;
+  SimClock timer;
+  std::vector<std::string> log;
+  Probe a("a", log);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("a", a, 1e9);
+  clock.jump_at = 3;
+  clock.jump_by = 60 * kNsPerSecond;
+  e.run_realtime(10);
+  EXPECT_EQ(e.clock_jump_count(), 1u);
+  EXPECT_EQ(e.frame_late_count(), 0u);
+  EXPECT_EQ(log.size(), 10u);
+}
+
+TEST(CyclicExecutive, RefusesMoreTasksThanItsTable) {
+  SimClock clock, timer;
+  std::vector<std::string> log;
+  Probe a("a", log);
+  CyclicExecutive e(clock, timer, 100.0);
+  for (std::size_t i = 0; i < CyclicExecutive::kMaxTasks; ++i) EXPECT_TRUE(e.add_task("a", a, 1));
+  EXPECT_FALSE(e.add_task("a", a, 1));
+}

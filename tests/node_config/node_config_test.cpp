@@ -1,0 +1,101 @@
+#include "components/node_config/node_config.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+using namespace strapdown;
+using ::testing::HasSubstr;
+
+namespace {
+std::string all_errors(const ConfigResult& r) {
+  std::string s;
+  for (const auto& e : r.errors) s += e + "\n";
+  return s;
+}
+}  // namespace
+
+TEST(NodeConfig, ShippedFileStatesExactlyTheBuiltInDefaults) {
+  const ConfigResult r = load_config_file(STRAPDOWN_SOURCE_DIR "/config/strapdown.toml");
+  ASSERT_TRUE(r.config.has_value()) << all_errors(r);
+  EXPECT_TRUE(*r.config == NodeConfig{});
+}
+
+TEST(NodeConfig, EmptyTextGivesTheDefaults) {
+  const ConfigResult r = parse_config("", "empty");
+  ASSERT_TRUE(r.config.has_value());
+  EXPECT_TRUE(*r.config == NodeConfig{});
+}
+
+TEST(NodeConfig, ValuesOverrideDefaults) {
+  const ConfigResult r = parse_config("[frame]\nrate_Hz = 50\n[monitor]\nhold_time_s = 3.5\n", "t");
+  ASSERT_TRUE(r.config.has_value()) << all_errors(r);
+  EXPECT_DOUBLE_EQ(r.config->frame.rate_Hz, 50.0);
+  EXPECT_DOUBLE_EQ(r.config->monitor.hold_time_s, 3.5);
+}
+
+TEST(NodeConfig, UnknownKeyIsAnErrorNamingIt) {
+  const ConfigResult r = parse_config("[monitor]\nhold_tme_s = 2\n", "t");
+  EXPECT_FALSE(r.config.has_value());
+  EXPECT_THAT(all_errors(r), HasSubstr("unknown key 'monitor.hold_tme_s'"));
+}
+
+TEST(NodeConfig, UnknownSectionIsAnErrorNamingIt) {
+  const ConfigResult r = parse_config("[monitr]\nhold_time_s = 2\n", "t");
+  EXPECT_FALSE(r.config.has_value());
+  EXPECT_THAT(all_errors(r), HasSubstr("unknown key 'monitr'"));
+}
+
+TEST(NodeConfig, WrongTypeIsAnErrorNamingTheKey) {
+  const ConfigResult r = parse_config("[mag]\nadc_bits = \"twelve\"\n", "t");
+  EXPECT_FALSE(r.config.has_value());
+  EXPECT_THAT(all_errors(r), HasSubstr("key 'mag.adc_bits' must be an integer"));
+}
+
+TEST(NodeConfig, FloatWhereAnIntegerIsNeededIsAnError) {
+  const ConfigResult r = parse_config("[frame]\noutput_divisor = 2.5\n", "t");
+  EXPECT_THAT(all_errors(r), HasSubstr("key 'frame.output_divisor' must be an integer"));
+}
+
+TEST(NodeConfig, OutOfRangeIsAnErrorNamingTheKeyAndTheRange) {
+  const ConfigResult r = parse_config("[monitor]\naccel_threshold_g = -0.1\n", "t");
+  EXPECT_FALSE(r.config.has_value());
+  EXPECT_THAT(all_errors(r), HasSubstr("key 'monitor.accel_threshold_g' = -0.1 is out of range"));
+}
+
+TEST(NodeConfig, BadChoiceListsTheAllowedValues) {
+  const ConfigResult r = parse_config("[attitude]\ntilt_sensor = \"gyro\"\n", "t");
+  EXPECT_THAT(all_errors(r), HasSubstr("key 'attitude.tilt_sensor' must be one of \"accelerometer\", \"two_axis\""));
+}
+
+TEST(NodeConfig, ArrayOfWrongLengthIsAnError) {
+  const ConfigResult r = parse_config("[sim]\nhard_iron_G = [0.1, 0.2]\n", "t");
+  EXPECT_THAT(all_errors(r), HasSubstr("key 'sim.hard_iron_G' must be an array of 3 numbers"));
+}
+
+TEST(NodeConfig, SyntaxErrorNamesTheLine) {
+  const ConfigResult r = parse_config("[frame]\nrate_Hz = = 3\n", "bad.toml");
+  EXPECT_FALSE(r.config.has_value());
+  EXPECT_THAT(all_errors(r), HasSubstr("bad.toml:2:"));
+}
+
+TEST(NodeConfig, SettleTimesThatDoNotFitInAFrameAreRejected) {
+  const ConfigResult r = parse_config("[set_reset]\nset_settle_us = 4000\nreset_settle_us = 4000\n[frame]\nrate_Hz = 200\n", "t");
+  EXPECT_THAT(all_errors(r), HasSubstr("set_reset.set_settle_us"));
+}
+
+TEST(NodeConfig, HeadingRateWindowLongerThanTheHistoryIsRejected) {
+  const ConfigResult r = parse_config("[frame]\nrate_Hz = 1000\n[attitude]\nheading_rate_window_s = 2\n", "t");
+  EXPECT_THAT(all_errors(r), HasSubstr("attitude.heading_rate_window_s"));
+}
+
+TEST(NodeConfig, MissingFileIsAnError) {
+  const ConfigResult r = load_config_file("/nonexistent/strapdown.toml");
+  EXPECT_FALSE(r.config.has_value());
+  EXPECT_THAT(all_errors(r), HasSubstr("cannot read config file"));
+}
+
+TEST(NodeConfig, DefaultMagneticScaleIsTheNotesTwelveBitsOver1600mG) {
+  const NodeConfig c;
+  // 1.6 G / 4096 counts = 0.39 mG per count
+  EXPECT_NEAR(1e3 / mag_counts_per_gauss(c.mag), 0.390625, 1e-9);
+}

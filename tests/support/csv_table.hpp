@@ -1,0 +1,67 @@
+// Test support: run the real strapdown binary and read the CSV it writes.
+#pragma once
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <vector>
+
+namespace strapdown::testing {
+
+using Row = std::map<std::string, double>;
+
+inline std::vector<Row> read_csv(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::vector<std::string> names;
+  std::vector<Row> rows;
+  if (!std::getline(in, line)) return rows;
+  std::stringstream header(line);
+  for (std::string cell; std::getline(header, cell, ',');) names.push_back(cell);
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    Row row;
+    std::size_t i = 0;
+    for (std::string cell; std::getline(ss, cell, ',') && i < names.size(); ++i) row[names[i]] = std::strtod(cell.c_str(), nullptr);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+inline std::string strapdown_binary() { return std::string(STRAPDOWN_BINARY_DIR) + "/bin/strapdown"; }
+
+// Runs `strapdown ARGS`, returns its exit code; stdout+stderr into *output when given.
+inline int run_strapdown(const std::string& args, std::string* output = nullptr) {
+  const std::string capture = std::filesystem::temp_directory_path() / ("strapdown-out-" + std::to_string(getpid()));
+  const std::string command = strapdown_binary() + " " + args + " >" + capture + " 2>&1";
+  const int status = std::system(command.c_str());
+  if (output != nullptr) {
+    std::ifstream in(capture);
+    std::stringstream s;
+    s << in.rdbuf();
+    *output = s.str();
+  }
+  std::filesystem::remove(capture);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// A fresh folder per test, removed afterwards.
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = (std::filesystem::temp_directory_path() / "strapdown-test-XXXXXX").string();
+    path_ = mkdtemp(pattern.data());
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+}  // namespace strapdown::testing
