@@ -30,3 +30,11 @@ add_dependencies(command_line_test strapdown)
 add_executable(operational_loop_allocation_test operational_loop_allocation/operational_loop_allocation_test.cpp)
 target_link_libraries(operational_loop_allocation_test PRIVATE strapdown_cli GTest::gtest GTest::gtest_main)
 gtest_discover_tests(operational_loop_allocation_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
+
+# Benchmarks (Google Benchmark). Not timed tests: ctest only checks they run; the figures go in
+# docs/performance.md from a full run (tools/benchmarks.sh).
+add_executable(pipeline_benchmark benchmarks/pipeline_benchmark.cpp)
+target_include_directories(pipeline_benchmark PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(pipeline_benchmark PRIVATE node_topology strapdown_sim strapdown_linux benchmark::benchmark)
+add_test(NAME pipeline_benchmark_runs COMMAND pipeline_benchmark --benchmark_min_time=0.001)
+set_tests_properties(pipeline_benchmark_runs PROPERTIES LABELS "benchmark")
