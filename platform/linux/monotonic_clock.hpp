@@ -11,12 +11,20 @@ namespace strapdown {
 
 class MonotonicClock final : public ClockPort {
  public:
+  static constexpr TimeNs kSpinBelowNs = 500 * kNsPerUs;
   TimeNs now_ns() override {
     timespec ts{};
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return static_cast<TimeNs>(ts.tv_sec) * kNsPerSecond + ts.tv_nsec;
   }
   void sleep_until_ns(TimeNs t_ns) override {
+    // Strap settle waits are tens of microseconds: a sleep would hand the CPU away for a whole
+    // scheduler tick under load, so short waits spin, as a microcontroller's delay_us would.
+    if (t_ns - now_ns() < kSpinBelowNs) {
+      while (now_ns() < t_ns) {
+      }
+      return;
+    }
     timespec ts{};
     ts.tv_sec = static_cast<time_t>(t_ns / kNsPerSecond);
     ts.tv_nsec = static_cast<long>(t_ns % kNsPerSecond);
