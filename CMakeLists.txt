@@ -33,6 +33,8 @@ find_package(Threads REQUIRED)
 enable_testing()
 
 add_subdirectory(interfaces)
+add_subdirectory(tools/wmm_to_geographiclib)
 add_subdirectory(components)
 add_subdirectory(platform)
 add_subdirectory(tests)
+add_subdirectory(tools/figures)
