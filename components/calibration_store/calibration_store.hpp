@@ -1,0 +1,132 @@
+// calibration_store: the active calibration, persisted as a validated, checksummed table in two
+// slots (A/B) of a StoragePort, in the manner of cFE table services.
+//
+// Slot image (little-endian), format version 1:
+//   0  u32 magic 'SDCL'      4  u16 format version    6  u16 reserved (0)
+//   8  u32 sequence number  12  u32 payload length (exactly kPayloadBytes for version 1)
+//  16  payload (kPayloadBytes)                        16+len  u32 CRC-32 (zlib) of bytes [0, 16+len)
+// Commit writes the slot that does not hold the active table, syncs it, reads it back, and only
+// then stages it; the executive's first task of the next frame swaps it in (run()). At start-up
+// the valid slot, made for this sensor, with the highest sequence number wins; none -> the
+// identity table with calibrated = false (the node flags kUncalibrated).
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "interfaces/calibration.hpp"
+#include "interfaces/runnable.hpp"
+#include "interfaces/storage_port.hpp"
+
+namespace strapdown {
+
+enum class CalibrationMethod : std::uint8_t { kNone = 0, kPlanar = 1, kEllipsoid = 2, kLevel = 3, kManual = 4, kAlignment = 5 };
+const char* calibration_method_name(CalibrationMethod m);
+
+inline constexpr std::size_t kSensorIdBytes = 32;  // NUL-padded; at most 31 characters
+
+// A calibration and how it was made.
+struct CalibrationRecord {
+  Calibration table{};
+  std::array<char, kSensorIdBytes> sensor_id{};   // the sensor identity it was made for
+  CalibrationMethod method = CalibrationMethod::kNone;        // of the magnetometer part
+  CalibrationMethod acc_method = CalibrationMethod::kNone;    // of the accelerometer/tilt part
+  std::int64_t made_unix_s = 0;       // when
+  std::uint32_t sample_count = 0;     // how many samples the magnetometer fit used
+  double rms_residual_mG = 0.0;       // of that fit
+  double coverage_pct = 0.0;          // of the sphere of field directions
+  double field_G = 0.0;               // radius the fit mapped the field to
+
+  std::string_view sensor() const;
+  void set_sensor(std::string_view id);  // truncated to 31 characters
+};
+
+enum class SlotStatus : std::uint8_t {
+  kValid, kMissing, kEmpty, kReadError, kTruncated, kBadMagic, kBadVersion, kBadLength, kBadCrc,
+  kImplausible, kWrongSensor,
+};
+const char* slot_status_text(SlotStatus s);
+
+namespace calibration_image {
+inline constexpr std::uint32_t kMagic = 0x4C434453u;  // "SDCL" little-endian
+inline constexpr std::uint16_t kFormatVersion = 1;
+inline constexpr std::size_t kHeaderBytes = 16;
+inline constexpr std::size_t kPayloadBytes = 312;
+inline constexpr std::size_t kCrcBytes = 4;
+inline constexpr std::size_t kImageBytes = kHeaderBytes + kPayloadBytes + kCrcBytes;
+
+struct Decoded {
+  SlotStatus status = SlotStatus::kMissing;
+  std::uint32_t sequence = 0;
+  CalibrationRecord record{};   // meaningful for kValid, kWrongSensor and kImplausible
+};
+// Writes the image into out (at least kImageBytes); returns its size.
+std::size_t encode(const CalibrationRecord& record, std::uint32_t sequence, std::span<std::uint8_t> out);
+Decoded decode(std::span<const std::uint8_t> bytes, std::string_view expected_sensor_id);
+// The cFE-style validation function: finite, plausible values (nullptr when fine, else why not).
+const char* validate(const Calibration& table);
+}  // namespace calibration_image
+
+struct SlotInfo {
+  SlotStatus status = SlotStatus::kMissing;
+  StorageError storage_error = StorageError::kNone;
+  std::uint32_t sequence = 0;
+  CalibrationRecord record{};
+};
+
+enum class CommitResult : std::uint8_t { kOk, kInvalidTable, kSwapPending, kWriteFail, kSyncFail, kReadBackMismatch };
+const char* commit_result_text(CommitResult r);
+
+class CalibrationStore final : public CalibrationSource, public Runnable {
+ public:
+  CalibrationStore(StoragePort& storage, std::string_view sensor_id);
+  CalibrationStore(const CalibrationStore&) = delete;
+  CalibrationStore& operator=(const CalibrationStore&) = delete;
+
+  // Start-up (before the executive runs): reads both slots and activates the winner at once.
+  // Returns true when a valid slot was found.
+  bool load();
+
+  // Persists a new table (non-real-time: called from the command line or a background step).
+  // On success the table is staged and becomes active at the next run(); on any failure the
+  // active table is untouched and the slot that failed is treated as invalid.
+  CommitResult commit(const CalibrationRecord& record);
+
+  // First task of every frame: swaps a staged table in, between frames.
+  void run(const FrameContext& frame) override;
+
+  const Calibration& active() const override { return records_[active_index_.load(std::memory_order_acquire)].table; }
+  const CalibrationRecord& active_record() const { return records_[active_index_.load(std::memory_order_acquire)]; }
+  bool has_active_slot() const { return active_slot_valid_; }
+  StorageSlot active_slot() const { return active_slot_; }
+  std::uint32_t active_sequence() const { return active_sequence_; }
+  bool swap_pending() const { return pending_.load(std::memory_order_acquire); }
+  const SlotInfo& slot(StorageSlot s) const { return slots_[static_cast<std::size_t>(s)]; }
+  std::string_view sensor_id() const { return {sensor_id_.data()}; }
+  std::uint32_t swap_count() const { return swap_count_; }
+
+ private:
+  SlotInfo read_slot(StorageSlot s);
+
+  StoragePort& storage_;
+  std::array<char, kSensorIdBytes> sensor_id_{};
+  std::array<SlotInfo, 2> slots_{};
+  // The active/inactive pair: the pipeline reads records_[active_index_]; commit writes only the
+  // other one, and only while no swap is pending.
+  std::array<CalibrationRecord, 2> records_{};
+  std::atomic<int> active_index_{0};
+  std::atomic<bool> pending_{false};
+  bool active_slot_valid_ = false;
+  StorageSlot active_slot_ = StorageSlot::kA;
+  std::uint32_t active_sequence_ = 0;
+  StorageSlot pending_slot_ = StorageSlot::kA;
+  std::uint32_t pending_sequence_ = 0;
+  std::uint32_t swap_count_ = 0;
+  std::array<std::uint8_t, calibration_image::kImageBytes> buffer_{};
+};
+
+}  // namespace strapdown

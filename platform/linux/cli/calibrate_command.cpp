@@ -1,0 +1,235 @@
+// strapdown calibrate: a recorded swing / tumble / rest (sensors.csv) through the calibrator,
+// the fit and its quality printed, and -- when accepted -- committed to the calibration store
+// file (the older slot written and fsynced; the other slot keeps the previous calibration).
+// strapdown calibration show|check FILE: what the store file holds.
+#include <cstdio>
+#include <ctime>
+#include <memory>
+#include <unistd.h>
+
+#include "components/calibration_store/calibration_store.hpp"
+#include "components/calibrator/calibrator.hpp"
+#include "platform/linux/cli/commands.hpp"
+#include "platform/linux/file_storage.hpp"
+#include "platform/linux/sensors_csv.hpp"
+
+namespace strapdown::cli {
+namespace {
+
+struct CalibrateArgs {
+  std::string input;
+  std::string output;
+  std::string method = "ellipsoid";
+  std::string config;
+  double expected_field_G = 0.0;
+  double timeout_s = 30.0;
+  double max_rms_mG = 10.0;
+};
+
+void print_matrix(const char* name, const Eigen::Matrix3d& m) {
+  for (int r = 0; r < 3; ++r) {
+    std::printf("  %-22s [%9.6f %9.6f %9.6f]\n", r == 0 ? name : "", m(r, 0), m(r, 1), m(r, 2));
+  }
+}
+
+void print_record(const CalibrationRecord& rec) {
+  const Calibration& t = rec.table;
+  char when[64] = "unknown";
+  if (rec.made_unix_s > 0) {
+    const std::time_t tt = static_cast<std::time_t>(rec.made_unix_s);
+    std::tm tm{};
+    gmtime_r(&tt, &tm);
+    std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  }
+  std::printf("  sensor                 %.*s\n", static_cast<int>(rec.sensor().size()), rec.sensor().data());
+  std::printf("  made                   %s\n", when);
+  std::printf("  method                 magnetometer %s, accelerometer %s\n", calibration_method_name(rec.method),
+              calibration_method_name(rec.acc_method));
+  std::printf("  samples                %u\n", rec.sample_count);
+  std::printf("  rms residual           %.2f mG\n", rec.rms_residual_mG);
+  std::printf("  coverage               %.0f %%\n", rec.coverage_pct);
+  std::printf("  field radius           %.1f mG\n", 1000.0 * rec.field_G);
+  std::printf("  hard iron              %.1f %.1f %.1f mG\n", 1000.0 * t.hard_iron_G.x(), 1000.0 * t.hard_iron_G.y(),
+              1000.0 * t.hard_iron_G.z());
+  print_matrix("soft iron", t.soft_iron);
+  print_matrix("mag-to-acc alignment", t.mag_to_acc);
+  std::printf("  acc offset             %.4f %.4f %.4f g\n", t.acc_offset_g.x(), t.acc_offset_g.y(), t.acc_offset_g.z());
+  std::printf("  acc scale              %.4f %.4f %.4f\n", t.acc_scale.x(), t.acc_scale.y(), t.acc_scale.z());
+  std::printf("  tilt zero              pitch %.3f deg, roll %.3f deg\n", t.tilt_zero_pitch_deg, t.tilt_zero_roll_deg);
+}
+
+void print_quality(const FitQuality& q, CalibrationMethod method) {
+  std::printf("quality:\n");
+  std::printf("  samples used           %zu\n", q.sample_count);
+  if (method == CalibrationMethod::kLevel) {
+    std::printf("  mean tilt at rest      pitch %.2f deg, roll %.2f deg\n", q.pitch_span_deg, q.roll_span_deg);
+    return;
+  }
+  std::printf("  rms residual           %.2f mG\n", q.rms_residual_mG);
+  std::printf("  fitted radius          %.1f mG", 1000.0 * q.fitted_radius_G);
+  if (q.expected_field_G > 0) {
+    std::printf(" (expected %.1f mG, %+.1f %%)", 1000.0 * q.expected_field_G,
+                100.0 * (q.fitted_radius_G / q.expected_field_G - 1.0));
+  }
+  std::printf("\n  soft-iron eigenvalues  %.4f .. %.4f (condition %.3f)\n", q.eigen_min, q.eigen_max, q.condition);
+  std::printf("  coverage               %.0f %%%s\n", q.coverage_pct, method == CalibrationMethod::kPlanar ? " of headings" : " of the sphere");
+  std::printf("  pitch / roll span      %.0f / %.0f deg\n", q.pitch_span_deg, q.roll_span_deg);
+  if (method == CalibrationMethod::kEllipsoid) std::printf("  LM iterations          %d\n", q.iterations);
+}
+
+void progress(const Calibrator& c, std::size_t done, std::size_t total) {
+  const int width = 30;
+  const int filled = static_cast<int>(width * std::min(1.0, c.coverage_pct() / 100.0));
+  std::fprintf(stderr, "\r[%.*s%*s] coverage %3.0f %%, %zu samples held, %3.0f %% of the file", filled,
+               "##############################", width - filled, "", c.coverage_pct(), c.sample_count(),
+               100.0 * static_cast<double>(done) / static_cast<double>(total));
+  std::fflush(stderr);
+}
+
+int calibrate(const CalibrateArgs& a) {
+  std::optional<NodeConfig> config = load_config_or_report(a.config);
+  if (!config) return kExitBadInput;
+  CalibratorOptions options;
+  options.method = a.method == "planar" ? CalibrationMethod::kPlanar
+                   : a.method == "level" ? CalibrationMethod::kLevel
+                   : a.method == "alignment" ? CalibrationMethod::kAlignment
+                                         : CalibrationMethod::kEllipsoid;
+  options.expected_field_G = a.expected_field_G;
+  options.timeout_s = a.timeout_s;
+  options.max_rms_residual_mG = a.max_rms_mG;
+  options.two_axis_tilt = config->attitude.tilt_sensor == TiltSensorKind::kTwoAxis;
+  const SensorsCsv csv = read_sensors_csv(a.input, config->attitude.tilt_sensor);
+  if (!csv.error.empty()) {
+    std::fprintf(stderr, "strapdown calibrate: %s\n", csv.error.c_str());
+    return kExitBadInput;
+  }
+  if (csv.samples.empty()) {
+    std::fprintf(stderr, "strapdown calibrate: %s: no samples\n", a.input.c_str());
+    return kExitBadInput;
+  }
+  auto calibrator = std::make_unique<Calibrator>(options);  // ~60 kB: not on the stack
+  const bool tty = ::isatty(::fileno(stderr)) != 0;
+  std::size_t done = 0;
+  for (const SensorSample& s : csv.samples) {
+    ++done;
+    const CollectionState state = calibrator->add(s);
+    if (tty && done % 200 == 0) progress(*calibrator, done, csv.samples.size());
+    if (state != CollectionState::kCollecting) break;
+  }
+  if (tty) {
+    progress(*calibrator, done, csv.samples.size());
+    std::fputc('\n', stderr);
+  }
+  std::printf("collected %zu samples from %zu rows; coverage %.0f %%; %s\n", calibrator->sample_count(), done,
+              calibrator->coverage_pct(),
+              calibrator->state() == CollectionState::kCollecting ? "end of file" : calibrator->stop_reason().c_str());
+  if (calibrator->faulty_count() > 0) std::printf("skipped %zu samples flagged faulty\n", calibrator->faulty_count());
+
+  FileStorage storage(a.output);
+  CalibrationStore store(storage, config->calibration.sensor_id);
+  store.load();  // the new fit replaces only its own part of the current calibration
+  CalibrationRecord base = store.active_record();
+  if (!store.has_active_slot()) base = CalibrationRecord{};
+  const FitResult result = calibrator->fit(base);
+  std::printf("method %s\n", calibration_method_name(options.method));
+  print_quality(result.quality, options.method);
+  if (!result.accepted) {
+    std::printf("REJECTED: %s\n", result.reason.c_str());
+    std::fprintf(stderr, "strapdown calibrate: rejected: %s\n", result.reason.c_str());
+    return kExitRejected;
+  }
+  CalibrationRecord record = result.record;
+  record.made_unix_s = static_cast<std::int64_t>(std::time(nullptr));
+  const CommitResult committed = store.commit(record);
+  if (committed != CommitResult::kOk) {
+    std::fprintf(stderr, "strapdown calibrate: %s: %s (%s)\n", a.output.c_str(), commit_result_text(committed),
+                 storage.last_error().c_str());
+    return kExitBadInput;
+  }
+  store.run(FrameContext{});  // no loop here: take the staged table at once
+  std::printf("ACCEPTED: written to %s slot %c, sequence %u\n", a.output.c_str(), slot_letter(store.active_slot()),
+              store.active_sequence());
+  print_record(store.active_record());
+  return kExitOk;
+}
+
+struct ShowArgs {
+  std::string file;
+  std::string config;
+};
+
+int show_or_check(const ShowArgs& a, bool check) {
+  std::optional<NodeConfig> config = load_config_or_report(a.config);
+  if (!config) return kExitBadInput;
+  FileStorage storage(a.file);
+  CalibrationStore store(storage, config->calibration.sensor_id);
+  const bool valid = store.load();
+  if (check) {
+    std::printf("%s: %s\n", a.file.c_str(), valid ? "a valid calibration slot exists" : "no valid calibration slot");
+    return valid ? kExitOk : kExitRejected;
+  }
+  if (store.slot(StorageSlot::kA).status == SlotStatus::kMissing && store.slot(StorageSlot::kB).status == SlotStatus::kMissing &&
+      storage.last_error().size() > 0 && !valid) {
+    std::fprintf(stderr, "strapdown calibration show: %s: %s\n", a.file.c_str(), storage.last_error().c_str());
+    return kExitBadInput;
+  }
+  std::printf("%s (this node's sensor: %s)\n", a.file.c_str(), config->calibration.sensor_id.c_str());
+  for (StorageSlot s : {StorageSlot::kA, StorageSlot::kB}) {
+    const SlotInfo& info = store.slot(s);
+    if (info.status == SlotStatus::kValid || info.status == SlotStatus::kWrongSensor) {
+      std::printf("slot %c: %s, sequence %u", slot_letter(s), slot_status_text(info.status), info.sequence);
+      if (info.status == SlotStatus::kWrongSensor) {
+        std::printf(" '%.*s' -- rejected", static_cast<int>(info.record.sensor().size()), info.record.sensor().data());
+      }
+      std::printf("\n");
+      print_record(info.record);
+    } else {
+      std::printf("slot %c: invalid: %s\n", slot_letter(s), slot_status_text(info.status));
+    }
+  }
+  if (valid) {
+    std::printf("active: slot %c, sequence %u\n", slot_letter(store.active_slot()), store.active_sequence());
+  } else {
+    std::printf("active: none -- identity calibration, the node reports 'uncalibrated'\n");
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_calibrate(CLI::App& app) {
+  auto args = std::make_shared<CalibrateArgs>();
+  CLI::App* sub = app.add_subcommand("calibrate", "fit a hard/soft-iron or leveling calibration from sensors.csv and "
+                                                  "commit it to the calibration store file");
+  sub->add_option("--input", args->input, "sensors.csv recorded during a swing, tumble or rest")->required();
+  sub->add_option("--output", args->output, "calibration store file (created, or its older slot replaced)")->required();
+  sub->add_option("--method", args->method,
+                  "ellipsoid (tumble) | planar (level swing) | level (rest on a level surface) | alignment "
+                  "(tumble, after ellipsoid: magnetometer-to-accelerometer rotation)")
+      ->check(CLI::IsMember({"ellipsoid", "planar", "level", "alignment"}));
+  sub->add_option("--config", args->config, "configuration file (TOML): sensor identity, tilt sensor");
+  sub->add_option("--expected-field-G", args->expected_field_G,
+                  "Earth field strength here, gauss (ellipsoid radius held to it); 0 = unknown")
+      ->check(CLI::Range(0.0, 2.0));
+  sub->add_option("--timeout-s", args->timeout_s, "no new orientation for this long ends the collection")
+      ->check(CLI::Range(0.1, 1e6));
+  sub->add_option("--max-rms-mG", args->max_rms_mG, "reject a fit whose rms residual exceeds this")
+      ->check(CLI::Range(0.01, 1000.0));
+  return [args] { return calibrate(*args); };
+}
+
+Command add_calibration(CLI::App& app) {
+  auto show = std::make_shared<ShowArgs>();
+  auto check = std::make_shared<ShowArgs>();
+  CLI::App* sub = app.add_subcommand("calibration", "inspect a calibration store file");
+  sub->require_subcommand(1);
+  CLI::App* s = sub->add_subcommand("show", "print both slots (valid or why not) and the active one");
+  s->add_option("file", show->file, "calibration store file")->required();
+  s->add_option("--config", show->config, "configuration file (TOML): this node's sensor identity");
+  CLI::App* c = sub->add_subcommand("check", "exit 0 when a valid slot exists, 1 when none does");
+  c->add_option("file", check->file, "calibration store file")->required();
+  c->add_option("--config", check->config, "configuration file (TOML): this node's sensor identity");
+  return [show, check, s] { return s->parsed() ? show_or_check(*show, false) : show_or_check(*check, true); };
+}
+
+}  // namespace strapdown::cli
