@@ -1,0 +1,104 @@
+#include "components/geomagnetic_monitor/geomagnetic_monitor.hpp"
+
+#include <cmath>
+
+#include "interfaces/frames.hpp"
+
+namespace strapdown {
+namespace {
+constexpr double kNtPerGauss = 100000.0;
+constexpr double kEarthMeanRadius_m = 6371008.8;
+}  // namespace
+
+double distance_m(const PositionFix& a, const PositionFix& b) {
+  // Haversine: well conditioned for the short moves that matter here.
+  const double lat1 = deg_to_rad(a.lat_deg), lat2 = deg_to_rad(b.lat_deg);
+  const double dlat = lat2 - lat1, dlon = deg_to_rad(b.lon_deg - a.lon_deg);
+  const double h = std::sin(dlat / 2) * std::sin(dlat / 2) +
+                   std::cos(lat1) * std::cos(lat2) * std::sin(dlon / 2) * std::sin(dlon / 2);
+  const double ground_m = 2.0 * kEarthMeanRadius_m * std::asin(std::min(1.0, std::sqrt(h)));
+  return std::hypot(ground_m, b.alt_m - a.alt_m);
+}
+
+GeomagneticMonitor::GeomagneticMonitor(const NodeConfig& config, const GeomagneticModel* model,
+                                       PositionPort* position, SolutionQueue& in, SolutionQueue& out)
+    : model_(model),
+      position_(position),
+      in_(in),
+      out_(out),
+      recompute_distance_m_(config.geomagnetic.recompute_distance_m),
+      recompute_period_ns_(from_seconds(config.geomagnetic.recompute_period_s)),
+      strength_tolerance_(config.geomagnetic.field_strength_tolerance_pct / 100.0),
+      dip_tolerance_deg_(config.geomagnetic.dip_tolerance_deg),
+      blackout_H_nT_(config.geomagnetic.blackout_H_nT),
+      caution_H_nT_(config.geomagnetic.caution_H_nT),
+      accel_threshold_g_(config.monitor.accel_threshold_g),
+      turn_rate_threshold_deg_s_(config.monitor.turn_rate_threshold_deg_s),
+      acc_is_specific_force_(config.attitude.tilt_sensor == TiltSensorKind::kAccelerometer) {}
+
+void GeomagneticMonitor::run(const FrameContext& /*frame*/) {
+  AttitudeSolution solution;
+  if (!in_.pop_latest(solution)) return;  // attitude_heading always publishes
+  assess(solution);
+  out_.push(solution);
+}
+
+bool GeomagneticMonitor::needs_evaluation(const PositionFix& fix, TimeNs time_ns) const {
+  if (!have_reference_) return true;
+  if (fix.decimal_year != reference_fix_.decimal_year) return true;
+  // A clock that went backward (a replay restarted) is treated like a period elapsed.
+  if (time_ns < reference_time_ns_ || time_ns - reference_time_ns_ >= recompute_period_ns_) return true;
+  return distance_m(reference_fix_, fix) > recompute_distance_m_;
+}
+
+void GeomagneticMonitor::assess(AttitudeSolution& s) {
+  PositionFix fix;
+  if (model_ == nullptr || position_ == nullptr || !position_->latest(fix) || !fix.valid) {
+    // No position now: no declination, so no true heading (kNoPosition from attitude_heading
+    // stays), and no reference to check the measured field against.
+    have_reference_ = false;
+    s.flags |= flag::kNoPosition;
+    return;
+  }
+  if (needs_evaluation(fix, s.time_ns)) {
+    // Allocation-free (GeographicLib's spherical-harmonic sum works on the stack), ~10 us for
+    // a degree-12 model; done at most once a period or a move, so the loop stays in budget.
+    reference_ = model_->evaluate(fix.decimal_year, fix.lat_deg, fix.lon_deg, fix.alt_m);
+    reference_fix_ = fix;
+    reference_time_ns_ = s.time_ns;
+    have_reference_ = true;
+    ++evaluation_count_;
+  }
+  s.flags &= ~flag::kNoPosition;
+  s.declination_deg = reference_.declination_deg;
+  s.heading_true_deg = wrap_360(s.heading_mag_deg + reference_.declination_deg);
+  if (!reference_.within_time_window) s.flags |= flag::kModelExpired;
+  if (reference_.H_nT < blackout_H_nT_) {
+    s.flags |= flag::kBlackout;
+  } else if (reference_.H_nT < caution_H_nT_) {
+    s.flags |= flag::kCaution;
+  }
+  check_field(s);
+}
+
+void GeomagneticMonitor::check_field(AttitudeSolution& s) const {
+  // A faulty or missing magnetometer sample is already flagged; comparing it would only add a
+  // second, misleading reason.
+  if (s.flags & (flag::kMagFaults | flag::kNoSample)) return;
+  const double model_F_G = reference_.F_nT / kNtPerGauss;
+  if (!std::isfinite(s.field_strength_G) || model_F_G <= 0.0) return;
+  bool disturbed = std::abs(s.field_strength_G - model_F_G) > strength_tolerance_ * model_F_G;
+  // The measured dip leans on the tilt sensor's gravity: during accelerations and turns it is
+  // the tilt reference that is wrong (accel_monitor flags that), not the field.
+  const bool unaccelerated = !acc_is_specific_force_ ||
+                             (s.acc_g.allFinite() && std::abs(s.acc_g.norm() - 1.0) <= accel_threshold_g_);
+  const bool tilt_trusted = (s.flags & (flag::kAccFaults | flag::kPitchLimit)) == 0 && unaccelerated &&
+                            std::abs(s.heading_rate_deg_s) <= turn_rate_threshold_deg_s_;
+  if (tilt_trusted && std::isfinite(s.dip_deg) &&
+      std::abs(s.dip_deg - reference_.inclination_deg) > dip_tolerance_deg_) {
+    disturbed = true;
+  }
+  if (disturbed) s.flags |= flag::kMagDisturbance;
+}
+
+}  // namespace strapdown
