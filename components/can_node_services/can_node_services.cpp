@@ -1,0 +1,82 @@
+#include "components/can_node_services/can_node_services.hpp"
+
+namespace strapdown {
+
+CanNodeServices::CanNodeServices(CanPort& port, CanPublisher& publisher, NodeIdentity identity)
+    : port_(port), publisher_(publisher), identity_(identity) {}
+
+void CanNodeServices::run(const FrameContext& /*frame*/) {
+  CanFrame frame;
+  for (int i = 0; i < kMaxFramesPerRun && port_.receive(frame); ++i) handle(frame);
+}
+
+void CanNodeServices::reject_malformed() {
+  ++malformed_;
+  publisher_.count_rx_malformed();
+}
+
+void CanNodeServices::respond(const CanFrame& response) {
+  if (port_.send(response) != CanSendResult::kOk) ++response_drops_;
+}
+
+void CanNodeServices::handle(const CanFrame& frame) {
+  if (publisher_.profile() != can::Profile::kCanaerospace || frame.id != can::kServiceRequestId) {
+    ++ignored_;
+    return;
+  }
+  if (frame.dlc < 4 || frame.dlc > 8) {
+    reject_malformed();
+    return;
+  }
+  const std::uint8_t node = frame.data[0];
+  const std::uint8_t type = frame.data[1];
+  const std::uint8_t service = frame.data[2];
+  const std::uint8_t message_code = frame.data[3];
+  if (node != 0 && node != publisher_.node_id()) {
+    ++other_node_;
+    return;
+  }
+  CanFrame response;
+  response.id = can::kServiceResponseId;
+  response.data[0] = publisher_.node_id();
+  response.data[2] = service;
+  if (service == kServiceIds) {
+    if (type != can::data_type::kNoData) {
+      reject_malformed();
+      return;
+    }
+    response.dlc = 8;
+    response.data[1] = can::data_type::kUchar4;
+    response.data[3] = message_code;
+    response.data[4] = identity_.hardware_revision;
+    response.data[5] = identity_.software_revision;
+    response.data[6] = 0;  // ID distribution: standard
+    response.data[7] = 0;  // header type: standard
+    ++ids_answered_;
+    respond(response);
+    return;
+  }
+  if (service == kServiceTis) {
+    if (frame.dlc != 8 || type != can::data_type::kShort2) {
+      reject_malformed();
+      return;
+    }
+    // SHORT2: two big-endian signed 16-bit values.
+    const auto can_id = static_cast<std::int16_t>((frame.data[4] << 8) | frame.data[5]);
+    const auto interval_ms = static_cast<std::int16_t>((frame.data[6] << 8) | frame.data[7]);
+    const bool ok = can_id >= 0 && publisher_.set_interval_ms(static_cast<std::uint32_t>(can_id), interval_ms);
+    if (ok) {
+      ++tis_applied_;
+    } else {
+      ++tis_rejected_;
+    }
+    response.dlc = 4;
+    response.data[1] = can::data_type::kNoData;
+    response.data[3] = ok ? 0 : kTisRejected;
+    respond(response);
+    return;
+  }
+  reject_malformed();  // a service this node does not offer
+}
+
+}  // namespace strapdown

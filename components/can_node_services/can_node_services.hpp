@@ -1,0 +1,71 @@
+// can_node_services: the CANaerospace node services on channel 0 (request ID 128, response 129).
+//
+//   IDS (service 0, identification): answered for requests addressed to our node ID or to 0
+//       (all nodes), in the frame after the request arrives (<= one 10 ms frame at 100 Hz, well
+//       inside the 100 ms the spec allows). Response: UCHAR4 [hardware rev, software rev,
+//       ID distribution 0, header type 0], message code = the request's.
+//   TIS (service 5, transmission interval): SHORT2 [CAN-ID, interval ms] changes one published
+//       ID's interval. Response NODATA, message code 0 = applied, 255 = rejected (an ID we do
+//       not publish, or an interval outside [frame period, 32767 ms]); rejected changes nothing.
+//
+// Anything else changes no state: a frame shorter than the 4-byte header, an IDS request whose
+// data type is not NODATA, a TIS request that is not DLC 8 SHORT2, or an unknown service
+// addressed to us is counted as malformed (and reaches the status frame's RX error count);
+// requests for other nodes are ignored; frames on IDs we do not consume are counted apart.
+// At most kMaxFramesPerRun frames are handled per minor frame, so a flood cannot starve the
+// loop: the rest waits in the socket queue, whose overflow the port counts.
+//
+// The CAN-FIX profile has no CANaerospace node services: there every received frame is
+// counted as ignored.
+#pragma once
+
+#include <cstdint>
+
+#include "components/can_publisher/can_publisher.hpp"
+#include "interfaces/can_port.hpp"
+#include "interfaces/runnable.hpp"
+
+namespace strapdown {
+
+struct NodeIdentity {
+  std::uint8_t hardware_revision = 1;
+  std::uint8_t software_revision = 1;
+};
+
+class CanNodeServices final : public Runnable {
+ public:
+  static constexpr int kMaxFramesPerRun = 64;
+  static constexpr std::uint8_t kServiceIds = 0;
+  static constexpr std::uint8_t kServiceTis = 5;
+  static constexpr std::uint8_t kTisRejected = 255;
+
+  CanNodeServices(CanPort& port, CanPublisher& publisher, NodeIdentity identity = {});
+  void run(const FrameContext& frame) override;
+  // One received frame (run() calls this for each; tests call it directly).
+  void handle(const CanFrame& frame);
+
+  std::uint32_t ids_answered() const { return ids_answered_; }
+  std::uint32_t tis_applied() const { return tis_applied_; }
+  std::uint32_t tis_rejected() const { return tis_rejected_; }
+  std::uint32_t malformed() const { return malformed_; }
+  std::uint32_t other_node() const { return other_node_; }
+  std::uint32_t ignored() const { return ignored_; }
+  std::uint32_t response_drops() const { return response_drops_; }
+
+ private:
+  void respond(const CanFrame& response);
+  void reject_malformed();
+
+  CanPort& port_;
+  CanPublisher& publisher_;
+  NodeIdentity identity_;
+  std::uint32_t ids_answered_ = 0;
+  std::uint32_t tis_applied_ = 0;
+  std::uint32_t tis_rejected_ = 0;
+  std::uint32_t malformed_ = 0;
+  std::uint32_t other_node_ = 0;
+  std::uint32_t ignored_ = 0;
+  std::uint32_t response_drops_ = 0;
+};
+
+}  // namespace strapdown

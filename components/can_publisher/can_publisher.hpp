@@ -1,0 +1,104 @@
+// can_publisher: turns the newest solution and node status into the profile's DBC frames, each
+// at its own interval (GenMsgCycleTime by default, changed at run time by TIS, service 5).
+//
+// Called by output_publisher every frame (divisor 1): it keeps a due time per CAN ID on the
+// schedule clock, so intervals need not be multiples of the frame period (a 12.5 ms ID alternates
+// 10 and 20 ms at 100 Hz and averages 12.5). Start times are staggered one tick apart so the IDs
+// do not all hit a 10-frame TX queue in the same frame. Everything is in place at construction;
+// publish() allocates nothing.
+//
+// Data status (why a value is invalid) goes into every frame: the CANaerospace service code
+// (0 = good, DataStatus otherwise) or the CAN-FIX quality/failure bits. The CANaerospace message
+// code counts per ID and wraps 255 -> 0; it advances for frames the port had to drop too, so a
+// receiver sees the loss as a gap.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+
+#include "components/can_codec/can_codec.hpp"
+#include "interfaces/can_port.hpp"
+#include "interfaces/clock_port.hpp"
+#include "interfaces/solution_sink_port.hpp"
+
+namespace strapdown {
+
+// CANaerospace service code of a data frame (dbc VAL_ tables): why the value is not good.
+enum class DataStatus : std::uint8_t {
+  kGood = 0,
+  kSensorFault = 1,      // magnetometer/accelerometer fault flags
+  kNoSample = 2,         // no new sensor sample
+  kPitchLimit = 3,       // |pitch| near 90 deg: heading undefined
+  kMagDisturbance = 4,   // field strength or dip disagrees with the model
+  kBlackout = 5,         // horizontal field too weak for a heading
+  kAccelOrTurn = 6,      // acceleration / turn gate or its hold-off
+  kNoPosition = 7,       // no position: no declination, no true heading
+  kModelExpired = 8,     // geomagnetic model outside its validity window
+  kInvalid = 9,          // invalid for another reason (or the value is not finite)
+};
+
+DataStatus attitude_status(const AttitudeSolution& s);
+DataStatus heading_status(const AttitudeSolution& s);
+DataStatus true_heading_status(const AttitudeSolution& s);
+DataStatus variation_status(const AttitudeSolution& s);
+DataStatus status_for(can::Quantity quantity, const AttitudeSolution& s);
+// CAN-FIX function byte bits: quality (bit 1, data may be bad) or failure (bit 2, known bad).
+struct CanfixStatusBits {
+  bool quality = false;
+  bool failure = false;
+};
+CanfixStatusBits canfix_bits(DataStatus status);
+
+class CanPublisher final : public SolutionSinkPort {
+ public:
+  static constexpr std::size_t kMaxMessages = 16;
+
+  // tick_ns: how often publish() is called (frame period x output divisor).
+  CanPublisher(can::Profile profile, std::uint8_t node_id, CanPort& port, ClockPort& clock, TimeNs tick_ns);
+
+  void publish(const AttitudeSolution& solution, const NodeStatus& status) override;
+
+  // TIS: false (nothing changed) for an ID we do not publish or an interval outside
+  // [tick, 32767 ms].
+  bool set_interval_ms(std::uint32_t can_id, std::int32_t interval_ms);
+  std::optional<std::uint32_t> interval_ms(std::uint32_t can_id) const;
+  // The periodic IDs this node publishes, in table order.
+  std::size_t message_count() const { return count_; }
+  std::uint32_t message_id(std::size_t i) const { return slots_[i].id; }
+
+  // Malformed frames on consumed IDs (node services) reach the status frame through here.
+  void count_rx_malformed() { ++rx_malformed_; }
+  std::uint32_t rx_malformed_count() const { return rx_malformed_; }
+  std::uint32_t sent_count() const { return sent_; }
+  std::uint32_t dropped_count() const { return dropped_; }  // kDroppedFull or kError
+
+  can::Profile profile() const { return profile_; }
+  std::uint8_t node_id() const { return node_id_; }
+
+ private:
+  struct Slot {
+    const can::MessageSpec* spec = nullptr;
+    std::uint32_t id = 0;
+    TimeNs interval_ns = 0;
+    TimeNs next_due_ns = 0;
+    TimeNs last_sent_ns = 0;
+    std::uint8_t message_code = 0;
+    bool sent_once = false;
+  };
+  void build(const Slot& slot, const AttitudeSolution& s, const NodeStatus& status, CanFrame& frame) const;
+
+  can::Profile profile_;
+  std::uint8_t node_id_;
+  CanPort& port_;
+  ClockPort& clock_;
+  TimeNs tick_ns_;
+  std::array<Slot, kMaxMessages> slots_{};
+  std::size_t count_ = 0;
+  bool started_ = false;
+  std::uint32_t rx_malformed_ = 0;
+  std::uint32_t sent_ = 0;
+  std::uint32_t dropped_ = 0;
+};
+
+}  // namespace strapdown

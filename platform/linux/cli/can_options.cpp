@@ -1,0 +1,79 @@
+#include "platform/linux/cli/can_options.hpp"
+
+#include <array>
+
+namespace strapdown::cli {
+
+void CanOptions::add_to(CLI::App& app) {
+  CLI::Option* can = app.add_option("--can", interface, "SocketCAN interface to publish on (e.g. can0, vcan0)");
+  CLI::Option* log = app.add_option("--can-log", log_file, "write the frames as a candump log file instead (- = stdout)");
+  can->excludes(log);
+  app.add_option("--can-input", input_file, "with --can-log: candump log of frames to receive (node service requests)")
+      ->needs(log);
+  app.add_option("--profile", profile, "CAN profile (default: can.profile)")->check(CLI::IsMember({"canaerospace", "canfix"}));
+  app.add_option("--node-id", node_id, "CAN node ID (default: can.node_id)")->check(CLI::Range(1, 255));
+}
+
+bool CanNode::start(const CanOptions& o, const NodeConfig& config, NodeTopology& node, ClockPort& schedule,
+                    std::string& error) {
+  const std::optional<can::Profile> profile = can::profile_from_name(o.profile.empty() ? config.can.profile : o.profile);
+  if (!profile) {
+    error = "unknown CAN profile";
+    return false;
+  }
+  const auto node_id = static_cast<std::uint8_t>(o.node_id.value_or(config.can.node_id));
+  // The IDs this node consumes: CANaerospace node service requests (channel 0).
+  static constexpr std::array<std::uint32_t, 1> kConsumed{can::kServiceRequestId};
+  const std::span<const std::uint32_t> consumed =
+      *profile == can::Profile::kCanaerospace ? std::span<const std::uint32_t>(kConsumed) : std::span<const std::uint32_t>();
+
+  if (!o.interface.empty()) {
+    socket_.emplace();
+    if (!socket_->open(o.interface, consumed, false, error)) return false;
+    port_ = &*socket_;
+    where_ = "on " + o.interface;
+  } else {
+    // The demo: a virtual bus if there is one, else a log file candump/canplayer understand.
+    if (o.log_file.empty() && SocketCanPort::check_interface("vcan0").empty()) {
+      socket_.emplace();
+      std::string ignored;
+      if (socket_->open("vcan0", consumed, false, ignored)) {
+        port_ = &*socket_;
+        where_ = "on vcan0";
+      } else {
+        socket_.reset();
+      }
+    }
+    if (port_ == nullptr) {
+      const std::string path = o.log_file.empty() ? config.paths.can_log_file : o.log_file;
+      log_.emplace();
+      if (!log_->open_output(path, "vcan0", error)) return false;
+      if (!o.input_file.empty() && !log_->open_input(o.input_file, error)) return false;
+      port_ = &*log_;
+      where_ = "to candump log " + path;
+    }
+  }
+  publisher_.emplace(*profile, node_id, *port_, schedule, node.executive().period_ns());
+  services_.emplace(*port_, *publisher_);
+  if (!node.add_sink(*publisher_, 1) ||
+      !node.executive().add_task("can_node_services", *services_, config.budget.output_us)) {
+    error = "no room for the CAN publisher in the topology";
+    return false;
+  }
+  where_ = std::string(can::profile_name(*profile)) + " node " + std::to_string(node_id) + " " + where_;
+  return true;
+}
+
+void CanNode::report(std::FILE* out) const {
+  if (!publisher_ || port_ == nullptr) return;
+  const CanPortCounters c = port_->counters();
+  std::fprintf(out,
+               "  CAN %s: %u frames sent, %u dropped (%u queue full, %u errors), %u received, %u error frames, "
+               "%u bus-off, %u RX overflow drops, %u re-opens; IDS answered %u, TIS applied %u rejected %u, "
+               "malformed %u\n",
+               where_.c_str(), publisher_->sent_count(), publisher_->dropped_count(), c.tx_drop_full, c.tx_error,
+               c.rx_frames, c.rx_error_frames, c.bus_off, c.rx_overflow_drops, c.reopen, services_->ids_answered(),
+               services_->tis_applied(), services_->tis_rejected(), services_->malformed());
+}
+
+}  // namespace strapdown::cli

@@ -1,0 +1,48 @@
+// `strapdown run`'s CAN side: [--can IFACE | --can-log FILE] [--can-input FILE]
+// [--profile canaerospace|canfix] [--node-id N]. With neither --can nor --can-log the node uses
+// vcan0 when it exists and is up, else writes a candump log to paths.can_log_file.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <optional>
+#include <string>
+
+#include "components/can_node_services/can_node_services.hpp"
+#include "components/can_publisher/can_publisher.hpp"
+#include "components/node_config/node_config.hpp"
+#include "components/node_topology/node_topology.hpp"
+#include "platform/linux/candump_log_port.hpp"
+#include "platform/linux/socketcan_port.hpp"
+
+namespace strapdown::cli {
+
+struct CanOptions {
+  std::string interface;
+  std::string log_file;
+  std::string input_file;
+  std::string profile;          // empty: can.profile from the config
+  std::optional<int> node_id;   // empty: can.node_id from the config
+
+  void add_to(CLI::App& app);
+};
+
+// Built once at start-up, before the loop; lives as long as the node.
+class CanNode {
+ public:
+  // Opens the port, adds the publisher as a sink (every frame) and the node services as a task.
+  bool start(const CanOptions& options, const NodeConfig& config, NodeTopology& node, ClockPort& schedule,
+             std::string& error);
+  void report(std::FILE* out) const;
+  const char* where() const { return where_.c_str(); }
+
+ private:
+  std::optional<SocketCanPort> socket_;
+  std::optional<CandumpLogPort> log_;
+  CanPort* port_ = nullptr;
+  std::optional<CanPublisher> publisher_;
+  std::optional<CanNodeServices> services_;
+  std::string where_;
+};
+
+}  // namespace strapdown::cli

@@ -1,0 +1,331 @@
+#!/usr/bin/python3
+"""The node on a real SocketCAN bus (vcan0), every check in one run so the VM boots once.
+
+Run through tools/vcan-vm.sh (a QEMU guest with vcan0 where the host kernel has no CAN; natively
+where vcan exists). Everything on the bus is recorded by `candump -L -D vcan0`; the checks read
+that log, and decode values with python3-canmatrix per dbc/*.dbc:
+
+  A  CANaerospace node 1, static attitude, 16 s: every periodic DBC frame at its cycle time
+     (count and period from candump time stamps); message codes count up per ID without gaps
+     (outside the interface-down window); pitch/roll/heading decode to the simulated truth with
+     service code 0; IDS requests (ours, broadcast, another node's) answered / not answered and
+     the response time measured; TIS changes 1133's interval, a bad TIS is rejected; malformed
+     requests get no answer and show in the status frame's RX error count; cangen random frames
+     on ID 128 and a flood on all IDs neither stop nor corrupt the output; an injected bus-off
+     error frame is counted in the status frame; `ip link set vcan0 down` / `up`: the node keeps
+     running and resumes sending.
+  B  CAN-FIX node 1, 6 s: the same rate and value checks with quality/failure bits clear, and
+     `strapdown monitor --can vcan0` decoding the live bus per the CAN-FIX DBC.
+  C  (alongside B) CANaerospace node 2, run A's arguments but 6 s instead of 16 s, under an
+     LD_PRELOAD allocation counter: A and C allocate the same number of times, so the steady
+     state allocates nothing (A's IDS/TIS/flood/down-up included).
+Writes RESULTS (JSON) into --out and prints a summary; exit status 0 only if every check passed.
+"""
+import argparse
+import json
+import os
+import socket
+import statistics
+import struct
+import subprocess
+import sys
+import time
+
+import canmatrix
+import canmatrix.formats
+
+failures = []
+results = {}
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+
+
+def under_vm():
+    with open("/proc/mounts") as m:
+        return any(line.split()[1] == "/" and line.split()[2] == "9p" for line in m if len(line.split()) > 2)
+
+
+def read_log(path):
+    frames = []
+    with open(path) as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) != 3 or "#" not in parts[2]:
+                continue
+            ident, data = parts[2].split("#", 1)
+            if data.startswith("R") or data.startswith("#"):
+                continue
+            frames.append((float(parts[0].strip("()")), int(ident, 16), bytes.fromhex(data)))
+    return frames
+
+
+def sh(*cmd):
+    subprocess.run(cmd, check=False)
+
+
+def cansend(frame):
+    sh("cansend", "vcan0", frame)
+
+
+def inject_bus_off():
+    """An error frame as a controller would report bus-off (CAN_ERR_FLAG | CAN_ERR_BUSOFF)."""
+    try:
+        s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+        s.bind(("vcan0",))
+        s.send(struct.pack("=IB3x8s", 0x20000000 | 0x40, 8, bytes(8)))
+        s.close()
+        return True
+    except OSError as e:
+        print(f"note: cannot inject an error frame: {e}")
+        return False
+
+
+def own(frames, ident, node, dlc, node_byte=0):
+    """The frames of our node on `ident`: the flood's payload is 0xAA..., never our node ID."""
+    return [(t, d) for (t, i, d) in frames if i == ident and len(d) == dlc and d[node_byte] == node]
+
+
+def rate_check(label, frames, ident, cycle_ms, t_from, t_to, tolerance, node, dlc):
+    sel = [t for (t, d) in own(frames, ident, node, dlc) if t_from <= t <= t_to]
+    expected = (t_to - t_from) * 1000.0 / cycle_ms
+    periods = [b - a for a, b in zip(sel, sel[1:])]
+    median_ms = statistics.median(periods) * 1000 if periods else float("nan")
+    results.setdefault(label, {})[str(ident)] = {"count": len(sel), "expected": round(expected, 1),
+                                                  "median_period_ms": round(median_ms, 2),
+                                                  "rate_Hz": round(len(sel) / (t_to - t_from), 2)}
+    check(abs(len(sel) - expected) <= max(2.0, tolerance * expected),
+          f"{label}: ID {ident} sent {len(sel)} frames in {t_to - t_from:.1f} s, expected {expected:.1f} "
+          f"(median period {median_ms:.1f} ms, cycle {cycle_ms} ms)")
+    check(abs(median_ms - cycle_ms) <= max(10.5, tolerance * cycle_ms),
+          f"{label}: ID {ident} median period {median_ms:.1f} ms vs {cycle_ms} ms")
+
+
+def decode(db, ident, data):
+    frame = db.frame_by_id(canmatrix.ArbitrationId(ident))
+    return {k: float(v.phys_value) for k, v in frame.decode(data).items()}
+
+
+def angle_error(a, b):
+    return abs((a - b + 180.0) % 360.0 - 180.0)
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--strapdown", required=True)
+    p.add_argument("--alloc-lib", required=True)
+    p.add_argument("--dbc-dir", required=True)
+    p.add_argument("--out", required=True)
+    a = p.parse_args()
+    vm = under_vm()
+    results["under_vm"] = vm
+    tol = 0.25 if vm else 0.10
+    print(f"{'VM (software emulation)' if vm else 'native'}: rate tolerance {tol * 100:.0f} %", flush=True)
+    cas_db = canmatrix.formats.loadp_flat(f"{a.dbc_dir}/strapdown-canaerospace.dbc")
+    fix_db = canmatrix.formats.loadp_flat(f"{a.dbc_dir}/strapdown-canfix.dbc")
+    truth = {"heading": 123.4, "pitch": 5.0, "roll": -10.0}
+    common = ["run", "--sensors", "sim:static", "--heading-deg", "123.4", "--pitch-deg", "5", "--roll-deg", "-10",
+              "--can", "vcan0"]
+    env = dict(os.environ)
+
+    # ---- A: CANaerospace, with every disturbance --------------------------------------------
+    log_a = "/tmp/candump-a.log"
+    # A large receive buffer (root: SO_RCVBUFFORCE) so the observer keeps up with the flood.
+    dump = subprocess.Popen(["candump", "-L", "-D", "-r", "16777216", "vcan0"], stdout=open(log_a, "w"), stderr=subprocess.DEVNULL)
+    time.sleep(0.5)
+    env_a = dict(env, LD_PRELOAD=a.alloc_lib, STRAPDOWN_ALLOC_COUNT_FILE="/tmp/alloc-a")
+    t0 = time.time()
+    node_a = subprocess.Popen([a.strapdown] + common + ["--node-id", "1", "--duration", "16"], env=env_a,
+                              stdout=open("/tmp/node-a.out", "w"), stderr=subprocess.STDOUT)
+    events = {}
+
+    def at(t):
+        delay = t0 + t - time.time()
+        if delay > 0:
+            time.sleep(delay)
+
+    at(4.0)
+    events["ids"] = time.time()
+    for frame in ("080#01000000", "080#00000005", "080#07000000"):
+        cansend(frame)
+        time.sleep(0.4)
+    for frame in ("080#0100", "080#01020000", "080#01006300"):  # short, IDS with FLOAT, service 99
+        cansend(frame)
+        time.sleep(0.1)
+    events["tis"] = time.time()
+    cansend("080#010C0500046D00C8")  # TIS: ID 1133 every 200 ms
+    time.sleep(0.3)
+    cansend("080#010C050003E700C8")  # TIS: ID 999 (not ours): rejected
+    at(6.0)
+    events["random"] = time.time()
+    sh("cangen", "vcan0", "-I", "080", "-L", "r", "-D", "r", "-g", "2", "-n", "300")
+    events["random_end"] = time.time()
+    at(7.5)
+    events["flood"] = time.time()
+    flood = subprocess.Popen(["cangen", "vcan0", "-g", "0", "-I", "r", "-L", "r", "-D", "AAAAAAAAAAAAAAAA", "-i"],
+                             stderr=subprocess.DEVNULL)
+    time.sleep(1.5)
+    flood.terminate()
+    flood.wait()
+    events["flood_end"] = time.time()
+    at(9.2)
+    events["bus_off"] = time.time()
+    injected = inject_bus_off()
+    at(10.0)
+    events["down"] = time.time()
+    sh("ip", "link", "set", "vcan0", "down")
+    time.sleep(1.0)
+    sh("ip", "link", "set", "vcan0", "up")
+    events["up"] = time.time()
+    rc_a = node_a.wait(timeout=120)
+    time.sleep(0.3)
+
+    # ---- B (CAN-FIX) and C (allocation twin of A) together ------------------------------------
+    env_c = dict(env, LD_PRELOAD=a.alloc_lib, STRAPDOWN_ALLOC_COUNT_FILE="/tmp/alloc-c")
+    t0b = time.time()
+    node_b = subprocess.Popen([a.strapdown] + common + ["--profile", "canfix", "--duration", "6"],
+                              stdout=open("/tmp/node-b.out", "w"), stderr=subprocess.STDOUT)
+    node_c = subprocess.Popen([a.strapdown] + common + ["--node-id", "2", "--duration", "06"], env=env_c,
+                              stdout=open("/tmp/node-c.out", "w"), stderr=subprocess.STDOUT)
+    time.sleep(3.0)
+    mon = subprocess.run([a.strapdown, "monitor", "--dbc", f"{a.dbc_dir}/strapdown-canfix.dbc", "--can", "vcan0",
+                          "--duration", "1.5"], capture_output=True, text=True, timeout=60)
+    rc_b = node_b.wait(timeout=120)
+    rc_c = node_c.wait(timeout=120)
+    time.sleep(0.3)
+    dump.terminate()
+    dump.wait()
+    frames = read_log(log_a)
+    node_out = open("/tmp/node-a.out").read()
+    can_lines = [line.strip() for line in node_out.splitlines() if line.strip().startswith("CAN ")]
+    results["node_a_can"] = can_lines[-1] if can_lines else ""
+    print("node A: " + results["node_a_can"])
+
+    # ---- checks A ---------------------------------------------------------------------------
+    check(rc_a == 0, f"A: node exited {rc_a} after IDS/TIS/random/flood/bus-off/down-up")
+    periodic = [m for m in cas_db.frames if int(m.cycle_time or 0) > 0]
+    for m in periodic:
+        rate_check("A", frames, m.arbitration_id.id, int(m.cycle_time), t0 + 1.0, events["ids"] - 0.1, tol, 1, 8)
+    # 1133 after the TIS change, until the interface goes down.
+    rate_check("A_after_TIS", frames, 1133, 200, events["tis"] + 0.5, events["down"] - 0.1, tol, 1, 8)
+    # Message codes: +1 per frame per ID, everywhere except across the interface-down window.
+    for m in periodic:
+        ident = m.arbitration_id.id
+        seq = [(t, d[3]) for (t, d) in own(frames, ident, 1, 8)]
+        gaps = [(t1, c0, c1) for (t0_, c0), (t1, c1) in zip(seq, seq[1:])
+                if c1 != (c0 + 1) % 256 and not (events["down"] - 0.1 <= t1 <= events["up"] + 1.5)]
+        check(not gaps and len(seq) > 10, f"A: ID {ident} message codes count up without gaps over {len(seq)} frames"
+              + (f" (gaps: {gaps[:3]})" if gaps else ""))
+    # Values per the DBC (canmatrix), after the 2 s hold-off, through the random and flood phases.
+    value_window = [(t, i, d) for (t, i, d) in frames if t0 + 3.0 <= t <= events["down"] - 0.1]
+    worst = {"pitch": 0.0, "roll": 0.0, "heading": 0.0}
+    bad_codes = 0
+    for ident, sig, key in ((311, "BodyPitchAngle", "pitch"), (312, "BodyRollAngle", "roll"),
+                            (321, "HeadingAngle", "heading"), (1069, "MagneticHeading", "heading")):
+        sel = own(value_window, ident, 1, 8)
+        for (t, d) in sel[::3]:
+            v = decode(cas_db, ident, d)
+            worst[key] = max(worst[key], angle_error(v[sig], truth[key]))
+            bad_codes += v["ServiceCode"] != 0
+    results["A_worst_error_deg"] = {k: round(v, 3) for k, v in worst.items()}
+    check(worst["pitch"] < 0.5 and worst["roll"] < 0.5, f"A: pitch/roll within 0.5 deg of truth (worst {worst})")
+    check(worst["heading"] < 1.5, f"A: heading within 1.5 deg of truth (worst {worst['heading']:.3f})")
+    check(bad_codes == 0, f"A: service code 0 on every decoded pitch/roll/heading frame ({bad_codes} not)")
+    # IDS answers and their response time (request and response both time-stamped by candump's socket).
+    requests = [(t, d) for (t, i, d) in frames if i == 128]
+    responses = [(t, d) for (t, i, d) in frames if i == 129 and len(d) >= 4 and d[0] == 1]
+
+    def answer_to(request_bytes, service):
+        req = [t for (t, d) in requests if d == bytes.fromhex(request_bytes)]
+        if not req:
+            return None, None
+        r = [(t, d) for (t, d) in responses if req[0] <= t <= req[0] + 0.35 and d[2] == service]
+        return req[0], r[0] if r else None
+
+    ids_ms = []
+    for request, code in (("01000000", 0), ("00000005", 5)):
+        t_req, resp = answer_to(request, 0)
+        check(resp is not None and len(resp[1]) == 8 and resp[1][1] == 16 and resp[1][3] == code,
+              f"A: IDS request {request} answered with UCHAR4 identification, message code {code}")
+        if resp is not None:
+            ids_ms.append((resp[0] - t_req) * 1000)
+    results["ids_response_ms"] = [round(x, 2) for x in ids_ms]
+    if ids_ms:
+        limit = 100.0 if not vm else 500.0
+        check(max(ids_ms) < limit, f"A: IDS response time {max(ids_ms):.1f} ms < {limit:.0f} ms"
+              + (" (VM: the spec's 100 ms is asserted natively; emulation timing is noisy)" if vm else ""))
+    t_other, resp_other = answer_to("07000000", 0)
+    check(t_other is not None and resp_other is None, "A: IDS request for node 7 not answered")
+    for request in ("0100", "01020000", "01006300"):
+        t_req = [t for (t, d) in requests if d == bytes.fromhex(request)]
+        answered = t_req and any(t_req[0] <= t <= t_req[0] + 0.09 for (t, d) in responses)
+        check(bool(t_req) and not answered, f"A: malformed request {request} not answered")
+    t_req, resp = answer_to("010C0500046D00C8", 5)
+    check(resp is not None and resp[1][3] == 0, "A: TIS 1133 -> 200 ms acknowledged (message code 0)")
+    t_req, resp = answer_to("010C050003E700C8", 5)
+    check(resp is not None and resp[1][3] == 255, "A: TIS for an unknown ID rejected (message code 255)")
+    # Status counters: malformed requests (and random frames) counted; the injected bus-off counted.
+    counters = [(t, decode(cas_db, 1801, d)) for (t, d) in own(frames, 1801, 1, 8)]
+    late = [c for (t, c) in counters if t > events["random_end"] + 0.6]
+    check(bool(late) and late[-1]["CanRxErrorCount"] > 0, f"A: status frame counts RX errors "
+          f"({late[-1]['CanRxErrorCount'] if late else '-'})")
+    if injected:
+        after = [c for (t, c) in counters if t > events["bus_off"] + 0.6]
+        check(bool(after) and after[-1]["CanBusOffCount"] >= 1, "A: the injected bus-off is counted in the status frame")
+    # Flood: the output kept coming during it.
+    during = [t for (t, d) in own(frames, 311, 1, 8) if events["flood"] <= t <= events["flood_end"]]
+    flood_frames = sum(1 for (t, i, d) in frames if events["flood"] <= t <= events["flood_end"] and d[:1] == b"\xaa")
+    results["flood_frames_seen"] = flood_frames
+    check(len(during) >= 0.5 * 50 * (events["flood_end"] - events["flood"]),
+          f"A: pitch kept flowing during a flood of {flood_frames} frames ({len(during)} frames)")
+    # Down / up: the node resumed.
+    after_up = {ident: len([t for (t, d) in own(frames, ident, 1, 8) if events["up"] + 1.0 <= t <= events["up"] + 4.0])
+                for ident in (311, 321, 1800)}
+    check(all(n > 0 for n in after_up.values()), f"A: sending resumed after ip link down/up ({after_up})")
+
+    # ---- checks B (CAN-FIX) -------------------------------------------------------------------
+    check(rc_b == 0, f"B: CAN-FIX node exited {rc_b}")
+    for m in fix_db.frames:
+        status = m.arbitration_id.id >= 1760  # node status: byte 0 is control code 6, not the node ID
+        rate_check("B", frames, m.arbitration_id.id, int(m.cycle_time), t0b + 1.0, t0b + 5.5, tol, 6 if status else 1,
+                   m.size)
+    worst_b = {"pitch": 0.0, "roll": 0.0, "heading": 0.0}
+    flags_b = 0
+    for ident, sig, key in ((384, "PitchAngle", "pitch"), (385, "RollAngle", "roll"), (389, "Heading", "heading")):
+        for (t, d) in [x for x in own(frames, ident, 1, 5) if t0b + 3.0 <= x[0] <= t0b + 5.5][::2]:
+            v = decode(fix_db, ident, d)
+            worst_b[key] = max(worst_b[key], angle_error(v[sig], truth[key]))
+            flags_b += v["Quality"] + v["Failure"]
+    results["B_worst_error_deg"] = {k: round(v, 3) for k, v in worst_b.items()}
+    check(worst_b["pitch"] < 0.5 and worst_b["roll"] < 0.5 and worst_b["heading"] < 1.5,
+          f"B: CAN-FIX pitch/roll/heading match the truth (worst {worst_b})")
+    check(flags_b == 0, "B: quality and failure bits clear while the solution is valid")
+    check("PitchAngle NodeId=1" in mon.stdout and "Heading=" in mon.stdout,
+          "B: strapdown monitor --can vcan0 decodes the live CAN-FIX frames per the DBC")
+
+    # ---- checks C (allocations) ---------------------------------------------------------------
+    check(rc_c == 0, f"C: node 2 exited {rc_c}")
+    try:
+        alloc_a = int(open("/tmp/alloc-a").read())
+        alloc_c = int(open("/tmp/alloc-c").read())
+    except (OSError, ValueError):
+        alloc_a = alloc_c = -1
+    results["allocations"] = {"A_16s_with_events": alloc_a, "C_6s": alloc_c}
+    check(alloc_a > 0 and alloc_a == alloc_c,
+          f"C: same allocation count for a 16 s and a 6 s run ({alloc_a} vs {alloc_c}): none in the steady state")
+
+    results["failures"] = failures
+    os.makedirs(a.out, exist_ok=True)
+    with open(os.path.join(a.out, "can_bus_vcan.json"), "w") as f:
+        json.dump(results, f, indent=1)
+    print(json.dumps({k: results[k] for k in ("under_vm", "ids_response_ms", "allocations", "A_worst_error_deg",
+                                               "B_worst_error_deg", "flood_frames_seen")}))
+    print(f"{len(failures)} failed checks" if failures else "all vcan checks passed")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

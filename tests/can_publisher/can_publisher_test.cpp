@@ -1,0 +1,237 @@
+// can_publisher: every DBC frame at its own interval, message codes per ID without gaps and
+// wrapping, data status from the flags, TIS interval changes, drops counted, values placed.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <map>
+
+#include "components/can_publisher/can_publisher.hpp"
+#include "platform/sim/sim_clock.hpp"
+#include "tests/support/memory_can_port.hpp"
+
+using namespace strapdown;
+using strapdown::testing::MemoryCanPort;
+
+namespace {
+
+constexpr TimeNs kTick = 10 * kNsPerMs;
+
+AttitudeSolution good_solution() {
+  AttitudeSolution s;
+  s.heading_mag_deg = 200.0;
+  s.heading_true_deg = 203.0;
+  s.declination_deg = 3.0;
+  s.pitch_deg = 5.5;
+  s.roll_deg = -10.25;
+  s.heading_rate_deg_s = 1.0;
+  s.acc_g = {0.1, -0.2, -0.97};
+  s.attitude_valid = s.heading_valid = s.heading_true_valid = true;
+  return s;
+}
+
+struct Bench {
+  explicit Bench(can::Profile p = can::Profile::kCanaerospace, std::uint8_t node = 1)
+      : port(&clock), publisher(p, node, port, clock, kTick) {}
+  void run_for(double seconds, const AttitudeSolution& s = good_solution()) {
+    const auto ticks = static_cast<int>(seconds * 1e9 / static_cast<double>(kTick));
+    for (int i = 0; i < ticks; ++i) {
+      publisher.publish(s, status);
+      clock.advance_ns(kTick);
+    }
+  }
+  SimClock clock;
+  MemoryCanPort port;
+  CanPublisher publisher;
+  NodeStatus status;
+};
+
+float be_float(const CanFrame& f) {
+  return std::bit_cast<float>(static_cast<std::uint32_t>((f.data[4] << 24) | (f.data[5] << 16) | (f.data[6] << 8) | f.data[7]));
+}
+std::int16_t le16(const CanFrame& f) { return static_cast<std::int16_t>(f.data[3] | (f.data[4] << 8)); }
+
+}  // namespace
+
+TEST(CanPublisher, SendsEveryPeriodicDbcFrameAtItsCycleTime) {
+  for (can::Profile p : {can::Profile::kCanaerospace, can::Profile::kCanfix}) {
+    Bench b(p);
+    b.run_for(10.0);
+    for (const can::MessageSpec& m : can::profile_messages(p)) {
+      if (m.cycle_ms == 0) continue;
+      const auto frames = b.port.sent_with_id(m.id);
+      EXPECT_NEAR(static_cast<double>(frames.size()), 10000.0 / m.cycle_ms, 1.0) << m.name;
+      for (std::size_t i = 1; i < frames.size(); ++i) {
+        EXPECT_EQ(frames[i].timestamp_ns - frames[i - 1].timestamp_ns, static_cast<TimeNs>(m.cycle_ms) * kNsPerMs) << m.name;
+      }
+      for (const CanFrame& f : frames) EXPECT_EQ(f.dlc, m.dlc) << m.name;
+    }
+  }
+}
+
+TEST(CanPublisher, AnIntervalThatIsNoMultipleOfTheFramePeriodAveragesRight) {
+  Bench b;
+  ASSERT_TRUE(b.publisher.set_interval_ms(311, 25));
+  b.run_for(10.0);
+  EXPECT_NEAR(static_cast<double>(b.port.sent_with_id(311).size()), 400.0, 1.0);
+}
+
+TEST(CanPublisher, StaggersTheIdsSoNoFrameComesNearATenFrameTxQueue) {
+  Bench b;
+  b.run_for(10.0);
+  std::map<TimeNs, int> per_tick;
+  for (const CanFrame& f : b.port.sent) ++per_tick[f.timestamp_ns];
+  int most = 0;
+  for (const auto& [t, n] : per_tick) most = std::max(most, n);
+  std::printf("most frames in one 10 ms tick: %d of %zu IDs\n", most, b.publisher.message_count());
+  EXPECT_LE(most, 6);  // all 12 IDs at once without the stagger
+}
+
+TEST(CanPublisher, MessageCodesCountPerIdWithoutGapsAndWrapAt255) {
+  Bench b;
+  b.run_for(12.0);  // 600 frames of the 50 Hz IDs: wraps twice
+  const auto pitch = b.port.sent_with_id(311);
+  ASSERT_GT(pitch.size(), 512u);
+  for (std::size_t i = 0; i < pitch.size(); ++i) EXPECT_EQ(pitch[i].data[3], i % 256) << i;
+  const auto heading = b.port.sent_with_id(321);
+  for (std::size_t i = 0; i < heading.size(); ++i) EXPECT_EQ(heading[i].data[3], i % 256) << i;
+}
+
+TEST(CanPublisher, ADroppedFrameIsCountedAndLeavesAGapInItsMessageCode) {
+  Bench b;
+  b.run_for(0.2);
+  b.port.fail_next(1000, CanSendResult::kDroppedFull);
+  b.run_for(0.1);
+  b.port.fail_next(0, CanSendResult::kOk);
+  b.run_for(0.2);
+  EXPECT_GT(b.publisher.dropped_count(), 0u);
+  const auto pitch = b.port.sent_with_id(311);
+  bool gap = false;
+  for (std::size_t i = 1; i < pitch.size(); ++i) gap |= pitch[i].data[3] != static_cast<std::uint8_t>(pitch[i - 1].data[3] + 1);
+  EXPECT_TRUE(gap);
+  // The counters frame reports the drops.
+  b.run_for(0.6);
+  const auto counters = b.port.sent_with_id(1801);
+  ASSERT_FALSE(counters.empty());
+  EXPECT_EQ(counters.back().data[4], b.publisher.dropped_count() & 0xFF);
+}
+
+TEST(CanPublisher, PlacesTheValuesWithTheBusSigns) {
+  Bench b;
+  b.run_for(1.0);
+  EXPECT_FLOAT_EQ(be_float(b.port.sent_with_id(311).back()), 5.5f);
+  EXPECT_FLOAT_EQ(be_float(b.port.sent_with_id(312).back()), -10.25f);
+  EXPECT_FLOAT_EQ(be_float(b.port.sent_with_id(321).back()), -160.0f);  // +-180 form of 200
+  EXPECT_FLOAT_EQ(be_float(b.port.sent_with_id(1069).back()), 200.0f);
+  EXPECT_FLOAT_EQ(be_float(b.port.sent_with_id(1133).back()), -157.0f);
+  EXPECT_FLOAT_EQ(be_float(b.port.sent_with_id(1121).back()), 3.0f);
+  EXPECT_FLOAT_EQ(be_float(b.port.sent_with_id(302).back()), 0.97f);  // normal acceleration up +
+  EXPECT_FLOAT_EQ(be_float(b.port.sent_with_id(301).back()), -0.2f);
+  for (const CanFrame& f : b.port.sent) EXPECT_EQ(f.data[0], 1);  // node ID
+
+  Bench fix(can::Profile::kCanfix, 7);
+  fix.run_for(1.0);
+  EXPECT_EQ(le16(fix.port.sent_with_id(384).back()), 550);
+  EXPECT_EQ(le16(fix.port.sent_with_id(385).back()), -1025);
+  EXPECT_EQ(static_cast<std::uint16_t>(le16(fix.port.sent_with_id(389).back())), 2000);
+  EXPECT_EQ(le16(fix.port.sent_with_id(394).back()), 970);
+  EXPECT_EQ(fix.port.sent_with_id(384).back().data[0], 7);
+  EXPECT_FALSE(fix.port.sent_with_id(1760 + 7).empty());  // node status at 1760 + node ID
+  EXPECT_TRUE(fix.port.sent_with_id(1761).empty());
+}
+
+TEST(CanPublisher, ServiceCodesSayWhyTheDataIsInvalid) {
+  AttitudeSolution s = good_solution();
+  s.heading_valid = s.heading_true_valid = false;
+  s.flags = flag::kTurnGate;
+  Bench b;
+  b.run_for(1.0, s);
+  EXPECT_EQ(b.port.sent_with_id(321).back().data[2], static_cast<int>(DataStatus::kAccelOrTurn));
+  EXPECT_EQ(b.port.sent_with_id(1069).back().data[2], static_cast<int>(DataStatus::kAccelOrTurn));
+  EXPECT_EQ(b.port.sent_with_id(1133).back().data[2], static_cast<int>(DataStatus::kAccelOrTurn));
+  EXPECT_EQ(b.port.sent_with_id(311).back().data[2], 0);  // attitude still good
+  EXPECT_EQ(b.port.sent_with_id(312).back().data[2], 0);
+
+  AttitudeSolution t = good_solution();
+  t.heading_true_valid = false;
+  t.flags = flag::kNoPosition;
+  EXPECT_EQ(true_heading_status(t), DataStatus::kNoPosition);
+  EXPECT_EQ(heading_status(t), DataStatus::kGood);
+  EXPECT_EQ(variation_status(t), DataStatus::kNoPosition);
+
+  AttitudeSolution f = good_solution();
+  f.attitude_valid = f.heading_valid = f.heading_true_valid = false;
+  f.flags = flag::kAccStuck;
+  EXPECT_EQ(attitude_status(f), DataStatus::kSensorFault);
+  EXPECT_EQ(heading_status(f), DataStatus::kSensorFault);
+  f.flags = flag::kNoSample;
+  EXPECT_EQ(attitude_status(f), DataStatus::kNoSample);
+  AttitudeSolution h = good_solution();
+  h.heading_valid = false;
+  for (auto [bit, want] : {std::pair{flag::kPitchLimit, DataStatus::kPitchLimit}, {flag::kBlackout, DataStatus::kBlackout},
+                           {flag::kMagDisturbance, DataStatus::kMagDisturbance}, {flag::kHoldOff, DataStatus::kAccelOrTurn},
+                           {flag::kAccelGate, DataStatus::kAccelOrTurn}, {flag::kMagStuck, DataStatus::kSensorFault}}) {
+    h.flags = bit;
+    EXPECT_EQ(heading_status(h), want) << bit;
+  }
+}
+
+TEST(CanPublisher, CanfixQualityAndFailureBitsFollowTheFlags) {
+  AttitudeSolution s = good_solution();
+  s.heading_valid = false;
+  s.flags = flag::kAccelGate;
+  Bench b(can::Profile::kCanfix);
+  b.run_for(0.5, s);
+  EXPECT_EQ(b.port.sent_with_id(389).back().data[2], 0x02);  // quality: may be bad
+  EXPECT_EQ(b.port.sent_with_id(384).back().data[2], 0x00);
+  s.attitude_valid = false;
+  s.flags = flag::kAccSaturated;
+  b.run_for(0.5, s);
+  EXPECT_EQ(b.port.sent_with_id(389).back().data[2], 0x04);  // failure: known bad
+  EXPECT_EQ(b.port.sent_with_id(384).back().data[2], 0x04);
+}
+
+TEST(CanPublisher, StatusFramesCarryTheFlagWordAndValidity) {
+  AttitudeSolution s = good_solution();
+  s.flags = flag::kUncalibrated | flag::kNoPosition | flag::kCaution;
+  s.heading_true_valid = false;
+  Bench b;
+  b.status.overrun = true;
+  b.run_for(1.0, s);
+  const CanFrame flags = b.port.sent_with_id(1800).back();
+  EXPECT_EQ(flags.data[1], can::data_type::kUlong);
+  const std::uint32_t word = (std::uint32_t{flags.data[4]} << 24) | (flags.data[5] << 16) | (flags.data[6] << 8) | flags.data[7];
+  EXPECT_EQ(word, s.flags);
+  const CanFrame counters = b.port.sent_with_id(1801).back();
+  EXPECT_EQ(counters.data[7], 0b0'1101);  // overrun, heading valid, attitude valid; no true heading
+}
+
+TEST(CanPublisher, ANonFiniteValueIsNeverSentAsGood) {
+  AttitudeSolution s = good_solution();
+  s.pitch_deg = std::nan("");
+  Bench b;
+  b.run_for(0.2, s);
+  EXPECT_EQ(b.port.sent_with_id(311).back().data[2], static_cast<int>(DataStatus::kInvalid));
+}
+
+TEST(CanPublisher, TisChangesOneIdsIntervalAndRejectsUnknownIdsAndBadIntervals) {
+  Bench b;
+  EXPECT_TRUE(b.publisher.set_interval_ms(1133, 200));
+  EXPECT_EQ(b.publisher.interval_ms(1133), 200u);
+  EXPECT_FALSE(b.publisher.set_interval_ms(999, 100));
+  EXPECT_FALSE(b.publisher.set_interval_ms(311, 5));  // faster than the frame rate
+  EXPECT_FALSE(b.publisher.set_interval_ms(311, 0));
+  EXPECT_FALSE(b.publisher.set_interval_ms(311, -20));
+  EXPECT_EQ(b.publisher.interval_ms(311), 20u);
+  b.run_for(10.0);
+  EXPECT_NEAR(static_cast<double>(b.port.sent_with_id(1133).size()), 50.0, 1.0);
+  EXPECT_NEAR(static_cast<double>(b.port.sent_with_id(311).size()), 500.0, 1.0);
+}
+
+TEST(CanPublisher, AStallReanchorsInsteadOfSendingABurst) {
+  Bench b;
+  b.run_for(1.0);
+  const std::size_t before = b.port.sent_with_id(311).size();
+  b.clock.advance_ns(2 * kNsPerSecond);
+  b.publisher.publish(good_solution(), b.status);
+  EXPECT_EQ(b.port.sent_with_id(311).size(), before + 1);
+}
