@@ -19,6 +19,17 @@ if(STRAPDOWN_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Fuzzing (issue 6): libFuzzer needs clang (CC=clang CXX=clang++). Every object carries the
+# coverage hooks and the sanitizers; tests/fuzz links the fuzz targets with -fsanitize=fuzzer.
+option(STRAPDOWN_FUZZ "Build the libFuzzer targets (clang) with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+if(STRAPDOWN_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "STRAPDOWN_FUZZ needs clang: configure with CC=clang CXX=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Every dependency is a Debian package (see README "Libraries").
 list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

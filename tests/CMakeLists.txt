@@ -1,5 +1,11 @@
 include(GoogleTest)
 
+# Fuzzing (issue 6): the fuzz build holds the libFuzzer targets only; the other builds run the tests.
+if(STRAPDOWN_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
+
 # One test binary per folder, named after what it tests: tests/<name>/<name>_test.cpp.
 function(strapdown_test name)
   cmake_parse_arguments(ARG "" "" "DEPENDS;LABELS" ${ARGN})
@@ -24,12 +30,22 @@ strapdown_test(end_to_end DEPENDS strapdown_interfaces)
 add_dependencies(end_to_end_test strapdown)
 strapdown_test(command_line DEPENDS strapdown_linux)
 add_dependencies(command_line_test strapdown)
+strapdown_test(geomagnetic_model DEPENDS geomagnetic_model strapdown_linux)
+add_dependencies(geomagnetic_model_test geomagnetic_models)
+strapdown_test(geomagnetic_monitor DEPENDS geomagnetic_monitor node_topology strapdown_linux strapdown_sim)
+add_dependencies(geomagnetic_monitor_test geomagnetic_models)
+strapdown_test(geomagnetic_end_to_end DEPENDS strapdown_interfaces)
+add_dependencies(geomagnetic_end_to_end_test strapdown)
 
-# The allocation test replaces malloc for the whole binary; it gets no gtest_main of its own
-# allocation-free guarantees to spoil, just the counter.
-add_executable(operational_loop_allocation_test operational_loop_allocation/operational_loop_allocation_test.cpp)
-target_link_libraries(operational_loop_allocation_test PRIVATE strapdown_cli GTest::gtest GTest::gtest_main)
-gtest_discover_tests(operational_loop_allocation_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
+# The allocation test replaces malloc for the whole binary. AddressSanitizer replaces malloc
+# itself, so under the sanitizers this one test is not built (the plain build runs it).
+if(NOT STRAPDOWN_SANITIZE)
+  add_executable(operational_loop_allocation_test operational_loop_allocation/operational_loop_allocation_test.cpp)
+  target_include_directories(operational_loop_allocation_test PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(operational_loop_allocation_test PRIVATE strapdown_cli GTest::gtest GTest::gtest_main)
+  add_dependencies(operational_loop_allocation_test geomagnetic_models)
+  gtest_discover_tests(operational_loop_allocation_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
+endif()
 
 # Benchmarks (Google Benchmark). Not timed tests: ctest only checks they run; the figures go in
 # docs/performance.md from a full run (tools/benchmarks.sh).
@@ -38,3 +54,42 @@ target_include_directories(pipeline_benchmark PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(pipeline_benchmark PRIVATE node_topology strapdown_sim strapdown_linux benchmark::benchmark)
 add_test(NAME pipeline_benchmark_runs COMMAND pipeline_benchmark --benchmark_min_time=0.001)
 set_tests_properties(pipeline_benchmark_runs PROPERTIES LABELS "benchmark")
+
+# Calibration (issue 3): the store, the calibrator, the calibrate/calibration commands, the fit's speed.
+strapdown_test(calibration_store DEPENDS calibration_store attitude_heading node_topology strapdown_linux strapdown_sim)
+strapdown_test(calibrator DEPENDS calibrator attitude_heading sensor_acquisition set_reset_sequencer strapdown_sim)
+strapdown_test(calibrate_command DEPENDS strapdown_interfaces)
+add_dependencies(calibrate_command_test strapdown)
+add_executable(calibration_benchmark benchmarks/calibration_benchmark.cpp)
+target_include_directories(calibration_benchmark PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(calibration_benchmark PRIVATE calibrator benchmark::benchmark)
+add_test(NAME calibration_benchmark_runs COMMAND calibration_benchmark --benchmark_min_time=0.001)
+set_tests_properties(calibration_benchmark_runs PROPERTIES LABELS "benchmark")
+
+# CAN (issue 5): codec and DBC tables, publisher, node services, SocketCAN error paths, candump
+# log files; the DBC files against python3-canmatrix; the real bus (label vcan) through
+# tools/vcan-vm.sh, which boots a small VM with vcan0 where the host kernel has no CAN.
+strapdown_test(can_codec DEPENDS can_codec strapdown_linux)
+strapdown_test(can_publisher DEPENDS can_publisher strapdown_sim)
+strapdown_test(can_node_services DEPENDS can_node_services strapdown_sim)
+strapdown_test(socketcan_port DEPENDS strapdown_linux)
+add_dependencies(socketcan_port_test strapdown)
+strapdown_test(candump_log_port DEPENDS strapdown_linux strapdown_sim)
+add_dependencies(candump_log_port_test strapdown)
+add_executable(can_table_dump can_dbc/can_table_dump.cpp)
+target_link_libraries(can_table_dump PRIVATE can_codec)
+add_test(NAME can_dbc_matches_canmatrix
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/can_dbc/check_dbc.py $<TARGET_FILE:can_table_dump>
+                 ${PROJECT_SOURCE_DIR}/dbc)
+set_tests_properties(can_dbc_matches_canmatrix PROPERTIES LABELS "unit" TIMEOUT 120)
+add_library(alloc_counter SHARED can_bus/alloc_counter.cpp)
+add_test(NAME can_bus_vcan
+         COMMAND sh -c "mkdir -p '${CMAKE_BINARY_DIR}/can-results' && exec '${PROJECT_SOURCE_DIR}/tools/vcan-vm.sh' --out '${CMAKE_BINARY_DIR}/can-results' -- /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/can_bus/can_bus_vcan.py' --strapdown '$<TARGET_FILE:strapdown>' --alloc-lib '$<TARGET_FILE:alloc_counter>' --dbc-dir '${PROJECT_SOURCE_DIR}/dbc' --out '${CMAKE_BINARY_DIR}/can-results'"
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(can_bus_vcan PROPERTIES LABELS "vcan" TIMEOUT 600)
+
+# Soak and determinism (issue 6): a 24 h flight through the real executive; counts allocations,
+# so like the allocation test it is not built under the sanitizers.
+if(NOT STRAPDOWN_SANITIZE)
+  strapdown_test(soak DEPENDS node_topology strapdown_sim strapdown_linux Threads::Threads LABELS soak)
+endif()

@@ -37,8 +37,10 @@ void CyclicExecutive::run_frame(TimeNs frame_time_ns) {
 }
 
 void CyclicExecutive::run_realtime(std::uint64_t frames, const std::atomic<bool>* stop) {
-  TimeNs next_ns = schedule_.now_ns();
-  TimeNs previous_start_ns = next_ns;
+  // A second call continues the schedule of the first instead of starting a frame at once.
+  TimeNs next_ns = scheduled_ ? next_ns_ : schedule_.now_ns();
+  TimeNs previous_start_ns = scheduled_ ? previous_start_ns_ : next_ns;
+  scheduled_ = true;
   const std::uint64_t end = frames == 0 ? 0 : frame_index_ + frames;
   while ((end == 0 || frame_index_ < end) && !(stop != nullptr && stop->load())) {
     schedule_.sleep_until_ns(next_ns);
@@ -54,6 +56,8 @@ void CyclicExecutive::run_realtime(std::uint64_t frames, const std::atomic<bool>
     previous_start_ns = now_ns;
     run_frame(next_ns);
     next_ns += period_ns_;
+    next_ns_ = next_ns;
+    previous_start_ns_ = previous_start_ns;
   }
 }
 

@@ -62,6 +62,9 @@ class CyclicExecutive {
   std::array<Task, kMaxTasks> tasks_{};
   std::size_t task_count_ = 0;
   std::uint64_t frame_index_ = 0;
+  bool scheduled_ = false;          // run_realtime has run: next_ns_ holds the next frame's start
+  TimeNs next_ns_ = 0;
+  TimeNs previous_start_ns_ = 0;
   std::uint32_t overrun_count_ = 0;
   std::uint32_t frame_late_count_ = 0;
   std::uint32_t clock_jump_count_ = 0;

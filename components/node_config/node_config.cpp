@@ -162,6 +162,7 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.number("attitude_heading_us", c.budget.attitude_heading_us, 1.0, 1e6);
     s.number("accel_monitor_us", c.budget.accel_monitor_us, 1.0, 1e6);
     s.number("output_us", c.budget.output_us, 1.0, 1e6);
+    s.number("geomagnetic_monitor_us", c.budget.geomagnetic_monitor_us, 1.0, 1e6);
     s.finish();
   }
   {
@@ -252,6 +253,41 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.text("can_log_file", c.paths.can_log_file);
     s.finish();
   }
+  {
+    Section s = section("calibration");
+    s.text("sensor_id", c.calibration.sensor_id);
+    s.finish();
+    if (c.calibration.sensor_id.empty() || c.calibration.sensor_id.size() > 31) {
+      errors.push_back("key 'calibration.sensor_id' must be 1 to 31 characters");
+    }
+  }
+  {
+    Section s = section("position");
+    s.choice("source", c.position.source, {{"none", PositionSource::kNone}, {"config", PositionSource::kConfig}});
+    s.number("lat_deg", c.position.lat_deg, -90.0, 90.0);
+    s.number("lon_deg", c.position.lon_deg, -360.0, 360.0);
+    s.number("alt_m", c.position.alt_m, -1000.0, 1e6);
+    s.number("decimal_year", c.position.decimal_year, 0.0, 2200.0);
+    s.finish();
+  }
+  {
+    Section s = section("geomagnetic");
+    s.text("model_name", c.geomagnetic.model_name);
+    s.text("model_path", c.geomagnetic.model_path);
+    s.number("recompute_distance_m", c.geomagnetic.recompute_distance_m, 1.0, 1e7);
+    s.number("recompute_period_s", c.geomagnetic.recompute_period_s, 0.01, 86400.0);
+    s.number("field_strength_tolerance_pct", c.geomagnetic.field_strength_tolerance_pct, 0.1, 100.0);
+    s.number("dip_tolerance_deg", c.geomagnetic.dip_tolerance_deg, 0.1, 90.0);
+    s.number("blackout_H_nT", c.geomagnetic.blackout_H_nT, 0.0, 100000.0);
+    s.number("caution_H_nT", c.geomagnetic.caution_H_nT, 0.0, 100000.0);
+    s.finish();
+  }
+  {
+    Section s = section("can");
+    s.integer("node_id", c.can.node_id, 1, 255);
+    s.choice<std::string>("profile", c.can.profile, {{"canaerospace", "canaerospace"}, {"canfix", "canfix"}});
+    s.finish();
+  }
   for (const auto& [key, node] : root) {
     if (!sections.contains(std::string(key.str()))) {
       errors.push_back("unknown key '" + std::string(key.str()) + "'");
@@ -259,6 +295,15 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
   }
   // Cross-key rules: each names the keys involved.
   if (c.temp.min_C >= c.temp.max_C) errors.push_back("key 'temp.min_C' must be below 'temp.max_C'");
+  if (c.position.decimal_year != 0.0 && c.position.decimal_year < 1900.0) {
+    errors.push_back("key 'position.decimal_year' must be 0 (the date at start-up) or a year from 1900");
+  }
+  if (c.geomagnetic.blackout_H_nT > c.geomagnetic.caution_H_nT) {
+    errors.push_back("key 'geomagnetic.blackout_H_nT' must not exceed 'geomagnetic.caution_H_nT'");
+  }
+  if (c.geomagnetic.model_name.empty() || c.geomagnetic.model_name.find('/') != std::string::npos) {
+    errors.push_back("key 'geomagnetic.model_name' must be a model name (no folder; use geomagnetic.model_path)");
+  }
   const double frame_period_ms = 1000.0 / c.frame.rate_Hz;
   // The heading-rate history holds 1024 samples (attitude_heading's HeadingRateEstimator).
   if (c.attitude.heading_rate_window_s * c.frame.rate_Hz > 1000.0) {

@@ -24,6 +24,7 @@ struct BudgetConfig {              // execution-time budget per component, micro
   double attitude_heading_us = 100.0;
   double accel_monitor_us = 50.0;
   double output_us = 2000.0;
+  double geomagnetic_monitor_us = 100.0;  // one model evaluation (WMM, degree 12) fits with margin
   bool operator==(const BudgetConfig&) const = default;
 };
 
@@ -112,10 +113,46 @@ struct SimConfig {                 // the built-in simulator (platform/sim)
   bool operator==(const SimConfig&) const = default;
 };
 
+enum class PositionSource { kNone, kConfig };
+
+struct PositionConfig {            // where the node is (the CAN issue adds a position from the bus)
+  PositionSource source = PositionSource::kNone;  // none: no true heading, no field checks
+  double lat_deg = 0.0;            // WGS84 geodetic latitude, north +
+  double lon_deg = 0.0;            // east +
+  double alt_m = 0.0;              // height above the WGS84 ellipsoid
+  double decimal_year = 0.0;       // 0: the system clock's date at start-up (set by the platform)
+  bool operator==(const PositionConfig&) const = default;
+};
+
+struct GeomagneticConfig {         // the geomagnetic model and the checks against it
+  std::string model_name = "wmm2025";  // NAME.wmm + NAME.wmm.cof (GeographicLib format)
+  std::string model_path;          // folder; empty: the build's/installed model, then
+                                   // GEOGRAPHICLIB_MAGNETIC_PATH, then the system folder
+  double recompute_distance_m = 1000.0;  // evaluate again after moving this far
+  double recompute_period_s = 60.0;      // and at least this often
+  double field_strength_tolerance_pct = 8.0;  // | |field| - F | / F above this: disturbance
+  double dip_tolerance_deg = 3.0;  // |measured dip - I| above this: disturbance
+  double blackout_H_nT = 2000.0;   // horizontal intensity below this: heading invalid
+  double caution_H_nT = 6000.0;    // below this (and above blackout): caution
+  bool operator==(const GeomagneticConfig&) const = default;
+};
+
+struct CalibrationConfig {         // the calibration store and the calibrator
+  std::string sensor_id = "strapdown-0001";  // identity of this sensor head; a stored calibration
+                                             // made for another identity is rejected (<= 31 chars)
+  bool operator==(const CalibrationConfig&) const = default;
+};
+
 struct PathsConfig {
   std::string calibration_file = "strapdown-cal.bin";
   std::string can_log_file = "strapdown-can.log";
   bool operator==(const PathsConfig&) const = default;
+};
+
+struct CanConfig {                 // the CAN bus (strapdown run --can IFACE | --can-log FILE)
+  int node_id = 1;                 // node ID in byte 0 of every frame (1-255), overridden by --node-id
+  std::string profile = "canaerospace";  // "canaerospace" (V1.7, default) or "canfix" (MakerPlane)
+  bool operator==(const CanConfig&) const = default;
 };
 
 struct NodeConfig {
@@ -129,6 +166,10 @@ struct NodeConfig {
   MonitorConfig monitor;
   SimConfig sim;
   PathsConfig paths;
+  CalibrationConfig calibration;
+  PositionConfig position;
+  GeomagneticConfig geomagnetic;
+  CanConfig can;
   bool operator==(const NodeConfig&) const = default;
 };
 

@@ -3,7 +3,8 @@
 //
 //   sensor port -> set_reset_sequencer -> sensor_acquisition -> attitude_heading
 //                    (or a recorded sensors.csv -> sensor_acquisition)
-//   attitude_heading -> accel_monitor -> [status collector] -> output_publisher -> sinks
+//   attitude_heading -> geomagnetic_monitor -> accel_monitor -> [status collector] -> output_publisher -> sinks
+//                         (model + position port)
 #pragma once
 
 #include <optional>
@@ -11,12 +12,16 @@
 #include "components/accel_monitor/accel_monitor.hpp"
 #include "components/attitude_heading/attitude_heading.hpp"
 #include "components/cyclic_executive/cyclic_executive.hpp"
+#include "components/geomagnetic_model/geomagnetic_model.hpp"
+#include "components/geomagnetic_monitor/geomagnetic_monitor.hpp"
 #include "components/node_config/node_config.hpp"
 #include "components/output_publisher/output_publisher.hpp"
 #include "components/sensor_acquisition/sensor_acquisition.hpp"
 #include "components/set_reset_sequencer/set_reset_sequencer.hpp"
+#include "components/calibration_store/calibration_store.hpp"
 #include "interfaces/calibration.hpp"
 #include "interfaces/node_status.hpp"
+#include "interfaces/position_port.hpp"
 
 namespace strapdown {
 
@@ -26,6 +31,12 @@ struct TopologyPorts {
   ClockPort* schedule = nullptr;
   ClockPort* timer = nullptr;
   const CalibrationSource* calibration = nullptr;  // identity when null
+  // When set: the calibration source (wins over `calibration`), and its between-frames swap runs
+  // as the first task of every frame, so a frame never sees half of a new calibration.
+  CalibrationStore* calibration_store = nullptr;
+  // Loaded at start-up by the caller; null: no declination and no field checks (kNoPosition).
+  const GeomagneticModel* geomagnetic_model = nullptr;
+  PositionPort* position = nullptr;          // null: the configured [position]
 };
 
 class NodeTopology {
@@ -39,6 +50,7 @@ class NodeTopology {
   const NodeStatus& status() const { return status_; }
   const AttitudeSolution& latest() const { return publisher_.latest(); }
   const SetResetSequencer* sequencer() const { return sequencer_ ? &*sequencer_ : nullptr; }
+  const GeomagneticMonitor& geomagnetic_monitor() const { return geomagnetic_; }
 
  private:
   // Gathers the counters of every part into the status message, once per frame.
@@ -56,11 +68,14 @@ class NodeTopology {
   MeasurementQueue measurement_queue_;
   SampleQueue sample_queue_;
   SolutionQueue attitude_queue_;
+  SolutionQueue geomagnetic_queue_;
   SolutionQueue monitor_queue_;
+  FixedPositionPort configured_position_;
   NodeStatus status_;
   std::optional<SetResetSequencer> sequencer_;
   SensorAcquisition acquisition_;
   AttitudeHeading attitude_;
+  GeomagneticMonitor geomagnetic_;
   AccelMonitor monitor_;
   StatusCollector collector_;
   OutputPublisher publisher_;

@@ -9,3 +9,25 @@ target_link_libraries(strapdown_cli PUBLIC strapdown_linux strapdown_sim node_to
 
 add_executable(strapdown cli/strapdown_main.cpp)
 target_link_libraries(strapdown PRIVATE strapdown_cli)
+
+# The geomagnetic model: its search path and the `declination` subcommand; the binary needs the
+# model files built from data/geomagnetic (tools/wmm_to_geographiclib).
+target_sources(strapdown_linux PRIVATE geomagnetic_files.cpp)
+target_link_libraries(strapdown_linux PUBLIC geomagnetic_model)
+target_sources(strapdown_cli PRIVATE cli/declination_command.cpp)
+add_dependencies(strapdown geomagnetic_models)
+
+# Calibration (issue 3): the store's file backend and the `calibrate` / `calibration` subcommands.
+target_sources(strapdown_linux PRIVATE file_storage.cpp)
+target_sources(strapdown_cli PRIVATE cli/calibrate_command.cpp)
+target_link_libraries(strapdown_cli PUBLIC calibrator calibration_store)
+
+# CAN (issue 5): SocketCAN (libsocketcan for controller restart), candump log files, the DBC
+# reader, and the `monitor` subcommand; `run` publishes through can_publisher.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBSOCKETCAN REQUIRED IMPORTED_TARGET libsocketcan)
+target_sources(strapdown_linux PRIVATE socketcan_port.cpp candump_log_port.cpp dbc_file.cpp)
+target_link_libraries(strapdown_linux PUBLIC can_codec PkgConfig::LIBSOCKETCAN)
+target_sources(strapdown_cli PRIVATE cli/monitor_command.cpp cli/can_options.cpp)
+target_link_libraries(strapdown_cli PUBLIC can_publisher can_node_services)
+target_compile_definitions(strapdown_cli PRIVATE STRAPDOWN_DBC_DIR="${PROJECT_SOURCE_DIR}/dbc")

@@ -1,6 +1,7 @@
 // solution.csv: one row per published solution.
 //   time_s, heading_mag_deg, pitch_deg, roll_deg, heading_rate_deg_s, heading_valid,
-//   attitude_valid, flags (bits: interfaces/flags.hpp, listed in the README), field_mG, dip_deg
+//   attitude_valid, flags (bits: interfaces/flags.hpp, listed in the README), field_mG, dip_deg,
+//   heading_true_deg, declination_deg (east +), heading_true_valid
 #pragma once
 
 #include <cstdio>

@@ -1,5 +1,6 @@
 #include "platform/sim/trajectory.hpp"
 
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -63,6 +64,8 @@ VehicleState Trajectory::at(double t) const {
       return cruise_at(t);
     case ProfileKind::kTumble:
       return tumble_at(t);
+    case ProfileKind::kOrientations24:
+      return orientations24_at(t);
   }
   // Rotations about the sensor itself: no linear acceleration.
   s.specific_force_body_g = specific_force_g(s.heading_deg, s.pitch_deg, s.roll_deg, Eigen::Vector3d::Zero());
@@ -140,6 +143,36 @@ VehicleState Trajectory::tumble_at(double t) const {
   return s;
 }
 
+// The note's "24 orientations": level, inverted, each wing down, nose up, nose down -- each at
+// headings 0, 90, 180, 270 -- held, with a linear move in Euler angles (shortest way) between.
+VehicleState Trajectory::orientations24_at(double t) const {
+  static constexpr std::array<std::array<double, 2>, 6> kFaces{{{0, 0}, {0, 180}, {0, 90}, {0, -90}, {90, 0}, {-90, 0}}};
+  auto attitude = [this](std::size_t i) {
+    const std::array<double, 2>& face = kFaces[(i / 4) % 6];  // pitch, roll
+    return std::array<double, 3>{wrap_360(options_.heading_deg + 90.0 * static_cast<double>(i % 4)), face[0], face[1]};
+  };
+  const double step_s = options_.hold_s + options_.move_s;
+  const double k = std::max(0.0, t) / step_s;
+  const auto i = std::min<std::size_t>(23, static_cast<std::size_t>(k));
+  const double into_s = std::max(0.0, t) - static_cast<double>(i) * step_s;
+  std::array<double, 3> a = attitude(i);
+  double rate_deg_s = 0.0;
+  if (i < 23 && into_s > options_.hold_s) {
+    const std::array<double, 3> b = attitude(i + 1);
+    const double u = std::min(1.0, (into_s - options_.hold_s) / options_.move_s);
+    const double dh = wrap_180(b[0] - a[0]);
+    rate_deg_s = dh / options_.move_s;
+    a = {wrap_360(a[0] + u * dh), a[1] + u * (b[1] - a[1]), wrap_180(a[2] + u * wrap_180(b[2] - a[2]))};
+  }
+  VehicleState s;
+  s.heading_deg = a[0];
+  s.pitch_deg = a[1];
+  s.roll_deg = a[2];
+  s.turn_rate_deg_s = rate_deg_s;
+  s.specific_force_body_g = specific_force_g(s.heading_deg, s.pitch_deg, s.roll_deg, Eigen::Vector3d::Zero());
+  return s;
+}
+
 std::optional<ProfileKind> profile_from_name(const std::string& name) {
   if (name == "static") return ProfileKind::kStatic;
   if (name == "swing") return ProfileKind::kSwing;
@@ -147,6 +180,7 @@ std::optional<ProfileKind> profile_from_name(const std::string& name) {
   if (name == "turn") return ProfileKind::kTurn;
   if (name == "cruise") return ProfileKind::kCruise;
   if (name == "tumble") return ProfileKind::kTumble;
+  if (name == "orientations24") return ProfileKind::kOrientations24;
   return std::nullopt;
 }
 
@@ -158,6 +192,7 @@ const char* profile_name(ProfileKind kind) {
     case ProfileKind::kTurn: return "turn";
     case ProfileKind::kCruise: return "cruise";
     case ProfileKind::kTumble: return "tumble";
+    case ProfileKind::kOrientations24: return "orientations24";
   }
   return "?";
 }

@@ -10,7 +10,7 @@
 
 namespace strapdown::sim {
 
-enum class ProfileKind { kStatic, kSwing, kTiltSweep, kTurn, kCruise, kTumble };
+enum class ProfileKind { kStatic, kSwing, kTiltSweep, kTurn, kCruise, kTumble, kOrientations24 };
 
 struct ProfileOptions {
   ProfileKind kind = ProfileKind::kStatic;
@@ -35,6 +35,10 @@ struct ProfileOptions {
   double gust_g = 0.15;
   double speed_change_kt = 10.0;
   double speed_change_period_s = 40.0;
+  // orientations24: the note's 24-point routine -- each of 6 faces down, at 4 headings, held
+  // still for hold_s, then a smooth move of move_s to the next.
+  double hold_s = 3.0;
+  double move_s = 2.0;
   std::uint32_t seed = 1;
 };
 
@@ -62,6 +66,7 @@ class Trajectory {
   VehicleState turn_at(double t_s) const;
   VehicleState cruise_at(double t_s) const;
   VehicleState tumble_at(double t_s) const;
+  VehicleState orientations24_at(double t_s) const;
   ProfileOptions options_;
   struct Gust {
     double amplitude, frequency_Hz, phase;

@@ -8,8 +8,12 @@
 #include <cstdlib>
 #include <malloc.h>
 
+#include "components/can_node_services/can_node_services.hpp"
+#include "components/can_publisher/can_publisher.hpp"
 #include "components/node_topology/node_topology.hpp"
+#include "platform/linux/candump_log_port.hpp"
 #include "platform/linux/console_sink.hpp"
+#include "platform/linux/geomagnetic_files.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/output_file.hpp"
 #include "platform/linux/sensors_csv.hpp"
@@ -17,62 +21,10 @@
 #include "platform/sim/sim_clock.hpp"
 #include "platform/sim/sim_sensor_port.hpp"
 
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* __libc_memalign(size_t, size_t);
-void __libc_free(void*);
-}
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-void count() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-extern "C" {
-void* malloc(size_t n) {
-  count();
-  return __libc_malloc(n);
-}
-void* calloc(size_t n, size_t m) {
-  count();
-  return __libc_calloc(n, m);
-}
-void* realloc(void* p, size_t n) {
-  count();
-  return __libc_realloc(p, n);
-}
-void* aligned_alloc(size_t a, size_t n) {
-  count();
-  return __libc_memalign(a, n);
-}
-int posix_memalign(void** out, size_t a, size_t n) {
-  count();
-  *out = __libc_memalign(a, n);
-  return *out ? 0 : 12;
-}
-void* memalign(size_t a, size_t n) {
-  count();
-  return __libc_memalign(a, n);
-}
-void free(void* p) { __libc_free(p); }
-}
+#include "tests/support/allocation_counter.hpp"
 
 using namespace strapdown;
-
-namespace {
-long allocations_during(const std::function<void()>& loop) {
-  g_allocations = 0;
-  g_counting = true;
-  loop();
-  g_counting = false;
-  return g_allocations.load();
-}
-}  // namespace
+using strapdown::testing::allocations_during;
 
 TEST(OperationalLoopAllocation, TheCounterSeesAllocations) {
   // Guard against a counter that cannot fail.
@@ -145,4 +97,106 @@ TEST(OperationalLoopAllocation, ReplayChainWithCsvOutputAllocatesNothingAfterSta
   });
   EXPECT_EQ(n, 0);
   ASSERT_TRUE(out.commit(error)) << error;
+}
+
+namespace {
+// A position that moves every frame (a GPS fix in flight): the monitor must evaluate the model
+// again and again inside the counted loop.
+class FlyingPosition final : public PositionPort {
+ public:
+  bool latest(PositionFix& out) override {
+    fix_.lat_deg += 0.0005;  // ~56 m a frame: beyond recompute_distance_m every few frames
+    if (fix_.lat_deg > 80.0) fix_.lat_deg = -80.0;
+    out = fix_;
+    return true;
+  }
+
+ private:
+  PositionFix fix_{-43.5, 172.6, 3000.0, 2027.0, true};
+};
+}  // namespace
+
+TEST(OperationalLoopAllocation, GeomagneticModelEvaluationInTheLoopAllocatesNothing) {
+  NodeConfig config;
+  config.geomagnetic.recompute_distance_m = 100.0;
+  config.geomagnetic.recompute_period_s = 0.05;
+  GeomagneticModel::LoadResult loaded = load_geomagnetic_model(config.geomagnetic);  // start-up
+  ASSERT_TRUE(loaded.model) << loaded.error;
+  sim::ProfileOptions profile;
+  profile.kind = sim::ProfileKind::kTurn;
+  sim::Trajectory trajectory(profile);
+  SimClock clock;
+  MonotonicClock timer;
+  sim::SimSensorPort sensor(config, trajectory, clock);
+  FlyingPosition position;
+  TopologyPorts ports;
+  ports.sensor = &sensor;
+  ports.schedule = &clock;
+  ports.timer = &timer;
+  ports.geomagnetic_model = loaded.model.get();
+  ports.position = &position;
+  NodeTopology node(config, ports);
+  std::FILE* null = std::fopen("/dev/null", "w");
+  static char buffer[4096];
+  std::setvbuf(null, buffer, _IOFBF, sizeof buffer);
+  ConsoleSink console(null, false);
+  node.add_sink(console, 10);
+  node.executive().run_realtime(200);
+  const long loads = GeomagneticModel::load_count();
+  const long evaluations_before = node.geomagnetic_monitor().evaluation_count();
+  const long n = allocations_during([&] { node.executive().run_realtime(3000); });
+  const long evaluations = node.geomagnetic_monitor().evaluation_count() - evaluations_before;
+  std::printf("geomagnetic model evaluated %ld times in 3000 frames: %ld allocations\n", evaluations, n);
+  EXPECT_EQ(n, 0);
+  EXPECT_GT(evaluations, 1000);  // the counted loop really exercised the model
+  EXPECT_EQ(GeomagneticModel::load_count(), loads);
+  EXPECT_FALSE(node.latest().flags & flag::kNoPosition);
+  std::fclose(null);
+}
+
+// CAN (issue 5): the publisher building every DBC frame, the node services answering IDS/TIS and
+// counting malformed requests, and the candump-format port writing lines, all in the loop.
+TEST(OperationalLoopAllocation, CanPublisherNodeServicesAndLogPortAllocateNothingAfterStartUp) {
+  for (can::Profile profile : {can::Profile::kCanaerospace, can::Profile::kCanfix}) {
+    NodeConfig config;
+    sim::ProfileOptions flight;
+    flight.kind = sim::ProfileKind::kTurn;
+    flight.straight_s = 5;
+    flight.turn_s = 20;
+    sim::Trajectory trajectory(flight);
+    SimClock clock;
+    MonotonicClock timer;
+    sim::SimSensorPort sensor(config, trajectory, clock);
+    TopologyPorts ports;
+    ports.sensor = &sensor;
+    ports.schedule = &clock;
+    ports.timer = &timer;
+    NodeTopology node(config, ports);
+    const std::string requests = std::string(::testing::TempDir()) + "/alloc-can-in.log";
+    {
+      std::FILE* in = std::fopen(requests.c_str(), "w");
+      for (int i = 0; i < 50; ++i) {
+        std::fprintf(in, "(%d.000000) vcan0 080#01000000\n(%d.100000) vcan0 080#010C0500046D00C8\n", 3 + i, 3 + i);
+        std::fprintf(in, "(%d.200000) vcan0 080#0100\n(%d.300000) vcan0 080#00000000\n", 3 + i, 3 + i);
+      }
+      std::fclose(in);
+    }
+    CandumpLogPort port(&clock);
+    std::string error;
+    ASSERT_TRUE(port.open_output("/dev/null", "vcan0", error)) << error;
+    ASSERT_TRUE(port.open_input(requests, error)) << error;
+    CanPublisher publisher(profile, 1, port, clock, node.executive().period_ns());
+    CanNodeServices services(port, publisher);
+    node.add_sink(publisher, 1);
+    node.executive().add_task("can_node_services", services, 2000.0);
+    node.executive().run_realtime(200);
+    const long n = allocations_during([&] { node.executive().run_realtime(6000); });
+    EXPECT_EQ(n, 0) << can::profile_name(profile);
+    EXPECT_GT(publisher.sent_count(), profile == can::Profile::kCanfix ? 5000u : 15000u);
+    if (profile == can::Profile::kCanaerospace) {
+      EXPECT_GT(services.ids_answered(), 50u);
+      EXPECT_GT(services.tis_applied(), 20u);
+      EXPECT_GT(services.malformed(), 20u);
+    }
+  }
 }

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "components/geomagnetic_model/geomagnetic_model.hpp"
 #include "components/node_config/node_config.hpp"
 
 namespace strapdown::cli {
@@ -19,8 +20,17 @@ Command add_simulate(CLI::App& app);
 Command add_replay(CLI::App& app);
 Command add_run(CLI::App& app);
 Command add_errbudget(CLI::App& app);
+Command add_calibrate(CLI::App& app);
+Command add_calibration(CLI::App& app);
+Command add_declination(CLI::App& app);
+Command add_monitor(CLI::App& app);
 
 // Loads --config (or the defaults); on error prints every problem and returns nullopt.
 std::optional<NodeConfig> load_config_or_report(const std::string& path);
+
+// Start-up of the geomagnetic part: a zero position.decimal_year becomes today's date, and the
+// configured model is loaded (once). On error prints it, prefixed by `command`, and returns null.
+void resolve_position_date(NodeConfig& config);
+std::unique_ptr<GeomagneticModel> load_model_or_report(const NodeConfig& config, const char* command);
 
 }  // namespace strapdown::cli

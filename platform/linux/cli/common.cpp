@@ -1,6 +1,7 @@
 #include <cstdio>
 
 #include "platform/linux/cli/commands.hpp"
+#include "platform/linux/geomagnetic_files.hpp"
 
 namespace strapdown::cli {
 
@@ -9,6 +10,16 @@ std::optional<NodeConfig> load_config_or_report(const std::string& path) {
   const ConfigResult result = load_config_file(path);
   for (const std::string& e : result.errors) std::fprintf(stderr, "strapdown: config: %s\n", e.c_str());
   return result.config;
+}
+
+void resolve_position_date(NodeConfig& config) {
+  if (config.position.decimal_year == 0.0) config.position.decimal_year = decimal_year_now();
+}
+
+std::unique_ptr<GeomagneticModel> load_model_or_report(const NodeConfig& config, const char* command) {
+  GeomagneticModel::LoadResult loaded = load_geomagnetic_model(config.geomagnetic);
+  if (!loaded.model) std::fprintf(stderr, "strapdown %s: %s\n", command, loaded.error.c_str());
+  return std::move(loaded.model);
 }
 
 }  // namespace strapdown::cli

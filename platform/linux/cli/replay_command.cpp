@@ -3,7 +3,9 @@
 #include <cstdio>
 
 #include "components/node_topology/node_topology.hpp"
+#include "platform/linux/file_storage.hpp"
 #include "platform/linux/cli/commands.hpp"
+#include "platform/linux/cli/position_options.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/output_file.hpp"
 #include "platform/linux/sensors_csv.hpp"
@@ -17,11 +19,17 @@ struct ReplayArgs {
   std::string input;
   std::string output;
   std::string config;
+  std::string calibration;  // calibration store file; empty: identity (uncalibrated)
+  PositionOptions position;
 };
 
 int replay(const ReplayArgs& a) {
   std::optional<NodeConfig> config = load_config_or_report(a.config);
   if (!config) return kExitBadInput;
+  a.position.apply(*config);
+  resolve_position_date(*config);
+  const std::unique_ptr<GeomagneticModel> model = load_model_or_report(*config, "replay");
+  if (!model) return kExitBadInput;
   const SensorsCsv csv = read_sensors_csv(a.input, config->attitude.tilt_sensor);
   if (!csv.error.empty()) {
     std::fprintf(stderr, "strapdown replay: %s\n", csv.error.c_str());
@@ -40,6 +48,20 @@ int replay(const ReplayArgs& a) {
   ports.recording = &recording;
   ports.schedule = &schedule;
   ports.timer = &timer;
+  ports.geomagnetic_model = model.get();
+  std::optional<FileStorage> calibration_file;
+  std::optional<CalibrationStore> calibration;
+  if (!a.calibration.empty()) {
+    calibration_file.emplace(a.calibration);
+    calibration.emplace(*calibration_file, config->calibration.sensor_id);
+    if (!calibration->load()) {
+      std::fprintf(stderr, "strapdown replay: %s: no valid calibration (slot A: %s; slot B: %s)\n", a.calibration.c_str(),
+                   slot_status_text(calibration->slot(StorageSlot::kA).status),
+                   slot_status_text(calibration->slot(StorageSlot::kB).status));
+      return kExitBadInput;
+    }
+    ports.calibration_store = &*calibration;
+  }
   NodeTopology node(*config, ports);
   SolutionCsvSink sink(out.get());
   node.add_sink(sink, 1);
@@ -62,6 +84,8 @@ Command add_replay(CLI::App& app) {
   sub->add_option("--input", args->input, "sensors.csv")->required();
   sub->add_option("--output", args->output, "solution.csv to write")->required();
   sub->add_option("--config", args->config, "configuration file (TOML)");
+  sub->add_option("--calibration", args->calibration, "calibration store file to apply (strapdown calibrate)");
+  args->position.add_to(*sub, "overrides [position]");
   return [args] { return replay(*args); };
 }
 

@@ -6,7 +6,9 @@
 #include <unistd.h>
 
 #include "components/node_topology/node_topology.hpp"
+#include "platform/linux/cli/can_options.hpp"
 #include "platform/linux/cli/commands.hpp"
+#include "platform/linux/cli/position_options.hpp"
 #include "platform/linux/cli/sim_options.hpp"
 #include "platform/linux/console_sink.hpp"
 #include "platform/linux/monotonic_clock.hpp"
@@ -62,6 +64,8 @@ struct RunArgs {
   std::string sensors = "sim:turn";
   double duration_s = 0.0;  // 0 = until stopped
   SimOptions sim;
+  PositionOptions position;
+  CanOptions can;
 };
 
 int run(const RunArgs& a) {
@@ -69,12 +73,25 @@ int run(const RunArgs& a) {
   if (!loaded) return kExitBadInput;
   NodeConfig config = *loaded;
   a.sim.apply(config);
+  a.position.apply(config);
+  resolve_position_date(config);
+  const std::unique_ptr<GeomagneticModel> model = load_model_or_report(config, "run");
+  if (!model) return kExitBadInput;
+  if (config.position.source == PositionSource::kConfig) {
+    // The simulated flight happens where the node believes it is.
+    const PositionConfig& p = config.position;
+    const GeomagneticField f = model->evaluate(p.decimal_year, p.lat_deg, p.lon_deg, p.alt_m);
+    config.sim.field_total_G = f.F_nT / 100000.0;
+    config.sim.dip_deg = f.inclination_deg;
+    config.sim.declination_deg = f.declination_deg;
+  }
 
   MonotonicClock monotonic;
   OffsetClock clock(monotonic);
   TopologyPorts ports;
   ports.schedule = &clock;
   ports.timer = &monotonic;
+  ports.geomagnetic_model = model.get();
 
   std::optional<sim::Trajectory> trajectory;
   std::optional<sim::SimSensorPort> sim_sensor;
@@ -111,6 +128,13 @@ int run(const RunArgs& a) {
   // The live line at 5 Hz on a terminal, 1 Hz into a log.
   const int console_divisor = std::max(1, static_cast<int>(config.frame.rate_Hz / (tty ? 5.0 : 1.0)));
   node.add_sink(console, console_divisor);
+  CanNode can_node;
+  std::string can_error;
+  if (!can_node.start(a.can, config, node, clock, can_error)) {
+    std::fprintf(stderr, "strapdown run: %s\n", can_error.c_str());
+    return kExitBadInput;
+  }
+  std::fprintf(stderr, "strapdown run: CAN %s\n", can_node.where());
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -125,6 +149,7 @@ int run(const RunArgs& a) {
     std::printf("  %-20s budget %8.1f us  max %8.1f us  overruns %u\n", std::string(t.name).c_str(), t.budget_us,
                 t.max_us, t.overruns);
   }
+  can_node.report(stdout);
   return kExitOk;
 }
 
@@ -137,6 +162,8 @@ Command add_run(CLI::App& app) {
   sub->add_option("--sensors", args->sensors, "sim:PROFILE (static, swing, tilt-sweep, turn, cruise, tumble) or replay:FILE");
   sub->add_option("--duration", args->duration_s, "seconds to run (0: until SIGINT/SIGTERM)")->check(CLI::Range(0.0, 1e9));
   args->sim.add_to(*sub);
+  args->position.add_to(*sub, "overrides [position]; sim sensors get the model's field there");
+  args->can.add_to(*sub);
   return [args] { return run(*args); };
 }
 

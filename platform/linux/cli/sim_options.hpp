@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <string>
+#include <vector>
 
 #include "components/node_config/node_config.hpp"
 #include "platform/sim/trajectory.hpp"
@@ -15,6 +16,8 @@ struct SimOptions {
   std::optional<double> dip_deg;
   std::optional<double> field_G;
   std::optional<std::uint32_t> seed;
+  std::vector<double> hard_iron_mG;  // 3 values, body FRD (overrides sim.hard_iron_G)
+  std::vector<double> soft_iron;     // 9 values, row-major (overrides sim.soft_iron)
 
   void add_to(CLI::App& app) {
     app.add_option("--heading-deg", profile.heading_deg, "initial heading (static: the heading)");
@@ -32,6 +35,10 @@ struct SimOptions {
     app.add_option("--dip-deg", dip_deg, "Earth field inclination (overrides sim.dip_deg)");
     app.add_option("--field-G", field_G, "Earth field strength (overrides sim.field_total_G)");
     app.add_option("--seed", seed, "noise seed (overrides sim.seed)");
+    app.add_option("--hard-iron-mG", hard_iron_mG, "hard iron X,Y,Z in mG, body FRD (overrides sim.hard_iron_G)")
+        ->delimiter(',')->expected(3);
+    app.add_option("--soft-iron", soft_iron, "soft-iron matrix, 9 values row-major (overrides sim.soft_iron)")
+        ->delimiter(',')->expected(9);
     app.add_option("--sensor-errors", sensor_errors,
                    "table1: the note's Table 1 sensor errors, noise and a 12-bit ADC; none: ideal sensors "
                    "and a 24-bit ADC")
@@ -43,6 +50,8 @@ struct SimOptions {
     if (dip_deg) config.sim.dip_deg = *dip_deg;
     if (field_G) config.sim.field_total_G = *field_G;
     if (seed) config.sim.seed = *seed;
+    if (hard_iron_mG.size() == 3) config.sim.hard_iron_G = {1e-3 * hard_iron_mG[0], 1e-3 * hard_iron_mG[1], 1e-3 * hard_iron_mG[2]};
+    if (soft_iron.size() == 9) config.sim.soft_iron = soft_iron;
     if (sensor_errors == "none") {
       SimConfig& s = config.sim;
       s.mag_noise_G = s.mag_linearity_fs = s.mag_hysteresis_fs = s.mag_repeatability_fs = 0.0;

@@ -6,6 +6,7 @@
 #include "components/set_reset_sequencer/set_reset_sequencer.hpp"
 #include "interfaces/frames.hpp"
 #include "platform/linux/cli/commands.hpp"
+#include "platform/linux/cli/position_options.hpp"
 #include "platform/linux/cli/sim_options.hpp"
 #include "platform/linux/output_file.hpp"
 #include "platform/linux/sensors_csv.hpp"
@@ -23,7 +24,24 @@ struct SimulateArgs {
   std::string truth;
   std::string config;
   SimOptions sim;
+  PositionOptions position;            // given: the Earth field comes from the geomagnetic model
+  std::vector<double> disturbance_mG;  // a ferrous object / a current: added field, body FRD
+  double disturbance_from_s = 0.0;     // ... from this time on
 };
+
+// The simulated Earth field from the same model the node uses, at the flight's place and date.
+bool set_field_from_model(const SimulateArgs& a, NodeConfig& config) {
+  a.position.apply(config);
+  resolve_position_date(config);
+  const std::unique_ptr<GeomagneticModel> model = load_model_or_report(config, "simulate");
+  if (!model) return false;
+  const PositionConfig& p = config.position;
+  const GeomagneticField f = model->evaluate(p.decimal_year, p.lat_deg, p.lon_deg, p.alt_m);
+  config.sim.field_total_G = f.F_nT / 100000.0;
+  config.sim.dip_deg = f.inclination_deg;
+  config.sim.declination_deg = f.declination_deg;
+  return true;
+}
 
 int simulate(const SimulateArgs& a) {
   const auto kind = sim::profile_from_name(a.profile_name);
@@ -36,6 +54,7 @@ int simulate(const SimulateArgs& a) {
   NodeConfig config = *loaded;
   config.frame.rate_Hz = a.rate_Hz;
   a.sim.apply(config);
+  if (a.position.has_position() && !set_field_from_model(a, config)) return kExitBadInput;
   sim::ProfileOptions profile = a.sim.profile;
   profile.kind = *kind;
   profile.seed = config.sim.seed;
@@ -57,7 +76,9 @@ int simulate(const SimulateArgs& a) {
   }
   SensorsCsvWriter writer(out.get());
   if (truth.get() != nullptr) {
-    std::fputs("time_s,heading_deg,pitch_deg,roll_deg,turn_rate_deg_s,acc_norm_g,heading_mag_deg\n", truth.get());
+    std::fputs("time_s,heading_deg,pitch_deg,roll_deg,turn_rate_deg_s,acc_norm_g,heading_mag_deg,heading_true_deg,"
+               "declination_deg\n",
+               truth.get());
   }
   const Eigen::Vector3d field = sensor.field_ned_G();
   const double declination_deg = rad_to_deg(std::atan2(field.y(), field.x()));
@@ -65,6 +86,9 @@ int simulate(const SimulateArgs& a) {
   for (std::uint64_t i = 0; i < frames; ++i) {
     const TimeNs frame_ns = static_cast<TimeNs>(std::llround(static_cast<double>(i) * 1e9 / a.rate_Hz));
     clock.set_ns(frame_ns);
+    if (!a.disturbance_mG.empty() && to_seconds(frame_ns) >= a.disturbance_from_s) {
+      sensor.faults().extra_field_G = 1e-3 * Eigen::Vector3d(a.disturbance_mG[0], a.disturbance_mG[1], a.disturbance_mG[2]);
+    }
     const FrameContext frame{i, frame_ns, 1.0 / a.rate_Hz};
     sequencer.run(frame);
     acquisition.run(frame);
@@ -73,9 +97,10 @@ int simulate(const SimulateArgs& a) {
     writer.write(sample);
     if (truth.get() != nullptr) {
       const sim::VehicleState s = trajectory.at(to_seconds(sample.time_ns));
-      std::fprintf(truth.get(), "%.9f,%.12f,%.12f,%.12f,%.9f,%.9f,%.12f\n", to_seconds(sample.time_ns), s.heading_deg,
-                   s.pitch_deg, s.roll_deg, s.turn_rate_deg_s, s.specific_force_body_g.norm(),
-                   wrap_360(s.heading_deg - declination_deg));
+      // The trajectory's heading is the true heading of the body.
+      std::fprintf(truth.get(), "%.9f,%.12f,%.12f,%.12f,%.9f,%.9f,%.12f,%.12f,%.9f\n", to_seconds(sample.time_ns),
+                   s.heading_deg, s.pitch_deg, s.roll_deg, s.turn_rate_deg_s, s.specific_force_body_g.norm(),
+                   wrap_360(s.heading_deg - declination_deg), s.heading_deg, declination_deg);
     }
   }
   if (!out.commit(error) || (truth.get() != nullptr && !truth.commit(error))) {
@@ -90,13 +115,19 @@ int simulate(const SimulateArgs& a) {
 Command add_simulate(CLI::App& app) {
   auto args = std::make_shared<SimulateArgs>();
   CLI::App* sub = app.add_subcommand("simulate", "simulate a flight and write sensors.csv (physical units)");
-  sub->add_option("--profile", args->profile_name, "static | swing | tilt-sweep | turn | cruise | tumble")->required();
+  sub->add_option("--profile", args->profile_name, "static | swing | tilt-sweep | turn | cruise | tumble | orientations24")->required();
   sub->add_option("--duration", args->duration_s, "seconds")->check(CLI::Range(0.0, 1e7));
   sub->add_option("--rate", args->rate_Hz, "samples per second")->check(CLI::Range(1.0, 1000.0));
   sub->add_option("--output", args->output, "sensors.csv to write")->required();
   sub->add_option("--truth", args->truth, "truth.csv to write (true attitude)");
   sub->add_option("--config", args->config, "configuration file (TOML)");
   args->sim.add_to(*sub);
+  args->position.add_to(*sub, "the Earth field from the geomagnetic model; overrides --dip-deg, --field-G");
+  sub->add_option("--disturbance-mG", args->disturbance_mG, "X,Y,Z: a field added in body axes (a ferrous object), mG")
+      ->expected(3)
+      ->delimiter(',');
+  sub->add_option("--disturbance-from-s", args->disturbance_from_s, "time the disturbance appears, s (default 0)")
+      ->check(CLI::Range(0.0, 1e7));
   return [args] { return simulate(*args); };
 }
 

@@ -19,6 +19,10 @@ int main(int argc, char** argv) {
   add(add_simulate);
   add(add_replay);
   add(add_errbudget);
+  add(add_calibrate);
+  add(add_calibration);
+  add(add_declination);
+  add(add_monitor);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
