@@ -93,3 +93,6 @@ set_tests_properties(can_bus_vcan PROPERTIES LABELS "vcan" TIMEOUT 600)
 if(NOT STRAPDOWN_SANITIZE)
   strapdown_test(soak DEPENDS node_topology strapdown_sim strapdown_linux Threads::Threads LABELS soak)
 endif()
+
+# Fault injection through the ports (issue 6).
+strapdown_test(fault_injection DEPENDS node_topology can_publisher strapdown_sim)

@@ -27,6 +27,9 @@ void AccelMonitor::assess(AttitudeSolution& s) {
   if (!s.acc_g.allFinite() || std::abs(s.acc_g.norm() - 1.0) > accel_threshold_g_) s.flags |= flag::kAccelGate;
   if (std::abs(s.heading_rate_deg_s) > turn_rate_threshold_deg_s_) s.flags |= flag::kTurnGate;
 
+  // Time going backward (a clock fault) restarts the hold from now rather than from a future
+  // instant, which would hold the heading invalid for as long as the jump.
+  if (s.time_ns < last_disturbed_ns_) last_disturbed_ns_ = s.time_ns;
   const FlagWord disturbing = flag::kHeadingInvalidating & ~flag::kHoldOff;
   if (s.flags & disturbing) {
     last_disturbed_ns_ = s.time_ns;

@@ -30,7 +30,13 @@ double HeadingRateEstimator::update(TimeNs time_ns, double heading_deg) {
   if (count_ > 0) {
     const Entry& last = ring_[(head_ + kCapacity - 1) % kCapacity];
     unwrapped = last.unwrapped_deg + wrap_180(heading_deg - wrap_360(last.unwrapped_deg));
-    if (time_ns <= last.time_ns) {  // time did not advance: keep the history, report as before
+    if (time_ns <= last.time_ns) {
+      // Time stood still or went backward (a clock fault): the history no longer measures a rate.
+      count_ = 0;
+      ready_ = false;
+      ring_[head_] = {time_ns, heading_deg};
+      head_ = (head_ + 1) % kCapacity;
+      count_ = 1;
       return 0.0;
     }
   }
@@ -65,6 +71,7 @@ void AttitudeHeading::run(const FrameContext& frame) {
     sample.time_ns = frame.frame_time_ns;
     sample.flags = flag::kNoSample;
   }
+  last_sample_ = sample;
   out_.push(solve(sample));
 }
 

@@ -40,7 +40,10 @@ class HeadingRateEstimator {
   explicit HeadingRateEstimator(double window_s) : window_ns_(from_seconds(window_s)) {}
   // Returns the rate in deg/s, or 0 until half a window of history exists.
   double update(TimeNs time_ns, double heading_deg);
-  void reset() { count_ = 0; }
+  void reset() {
+    count_ = 0;
+    ready_ = false;
+  }
   bool ready() const { return ready_; }
 
  private:
@@ -63,8 +66,12 @@ class AttitudeHeading final : public Runnable {
 
   // One sample to one solution, without the queues (used by run, tests and tools).
   AttitudeSolution solve(const SensorSample& sample);
+  // The raw (uncalibrated) sample of the latest frame (flags kNoSample when none came): what a
+  // calibration collects.
+  const SensorSample& last_sample() const { return last_sample_; }
 
  private:
+  SensorSample last_sample_{};
   const CalibrationSource& calibration_;
   SampleQueue& in_;
   SolutionQueue& out_;

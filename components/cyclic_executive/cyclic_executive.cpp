@@ -43,6 +43,13 @@ void CyclicExecutive::run_realtime(std::uint64_t frames, const std::atomic<bool>
   scheduled_ = true;
   const std::uint64_t end = frames == 0 ? 0 : frame_index_ + frames;
   while ((end == 0 || frame_index_ < end) && !(stop != nullptr && stop->load())) {
+    // The next frame more than a period away means the clock went backward since the last frame
+    // (sleeping until then would stall the node): count it and re-anchor on now.
+    if (next_ns - schedule_.now_ns() > period_ns_) {
+      ++clock_jump_count_;
+      next_ns = schedule_.now_ns();
+      previous_start_ns = next_ns;
+    }
     schedule_.sleep_until_ns(next_ns);
     const TimeNs now_ns = schedule_.now_ns();
     if (now_ns < previous_start_ns || now_ns - next_ns > kNsPerSecond) {

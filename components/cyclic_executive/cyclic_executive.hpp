@@ -38,7 +38,8 @@ class CyclicExecutive {
   // Runs frames on the schedule clock until `frames` have run (0 = forever) or stop is set.
   // A frame that starts more than one period late is counted and the schedule re-anchors on
   // now (missed frames are skipped, not run in a burst); a clock that jumps backward or more
-  // than a second forward is counted and re-anchored the same way.
+  // than a second forward is counted and re-anchored the same way, whether the jump happens
+  // during a sleep or between frames.
   void run_realtime(std::uint64_t frames, const std::atomic<bool>* stop = nullptr);
 
   std::size_t task_count() const { return task_count_; }

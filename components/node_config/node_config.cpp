@@ -175,6 +175,7 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.integer("saturation_margin_counts", c.mag.saturation_margin_counts, 0, 1000);
     s.integer("stuck_count", c.mag.stuck_count, 0, 100000);
     s.number("max_field_G", c.mag.max_field_G, 0.01, 100.0);
+    s.number("min_field_G", c.mag.min_field_G, 0.0, 10.0);
     s.number("sensitivity_tempco_per_C", c.mag.sensitivity_tempco_per_C, -0.1, 0.1);
     s.number("reference_temp_C", c.mag.reference_temp_C, -100.0, 200.0);
     s.finish();

@@ -37,6 +37,8 @@ struct MagConfig {                 // MR bridge, amplifier and ADC
   int saturation_margin_counts = 2;  // a count this close to a rail is saturated
   int stuck_count = 50;            // the same count this many times in a row is stuck
   double max_field_G = 1.0;        // |field| beyond this is not the Earth's (plus installation)
+  double min_field_G = 0.1;        // |field| below this is not the Earth's either (it is >= 0.22 G
+                                   // everywhere): a dead bridge or Vset = Vreset reads as zero
   // MR sensitivity falls with temperature (about -0.3 %/degC) on all axes alike; the ratio used
   // for heading cancels it, but the field strength (disturbance monitor) needs it corrected.
   double sensitivity_tempco_per_C = -0.003;

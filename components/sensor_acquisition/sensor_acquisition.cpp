@@ -1,9 +1,12 @@
 #include "components/sensor_acquisition/sensor_acquisition.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace strapdown {
 namespace {
+bool all_of(const std::array<bool, 3>& b) { return b[0] && b[1] && b[2]; }
+
 bool near_rail(std::int32_t counts, std::int32_t min_count, std::int32_t max_count, int margin) {
   return counts >= max_count - margin || counts <= min_count + margin;
 }
@@ -92,6 +95,9 @@ SensorSample SensorAcquisition::from_counts(const SetResetMeasurement& m) {
     s.tilt_pitch_deg = 0.5 * (a.acc_counts[0] + b.acc_counts[0]) * acc_.tilt_deg_per_count;
     s.tilt_roll_deg = 0.5 * (a.acc_counts[1] + b.acc_counts[1]) * acc_.tilt_deg_per_count;
   }
+  // Stuck is judged on the raw conversions, and only when every axis repeats: one quiet axis of a
+  // unit at rest may hold a count for a while, a dead ADC or bus holds them all.
+  std::array<bool, 3> mag_repeating{}, acc_repeating{};
   for (int axis = 0; axis < 3; ++axis) {
     if (near_rail(a.mag_counts[axis], mag_min_count_, mag_max_count_, mag_.saturation_margin_counts) ||
         near_rail(b.mag_counts[axis], mag_min_count_, mag_max_count_, mag_.saturation_margin_counts)) {
@@ -103,12 +109,16 @@ SensorSample SensorAcquisition::from_counts(const SetResetMeasurement& m) {
          near_rail(b.acc_counts[axis], acc_min_count_, acc_max_count_, acc_.saturation_margin_counts))) {
       s.flags |= flag::kAccSaturated;
     }
-    // Stuck is judged on the raw conversions: a live ADC always dithers by a count or more.
-    if (mag_stuck_[axis].update(a.mag_counts[axis])) s.flags |= flag::kMagStuck;
-    if (acc_axis_used && acc_stuck_[axis].update(a.acc_counts[axis])) s.flags |= flag::kAccStuck;
+    mag_repeating[axis] = mag_stuck_[axis].update(a.mag_counts[axis]);
+    acc_repeating[axis] = acc_axis_used && acc_stuck_[axis].update(a.acc_counts[axis]);
+  }
+  if (all_of(mag_repeating)) s.flags |= flag::kMagStuck;
+  const std::size_t acc_axes = tilt_sensor_ == TiltSensorKind::kAccelerometer ? 3 : 2;
+  if (std::all_of(acc_repeating.begin(), acc_repeating.begin() + static_cast<std::ptrdiff_t>(acc_axes), [](bool b) { return b; })) {
+    s.flags |= flag::kAccStuck;
   }
   if (temp_stuck_.update(a.temp_counts)) s.flags |= flag::kTempInvalid;
-  if (s.mag_G.norm() > mag_.max_field_G) s.flags |= flag::kMagOutOfRange;
+  if (s.mag_G.norm() > mag_.max_field_G || s.mag_G.norm() < mag_.min_field_G) s.flags |= flag::kMagOutOfRange;
   if (tilt_sensor_ == TiltSensorKind::kAccelerometer && s.acc_g.norm() > acc_.max_g) {
     s.flags |= flag::kAccOutOfRange;
   }
@@ -126,17 +136,22 @@ void SensorAcquisition::validate_physical(SensorSample& s) {
   if (!std::isfinite(s.temp_C) || s.temp_C < temp_.min_C || s.temp_C > temp_.max_C) {
     s.flags |= flag::kTempInvalid;
   }
+  std::array<bool, 3> mag_repeating{}, acc_repeating{};
   for (int axis = 0; axis < 3; ++axis) {
-    if (mag_stuck_[axis].update(s.mag_G[axis])) s.flags |= flag::kMagStuck;
-    if (!tilt_direct && acc_stuck_[axis].update(s.acc_g[axis])) s.flags |= flag::kAccStuck;
+    mag_repeating[axis] = mag_stuck_[axis].update(s.mag_G[axis]);
+    if (!tilt_direct) acc_repeating[axis] = acc_stuck_[axis].update(s.acc_g[axis]);
   }
+  if (all_of(mag_repeating)) s.flags |= flag::kMagStuck;
+  if (!tilt_direct && all_of(acc_repeating)) s.flags |= flag::kAccStuck;
   if (tilt_direct) {
-    if (acc_stuck_[0].update(s.tilt_pitch_deg)) s.flags |= flag::kAccStuck;
-    if (acc_stuck_[1].update(s.tilt_roll_deg)) s.flags |= flag::kAccStuck;
+    const bool pitch_repeating = acc_stuck_[0].update(s.tilt_pitch_deg);
+    if (acc_stuck_[1].update(s.tilt_roll_deg) && pitch_repeating) s.flags |= flag::kAccStuck;
     if (std::abs(s.tilt_pitch_deg) > 90.0 || std::abs(s.tilt_roll_deg) > 180.0) s.flags |= flag::kAccOutOfRange;
   }
   // A NaN compares false, so the range checks below cannot clear what the checks above found.
-  if (s.mag_G.allFinite() && s.mag_G.norm() > mag_.max_field_G) s.flags |= flag::kMagOutOfRange;
+  if (s.mag_G.allFinite() && (s.mag_G.norm() > mag_.max_field_G || s.mag_G.norm() < mag_.min_field_G)) {
+    s.flags |= flag::kMagOutOfRange;
+  }
   if (!tilt_direct && s.acc_g.allFinite() && s.acc_g.norm() > acc_.max_g) s.flags |= flag::kAccOutOfRange;
 }
 

@@ -26,7 +26,9 @@ SetResetSequencer::SetResetSequencer(const NodeConfig& config, SensorPort& senso
 void SetResetSequencer::run(const FrameContext& /*frame*/) {
   const TimeNs now_ns = clock_.now_ns();
   // A full cycle is due by time, or because none has succeeded yet (no offset to correct with).
-  if (cycle_pending_ || !offset_known_ || now_ns >= next_cycle_ns_) {
+  // Time behind the last cycle's start means the clock went backward: cycle now rather than
+  // coast on set-only readings until the old schedule comes round again.
+  if (cycle_pending_ || !offset_known_ || now_ns >= next_cycle_ns_ || now_ns < last_cycle_start_ns_) {
     full_cycle(now_ns);
   } else {
     set_only_reading(now_ns);
@@ -85,6 +87,7 @@ void SetResetSequencer::full_cycle(TimeNs start_ns) {
         cycle_pending_ = false;
         // Anchor on the cycle's start so the period does not creep by the settle time.
         next_cycle_ns_ = start_ns + cycle_period_ns_ - cycle_period_ns_ / 100;
+        last_cycle_start_ns_ = start_ns;
         out_.push(m);
         state_ = State::kIdle;
         break;

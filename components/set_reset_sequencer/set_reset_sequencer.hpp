@@ -62,6 +62,7 @@ class SetResetSequencer final : public Runnable {
 
   State state_ = State::kIdle;
   TimeNs next_cycle_ns_ = 0;
+  TimeNs last_cycle_start_ns_ = 0;
   bool cycle_pending_ = true;        // the next run starts a full cycle regardless of time
   bool offset_known_ = false;
   Eigen::Vector3d tracked_offset_counts_{0, 0, 0};

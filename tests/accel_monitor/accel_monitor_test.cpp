@@ -95,3 +95,11 @@ TEST(AccelMonitor, NonFiniteAccelerationCountsAsCorrupted) {
   r.monitor.assess(s);
   EXPECT_TRUE(s.flags & flag::kAccelGate);
 }
+
+TEST(AccelMonitor, TimeGoingBackwardRestartsTheHoldFromThenNotFromTheFuture) {
+  Rig r;
+  r.at(0.0);
+  r.at(100.0, 1.1);                       // disturbed at t = 100 s
+  EXPECT_FALSE(r.at(50.0).heading_valid);  // the clock jumped back to 50 s
+  EXPECT_TRUE(r.at(52.0).heading_valid);   // hold time after the jump, not 50 s of it
+}

@@ -194,3 +194,13 @@ TEST(AttitudeHeading, TwoAxisTiltSensorGivesTheAnglesDirectly) {
   EXPECT_NEAR(sol.pitch_deg, 12.0, 1e-12);
   EXPECT_NEAR(sol.dip_deg, 60.0, 1e-9);
 }
+
+TEST(AttitudeHeading, HeadingRateHistoryRestartsWhenTimeGoesBackward) {
+  HeadingRateEstimator rate(0.5);
+  for (int i = 0; i <= 100; ++i) rate.update(from_seconds(10.0 + i * 0.01), 3.0 * i * 0.01);
+  EXPECT_TRUE(rate.ready());
+  EXPECT_EQ(rate.update(from_seconds(5.0), 200.0), 0.0);  // no 'rate' across a backward jump
+  EXPECT_FALSE(rate.ready());
+  for (int i = 1; i <= 60; ++i) rate.update(from_seconds(5.0 + i * 0.01), 200.0 + 1.0 * i * 0.01);
+  EXPECT_NEAR(rate.update(from_seconds(5.61), 200.61), 1.0, 1e-6);
+}

@@ -114,9 +114,19 @@ TEST(SensorAcquisition, RepeatedIdenticalCountsAreFlaggedStuckAfterTheLimit) {
   EXPECT_FALSE(r.feed(r.measurement({0.21, 0.11, 0.41}, {0.01, 0.01, -0.99})).flags & (flag::kMagStuck | flag::kAccStuck));
 }
 
+TEST(SensorAcquisition, OneQuietAxisIsNotStuckWhileTheOthersMove) {
+  Rig r;
+  for (int i = 0; i < 3 * r.config.mag.stuck_count; ++i) {
+    const double wiggle = 1e-3 * (i % 3);
+    const SensorSample s = r.feed(r.measurement({0.2 + wiggle, 0.1 - wiggle, 0.4}, {wiggle, -wiggle, -1}));
+    ASSERT_FALSE(s.flags & (flag::kMagStuck | flag::kAccStuck)) << i;
+  }
+}
+
 TEST(SensorAcquisition, ImpossibleFieldOrAccelerationIsOutOfRange) {
   PhysicalRig r;
   EXPECT_TRUE(r.feed({1.2, 0, 0}).flags & flag::kMagOutOfRange);
+  EXPECT_TRUE(r.feed({0.05, 0, 0.05}).flags & flag::kMagOutOfRange);  // no Earth field is that weak
   EXPECT_TRUE(r.feed({0.2, 0, 0.4}, {0, 0, -2.5}).flags & flag::kAccOutOfRange);
   EXPECT_EQ(r.feed({0.2, 0.01, 0.4}, {0, 0.01, -1}).flags & (flag::kMagOutOfRange | flag::kAccOutOfRange), 0u);
 }

@@ -232,3 +232,20 @@ TEST(SetResetSequencer, AdcFailureReturnsToTheFirstStateAndFlags) {
   EXPECT_TRUE(m.flags & flag::kAdcFault);
   EXPECT_EQ(seq.adc_fault_count(), 1u);
 }
+
+TEST(SetResetSequencer, ClockGoingBackwardStartsAFullCycleAtOnce) {
+  NodeConfig config;
+  config.set_reset.cycle_period_ms = 100;
+  SimClock clock;
+  RecordingPort port(clock);
+  MeasurementQueue out;
+  SetResetSequencer seq(config, port, clock, out);
+  clock.set_ns(50 * kNsPerSecond);
+  seq.run({0, clock.now_ns(), 0.01});
+  SetResetMeasurement m;
+  out.pop(m);
+  clock.set_ns(10 * kNsPerSecond);  // 40 s back
+  seq.run({1, clock.now_ns(), 0.01});
+  ASSERT_TRUE(out.pop(m));
+  EXPECT_TRUE(m.full_cycle);
+}
