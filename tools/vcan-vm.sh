@@ -117,8 +117,11 @@ fi
 
 # =============================================================== VM path
 CWD=$(pwd -P)
+# The guest's /tmp is a fresh tmpfs. A working directory under /tmp (a CI clone, say) is brought
+# in as a read-only share of its top folder below /tmp, mounted at the same path.
+TMPSHARE=
 case "$CWD/" in
-    /tmp/*) die "current directory $CWD is under /tmp, which is a fresh tmpfs in the guest; run from elsewhere" ;;
+    /tmp/*) rest=${CWD#/tmp/}; TMPSHARE=/tmp/${rest%%/*} ;;
 esac
 # ----------------------------------------------------------- host packages
 SUDO=
@@ -230,6 +233,10 @@ mount -t tmpfs -o mode=1777 shm /host/dev/shm 2>/dev/null || true
 mount --bind /sys /host/sys || fail "bind /sys"
 mount -t tmpfs -o mode=1777 tmpfs /host/tmp || fail "tmpfs /tmp"
 mkdir -p /host/tmp/.vcan-vm && mount --bind /ctl /host/tmp/.vcan-vm || fail "bind ctl"
+if [ -s /ctl/tmpshare ]; then
+    T=$(cat /ctl/tmpshare)
+    mkdir -p "/host$T" && mount -t 9p -o "$O,ro,cache=loose" tmpshare "/host$T" || fail "mount tmpshare at $T"
+fi
 if [ -s /ctl/outdir ]; then
     OUT=$(cat /ctl/outdir)
     mkdir -p "/host$OUT" 2>/dev/null
@@ -297,6 +304,7 @@ trap 'exit 143' TERM
 : > "$CTL/stdout"
 : > "$CTL/stderr"
 [ -n "$OUTDIR" ] && printf '%s' "$OUTDIR" > "$CTL/outdir"
+[ -n "$TMPSHARE" ] && printf '%s' "$TMPSHARE" > "$CTL/tmpshare"
 
 # run.sh: executed by the host's /bin/sh inside the chroot.
 {
@@ -330,6 +338,7 @@ QARGS=(
     -virtfs "local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap"
     -virtfs "local,path=$CTL,mount_tag=ctl,security_model=none"
 )
+[ -n "$TMPSHARE" ] && QARGS+=(-virtfs "local,path=$TMPSHARE,mount_tag=tmpshare,security_model=none,readonly=on,multidevs=remap")
 [ -n "$OUTDIR" ] && QARGS+=(-virtfs "local,path=$OUTDIR,mount_tag=out,security_model=none")
 
 timeout --kill-after=10 "$TIMEOUT" qemu-system-x86_64 "${QARGS[@]}" \
