@@ -12,7 +12,7 @@ bin=build/bin
 $bin/figure_data fig4 "$work/fig4.csv"
 $bin/figure_data fig14 "$work/fig14.csv"
 $bin/figure_data budget "$work/budget.csv"
-[[ -x $bin/figure_data ]] && $bin/figure_data iron "$work/iron.csv" 2>/dev/null || rm -f "$work/iron.csv"
+$bin/figure_data iron "$work/iron.csv"
 $bin/strapdown simulate --profile turn --speed-kt 100 --turn-rate-deg-s 3 --straight-s 20 --turn-s 40 \
   --duration 90 --dip-deg 60 --output "$work/turn_sensors.csv" --truth "$work/turn_truth.csv"
 $bin/strapdown replay --input "$work/turn_sensors.csv" --output "$work/turn_solution.csv"
