@@ -28,3 +28,8 @@ target_link_libraries(node_topology PUBLIC calibration_store)
 strapdown_component(can_codec)
 strapdown_component(can_publisher DEPENDS can_codec)
 strapdown_component(can_node_services DEPENDS can_publisher)
+
+# GPS/UTC position from the bus and calibration over CAN (issue 5, second part).
+strapdown_component(can_position_input DEPENDS can_codec)
+strapdown_component(can_calibration_service DEPENDS can_codec calibrator calibration_store geomagnetic_monitor
+                    Threads::Threads)

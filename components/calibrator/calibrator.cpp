@@ -479,6 +479,19 @@ void Calibrator::update_coverage() {
   }
 }
 
+void Calibrator::restart(const CalibratorOptions& options) {
+  options_ = options;
+  count_ = 0;
+  state_ = CollectionState::kCollecting;
+  box_min_.setZero();
+  box_max_.setZero();
+  cells_.reset();
+  last_accept_ns_ = 0;
+  non_finite_ = 0;
+  faulty_ = 0;
+  first_non_finite_s_ = 0.0;
+}
+
 CollectionState Calibrator::add(const SensorSample& sample) {
   if (state_ != CollectionState::kCollecting) return state_;
   HeldSample h{sample.mag_G, sample.acc_g, sample.tilt_pitch_deg, sample.tilt_roll_deg};

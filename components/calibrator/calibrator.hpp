@@ -84,6 +84,9 @@ class Calibrator {
   static constexpr std::size_t kCapacity = 600;
 
   explicit Calibrator(const CalibratorOptions& options) : options_(options) {}
+  // Forgets every held sample and starts a new collection (bounded, no allocation: for a
+  // calibrator made once at start-up and reused, e.g. calibration over CAN).
+  void restart(const CalibratorOptions& options);
   // Offers one sample; bounded work (one pass over the held samples), no allocation.
   CollectionState add(const SensorSample& sample);
   FitResult fit(const CalibrationRecord& base) const;

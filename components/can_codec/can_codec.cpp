@@ -41,16 +41,24 @@ constexpr auto kMagVariation = cas_float("MagneticVariation", -180, 180, "deg");
 constexpr auto kTrueHeading = cas_float("TrueHeading", -180, 180, "deg");
 
 constexpr SignalSpec kServiceCodeMux{"ServiceCode", be(23, 8, 0, 255), "", kMultiplexor};
-constexpr std::array<SignalSpec, 6> kRequest{
+// Calibration over CAN (user-defined services 100-104, components/can_calibration_service):
+// the start request's method, and the status word every calibration response carries (named
+// here under service 101, status; the responses to 100 and 102-104 carry the same word).
+constexpr std::array<SignalSpec, 7> kRequest{
     kNodeId, kDataType, kServiceCodeMux, kMessageCode,
     SignalSpec{"TisCanId", be(39, 16, 0, 2047), "", 5},
-    SignalSpec{"TisInterval", be(55, 16, 0, 32767), "ms", 5}};
-constexpr std::array<SignalSpec, 8> kResponse{
+    SignalSpec{"TisInterval", be(55, 16, 0, 32767), "ms", 5},
+    SignalSpec{"CalMethod", be(39, 8, 0, 255), "", 100}};
+constexpr std::array<SignalSpec, 12> kResponse{
     kNodeId, kDataType, kServiceCodeMux, kMessageCode,
     SignalSpec{"IdsHardwareRevision", be(39, 8, 0, 255), "", 0},
     SignalSpec{"IdsSoftwareRevision", be(47, 8, 0, 255), "", 0},
     SignalSpec{"IdsIdDistribution", be(55, 8, 0, 255), "", 0},
-    SignalSpec{"IdsHeaderType", be(63, 8, 0, 255), "", 0}};
+    SignalSpec{"IdsHeaderType", be(63, 8, 0, 255), "", 0},
+    SignalSpec{"CalState", be(39, 4, 0, 15), "", 101},
+    SignalSpec{"CalCoverage", be(35, 7, 0, 100), "%", 101},
+    SignalSpec{"CalSampleCount", be(44, 10, 0, 1023), "", 101},
+    SignalSpec{"CalResidual", {50, 11, ByteOrder::kBigEndian, ValueType::kUnsigned, 0.1, 0.0, 0, 204.7}, "mG", 101}};
 
 // Signal names of the flag bits, index = bit (interfaces/flags.hpp kFlagNames in CamelCase;
 // tests/can_codec checks the correspondence).

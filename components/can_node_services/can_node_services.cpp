@@ -5,6 +5,18 @@ namespace strapdown {
 CanNodeServices::CanNodeServices(CanPort& port, CanPublisher& publisher, NodeIdentity identity)
     : port_(port), publisher_(publisher), identity_(identity) {}
 
+bool CanNodeServices::add_consumer(CanDataConsumer& consumer) {
+  if (consumer_count_ == consumers_.size()) return false;
+  consumers_[consumer_count_++] = &consumer;
+  return true;
+}
+
+bool CanNodeServices::add_extension(NodeServiceExtension& extension) {
+  if (extension_count_ == extensions_.size()) return false;
+  extensions_[extension_count_++] = &extension;
+  return true;
+}
+
 void CanNodeServices::run(const FrameContext& /*frame*/) {
   CanFrame frame;
   for (int i = 0; i < kMaxFramesPerRun && port_.receive(frame); ++i) handle(frame);
@@ -20,7 +32,14 @@ void CanNodeServices::respond(const CanFrame& response) {
 }
 
 void CanNodeServices::handle(const CanFrame& frame) {
-  if (publisher_.profile() != can::Profile::kCanaerospace || frame.id != can::kServiceRequestId) {
+  if (frame.id != can::kServiceRequestId) {
+    for (std::size_t i = 0; i < consumer_count_; ++i) {
+      if (consumers_[i]->consume(frame)) return;
+    }
+    ++ignored_;
+    return;
+  }
+  if (publisher_.profile() != can::Profile::kCanaerospace) {
     ++ignored_;
     return;
   }
@@ -74,6 +93,13 @@ void CanNodeServices::handle(const CanFrame& frame) {
     response.data[1] = can::data_type::kNoData;
     response.data[3] = ok ? 0 : kTisRejected;
     respond(response);
+    return;
+  }
+  for (std::size_t i = 0; i < extension_count_; ++i) {
+    bool malformed = false;
+    if (!extensions_[i]->handle_service(frame, response, malformed)) continue;
+    if (malformed) reject_malformed();
+    if (response.dlc > 0) respond(response);
     return;
   }
   reject_malformed();  // a service this node does not offer

@@ -15,13 +15,17 @@
 // At most kMaxFramesPerRun frames are handled per minor frame, so a flood cannot starve the
 // loop: the rest waits in the socket queue, whose overflow the port counts.
 //
-// The CAN-FIX profile has no CANaerospace node services: there every received frame is
-// counted as ignored.
+// Frames on IDs other than 128 go to the data consumers (can_position_input); unknown service
+// codes to the extensions (can_calibration_service), which answer even bad requests with an
+// error code (counted as malformed too). The CAN-FIX profile has no CANaerospace node services:
+// there service requests are counted as ignored.
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 #include "components/can_publisher/can_publisher.hpp"
+#include "interfaces/can_consumers.hpp"
 #include "interfaces/can_port.hpp"
 #include "interfaces/runnable.hpp"
 
@@ -39,7 +43,13 @@ class CanNodeServices final : public Runnable {
   static constexpr std::uint8_t kServiceTis = 5;
   static constexpr std::uint8_t kTisRejected = 255;
 
+  static constexpr std::size_t kMaxConsumers = 4;
+
   CanNodeServices(CanPort& port, CanPublisher& publisher, NodeIdentity identity = {});
+  // Start-up only. Frames on other IDs go to the consumers in turn (GPS position input);
+  // service codes this class does not know go to the extensions (calibration services 100-104).
+  bool add_consumer(CanDataConsumer& consumer);
+  bool add_extension(NodeServiceExtension& extension);
   void run(const FrameContext& frame) override;
   // One received frame (run() calls this for each; tests call it directly).
   void handle(const CanFrame& frame);
@@ -58,6 +68,10 @@ class CanNodeServices final : public Runnable {
 
   CanPort& port_;
   CanPublisher& publisher_;
+  std::array<CanDataConsumer*, kMaxConsumers> consumers_{};
+  std::size_t consumer_count_ = 0;
+  std::array<NodeServiceExtension*, kMaxConsumers> extensions_{};
+  std::size_t extension_count_ = 0;
   NodeIdentity identity_;
   std::uint32_t ids_answered_ = 0;
   std::uint32_t tis_applied_ = 0;

@@ -51,6 +51,7 @@ class NodeTopology {
   const AttitudeSolution& latest() const { return publisher_.latest(); }
   const SetResetSequencer* sequencer() const { return sequencer_ ? &*sequencer_ : nullptr; }
   const GeomagneticMonitor& geomagnetic_monitor() const { return geomagnetic_; }
+  const SensorSample& latest_sample() const { return attitude_.last_sample(); }  // raw, for calibration
 
  private:
   // Gathers the counters of every part into the status message, once per frame.

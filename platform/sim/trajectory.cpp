@@ -136,6 +136,12 @@ VehicleState Trajectory::cruise_at(double t) const {
 // all the way round), about the sensor itself.
 VehicleState Trajectory::tumble_at(double t) const {
   VehicleState s;
+  if (t < options_.rest_s) {
+    s.heading_deg = wrap_360(options_.heading_deg);
+    s.specific_force_body_g = specific_force_g(s.heading_deg, 0.0, 0.0, Eigen::Vector3d::Zero());
+    return s;
+  }
+  t -= options_.rest_s;  // the tumble starts where it would have at t = 0
   s.heading_deg = wrap_360(options_.heading_deg + 360.0 * t / 41.0);
   s.pitch_deg = 80.0 * std::sin(kTwoPi * t / 29.0);
   s.roll_deg = wrap_180(360.0 * t / 17.0);

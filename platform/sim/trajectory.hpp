@@ -39,6 +39,9 @@ struct ProfileOptions {
   // still for hold_s, then a smooth move of move_s to the next.
   double hold_s = 3.0;
   double move_s = 2.0;
+  // tumble: held still and level at heading_deg for rest_s first (a calibration started on the
+  // ground at rest, then the unit tumbled)
+  double rest_s = 0.0;
   std::uint32_t seed = 1;
 };
 

@@ -19,6 +19,14 @@ that log, and decode values with python3-canmatrix per dbc/*.dbc:
   C  (alongside B) CANaerospace node 2, run A's arguments but 6 s instead of 16 s, under an
      LD_PRELOAD allocation counter: A and C allocate the same number of times, so the steady
      state allocates nothing (A's IDS/TIS/flood/down-up included).
+  D  CANaerospace node 4, `--sensors sim:tumble --rest-s 6` at a configured 45 N 10 E, a store
+     file in /tmp: `strapdown calibrate --can vcan0 --node 4` starts during the rest (accepted
+     at rest), collects through the tumble, finishes, commits: exit 0, and the status frame's
+     Uncalibrated bit clears once the new table is swapped in. Meanwhile cangen sends random
+     frames on every ID the node consumes (128, 1036-1038, 1200) and output continues with
+     gapless message codes; GPS frames sent with cansend (60 N 150 W) move 1121 magnetic
+     variation. A start sent while the node tumbles is refused (not at rest).
+  E  node 4 restarted on the same store file: Uncalibrated clear from the first status frame.
 Writes RESULTS (JSON) into --out and prints a summary; exit status 0 only if every check passed.
 """
 import argparse
@@ -317,12 +325,116 @@ def main():
     check(alloc_a > 0 and alloc_a == alloc_c,
           f"C: same allocation count for a 16 s and a 6 s run ({alloc_a} vs {alloc_c}): none in the steady state")
 
+    # ---- D: calibration over CAN during a rest-then-tumble, GPS, random frames on our inputs ----
+    log_d = "/tmp/candump-d.log"
+    store = "/tmp/cal-d.bin"
+    dump = subprocess.Popen(["candump", "-L", "-D", "-r", "16777216", "vcan0"], stdout=open(log_d, "w"),
+                            stderr=subprocess.DEVNULL)
+    time.sleep(0.5)
+    node_args = ["run", "--sensors", "sim:tumble", "--rest-s", "6", "--lat", "45", "--lon", "10", "--can", "vcan0",
+                 "--node-id", "4", "--calibration", store]
+    t0d = time.time()
+    node_d = subprocess.Popen([a.strapdown] + node_args + ["--duration", "36"], stdout=open("/tmp/node-d.out", "w"),
+                              stderr=subprocess.STDOUT)
+    ev = {}
+
+    def at_d(t):
+        delay = t0d + t - time.time()
+        if delay > 0:
+            time.sleep(delay)
+
+    at_d(3.5)  # at rest, past the start-up hold-off
+    ev["client"] = time.time()
+    client = subprocess.Popen([a.strapdown, "calibrate", "--can", "vcan0", "--node", "4", "--method", "ellipsoid",
+                               "--duration", "27"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    at_d(5.0)
+    ev["gps"] = time.time()
+    cansend("40C#04020000" + struct.pack(">f", 60.0).hex().upper())   # 1036 latitude 60 N, FLOAT
+    cansend("40D#04030000" + struct.pack(">i", -1500000000).hex().upper())  # 1037 longitude 150 W, LONG 1e-7
+    cansend("40E#04020000" + struct.pack(">f", 100.0).hex().upper())  # 1038 height 100 m
+    cansend("4B0#0410000017000000")  # 1200 UTC 23:00:00
+    at_d(9.0)
+    ev["random"] = time.time()
+    for ident in ("080", "40C", "40D", "40E", "4B0"):
+        sh("cangen", "vcan0", "-I", ident, "-L", "r", "-D", "r", "-g", "1", "-n", "150")
+    ev["random_end"] = time.time()
+    client_out, _ = client.communicate(timeout=150)
+    ev["client_done"] = time.time()
+    time.sleep(0.5)
+    ev["tumbling_start"] = time.time()  # committed, idle again, but tumbling: a start is refused
+    cansend("080#040A640002")
+    rc_client = client.returncode
+    rc_d = node_d.wait(timeout=150)
+    t0e = time.time()
+    rc_e = subprocess.run([a.strapdown] + node_args + ["--duration", "4"], stdout=open("/tmp/node-e.out", "w"),
+                          stderr=subprocess.STDOUT, timeout=120).returncode
+    time.sleep(0.3)
+    dump.terminate()
+    dump.wait()
+    frames_d = read_log(log_d)
+    results["D_client_output"] = client_out.strip().splitlines()[-4:]
+    print("calibrate client: " + " | ".join(results["D_client_output"]))
+
+    check(rc_client == 0 and "ACCEPTED" in client_out, f"D: calibrate --can exited {rc_client} (want 0, committed)")
+    check(rc_d == 0, f"D: node 4 exited {rc_d}")
+    cal_resp = [(t, d) for (t, i, d) in frames_d if i == 129 and len(d) == 8 and d[0] == 4 and d[1] == 100]
+    starts = [(t, d) for (t, d) in cal_resp if d[2] == 100]
+    check(bool(starts) and starts[0][1][3] == 0, "D: the start during the rest accepted (result 0)")
+    refused = [d for (t, d) in starts if ev["tumbling_start"] <= t <= ev["tumbling_start"] + 1.0]
+    check(bool(refused) and refused[0][3] == 1, f"D: a start while tumbling refused as not at rest ({refused[:1]})")
+    commits = [(t, d) for (t, d) in cal_resp if d[2] == 103 and d[3] == 0]
+    check(bool(commits), "D: commit accepted")
+    statuses = [decode(cas_db, 129, d) for (t, d) in cal_resp if d[2] == 101]
+    fitted = [st for st in statuses if st["CalState"] in (4, 6, 7)]
+    if fitted:
+        results["D_fit"] = {k: fitted[-1][k] for k in ("CalCoverage", "CalSampleCount", "CalResidual")}
+    flags_d = [(t, decode(cas_db, 1800, d)) for (t, d) in own(frames_d, 1800, 4, 8)]
+    before = [f for (t, f) in flags_d if t < ev["client"]]
+    after = [f for (t, f) in flags_d if commits and t > commits[0][0] + 1.0]
+    check(bool(before) and all(f["Uncalibrated"] == 1 for f in before), "D: uncalibrated before the calibration")
+    check(bool(after) and all(f["Uncalibrated"] == 0 for f in after),
+          f"D: Uncalibrated clear after the commit ({len(after)} status frames)")
+    # GPS: 1121 before and after.
+    var = [(t, decode(cas_db, 1121, d)["MagneticVariation"]) for (t, d) in own(frames_d, 1121, 4, 8)]
+    v_before = [v for (t, v) in var if t0d + 1.5 <= t < ev["gps"]]
+    v_after = [v for (t, v) in var if ev["gps"] + 1.5 <= t <= ev["gps"] + 6.0]
+    results["D_declination_before_after"] = [round(v_before[-1], 3) if v_before else None,
+                                             round(v_after[-1], 3) if v_after else None]
+    check(bool(v_before) and bool(v_after) and abs(v_after[-1] - v_before[-1]) > 5.0,
+          f"D: GPS frames moved the declination (1121 {results['D_declination_before_after']})")
+    # Random frames on our inputs: output continued with gapless message codes.
+    for ident in (311, 1069, 1800):
+        seq = [(t, d[3]) for (t, d) in own(frames_d, ident, 4, 8) if t < t0e]
+        gaps = [(round(t1 - t0d, 2), c0, c1) for (t_, c0), (t1, c1) in zip(seq, seq[1:]) if c1 != (c0 + 1) % 256]
+        check(len(seq) > 10 and not gaps, f"D: ID {ident} gapless over {len(seq)} frames through the random frames"
+              + (f" (gaps at s: {gaps[:5]})" if gaps else ""))
+    during = [t for (t, d) in own(frames_d, 311, 4, 8) if ev["random"] <= t <= ev["random_end"] + 0.5]
+    check(len(during) >= 0.5 * 50 * (ev["random_end"] + 0.5 - ev["random"]),
+          f"D: pitch kept flowing during the random frames ({len(during)} frames)")
+    node_d_out = open("/tmp/node-d.out").read()
+    gps_lines = [line.strip() for line in node_d_out.splitlines() if "CAN GPS input" in line]
+    results["D_gps_input"] = gps_lines[-1] if gps_lines else ""
+    print("node D: " + results["D_gps_input"])
+    # No node 9 on the bus: the client says so and exits 2.
+    t_q = time.time()
+    quiet = subprocess.run([a.strapdown, "calibrate", "--can", "vcan0", "--node", "9", "--duration", "2"],
+                           capture_output=True, text=True, timeout=60)
+    results["D_no_answer_s"] = round(time.time() - t_q, 2)
+    check(quiet.returncode == 2 and "no answer from node 9" in quiet.stderr,
+          f"D: calibrate --can to a missing node exits 2 with a clear message ({quiet.returncode}: {quiet.stderr.strip()})")
+    # ---- E: restart on the committed store --------------------------------------------------
+    check(rc_e == 0, f"E: restarted node exited {rc_e}")
+    flags_e = [decode(cas_db, 1800, d) for (t, d) in own(frames_d, 1800, 4, 8) if t >= t0e]
+    check(bool(flags_e) and all(f["Uncalibrated"] == 0 for f in flags_e),
+          f"E: the restarted node loads the new calibration (Uncalibrated clear in {len(flags_e)} status frames)")
+
     results["failures"] = failures
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, "can_bus_vcan.json"), "w") as f:
         json.dump(results, f, indent=1)
-    print(json.dumps({k: results[k] for k in ("under_vm", "ids_response_ms", "allocations", "A_worst_error_deg",
-                                               "B_worst_error_deg", "flood_frames_seen")}))
+    print(json.dumps({k: results.get(k) for k in ("under_vm", "ids_response_ms", "allocations", "A_worst_error_deg",
+                                                   "B_worst_error_deg", "flood_frames_seen", "D_fit",
+                                                   "D_declination_before_after")}))
     print(f"{len(failures)} failed checks" if failures else "all vcan checks passed")
     return 1 if failures else 0
 

@@ -99,6 +99,23 @@ def main():
     d = fix.decode(bytes.fromhex("8100022EFB"))
     check(float(d["NodeId"].phys_value) == 129 and float(d["Quality"].phys_value) == 1
           and abs(float(d["PitchAngle"].phys_value) + 12.34) < 1e-9, "CAN-FIX example decodes wrongly")
+    # Calibration over CAN: the status word of a calibration response (state committing, 30 %,
+    # 120 samples, 0.3 mG, as the node sent it), and the service codes and states documented.
+    resp = load(files["canaerospace"]).frame_by_id(canmatrix.ArbitrationId(129))
+    d = resp.decode(bytes.fromhex("0164650063C3C003"))
+    got = {k: round(float(v.phys_value), 6) for k, v in d.items()}
+    check(got == {"NodeId": 1, "DataType": 100, "ServiceCode": 101, "MessageCode": 0, "CalState": 6,
+                  "CalCoverage": 30, "CalSampleCount": 120, "CalResidual": 0.3},
+          f"calibration status response decodes as {got}")
+    req = load(files["canaerospace"]).frame_by_id(canmatrix.ArbitrationId(128))
+    d = req.decode(bytes.fromhex("010A640002000000"))  # canmatrix wants the DBC length
+    check(float(d["CalMethod"].phys_value) == 2, "calibration start request: CalMethod")
+    for frame in (req, resp):
+        codes = frame.signal_by_name("ServiceCode").values
+        check(all(c in codes for c in (0, 5, 100, 101, 102, 103, 104)), f"{frame.name}: service codes undocumented")
+    states = resp.signal_by_name("CalState").values
+    check(sorted(states) == list(range(9)), f"CalState VAL_ {sorted(states)}")
+    check(sorted(req.signal_by_name("CalMethod").values) == [1, 2, 3, 5], "CalMethod VAL_")
     if failures:
         print("\n".join(["FAIL " + f for f in failures]))
         return 1

@@ -83,3 +83,17 @@ TEST(CommandLine, RunExecutesTheSimulatedFlightForTheGivenDuration) {
   EXPECT_EQ(run_strapdown("run --duration 1", &out), 0);
   EXPECT_THAT(out, HasSubstr("100 frames"));
 }
+
+TEST(CommandLine, CalibrateOverCanAndFromAFileAreExclusiveAndBadCombinationsAreBadInput) {
+  TempDir dir;
+  std::string out;
+  EXPECT_EQ(run_strapdown("calibrate --can vcan0 --input " + dir.file("s.csv") + " --node 1", &out), 2) << out;
+  EXPECT_THAT(out, ::testing::HasSubstr("is for the file mode"));
+  EXPECT_EQ(run_strapdown("calibrate --can vcan0", &out), 2) << out;
+  EXPECT_THAT(out, ::testing::HasSubstr("--node"));
+  EXPECT_EQ(run_strapdown("calibrate --input " + dir.file("s.csv") + " --output " + dir.file("c.bin") + " --node 1", &out), 2);
+  EXPECT_THAT(out, ::testing::HasSubstr("need --can"));
+  EXPECT_EQ(run_strapdown("calibrate --method ellipsoid", &out), 2) << out;
+  EXPECT_EQ(run_strapdown("calibrate --can no-such-can0 --node 1", &out), 2) << out;
+  EXPECT_EQ(run_strapdown("calibrate --can vcan0 --node 0", &out), 2) << "node 0 is the broadcast address";
+}

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <malloc.h>
 
+#include "components/can_calibration_service/can_calibration_service.hpp"
 #include "components/can_node_services/can_node_services.hpp"
 #include "components/can_publisher/can_publisher.hpp"
 #include "components/node_topology/node_topology.hpp"
@@ -199,4 +200,55 @@ TEST(OperationalLoopAllocation, CanPublisherNodeServicesAndLogPortAllocateNothin
       EXPECT_GT(services.malformed(), 20u);
     }
   }
+}
+
+// Calibration over CAN (issue 5): started at rest by a request, then collecting every frame of a
+// tumble, with status polls answered; the fit and commit are not in the loop (worker thread).
+TEST(OperationalLoopAllocation, CalibrationCollectingOverCanAllocatesNothing) {
+  NodeConfig config;
+  sim::ProfileOptions flight;
+  flight.kind = sim::ProfileKind::kTumble;
+  flight.rest_s = 4.0;
+  sim::Trajectory trajectory(flight);
+  SimClock clock;
+  MonotonicClock timer;
+  sim::SimSensorPort sensor(config, trajectory, clock);
+  TopologyPorts ports;
+  ports.sensor = &sensor;
+  ports.schedule = &clock;
+  ports.timer = &timer;
+  NodeTopology node(config, ports);
+  const std::string requests = std::string(::testing::TempDir()) + "/alloc-cal-in.log";
+  {
+    std::FILE* in = std::fopen(requests.c_str(), "w");
+    std::fprintf(in, "(0.000000) vcan0 080#01000000\n(3.000000) vcan0 080#010A640002\n");  // start at rest
+    for (int i = 0; i < 100; ++i) std::fprintf(in, "(%d.%06d) vcan0 080#01006500\n", 4 + i / 4, (i % 4) * 250000);
+    std::fclose(in);
+  }
+  CandumpLogPort port(&clock);
+  std::string error;
+  ASSERT_TRUE(port.open_output("/dev/null", "vcan0", error)) << error;
+  ASSERT_TRUE(port.open_input(requests, error)) << error;
+  CanPublisher publisher(can::Profile::kCanaerospace, 1, port, clock, node.executive().period_ns());
+  CanNodeServices services(port, publisher);
+  CalibrationServiceInputs inputs;
+  inputs.solution = &node.latest();
+  inputs.sample = &node.latest_sample();
+  inputs.geomagnetic = &node.geomagnetic_monitor();
+  CanCalibrationService calibration(config, 1, inputs);
+  services.add_extension(calibration);
+  node.add_sink(publisher, 1);
+  node.executive().add_task("can_node_services", services, 2000.0);
+  node.executive().add_task("can_calibration", calibration, 500.0);
+  node.executive().run_realtime(350);  // start-up, and the start request at 3 s
+  ASSERT_EQ(calibration.state(), cal_service::State::kCollecting);
+  const std::uint32_t before = calibration.status().sample_count;
+  const long n = allocations_during([&] { node.executive().run_realtime(2500); });
+  const std::uint32_t collected = calibration.status().sample_count - before;
+  std::printf("calibration collecting: %u samples held in 2500 frames, %u requests, %ld allocations\n", collected,
+              calibration.requests(), n);
+  EXPECT_EQ(n, 0);
+  EXPECT_EQ(calibration.state(), cal_service::State::kCollecting);
+  EXPECT_GT(collected, 50u) << "the counted loop really collected";
+  EXPECT_GT(calibration.requests(), 50u) << "and answered status requests";
 }

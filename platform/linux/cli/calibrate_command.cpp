@@ -9,6 +9,7 @@
 
 #include "components/calibration_store/calibration_store.hpp"
 #include "components/calibrator/calibrator.hpp"
+#include "platform/linux/cli/calibrate_can_client.hpp"
 #include "platform/linux/cli/commands.hpp"
 #include "platform/linux/file_storage.hpp"
 #include "platform/linux/sensors_csv.hpp"
@@ -24,7 +25,52 @@ struct CalibrateArgs {
   double expected_field_G = 0.0;
   double timeout_s = 30.0;
   double max_rms_mG = 10.0;
+  // Over CAN instead of a file (the two modes are exclusive):
+  std::string can;
+  std::optional<int> node;
+  std::optional<double> duration_s;
+  std::optional<double> answer_timeout_s;
+  std::vector<const CLI::Option*> file_only;  // options that make no sense with --can
 };
+
+CalibrationMethod method_from_name(const std::string& name) {
+  return name == "planar" ? CalibrationMethod::kPlanar
+         : name == "level" ? CalibrationMethod::kLevel
+         : name == "alignment" ? CalibrationMethod::kAlignment
+                               : CalibrationMethod::kEllipsoid;
+}
+
+// --can IFACE --node N [--method M] [--duration S], or the file mode; a mix is bad input.
+int calibrate_dispatch(const CalibrateArgs& a, int (*file_mode)(const CalibrateArgs&)) {
+  if (a.can.empty()) {
+    if (a.node || a.duration_s || a.answer_timeout_s) {
+      std::fprintf(stderr, "strapdown calibrate: --node, --duration and --answer-timeout-s need --can IFACE\n");
+      return kExitBadInput;
+    }
+    if (a.input.empty() || a.output.empty()) {
+      std::fprintf(stderr, "strapdown calibrate: give --input FILE --output FILE, or --can IFACE --node N\n");
+      return kExitBadInput;
+    }
+    return file_mode(a);
+  }
+  for (const CLI::Option* o : a.file_only) {
+    if (o->count() > 0) {
+      std::fprintf(stderr, "strapdown calibrate: %s is for the file mode, not with --can\n", o->get_name().c_str());
+      return kExitBadInput;
+    }
+  }
+  if (!a.node) {
+    std::fprintf(stderr, "strapdown calibrate: --can needs --node N (the node to calibrate)\n");
+    return kExitBadInput;
+  }
+  CanCalibrateRequest r;
+  r.interface = a.can;
+  r.node_id = *a.node;
+  r.method = method_from_name(a.method);
+  if (a.duration_s) r.duration_s = *a.duration_s;
+  if (a.answer_timeout_s) r.answer_timeout_s = *a.answer_timeout_s;
+  return calibrate_over_can(r);
+}
 
 void print_matrix(const char* name, const Eigen::Matrix3d& m) {
   for (int r = 0; r < 3; ++r) {
@@ -90,10 +136,7 @@ int calibrate(const CalibrateArgs& a) {
   std::optional<NodeConfig> config = load_config_or_report(a.config);
   if (!config) return kExitBadInput;
   CalibratorOptions options;
-  options.method = a.method == "planar" ? CalibrationMethod::kPlanar
-                   : a.method == "level" ? CalibrationMethod::kLevel
-                   : a.method == "alignment" ? CalibrationMethod::kAlignment
-                                         : CalibrationMethod::kEllipsoid;
+  options.method = method_from_name(a.method);
   options.expected_field_G = a.expected_field_G;
   options.timeout_s = a.timeout_s;
   options.max_rms_residual_mG = a.max_rms_mG;
@@ -200,22 +243,34 @@ int show_or_check(const ShowArgs& a, bool check) {
 Command add_calibrate(CLI::App& app) {
   auto args = std::make_shared<CalibrateArgs>();
   CLI::App* sub = app.add_subcommand("calibrate", "fit a hard/soft-iron or leveling calibration from sensors.csv and "
-                                                  "commit it to the calibration store file");
-  sub->add_option("--input", args->input, "sensors.csv recorded during a swing, tumble or rest")->required();
-  sub->add_option("--output", args->output, "calibration store file (created, or its older slot replaced)")->required();
+                                                  "commit it to the calibration store file; or calibrate a running "
+                                                  "node over CAN (--can IFACE --node N)");
+  args->file_only.push_back(sub->add_option("--input", args->input, "sensors.csv recorded during a swing, tumble or rest"));
+  args->file_only.push_back(
+      sub->add_option("--output", args->output, "calibration store file (created, or its older slot replaced)"));
   sub->add_option("--method", args->method,
                   "ellipsoid (tumble) | planar (level swing) | level (rest on a level surface) | alignment "
                   "(tumble, after ellipsoid: magnetometer-to-accelerometer rotation)")
       ->check(CLI::IsMember({"ellipsoid", "planar", "level", "alignment"}));
-  sub->add_option("--config", args->config, "configuration file (TOML): sensor identity, tilt sensor");
-  sub->add_option("--expected-field-G", args->expected_field_G,
-                  "Earth field strength here, gauss (ellipsoid radius held to it); 0 = unknown")
-      ->check(CLI::Range(0.0, 2.0));
-  sub->add_option("--timeout-s", args->timeout_s, "no new orientation for this long ends the collection")
-      ->check(CLI::Range(0.1, 1e6));
-  sub->add_option("--max-rms-mG", args->max_rms_mG, "reject a fit whose rms residual exceeds this")
-      ->check(CLI::Range(0.01, 1000.0));
-  return [args] { return calibrate(*args); };
+  args->file_only.push_back(
+      sub->add_option("--config", args->config, "configuration file (TOML): sensor identity, tilt sensor"));
+  args->file_only.push_back(sub->add_option("--expected-field-G", args->expected_field_G,
+                                            "Earth field strength here, gauss (ellipsoid radius held to it); 0 = unknown")
+                                ->check(CLI::Range(0.0, 2.0)));
+  args->file_only.push_back(
+      sub->add_option("--timeout-s", args->timeout_s, "no new orientation for this long ends the collection")
+          ->check(CLI::Range(0.1, 1e6)));
+  args->file_only.push_back(
+      sub->add_option("--max-rms-mG", args->max_rms_mG, "reject a fit whose rms residual exceeds this")
+          ->check(CLI::Range(0.01, 1000.0)));
+  sub->add_option("--can", args->can, "calibrate the node on this SocketCAN interface (e.g. can0, vcan0)");
+  sub->add_option("--node", args->node, "with --can: the node ID to calibrate")->check(CLI::Range(1, 255));
+  sub->add_option("--duration", args->duration_s, "with --can: seconds to collect before the fit (default 60)")
+      ->check(CLI::Range(0.5, 3600.0));
+  sub->add_option("--answer-timeout-s", args->answer_timeout_s,
+                  "with --can: how long to wait for each answer of the node (default 1)")
+      ->check(CLI::Range(0.01, 60.0));
+  return [args] { return calibrate_dispatch(*args, calibrate); };
 }
 
 Command add_calibration(CLI::App& app) {

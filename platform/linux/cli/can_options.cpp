@@ -14,18 +14,29 @@ void CanOptions::add_to(CLI::App& app) {
   app.add_option("--node-id", node_id, "CAN node ID (default: can.node_id)")->check(CLI::Range(1, 255));
 }
 
+std::optional<can::Profile> selected_profile(const CanOptions& o, const NodeConfig& config) {
+  return can::profile_from_name(o.profile.empty() ? config.can.profile : o.profile);
+}
+
 bool CanNode::start(const CanOptions& o, const NodeConfig& config, NodeTopology& node, ClockPort& schedule,
-                    std::string& error) {
-  const std::optional<can::Profile> profile = can::profile_from_name(o.profile.empty() ? config.can.profile : o.profile);
+                    std::string& error, const CanNodeInputs& inputs) {
+  const std::optional<can::Profile> profile = selected_profile(o, config);
   if (!profile) {
     error = "unknown CAN profile";
     return false;
   }
   const auto node_id = static_cast<std::uint8_t>(o.node_id.value_or(config.can.node_id));
-  // The IDs this node consumes: CANaerospace node service requests (channel 0).
-  static constexpr std::array<std::uint32_t, 1> kConsumed{can::kServiceRequestId};
+  // The IDs this node consumes, exactly: CANaerospace node service requests (channel 0), and
+  // with the GPS input the position and UTC frames.
+  static constexpr std::array<std::uint32_t, 1> kServicesOnly{can::kServiceRequestId};
+  static constexpr std::array<std::uint32_t, 5> kWithGps{can::kServiceRequestId, CanPositionInput::kLatitudeId,
+                                                         CanPositionInput::kLongitudeId, CanPositionInput::kHeightId,
+                                                         CanPositionInput::kUtcId};
+  const bool canaerospace = *profile == can::Profile::kCanaerospace;
   const std::span<const std::uint32_t> consumed =
-      *profile == can::Profile::kCanaerospace ? std::span<const std::uint32_t>(kConsumed) : std::span<const std::uint32_t>();
+      !canaerospace ? std::span<const std::uint32_t>()
+      : inputs.position != nullptr ? std::span<const std::uint32_t>(kWithGps)
+                                   : std::span<const std::uint32_t>(kServicesOnly);
 
   if (!o.interface.empty()) {
     socket_.emplace();
@@ -60,6 +71,26 @@ bool CanNode::start(const CanOptions& o, const NodeConfig& config, NodeTopology&
     error = "no room for the CAN publisher in the topology";
     return false;
   }
+  if (canaerospace) {
+    if (inputs.position != nullptr && !services_->add_consumer(*inputs.position)) {
+      error = "no room for the GPS input";
+      return false;
+    }
+    position_ = inputs.position;
+    CalibrationServiceInputs cal;
+    cal.solution = &node.latest();
+    cal.sample = &node.latest_sample();
+    cal.geomagnetic = &node.geomagnetic_monitor();
+    cal.store = inputs.calibration_store;
+    calibration_.emplace(config, node_id, cal);  // starts its worker thread now
+    // Offering one sample is one pass over at most 600 held ones: a few microseconds natively.
+    constexpr double kCalibrationCollectBudget_us = 500.0;
+    if (!services_->add_extension(*calibration_) ||
+        !node.executive().add_task("can_calibration", *calibration_, kCalibrationCollectBudget_us)) {
+      error = "no room for the calibration service in the topology";
+      return false;
+    }
+  }
   where_ = std::string(can::profile_name(*profile)) + " node " + std::to_string(node_id) + " " + where_;
   return true;
 }
@@ -74,6 +105,19 @@ void CanNode::report(std::FILE* out) const {
                where_.c_str(), publisher_->sent_count(), publisher_->dropped_count(), c.tx_drop_full, c.tx_error,
                c.rx_frames, c.rx_error_frames, c.bus_off, c.rx_overflow_drops, c.reopen, services_->ids_answered(),
                services_->tis_applied(), services_->tis_rejected(), services_->malformed());
+  if (calibration_) {
+    std::fprintf(out, "  CAN calibration service: %u requests, %u refused, state %s\n", calibration_->requests(),
+                 calibration_->refused(), cal_service::state_name(calibration_->state()));
+  }
+  if (position_ != nullptr) {
+    const CanPositionCounters& p = position_->counters();
+    std::fprintf(out,
+                 "  CAN GPS input: latitude %u, longitude %u, height %u, UTC %u frames; rejected %u (length %u, "
+                 "type %u, not good %u, range %u); %s%s\n",
+                 p.latitude, p.longitude, p.height, p.utc, position_->rejected(), p.wrong_length, p.wrong_type,
+                 p.not_good, p.out_of_range, position_->has_gps() ? "GPS fix in use" : "no GPS fix",
+                 position_->stale() ? " (stale)" : "");
+  }
 }
 
 }  // namespace strapdown::cli

@@ -8,7 +8,9 @@
 #include <optional>
 #include <string>
 
+#include "components/can_calibration_service/can_calibration_service.hpp"
 #include "components/can_node_services/can_node_services.hpp"
+#include "components/can_position_input/can_position_input.hpp"
 #include "components/can_publisher/can_publisher.hpp"
 #include "components/node_config/node_config.hpp"
 #include "components/node_topology/node_topology.hpp"
@@ -27,12 +29,22 @@ struct CanOptions {
   void add_to(CLI::App& app);
 };
 
+// What the node consumes from the bus besides service requests (null: not consumed).
+struct CanNodeInputs {
+  CanPositionInput* position = nullptr;            // GPS 1036-1038 and UTC 1200 (CANaerospace)
+  CalibrationStore* calibration_store = nullptr;   // commit target of calibration over CAN
+};
+
+// The profile the options and the config select (nullopt: unknown name).
+std::optional<can::Profile> selected_profile(const CanOptions& options, const NodeConfig& config);
+
 // Built once at start-up, before the loop; lives as long as the node.
 class CanNode {
  public:
-  // Opens the port, adds the publisher as a sink (every frame) and the node services as a task.
+  // Opens the port, adds the publisher as a sink (every frame) and the node services as a task;
+  // with CANaerospace also the calibration services (and the GPS input when given).
   bool start(const CanOptions& options, const NodeConfig& config, NodeTopology& node, ClockPort& schedule,
-             std::string& error);
+             std::string& error, const CanNodeInputs& inputs = {});
   void report(std::FILE* out) const;
   const char* where() const { return where_.c_str(); }
 
@@ -42,6 +54,8 @@ class CanNode {
   CanPort* port_ = nullptr;
   std::optional<CanPublisher> publisher_;
   std::optional<CanNodeServices> services_;
+  std::optional<CanCalibrationService> calibration_;
+  CanPositionInput* position_ = nullptr;
   std::string where_;
 };
 

@@ -11,6 +11,7 @@
 #include "platform/linux/cli/position_options.hpp"
 #include "platform/linux/cli/sim_options.hpp"
 #include "platform/linux/console_sink.hpp"
+#include "platform/linux/file_storage.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/sensors_csv.hpp"
 #include "platform/sim/sim_sensor_port.hpp"
@@ -66,6 +67,7 @@ struct RunArgs {
   SimOptions sim;
   PositionOptions position;
   CanOptions can;
+  std::string calibration;  // empty: paths.calibration_file
 };
 
 int run(const RunArgs& a) {
@@ -122,6 +124,33 @@ int run(const RunArgs& a) {
     return kExitBadInput;
   }
 
+  // The calibration store: loaded now, swapped between frames after a commit (calibration over
+  // CAN writes it from its worker thread).
+  FileStorage calibration_file(a.calibration.empty() ? config.paths.calibration_file : a.calibration);
+  CalibrationStore calibration(calibration_file, config.calibration.sensor_id);
+  if (calibration.load()) {
+    std::fprintf(stderr, "strapdown run: calibration %s slot %c, sequence %u\n", calibration_file.path().c_str(),
+                 slot_letter(calibration.active_slot()), calibration.active_sequence());
+  } else {
+    std::fprintf(stderr, "strapdown run: no valid calibration in %s (slot A: %s; slot B: %s): uncalibrated\n",
+                 calibration_file.path().c_str(), slot_status_text(calibration.slot(StorageSlot::kA).status),
+                 slot_status_text(calibration.slot(StorageSlot::kB).status));
+  }
+  ports.calibration_store = &calibration;
+
+  // GPS from the bus (CANaerospace): the configured position until the first fix.
+  PositionFix configured;
+  configured.valid = config.position.source == PositionSource::kConfig;
+  configured.lat_deg = config.position.lat_deg;
+  configured.lon_deg = config.position.lon_deg;
+  configured.alt_m = config.position.alt_m;
+  configured.decimal_year = config.position.decimal_year;
+  std::optional<CanPositionInput> gps;
+  if (selected_profile(a.can, config) == can::Profile::kCanaerospace) {
+    gps.emplace(configured, config.position.decimal_year, clock);
+    ports.position = &*gps;
+  }
+
   NodeTopology node(config, ports);
   const bool tty = isatty(STDOUT_FILENO) != 0;
   ConsoleSink console(stdout, tty);
@@ -130,7 +159,10 @@ int run(const RunArgs& a) {
   node.add_sink(console, console_divisor);
   CanNode can_node;
   std::string can_error;
-  if (!can_node.start(a.can, config, node, clock, can_error)) {
+  CanNodeInputs can_inputs;
+  can_inputs.position = gps ? &*gps : nullptr;
+  can_inputs.calibration_store = &calibration;
+  if (!can_node.start(a.can, config, node, clock, can_error, can_inputs)) {
     std::fprintf(stderr, "strapdown run: %s\n", can_error.c_str());
     return kExitBadInput;
   }
@@ -164,6 +196,8 @@ Command add_run(CLI::App& app) {
   args->sim.add_to(*sub);
   args->position.add_to(*sub, "overrides [position]; sim sensors get the model's field there");
   args->can.add_to(*sub);
+  sub->add_option("--calibration", args->calibration,
+                  "calibration store file to load (and to commit to over CAN); default: paths.calibration_file");
   return [args] { return run(*args); };
 }
 

@@ -30,6 +30,8 @@ struct SimOptions {
     app.add_option("--roll-rate-deg-s", profile.roll_rate_deg_s, "turn: roll-in/roll-out rate");
     app.add_option("--straight-s", profile.straight_s, "turn: straight and level before the turn");
     app.add_option("--turn-s", profile.turn_s, "turn: time at the established bank");
+    app.add_option("--rest-s", profile.rest_s, "tumble: held still and level this long before tumbling")
+        ->check(CLI::Range(0.0, 1e6));
     app.add_option("--gust-g", profile.gust_g, "cruise: turbulence amplitude");
     app.add_option("--speed-change-kt", profile.speed_change_kt, "cruise: amplitude of the slow speed changes");
     app.add_option("--dip-deg", dip_deg, "Earth field inclination (overrides sim.dip_deg)");

@@ -1,0 +1,308 @@
+#include "components/can_calibration_service/can_calibration_service.hpp"
+
+#include <cmath>
+#include <ctime>
+
+#include "components/can_codec/can_codec.hpp"
+
+namespace strapdown {
+namespace cal_service {
+namespace {
+// The status word's layout is the DBC's (can_codec's copy of it): one place for the bits.
+struct StatusLayouts {
+  const can::SignalLayout* state;
+  const can::SignalLayout* coverage;
+  const can::SignalLayout* samples;
+  const can::SignalLayout* residual;
+};
+const StatusLayouts& layouts() {
+  static const StatusLayouts kLayouts = [] {
+    const can::MessageSpec* m = can::find_message(can::Profile::kCanaerospace, can::kServiceResponseId);
+    return StatusLayouts{&m->find("CalState")->layout, &m->find("CalCoverage")->layout,
+                         &m->find("CalSampleCount")->layout, &m->find("CalResidual")->layout};
+  }();
+  return kLayouts;
+}
+}  // namespace
+
+const char* state_name(State s) {
+  switch (s) {
+    case State::kIdle: return "idle";
+    case State::kCollecting: return "collecting";
+    case State::kCollected: return "collected";
+    case State::kFitting: return "fitting";
+    case State::kFitted: return "fitted";
+    case State::kRejected: return "rejected";
+    case State::kCommitting: return "committing";
+    case State::kCommitted: return "committed";
+    case State::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+const char* result_text(Result r) {
+  switch (r) {
+    case Result::kOk: return "ok";
+    case Result::kNotAtRest: return "the node is not at rest (acceleration, turn or sensor fault): hold it still";
+    case Result::kOutOfSequence: return "out of sequence for the node's calibration state";
+    case Result::kBusy: return "busy: the node is fitting or committing";
+    case Result::kMalformed: return "malformed request (length or data type)";
+    case Result::kUnknownMethod: return "unknown calibration method";
+    case Result::kTooFewSamples: return "fit rejected: too few samples (move the unit through more orientations)";
+    case Result::kLowCoverage: return "fit rejected: too little coverage (tumble through more orientations)";
+    case Result::kHighResidual: return "fit rejected: residual too high (magnetic disturbance nearby?)";
+    case Result::kFitRejected: return "fit rejected (implausible field, soft iron or tilt: see the node's log)";
+    case Result::kCommitFailed: return "commit failed: the calibration store could not be written";
+    case Result::kNoStore: return "the node has no calibration store";
+  }
+  return "unknown reason";
+}
+
+void encode_status(const Status& st, std::uint8_t* data) {
+  const StatusLayouts& l = layouts();
+  can::encode_signal(*l.state, static_cast<double>(st.state), data, 8);
+  can::encode_signal(*l.coverage, st.coverage_pct, data, 8);
+  can::encode_signal(*l.samples, static_cast<double>(st.sample_count), data, 8);
+  can::encode_signal(*l.residual, st.residual_mG, data, 8);
+}
+
+Status decode_status(const std::uint8_t* data) {
+  const StatusLayouts& l = layouts();
+  Status st;
+  st.state = static_cast<State>(static_cast<int>(*can::decode_signal(*l.state, data, 8)));
+  st.coverage_pct = *can::decode_signal(*l.coverage, data, 8);
+  st.sample_count = static_cast<std::uint32_t>(*can::decode_signal(*l.samples, data, 8));
+  st.residual_mG = *can::decode_signal(*l.residual, data, 8);
+  return st;
+}
+}  // namespace cal_service
+
+using cal_service::Result;
+using cal_service::State;
+
+CanCalibrationService::CanCalibrationService(const NodeConfig& config, std::uint8_t node_id,
+                                             const CalibrationServiceInputs& inputs)
+    : in_(inputs),
+      node_id_(node_id),
+      accel_threshold_g_(config.monitor.accel_threshold_g),
+      turn_rate_threshold_deg_s_(config.monitor.turn_rate_threshold_deg_s),
+      two_axis_tilt_(config.attitude.tilt_sensor == TiltSensorKind::kTwoAxis),
+      calibrator_(std::make_unique<Calibrator>(CalibratorOptions{})) {
+  (void)cal_service::layouts();  // resolve the signal table now, not in the loop
+  fit_.reason.reserve(256);
+  worker_ = std::thread([this] { worker_main(); });
+}
+
+CanCalibrationService::~CanCalibrationService() {
+  // A running fit or commit finishes first (a half-written slot is what the CRC is for, but
+  // there is no reason to make one).
+  job_.store(kStopJob, std::memory_order_release);
+  job_.notify_one();
+  if (worker_.joinable()) worker_.join();
+}
+
+// The non-real-time partition: waits for a job, runs it, reports done.
+void CanCalibrationService::worker_main() {
+  for (;;) {
+    job_.wait(kNoJob, std::memory_order_acquire);
+    const int job = job_.load(std::memory_order_acquire);
+    if (job == kStopJob) return;
+    if (job == kFitJob) {
+      CalibrationRecord base{};
+      if (in_.store != nullptr && in_.store->has_active_slot()) base = in_.store->active_record();
+      fit_ = calibrator_->fit(base);
+    } else if (job == kCommitJob) {
+      CalibrationRecord record = fit_.record;
+      record.made_unix_s = static_cast<std::int64_t>(std::time(nullptr));
+      commit_ = in_.store->commit(record);
+    }
+    int expected = job;
+    job_.compare_exchange_strong(expected, kNoJob, std::memory_order_acq_rel);
+    done_.store(true, std::memory_order_release);
+  }
+}
+
+void CanCalibrationService::post(Job job) {
+  done_.store(false, std::memory_order_relaxed);
+  job_.store(job, std::memory_order_release);
+  job_.notify_one();
+}
+
+bool CanCalibrationService::at_rest() const {
+  if (in_.solution == nullptr) return false;
+  const AttitudeSolution& s = *in_.solution;
+  constexpr FlagWord kMoving = flag::kAccelGate | flag::kTurnGate | flag::kHoldOff | flag::kNoSample |
+                               flag::kMagFaults | flag::kAccFaults;
+  if (!s.attitude_valid || (s.flags & kMoving) != 0) return false;
+  if (!std::isfinite(s.heading_rate_deg_s) || std::abs(s.heading_rate_deg_s) > turn_rate_threshold_deg_s_) return false;
+  if (two_axis_tilt_) return true;  // angles only: no |a| to judge, the gates above decide
+  return s.acc_g.allFinite() && std::abs(s.acc_g.norm() - 1.0) <= accel_threshold_g_;
+}
+
+cal_service::Status CanCalibrationService::status() const {
+  cal_service::Status st;
+  st.state = state_;
+  st.coverage_pct = calibrator_->coverage_pct();
+  st.sample_count = static_cast<std::uint32_t>(calibrator_->sample_count());
+  if (state_ == State::kFitted || state_ == State::kRejected || state_ == State::kCommitting ||
+      state_ == State::kCommitted || state_ == State::kFailed) {
+    st.residual_mG = fit_.quality.rms_residual_mG;
+    if (fit_.quality.coverage_pct > 0) st.coverage_pct = fit_.quality.coverage_pct;
+  }
+  if (!std::isfinite(st.residual_mG)) st.residual_mG = 204.7;
+  return st;
+}
+
+Result CanCalibrationService::start(std::uint8_t method) {
+  CalibrationMethod m = CalibrationMethod::kNone;
+  switch (method) {
+    case static_cast<std::uint8_t>(CalibrationMethod::kPlanar): m = CalibrationMethod::kPlanar; break;
+    case static_cast<std::uint8_t>(CalibrationMethod::kEllipsoid): m = CalibrationMethod::kEllipsoid; break;
+    case static_cast<std::uint8_t>(CalibrationMethod::kLevel): m = CalibrationMethod::kLevel; break;
+    case static_cast<std::uint8_t>(CalibrationMethod::kAlignment): m = CalibrationMethod::kAlignment; break;
+    default: return Result::kUnknownMethod;
+  }
+  if (state_ == State::kCollecting || state_ == State::kCollected) return Result::kOutOfSequence;
+  if (state_ == State::kFitting || state_ == State::kCommitting) return Result::kBusy;
+  if (!at_rest()) return Result::kNotAtRest;
+  CalibratorOptions options;
+  options.method = m;
+  options.two_axis_tilt = two_axis_tilt_;
+  if (in_.geomagnetic != nullptr && in_.geomagnetic->has_reference()) {
+    options.expected_field_G = in_.geomagnetic->reference().F_nT / 100000.0;
+  }
+  options_ = options;
+  calibrator_->restart(options_);
+  last_sample_ns_ = -1;
+  failure_ = Result::kOk;
+  state_ = State::kCollecting;
+  return Result::kOk;
+}
+
+bool CanCalibrationService::handle_service(const CanFrame& f, CanFrame& response, bool& malformed) {
+  const std::uint8_t service = f.data[2];
+  if (service < cal_service::kStart || service > cal_service::kAbort) return false;
+  ++requests_;
+  malformed = false;
+  response.dlc = 0;
+  if (f.data[0] != node_id_) {  // broadcast: never answered, never acted on
+    malformed = true;
+    return true;
+  }
+  Result result = Result::kOk;
+  const bool nodata_ok = f.dlc == 4 && f.data[1] == can::data_type::kNoData;
+  switch (service) {
+    case cal_service::kStart:
+      if (f.dlc != 5 || f.data[1] != can::data_type::kUchar) {
+        result = Result::kMalformed;
+      } else {
+        result = start(f.data[4]);
+      }
+      break;
+    case cal_service::kStatus:
+      if (!nodata_ok) {
+        result = Result::kMalformed;
+      } else if (state_ == State::kRejected || state_ == State::kFailed) {
+        result = failure_;  // why the fit / commit failed
+      }
+      break;
+    case cal_service::kFinish:
+      if (!nodata_ok) {
+        result = Result::kMalformed;
+      } else if (state_ == State::kFitting || state_ == State::kCommitting) {
+        result = Result::kBusy;
+      } else if (state_ != State::kCollecting && state_ != State::kCollected) {
+        result = Result::kOutOfSequence;
+      } else {
+        state_ = State::kFitting;
+        post(kFitJob);
+      }
+      break;
+    case cal_service::kCommit:
+      if (!nodata_ok) {
+        result = Result::kMalformed;
+      } else if (state_ == State::kFitting || state_ == State::kCommitting) {
+        result = Result::kBusy;
+      } else if (state_ != State::kFitted) {
+        result = Result::kOutOfSequence;
+      } else if (in_.store == nullptr) {
+        result = Result::kNoStore;
+      } else {
+        state_ = State::kCommitting;
+        post(kCommitJob);
+      }
+      break;
+    case cal_service::kAbort:
+      if (!nodata_ok) {
+        result = Result::kMalformed;
+      } else if (state_ == State::kFitting || state_ == State::kCommitting) {
+        result = Result::kBusy;
+      } else if (state_ == State::kIdle || state_ == State::kCommitted) {
+        result = Result::kOutOfSequence;
+      } else {
+        state_ = State::kIdle;
+        calibrator_->restart(options_);  // forget the samples
+        failure_ = Result::kOk;
+      }
+      break;
+    default:
+      return false;
+  }
+  const bool failed_status = service == cal_service::kStatus && result != Result::kMalformed;
+  if (result != Result::kOk && !failed_status) ++refused_;
+  malformed = result == Result::kMalformed;
+  response.dlc = 8;
+  response.data[0] = node_id_;
+  response.data[1] = cal_service::kDataTypeCalStatus;
+  response.data[2] = service;
+  response.data[3] = static_cast<std::uint8_t>(result);
+  cal_service::encode_status(status(), &response.data[0]);
+  return true;
+}
+
+void CanCalibrationService::poll_worker() {
+  if ((state_ != State::kFitting && state_ != State::kCommitting) || !done_.load(std::memory_order_acquire)) return;
+  done_.store(false, std::memory_order_relaxed);
+  if (state_ == State::kFitting) {
+    if (fit_.accepted) {
+      state_ = State::kFitted;
+      return;
+    }
+    // A reason code from the quality figures (the text stays on the worker's side).
+    const FitQuality& q = fit_.quality;
+    const std::size_t min_samples = options_.method == CalibrationMethod::kPlanar  ? calibration_fit::kMinPlanarSamples
+                                    : options_.method == CalibrationMethod::kLevel ? calibration_fit::kMinLevelSamples
+                                    : options_.method == CalibrationMethod::kAlignment
+                                        ? calibration_fit::kMinAlignmentSamples
+                                        : calibration_fit::kMinEllipsoidSamples;
+    if (q.sample_count < min_samples) {
+      failure_ = Result::kTooFewSamples;
+    } else if (options_.method == CalibrationMethod::kEllipsoid && q.coverage_pct < 25.0) {
+      failure_ = Result::kLowCoverage;
+    } else if ((options_.method == CalibrationMethod::kEllipsoid || options_.method == CalibrationMethod::kPlanar) &&
+               q.rms_residual_mG > options_.max_rms_residual_mG) {
+      failure_ = Result::kHighResidual;
+    } else {
+      failure_ = Result::kFitRejected;
+    }
+    state_ = State::kRejected;
+    return;
+  }
+  if (commit_ == CommitResult::kOk) {
+    state_ = State::kCommitted;
+  } else {
+    failure_ = Result::kCommitFailed;
+    state_ = State::kFailed;
+  }
+}
+
+void CanCalibrationService::run(const FrameContext& /*frame*/) {
+  poll_worker();
+  if (state_ != State::kCollecting || in_.sample == nullptr) return;
+  const SensorSample& s = *in_.sample;
+  if ((s.flags & flag::kNoSample) != 0 || s.time_ns == last_sample_ns_) return;  // nothing new
+  last_sample_ns_ = s.time_ns;
+  if (calibrator_->add(s) != CollectionState::kCollecting) state_ = State::kCollected;
+}
+
+}  // namespace strapdown

@@ -1,0 +1,130 @@
+// can_calibration_service: calibration over CAN, as user-defined CANaerospace node services on
+// channel 0 (request 128, response 129), addressed to our node ID (broadcast requests are
+// counted as malformed and never answered: one stray frame must not start every compass).
+//
+//   100 start  [node, UCHAR, 100, mc, method]  DLC 5   method 1 planar, 2 ellipsoid, 3 level, 5 alignment
+//   101 status [node, NODATA, 101, mc]          DLC 4
+//   102 finish [node, NODATA, 102, mc]          DLC 4   runs the fit (worker thread)
+//   103 commit [node, NODATA, 103, mc]          DLC 4   writes the store file (worker thread)
+//   104 abort  [node, NODATA, 104, mc]          DLC 4
+// Every response: [node, CALSTATUS (100), service, result, status word], DLC 8. result 0 = done,
+// else the reason (CalResult); the status word is the state after the request (so a rejected
+// request visibly changed nothing): state 4 bits, coverage % 7 bits, sample count 10 bits,
+// rms residual 11 bits x 0.1 mG (the layout is the DBC's, dbc/strapdown-canaerospace.dbc).
+// The status response's result is 0, or -- in state rejected/failed -- why the fit or the
+// commit failed.
+//
+// State machine (anything else: result out-of-sequence or busy, no state change):
+//   idle|fitted|rejected|committed|failed --start (at rest)--> collecting
+//   collecting --buffer full / no new orientation for timeout--> collected
+//   collecting|collected --finish--> fitting --worker--> fitted | rejected
+//   fitted --commit--> committing --worker--> committed | failed
+//   collecting|collected|fitted|rejected|failed --abort--> idle
+// Start is accepted only at rest: attitude valid, no accel/turn gate or hold-off, no sensor
+// fault, | |a| - 1 g | within the accel gate's threshold and |heading rate| below the turn
+// gate's (so a calibration never starts in flight from a stray frame).
+//
+// Real time: run() (a task of the cyclic executive) offers the newest raw sample to the
+// Calibrator (bounded, no allocation) and polls the worker; the fit and the store commit (file
+// write + fsync) run on a worker thread started in the constructor (start-up), never in the loop.
+// The committed table reaches the pipeline through the store's swap between frames.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <thread>
+
+#include "components/calibration_store/calibration_store.hpp"
+#include "components/calibrator/calibrator.hpp"
+#include "components/geomagnetic_monitor/geomagnetic_monitor.hpp"
+#include "components/node_config/node_config.hpp"
+#include "interfaces/can_consumers.hpp"
+#include "interfaces/messages.hpp"
+#include "interfaces/runnable.hpp"
+
+namespace strapdown {
+
+namespace cal_service {
+inline constexpr std::uint8_t kStart = 100, kStatus = 101, kFinish = 102, kCommit = 103, kAbort = 104;
+inline constexpr std::uint8_t kDataTypeCalStatus = 100;  // user-defined CANaerospace data type
+
+enum class State : std::uint8_t {
+  kIdle = 0, kCollecting = 1, kCollected = 2, kFitting = 3, kFitted = 4, kRejected = 5,
+  kCommitting = 6, kCommitted = 7, kFailed = 8,
+};
+enum class Result : std::uint8_t {
+  kOk = 0, kNotAtRest = 1, kOutOfSequence = 2, kBusy = 3, kMalformed = 4, kUnknownMethod = 5,
+  kTooFewSamples = 6, kLowCoverage = 7, kHighResidual = 8, kFitRejected = 9, kCommitFailed = 10,
+  kNoStore = 11,
+};
+const char* state_name(State s);
+const char* result_text(Result r);
+
+struct Status {
+  State state = State::kIdle;
+  double coverage_pct = 0.0;     // 0-100
+  std::uint32_t sample_count = 0;  // 0-1023
+  double residual_mG = 0.0;      // 0-204.7, rms of the last fit
+};
+// The status word in a frame's data (bytes 4-7; the layouts are frame-relative, the DBC's).
+void encode_status(const Status& status, std::uint8_t* frame_data);
+Status decode_status(const std::uint8_t* frame_data);
+}  // namespace cal_service
+
+// What the service reads each frame (owned by the topology; pointers live as long as the node).
+struct CalibrationServiceInputs {
+  const AttitudeSolution* solution = nullptr;   // the newest published solution (rest check)
+  const SensorSample* sample = nullptr;         // the newest raw (uncalibrated) sample
+  const GeomagneticMonitor* geomagnetic = nullptr;  // expected field strength, when known
+  CalibrationStore* store = nullptr;            // null: commit answers kNoStore
+};
+
+class CanCalibrationService final : public NodeServiceExtension, public Runnable {
+ public:
+  CanCalibrationService(const NodeConfig& config, std::uint8_t node_id, const CalibrationServiceInputs& inputs);
+  ~CanCalibrationService() override;
+  CanCalibrationService(const CanCalibrationService&) = delete;
+  CanCalibrationService& operator=(const CanCalibrationService&) = delete;
+
+  bool handle_service(const CanFrame& request, CanFrame& response, bool& malformed) override;
+  void run(const FrameContext& frame) override;
+
+  cal_service::State state() const { return state_; }
+  cal_service::Status status() const;
+  cal_service::Result last_failure() const { return failure_; }
+  const FitResult& fit_result() const { return fit_; }  // meaningful in fitted/rejected and after
+  bool at_rest() const;
+  std::uint32_t requests() const { return requests_; }
+  std::uint32_t refused() const { return refused_; }  // answered with a non-zero result
+
+ private:
+  enum Job : int { kNoJob = 0, kFitJob = 1, kCommitJob = 2, kStopJob = 3 };
+  void worker_main();
+  void post(Job job);
+  cal_service::Result start(std::uint8_t method);
+  void poll_worker();
+
+  CalibrationServiceInputs in_;
+  std::uint8_t node_id_;
+  double accel_threshold_g_;
+  double turn_rate_threshold_deg_s_;
+  bool two_axis_tilt_;
+  CalibratorOptions options_{};
+  std::unique_ptr<Calibrator> calibrator_;  // ~60 kB, made once at start-up
+  TimeNs last_sample_ns_ = -1;
+  cal_service::State state_ = cal_service::State::kIdle;
+  cal_service::Result failure_ = cal_service::Result::kOk;
+  std::uint32_t requests_ = 0;
+  std::uint32_t refused_ = 0;
+
+  // Shared with the worker: the loop posts a job only when none is running (states fitting /
+  // committing), and reads fit_/commit_ only after done_ (acquire).
+  std::atomic<int> job_{kNoJob};
+  std::atomic<bool> done_{false};
+  FitResult fit_{};
+  CommitResult commit_ = CommitResult::kOk;
+  std::thread worker_;
+};
+
+}  // namespace strapdown

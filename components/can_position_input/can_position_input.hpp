@@ -1,0 +1,78 @@
+// can_position_input: the position port fed by CANaerospace GPS frames from the bus.
+//
+//   1036 GPS aircraft latitude   FLOAT deg  | LONG deg x 1e-7 (north +)
+//   1037 GPS aircraft longitude  FLOAT deg  | LONG deg x 1e-7 (east +)
+//   1038 GPS height above ellipsoid  FLOAT m | LONG mm (our choice, see README.md)
+//   1200 UTC                     UCHAR4 [hours, minutes, seconds, 0]: time of day only
+//
+// Decoded by the data-type byte; any other type, a DLC other than 8 (every accepted frame
+// carries 4 data bytes), a non-zero service code (the sender says the data is not good), a
+// non-finite or out-of-range value is counted and ignored. A fix exists once latitude and
+// longitude have both arrived; height defaults to the configured one until 1038 arrives.
+// The date: the configured date (or the system date at start-up), advanced by one day each
+// time the UTC time of day wraps past midnight (UTC carries no date).
+// No GPS yet: the configured position (if any). GPS lost (no latitude/longitude for hold_s):
+// the last GPS fix is dropped and the port reports no position (kNoPosition, true heading
+// invalid) -- not the configured position, which the aircraft has flown away from. Until then
+// the last fix is kept (a model evaluated a few km back is still right to < 0.1 deg) and
+// stale() says so.
+#pragma once
+
+#include <cstdint>
+
+#include "interfaces/can_consumers.hpp"
+#include "interfaces/clock_port.hpp"
+#include "interfaces/position_port.hpp"
+
+namespace strapdown {
+
+struct CanPositionCounters {
+  std::uint32_t latitude = 0, longitude = 0, height = 0, utc = 0;  // accepted frames
+  std::uint32_t wrong_length = 0;
+  std::uint32_t wrong_type = 0;
+  std::uint32_t not_good = 0;      // service code != 0
+  std::uint32_t out_of_range = 0;  // non-finite or outside the physical range
+  std::uint32_t day_rollovers = 0;
+  std::uint32_t losses = 0;        // times the GPS fix was dropped after hold_s
+};
+
+class CanPositionInput final : public PositionPort, public CanDataConsumer {
+ public:
+  static constexpr std::uint32_t kLatitudeId = 1036, kLongitudeId = 1037, kHeightId = 1038, kUtcId = 1200;
+  static constexpr double kDefaultHoldS = 300.0;
+  static constexpr double kStaleS = 2.0;
+
+  // configured: the fallback before any GPS fix (valid = false: none); its decimal_year and
+  // alt_m are the date and height used until UTC / 1038 say otherwise. clock: when frames
+  // arrive (the node's schedule clock).
+  CanPositionInput(const PositionFix& configured, double date_decimal_year, ClockPort& clock,
+                   double hold_s = kDefaultHoldS);
+
+  bool consume(const CanFrame& frame) override;
+  bool latest(PositionFix& out) override;
+
+  bool has_gps() const { return have_lat_ && have_lon_ && !lost_; }
+  bool stale() const { return stale_; }  // a GPS fix is in use but got no update for kStaleS
+  const CanPositionCounters& counters() const { return counters_; }
+  std::uint32_t rejected() const {
+    return counters_.wrong_length + counters_.wrong_type + counters_.not_good + counters_.out_of_range;
+  }
+
+ private:
+  bool decode_angle(const CanFrame& f, double& deg);
+  void check_age(TimeNs now_ns);
+
+  PositionFix configured_;
+  double decimal_year_;
+  ClockPort& clock_;
+  TimeNs hold_ns_;
+  double lat_deg_ = 0, lon_deg_ = 0, alt_m_ = 0;
+  bool have_lat_ = false, have_lon_ = false;
+  TimeNs lat_ns_ = 0, lon_ns_ = 0;
+  bool lost_ = false;
+  bool stale_ = false;
+  int last_utc_s_ = -1;
+  CanPositionCounters counters_{};
+};
+
+}  // namespace strapdown

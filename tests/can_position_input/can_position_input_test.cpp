@@ -1,0 +1,199 @@
+// can_position_input: GPS latitude/longitude/height and UTC frames from the bus as the position
+// the geomagnetic monitor reads.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+
+#include "components/can_codec/can_codec.hpp"
+#include "components/can_node_services/can_node_services.hpp"
+#include "components/can_position_input/can_position_input.hpp"
+#include "components/geomagnetic_monitor/geomagnetic_monitor.hpp"
+#include "platform/linux/geomagnetic_files.hpp"
+#include "platform/sim/sim_clock.hpp"
+#include "tests/support/memory_can_port.hpp"
+
+using namespace strapdown;
+using strapdown::testing::MemoryCanPort;
+
+namespace {
+CanFrame word_frame(std::uint32_t id, std::uint8_t type, std::uint32_t word, std::uint8_t service = 0) {
+  CanFrame f;
+  f.id = id;
+  f.dlc = 8;
+  f.data = {7, type, service, 0, static_cast<std::uint8_t>(word >> 24), static_cast<std::uint8_t>(word >> 16),
+            static_cast<std::uint8_t>(word >> 8), static_cast<std::uint8_t>(word)};
+  return f;
+}
+CanFrame float_frame(std::uint32_t id, float value) {
+  return word_frame(id, can::data_type::kFloat, std::bit_cast<std::uint32_t>(value));
+}
+CanFrame long_frame(std::uint32_t id, std::int32_t value) {
+  return word_frame(id, can::data_type::kLong, static_cast<std::uint32_t>(value));
+}
+CanFrame utc_frame(int h, int m, int s) {
+  return word_frame(CanPositionInput::kUtcId, can::data_type::kUchar4,
+                    (static_cast<std::uint32_t>(h) << 24) | (static_cast<std::uint32_t>(m) << 16) |
+                        (static_cast<std::uint32_t>(s) << 8));
+}
+PositionFix configured_fix() { return PositionFix{45.0, 10.0, 300.0, 2026.5, true}; }
+}  // namespace
+
+TEST(CanPositionInput, FloatLatitudeAndLongitudeMakeAFixInDegrees) {
+  SimClock clock;
+  CanPositionInput in(PositionFix{}, 2026.5, clock);
+  PositionFix fix;
+  EXPECT_FALSE(in.latest(fix));
+  EXPECT_TRUE(in.consume(float_frame(1036, -43.5f)));
+  EXPECT_FALSE(in.latest(fix)) << "latitude alone is no fix";
+  EXPECT_TRUE(in.consume(float_frame(1037, 172.625f)));
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_TRUE(fix.valid);
+  EXPECT_DOUBLE_EQ(fix.lat_deg, -43.5);
+  EXPECT_DOUBLE_EQ(fix.lon_deg, 172.625);
+  EXPECT_DOUBLE_EQ(fix.decimal_year, 2026.5);
+  EXPECT_TRUE(in.has_gps());
+}
+
+TEST(CanPositionInput, LongLatitudeLongitudeAreDegreesTimesTenToTheSevenAndLongHeightIsMillimetres) {
+  SimClock clock;
+  CanPositionInput in(PositionFix{}, 2026.5, clock);
+  in.consume(long_frame(1036, 515012345));    // 51.5012345 N
+  in.consume(long_frame(1037, -1234567));     // 0.1234567 W
+  in.consume(long_frame(1038, 1234567));      // 1234.567 m
+  PositionFix fix;
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_NEAR(fix.lat_deg, 51.5012345, 1e-9);
+  EXPECT_NEAR(fix.lon_deg, -0.1234567, 1e-9);
+  EXPECT_NEAR(fix.alt_m, 1234.567, 1e-9);
+  in.consume(float_frame(1038, 250.5f));
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_DOUBLE_EQ(fix.alt_m, 250.5);
+  in.consume(float_frame(1037, 350.0f));      // 0-360 convention: 10 W
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_DOUBLE_EQ(fix.lon_deg, -10.0);
+}
+
+TEST(CanPositionInput, WrongLengthWrongTypeNotGoodAndOutOfRangeAreCountedAndIgnored) {
+  SimClock clock;
+  CanPositionInput in(PositionFix{}, 2026.5, clock);
+  in.consume(float_frame(1036, 10.0f));
+  in.consume(float_frame(1037, 20.0f));
+  CanFrame short_frame = float_frame(1036, 60.0f);
+  short_frame.dlc = 7;
+  EXPECT_TRUE(in.consume(short_frame));
+  EXPECT_TRUE(in.consume(word_frame(1036, can::data_type::kUlong, 5)));
+  EXPECT_TRUE(in.consume(word_frame(1037, can::data_type::kShort2, 5)));
+  EXPECT_TRUE(in.consume(word_frame(1038, can::data_type::kUchar4, 5)));
+  EXPECT_TRUE(in.consume(word_frame(1036, can::data_type::kFloat, std::bit_cast<std::uint32_t>(60.0f), 3)));
+  EXPECT_TRUE(in.consume(float_frame(1036, 91.0f)));
+  EXPECT_TRUE(in.consume(float_frame(1037, std::nanf(""))));
+  EXPECT_TRUE(in.consume(float_frame(1038, 1e7f)));
+  EXPECT_TRUE(in.consume(word_frame(1200, can::data_type::kFloat, 0)));
+  EXPECT_TRUE(in.consume(utc_frame(24, 0, 0)));
+  const CanPositionCounters& c = in.counters();
+  EXPECT_EQ(c.wrong_length, 1u);
+  EXPECT_EQ(c.wrong_type, 4u);
+  EXPECT_EQ(c.not_good, 1u);
+  EXPECT_EQ(c.out_of_range, 4u);
+  EXPECT_EQ(in.rejected(), 10u);
+  PositionFix fix;
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_DOUBLE_EQ(fix.lat_deg, 10.0);  // nothing of the bad frames got in
+  EXPECT_DOUBLE_EQ(fix.lon_deg, 20.0);
+  EXPECT_FALSE(in.consume(float_frame(1039, 1.0f))) << "ground speed is not ours";
+}
+
+TEST(CanPositionInput, BeforeAnyGpsTheConfiguredPositionIsUsed) {
+  SimClock clock;
+  CanPositionInput in(configured_fix(), 2026.5, clock);
+  PositionFix fix;
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_DOUBLE_EQ(fix.lat_deg, 45.0);
+  EXPECT_DOUBLE_EQ(fix.alt_m, 300.0);
+  EXPECT_FALSE(in.has_gps());
+}
+
+TEST(CanPositionInput, GpsSilentForTwoSecondsIsStaleAndAfterTheHoldTimeThePositionIsGoneNotTheConfiguredOne) {
+  SimClock clock;
+  CanPositionInput in(configured_fix(), 2026.5, clock, 60.0);
+  in.consume(float_frame(1036, -10.0f));
+  in.consume(float_frame(1037, -20.0f));
+  PositionFix fix;
+  clock.set_ns(from_seconds(1.0));
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_FALSE(in.stale());
+  clock.set_ns(from_seconds(30.0));
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_TRUE(in.stale());
+  EXPECT_DOUBLE_EQ(fix.lat_deg, -10.0) << "the last fix is kept while held";
+  clock.set_ns(from_seconds(61.0));
+  EXPECT_FALSE(in.latest(fix)) << "lost: no position (not the configured place we flew away from)";
+  EXPECT_EQ(in.counters().losses, 1u);
+  in.consume(float_frame(1036, -11.0f));
+  EXPECT_FALSE(in.latest(fix)) << "a new fix needs latitude and longitude again";
+  in.consume(float_frame(1037, -21.0f));
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_DOUBLE_EQ(fix.lat_deg, -11.0);
+}
+
+TEST(CanPositionInput, UtcPastMidnightAdvancesTheConfiguredDateByOneDay) {
+  SimClock clock;
+  CanPositionInput in(configured_fix(), 2026.5, clock);
+  in.consume(utc_frame(23, 59, 58));
+  in.consume(utc_frame(23, 59, 59));
+  PositionFix fix;
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_DOUBLE_EQ(fix.decimal_year, 2026.5);
+  in.consume(utc_frame(0, 0, 1));
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_NEAR(fix.decimal_year, 2026.5 + 1.0 / 365.2425, 1e-12);
+  EXPECT_EQ(in.counters().day_rollovers, 1u);
+  EXPECT_EQ(in.counters().utc, 3u);
+}
+
+TEST(CanPositionInput, TheNodeServicesHandGpsFramesFromThePortToTheInput) {
+  SimClock clock;
+  MemoryCanPort port;
+  CanPublisher publisher(can::Profile::kCanaerospace, 1, port, clock, 10 * kNsPerMs);
+  CanNodeServices services(port, publisher);
+  CanPositionInput in(PositionFix{}, 2026.5, clock);
+  ASSERT_TRUE(services.add_consumer(in));
+  port.inbox.push_back(float_frame(1036, 1.0f));
+  port.inbox.push_back(float_frame(1037, 2.0f));
+  port.inbox.push_back(float_frame(1039, 3.0f));
+  services.run(FrameContext{});
+  PositionFix fix;
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_DOUBLE_EQ(fix.lon_deg, 2.0);
+  EXPECT_EQ(services.ignored(), 1u);
+}
+
+TEST(CanPositionInput, AGpsMoveRecomputesTheDeclination) {
+  NodeConfig config;
+  GeomagneticModel::LoadResult loaded = load_geomagnetic_model(config.geomagnetic);
+  ASSERT_TRUE(loaded.model) << loaded.error;
+  SimClock clock;
+  CanPositionInput in(PositionFix{}, 2026.5, clock);
+  SolutionQueue a, b;
+  GeomagneticMonitor monitor(config, loaded.model.get(), &in, a, b);
+  AttitudeSolution s;
+  monitor.assess(s);
+  EXPECT_TRUE(s.flags & flag::kNoPosition);
+  in.consume(float_frame(1036, 45.0f));
+  in.consume(float_frame(1037, 10.0f));
+  s = AttitudeSolution{};
+  s.time_ns = from_seconds(1.0);
+  monitor.assess(s);
+  EXPECT_FALSE(s.flags & flag::kNoPosition);
+  const double before = s.declination_deg;
+  EXPECT_NEAR(before, loaded.model->evaluate(2026.5, 45.0, 10.0, 0.0).declination_deg, 1e-9);
+  in.consume(float_frame(1036, 60.0f));   // to 60 N 150 W: a very different declination
+  in.consume(float_frame(1037, -150.0f));
+  s = AttitudeSolution{};
+  s.time_ns = from_seconds(2.0);
+  monitor.assess(s);
+  EXPECT_NEAR(s.declination_deg, loaded.model->evaluate(2026.5, 60.0, -150.0, 0.0).declination_deg, 1e-9);
+  EXPECT_GT(std::abs(s.declination_deg - before), 5.0);
+  EXPECT_EQ(monitor.evaluation_count(), 2);
+}
