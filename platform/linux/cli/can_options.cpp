@@ -66,7 +66,9 @@ bool CanNode::start(const CanOptions& o, const NodeConfig& config, NodeTopology&
   }
   publisher_.emplace(*profile, node_id, *port_, schedule, node.executive().period_ns());
   services_.emplace(*port_, *publisher_);
-  if (!node.add_sink(*publisher_, 1) ||
+  // The publisher behind a latency probe: sample time stamp to its frames leaving write().
+  probe_ = std::make_unique<LatencyProbe>(*publisher_, schedule);
+  if (!node.add_sink(*probe_, 1) ||
       !node.executive().add_task("can_node_services", *services_, config.budget.output_us)) {
     error = "no room for the CAN publisher in the topology";
     return false;
@@ -96,6 +98,10 @@ bool CanNode::start(const CanOptions& o, const NodeConfig& config, NodeTopology&
 }
 
 void CanNode::report(std::FILE* out) const {
+  if (probe_ && probe_->count() > 0) {
+    std::fprintf(out, "  latency sample -> CAN write(): median %.0f us, 99th percentile %.0f us (%llu publishes)\n",
+                 probe_->quantile_us(0.5), probe_->quantile_us(0.99), static_cast<unsigned long long>(probe_->count()));
+  }
   if (!publisher_ || port_ == nullptr) return;
   const CanPortCounters c = port_->counters();
   std::fprintf(out,

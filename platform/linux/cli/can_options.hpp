@@ -5,9 +5,11 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <memory>
 #include <optional>
 #include <string>
 
+#include "platform/linux/latency_probe.hpp"
 #include "components/can_calibration_service/can_calibration_service.hpp"
 #include "components/can_node_services/can_node_services.hpp"
 #include "components/can_position_input/can_position_input.hpp"
@@ -54,6 +56,7 @@ class CanNode {
   CanPort* port_ = nullptr;
   std::optional<CanPublisher> publisher_;
   std::optional<CanNodeServices> services_;
+  std::unique_ptr<LatencyProbe> probe_;  // 40 kB of histogram: made once at start-up
   std::optional<CanCalibrationService> calibration_;
   CanPositionInput* position_ = nullptr;
   std::string where_;

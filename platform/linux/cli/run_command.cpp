@@ -3,6 +3,7 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "components/node_topology/node_topology.hpp"
@@ -171,6 +172,7 @@ int run(const RunArgs& a) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   const auto frames = static_cast<std::uint64_t>(std::llround(a.duration_s * config.frame.rate_Hz));
+  const TimeNs started_ns = monotonic.now_ns();
   node.executive().run_realtime(frames, &g_stop);
   if (tty) std::fputc('\n', stdout);
   const CyclicExecutive& e = node.executive();
@@ -182,6 +184,20 @@ int run(const RunArgs& a) {
                 t.max_us, t.overruns);
   }
   can_node.report(stdout);
+  // CPU and memory of the whole process (getrusage), for docs/performance.md.
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const double cpu_s = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                       1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+  const double wall_s = to_seconds(monotonic.now_ns() - started_ns);
+  long rss_pages = 0;
+  if (std::FILE* statm = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(statm, "%*d %ld", &rss_pages) != 1) rss_pages = 0;
+    std::fclose(statm);
+  }
+  std::printf("  resources: CPU %.3f s in %.1f s wall (%.2f %% of one core), resident %ld kB now, %ld kB peak\n",
+              cpu_s, wall_s, wall_s > 0 ? 100.0 * cpu_s / wall_s : 0.0, rss_pages * (sysconf(_SC_PAGESIZE) / 1024),
+              usage.ru_maxrss);
   return kExitOk;
 }
 
