@@ -79,9 +79,16 @@ TEST(CommandLine, ErrbudgetPrintsTheNotesFiguresBesideOurs) {
 }
 
 TEST(CommandLine, RunExecutesTheSimulatedFlightForTheGivenDuration) {
+  TempDir dir;
   std::string out;
-  EXPECT_EQ(run_strapdown("run --duration 1", &out), 0);
+  EXPECT_EQ(run_strapdown("run --duration 1 --can-log " + dir.file("can.log") + " --calibration " + dir.file("cal.bin"), &out), 0);
   EXPECT_THAT(out, HasSubstr("100 frames"));
+  EXPECT_THAT(out, HasSubstr("resources: CPU"));
+  // Without a CAN interface the frames went to the candump log, in candump -l format.
+  std::ifstream log(dir.file("can.log"));
+  std::string first;
+  std::getline(log, first);
+  EXPECT_THAT(first, ::testing::MatchesRegex(R"(\([0-9]+\.[0-9]{6}\) vcan0 [0-9A-F]{3}#[0-9A-F]+)")) << first;
 }
 
 TEST(CommandLine, CalibrateOverCanAndFromAFileAreExclusiveAndBadCombinationsAreBadInput) {
