@@ -11,6 +11,7 @@ build_packages=(
 test_packages=(
   python3 python3-can python3-canmatrix can-utils iproute2
   qemu-system-x86 busybox-static cpio
+  clang libclang-rt-14-dev
 )
 
 what=${1:-test}

@@ -56,6 +56,7 @@ const char* commit_result_text(CommitResult r) {
     case CommitResult::kWriteFail: return "storage write failed; previous calibration kept";
     case CommitResult::kSyncFail: return "storage sync (fsync) failed; previous calibration kept";
     case CommitResult::kReadBackMismatch: return "slot read back differs from what was written; previous calibration kept";
+    case CommitResult::kSlotUnreadable: return "a slot could not be read at start-up; not written, so the calibration it may hold is kept";
   }
   return "?";
 }
@@ -202,11 +203,13 @@ Decoded decode(std::span<const std::uint8_t> bytes, std::string_view expected_se
   CalibrationRecord& rec = d.record;
   for (char& c : rec.sensor_id) c = static_cast<char>(r.u8());
   const std::uint8_t method = r.u8(), acc_method = r.u8();
-  r.u16();
-  r.u32();
+  // Reserved fields are written as zero; anything else is not an image this version wrote (and
+  // would not re-serialise to the same bytes).
+  std::uint32_t reserved_payload = r.u16();
+  reserved_payload |= r.u32();
   rec.made_unix_s = static_cast<std::int64_t>(r.u64());
   rec.sample_count = r.u32();
-  r.u32();
+  reserved_payload |= r.u32();
   rec.rms_residual_mG = r.f64();
   rec.coverage_pct = r.f64();
   rec.field_G = r.f64();
@@ -220,7 +223,7 @@ Decoded decode(std::span<const std::uint8_t> bytes, std::string_view expected_se
   t.tilt_zero_roll_deg = r.f64();
   t.calibrated = true;
   // A CRC only proves the bytes are what some writer wrote; the table must also make sense.
-  if (rec.sensor_id.back() != '\0' || !known_method(method) || !known_method(acc_method) || validate(t) != nullptr) {
+  if (reserved_payload != 0 || rec.sensor_id.back() != '\0' || !known_method(method) || !known_method(acc_method) || validate(t) != nullptr) {
     d.status = SlotStatus::kImplausible;
     return d;
   }
@@ -270,6 +273,7 @@ bool CalibrationStore::load() {
   CalibrationRecord identity;
   identity.set_sensor(sensor_id());
   pending_.store(false, std::memory_order_release);
+  slot_unread_ = slots_[0].status == SlotStatus::kReadError || slots_[1].status == SlotStatus::kReadError;
   active_slot_valid_ = a || b;
   if (!active_slot_valid_) {
     records_[0] = identity;
@@ -289,6 +293,7 @@ bool CalibrationStore::load() {
 CommitResult CalibrationStore::commit(const CalibrationRecord& record) {
   if (calibration_image::validate(record.table) != nullptr) return CommitResult::kInvalidTable;
   if (pending_.load(std::memory_order_acquire)) return CommitResult::kSwapPending;
+  if (slot_unread_) return CommitResult::kSlotUnreadable;
   // The slot not holding the active table: the active one stays intact whatever happens next.
   StorageSlot target = StorageSlot::kA;
   if (active_slot_valid_) {

@@ -78,7 +78,9 @@ struct SlotInfo {
   CalibrationRecord record{};
 };
 
-enum class CommitResult : std::uint8_t { kOk, kInvalidTable, kSwapPending, kWriteFail, kSyncFail, kReadBackMismatch };
+// kSlotUnreadable: a slot could not be read at load(), so it may hold the newest calibration;
+// writing blind could overwrite it (or lose to its sequence number at the next start-up).
+enum class CommitResult : std::uint8_t { kOk, kInvalidTable, kSwapPending, kWriteFail, kSyncFail, kReadBackMismatch, kSlotUnreadable };
 const char* commit_result_text(CommitResult r);
 
 class CalibrationStore final : public CalibrationSource, public Runnable {
@@ -121,6 +123,7 @@ class CalibrationStore final : public CalibrationSource, public Runnable {
   std::atomic<int> active_index_{0};
   std::atomic<bool> pending_{false};
   bool active_slot_valid_ = false;
+  bool slot_unread_ = false;  // load() could not read a slot: commit() refuses until the next load()
   StorageSlot active_slot_ = StorageSlot::kA;
   std::uint32_t active_sequence_ = 0;
   StorageSlot pending_slot_ = StorageSlot::kA;

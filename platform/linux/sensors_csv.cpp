@@ -28,6 +28,8 @@ std::vector<std::string_view> split(std::string_view line) {
   return cells;
 }
 
+constexpr double kMaxTime_s = 9e9;  // int64 nanoseconds reach 9.22e9 s
+
 bool parse_number(std::string_view cell, double& out) {
   if (cell.empty()) return false;
   if (cell.front() == '+') cell.remove_prefix(1);
@@ -53,7 +55,8 @@ SensorsCsv parse_sensors_csv(const std::string& text, TiltSensorKind tilt_sensor
   std::size_t line_number = 0;
   std::size_t columns = 0;
   bool have_header = false;
-  double last_time_s = -INFINITY;
+  TimeNs last_time_ns = 0;
+  bool have_sample = false;
   while (std::getline(in, line)) {
     ++line_number;
     if (trim(line).empty()) continue;  // blank lines (e.g. a trailing newline) carry nothing
@@ -88,14 +91,23 @@ SensorsCsv parse_sensors_csv(const std::string& text, TiltSensorKind tilt_sensor
         return result;
       }
     }
-    if (!(v[0] > last_time_s) || !std::isfinite(v[0])) {
+    // Time stamps become integer nanoseconds: beyond +/-9e9 s they do not fit an int64, and two
+    // stamps closer than a nanosecond would become equal.
+    if (!std::isfinite(v[0]) || std::fabs(v[0]) > kMaxTime_s) {
+      result.error = "line " + std::to_string(line_number) + ", column 'time_s': time stamp " +
+                     std::string(cells[static_cast<std::size_t>(index[0])]) + " is out of range (|t| <= 9e9 s)";
+      return result;
+    }
+    const TimeNs time_ns = from_seconds(v[0]);
+    if (have_sample && time_ns <= last_time_ns) {
       result.error = "line " + std::to_string(line_number) + ", column 'time_s': time stamp " +
                      std::string(cells[static_cast<std::size_t>(index[0])]) + " does not increase";
       return result;
     }
-    last_time_s = v[0];
+    last_time_ns = time_ns;
+    have_sample = true;
     SensorSample s;
-    s.time_ns = from_seconds(v[0]);
+    s.time_ns = time_ns;
     s.mag_G = {v[1], v[2], v[3]};
     s.temp_C = v[4];
     if (two_axis) {

@@ -4,7 +4,8 @@
 //   (with a 2-axis tilt sensor: tilt_pitch_deg, tilt_roll_deg instead of acc_*).
 //   Body FRD; field in gauss after set/reset; specific force in g (level at rest: 0, 0, -1).
 //   Cells are decimal numbers; `nan` and `inf` are read as such and flagged by acquisition.
-// A missing column, a non-numeric cell, a short row or a time stamp that does not increase is
+// A missing column, a non-numeric cell, a short row, or a time stamp that does not increase (in
+// whole nanoseconds) or lies beyond +/-9e9 s (the int64 nanosecond range) is
 // an error naming the line and the column.
 #pragma once
 
