@@ -35,9 +35,12 @@ bool parse_candump_line(std::string_view line, CanFrame& frame, std::string_view
   const std::size_t dot = stamp.find('.');
   if (dot == std::string_view::npos || dot == 0) return false;
   TimeNs seconds = 0, fraction_ns = 0, scale = kNsPerSecond;
+  // Seconds beyond 9e9 (year 2255) would overflow int64 nanoseconds: not a log we wrote.
+  constexpr TimeNs kMaxSeconds = 9'000'000'000;
   for (char c : stamp.substr(0, dot)) {
     if (c < '0' || c > '9') return false;
     seconds = seconds * 10 + (c - '0');
+    if (seconds > kMaxSeconds) return false;
   }
   for (char c : stamp.substr(dot + 1)) {
     if (c < '0' || c > '9') return false;

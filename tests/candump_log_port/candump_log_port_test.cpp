@@ -126,3 +126,10 @@ TEST(CandumpLogPort, TheNodeRunsWithoutCanAnsweringIdsFromAnInputLogAndTheMonito
                                                   "/dbc/strapdown-canfix.dbc - < " + dir.file("can.log"), &out), 0);
   EXPECT_THAT(out, Not(HasSubstr("MagneticHeading")));  // decoded per the DBC given
 }
+
+TEST(CandumpLogPort, AStampBeyondTheNanosecondRangeIsABadLineNotAnOverflow) {
+  strapdown::CanFrame f;
+  EXPECT_FALSE(strapdown::parse_candump_line("(99999999999.000000) can0 123#00", f, nullptr));
+  EXPECT_FALSE(strapdown::parse_candump_line("(9223372037.000000) can0 123#00", f, nullptr));
+  EXPECT_TRUE(strapdown::parse_candump_line("(1436509052.249713) vcan0 137#0102000740B00000", f, nullptr));
+}
