@@ -262,9 +262,8 @@ def main():
             ids_ms.append((resp[0] - t_req) * 1000)
     results["ids_response_ms"] = [round(x, 2) for x in ids_ms]
     if ids_ms:
-        limit = 100.0 if not vm else 500.0
-        check(max(ids_ms) < limit, f"A: IDS response time {max(ids_ms):.1f} ms < {limit:.0f} ms"
-              + (" (VM: the spec's 100 ms is asserted natively; emulation timing is noisy)" if vm else ""))
+        # The spec's 100 ms, in the emulated guest too (measured there: 7-9 ms).
+        check(max(ids_ms) < 100.0, f"A: IDS response time {max(ids_ms):.1f} ms < 100 ms")
     t_other, resp_other = answer_to("07000000", 0)
     check(t_other is not None and resp_other is None, "A: IDS request for node 7 not answered")
     for request in ("0100", "01020000", "01006300"):
