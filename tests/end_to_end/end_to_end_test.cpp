@@ -4,32 +4,14 @@
 #include <cmath>
 #include <cstdio>
 
+#include "interfaces/flags.hpp"
+#include "interfaces/frames.hpp"
 #include "tests/support/csv_table.hpp"
 
 using namespace strapdown::testing;
+using strapdown::wrap_180;
 
 namespace {
-
-double wrap_180(double d) {
-  d = std::fmod(d + 180.0, 360.0);
-  if (d < 0) d += 360.0;
-  return d - 180.0;
-}
-
-struct FlightRecord {
-  std::vector<Row> solution;
-  std::vector<Row> truth;
-};
-
-FlightRecord simulate_and_replay(const TempDir& dir, const std::string& simulate_args, const std::string& replay_args = "") {
-  const std::string sensors = dir.file("sensors.csv"), truth = dir.file("truth.csv"), solution = dir.file("solution.csv");
-  std::string out;
-  EXPECT_EQ(run_strapdown("simulate " + simulate_args + " --output " + sensors + " --truth " + truth, &out), 0) << out;
-  EXPECT_EQ(run_strapdown("replay --input " + sensors + " --output " + solution + " " + replay_args, &out), 0) << out;
-  FlightRecord r{read_csv(solution), read_csv(truth)};
-  EXPECT_EQ(r.solution.size(), r.truth.size());
-  return r;
-}
 
 struct Errors {
   double heading_max = 0, pitch_max = 0, roll_max = 0, heading_rms = 0;
@@ -146,7 +128,7 @@ TEST(EndToEnd, GustsAreFlaggedByTheAccelerationGate) {
   const FlightRecord r = simulate_and_replay(dir, "--profile cruise --gust-g 0.2 --duration 60 --rate 100");
   int accel_gated = 0;
   for (const Row& s : r.solution) {
-    if (static_cast<unsigned>(s.at("flags")) & (1u << 14)) ++accel_gated;
+    if (static_cast<unsigned>(s.at("flags")) & strapdown::flag::kAccelGate) ++accel_gated;
   }
   EXPECT_GT(accel_gated, 100);
 }

@@ -7,35 +7,18 @@
 #include <cstdio>
 #include <fstream>
 
+#include "interfaces/flags.hpp"
+#include "interfaces/frames.hpp"
 #include "tests/support/csv_table.hpp"
 
 using namespace strapdown::testing;
+using strapdown::wrap_180;
 
 namespace {
 
-constexpr unsigned kMagDisturbance = 1u << 17, kBlackout = 1u << 18, kCaution = 1u << 19, kModelExpired = 1u << 21,
-                   kNoPosition = 1u << 22;
-
-double wrap_180(double d) {
-  d = std::fmod(d + 180.0, 360.0);
-  if (d < 0) d += 360.0;
-  return d - 180.0;
-}
-
-struct FlightRecord {
-  std::vector<Row> solution;
-  std::vector<Row> truth;
-};
-
-FlightRecord simulate_and_replay(const TempDir& dir, const std::string& simulate_args, const std::string& replay_args) {
-  const std::string sensors = dir.file("sensors.csv"), truth = dir.file("truth.csv"), solution = dir.file("solution.csv");
-  std::string out;
-  EXPECT_EQ(run_strapdown("simulate " + simulate_args + " --output " + sensors + " --truth " + truth, &out), 0) << out;
-  EXPECT_EQ(run_strapdown("replay --input " + sensors + " --output " + solution + " " + replay_args, &out), 0) << out;
-  FlightRecord r{read_csv(solution), read_csv(truth)};
-  EXPECT_EQ(r.solution.size(), r.truth.size());
-  return r;
-}
+constexpr unsigned kMagDisturbance = strapdown::flag::kMagDisturbance, kBlackout = strapdown::flag::kBlackout,
+                   kCaution = strapdown::flag::kCaution, kModelExpired = strapdown::flag::kModelExpired,
+                   kNoPosition = strapdown::flag::kNoPosition;
 
 std::string place_args(double lat, double lon, double year, double alt_km = 0.0) {
   char args[160];

@@ -3,6 +3,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <gtest/gtest.h>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -63,5 +64,22 @@ class TempDir {
  private:
   std::string path_;
 };
+
+// simulate -> replay through the real binary, in dir; the solution and the truth, row for row.
+struct FlightRecord {
+  std::vector<Row> solution;
+  std::vector<Row> truth;
+};
+
+inline FlightRecord simulate_and_replay(const TempDir& dir, const std::string& simulate_args,
+                                        const std::string& replay_args = "") {
+  const std::string sensors = dir.file("sensors.csv"), truth = dir.file("truth.csv"), solution = dir.file("solution.csv");
+  std::string out;
+  EXPECT_EQ(run_strapdown("simulate " + simulate_args + " --output " + sensors + " --truth " + truth, &out), 0) << out;
+  EXPECT_EQ(run_strapdown("replay --input " + sensors + " --output " + solution + " " + replay_args, &out), 0) << out;
+  FlightRecord r{read_csv(solution), read_csv(truth)};
+  EXPECT_EQ(r.solution.size(), r.truth.size());
+  return r;
+}
 
 }  // namespace strapdown::testing
