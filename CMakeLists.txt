@@ -43,9 +43,20 @@ find_package(Threads REQUIRED)
 
 enable_testing()
 
+# One static library per folder: folder = class (or library) = file, e.g. libraries/can_codec/can_codec.cpp.
+function(strapdown_library name)
+  cmake_parse_arguments(ARG "" "" "DEPENDS" ${ARGN})
+  add_library(${name} STATIC ${name}/${name}.cpp)
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PUBLIC strapdown_interfaces ${ARG_DEPENDS})
+endfunction()
+
 add_subdirectory(interfaces)
 add_subdirectory(tools/wmm_to_geographiclib)
+add_subdirectory(libraries)
 add_subdirectory(components)
+add_subdirectory(executive)
+add_subdirectory(topology)
 add_subdirectory(platform)
 add_subdirectory(tests)
 add_subdirectory(tools/figures)

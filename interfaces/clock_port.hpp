@@ -5,12 +5,11 @@
 
 #include <cstdint>
 
+#include "interfaces/units.hpp"
+
 namespace strapdown {
 
 using TimeNs = std::int64_t;  // nanoseconds on the port's own time base
-constexpr TimeNs kNsPerSecond = 1'000'000'000;
-constexpr TimeNs kNsPerMs = 1'000'000;
-constexpr TimeNs kNsPerUs = 1'000;
 
 inline double to_seconds(TimeNs t_ns) { return static_cast<double>(t_ns) * 1e-9; }
 inline TimeNs from_seconds(double t_s) { return static_cast<TimeNs>(t_s * 1e9 + (t_s >= 0 ? 0.5 : -0.5)); }

@@ -7,10 +7,9 @@
 #include <cmath>
 #include <numbers>
 
-namespace strapdown {
+#include "interfaces/units.hpp"
 
-inline constexpr double kDegPerRad = 180.0 / std::numbers::pi;
-inline constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+namespace strapdown {
 
 inline double deg_to_rad(double deg) { return deg * kRadPerDeg; }
 inline double rad_to_deg(double rad) { return rad * kDegPerRad; }

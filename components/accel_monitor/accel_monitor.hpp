@@ -7,8 +7,8 @@
 // condition, has been quiet for hold_time_s.
 #pragma once
 
-#include "components/attitude_heading/attitude_heading.hpp"
-#include "components/node_config/node_config.hpp"
+#include "interfaces/queues.hpp"
+#include "libraries/node_config/node_config.hpp"
 #include "interfaces/runnable.hpp"
 
 namespace strapdown {

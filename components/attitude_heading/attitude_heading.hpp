@@ -4,32 +4,13 @@
 
 #include <array>
 
-#include "components/node_config/node_config.hpp"
-#include "components/sensor_acquisition/sensor_acquisition.hpp"
+#include "libraries/node_config/node_config.hpp"
 #include "interfaces/calibration.hpp"
 #include "interfaces/messages.hpp"
 #include "interfaces/runnable.hpp"
-#include "interfaces/spsc_queue.hpp"
+#include "interfaces/queues.hpp"
 
 namespace strapdown {
-
-using SolutionQueue = SpscQueue<AttitudeSolution, 4, OverflowPolicy::kReplaceLatest>;
-
-// The geometry, as free functions so tests and the error-budget tool use exactly this code.
-namespace heading_math {
-struct Tilt {
-  double pitch_rad;
-  double roll_rad;
-};
-// theta = atan2(f_x, sqrt(f_y^2 + f_z^2)), phi = atan2(-f_y, -f_z)
-Tilt tilt_from_specific_force(const Eigen::Vector3d& acc_g);
-// eq. 2 in FRD: Xh = mx cos(theta) + (my sin(phi) + mz cos(phi)) sin(theta), Yh = my cos(phi) - mz sin(phi)
-Eigen::Vector2d horizontal_field(const Eigen::Vector3d& mag, const Tilt& tilt);
-// eq. 3 written as atan2: heading = atan2(-Yh, Xh), in [0, 360)
-double heading_deg(const Eigen::Vector2d& horizontal);
-// The same heading with no tilt compensation (what Figure 4 plots the error of).
-double uncompensated_heading_deg(const Eigen::Vector3d& mag);
-}  // namespace heading_math
 
 // Heading rate as the change of the unwrapped heading over a fixed time window: a plain
 // difference of two samples 0.5 s apart is far quieter than a per-sample derivative and still

@@ -9,28 +9,6 @@
 
 namespace strapdown {
 
-const char* calibration_method_name(CalibrationMethod m) {
-  switch (m) {
-    case CalibrationMethod::kNone: return "none";
-    case CalibrationMethod::kPlanar: return "planar";
-    case CalibrationMethod::kEllipsoid: return "ellipsoid";
-    case CalibrationMethod::kLevel: return "level";
-    case CalibrationMethod::kManual: return "manual";
-    case CalibrationMethod::kAlignment: return "alignment";
-  }
-  return "?";
-}
-
-std::string_view CalibrationRecord::sensor() const {
-  const auto end = std::find(sensor_id.begin(), sensor_id.end(), '\0');
-  return {sensor_id.data(), static_cast<std::size_t>(end - sensor_id.begin())};
-}
-
-void CalibrationRecord::set_sensor(std::string_view id) {
-  sensor_id.fill('\0');
-  std::copy_n(id.begin(), std::min(id.size(), kSensorIdBytes - 1), sensor_id.begin());
-}
-
 const char* slot_status_text(SlotStatus s) {
   switch (s) {
     case SlotStatus::kValid: return "valid";
@@ -44,19 +22,6 @@ const char* slot_status_text(SlotStatus s) {
     case SlotStatus::kBadCrc: return "CRC-32 mismatch (corrupted)";
     case SlotStatus::kImplausible: return "content fails validation (non-finite or out-of-range values)";
     case SlotStatus::kWrongSensor: return "made for another sensor";
-  }
-  return "?";
-}
-
-const char* commit_result_text(CommitResult r) {
-  switch (r) {
-    case CommitResult::kOk: return "committed";
-    case CommitResult::kInvalidTable: return "table fails validation; not written";
-    case CommitResult::kSwapPending: return "a previous commit is still waiting to be swapped in";
-    case CommitResult::kWriteFail: return "storage write failed; previous calibration kept";
-    case CommitResult::kSyncFail: return "storage sync (fsync) failed; previous calibration kept";
-    case CommitResult::kReadBackMismatch: return "slot read back differs from what was written; previous calibration kept";
-    case CommitResult::kSlotUnreadable: return "a slot could not be read at start-up; not written, so the calibration it may hold is kept";
   }
   return "?";
 }

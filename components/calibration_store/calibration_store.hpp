@@ -19,31 +19,11 @@
 #include <string_view>
 
 #include "interfaces/calibration.hpp"
+#include "interfaces/calibration_record.hpp"
 #include "interfaces/runnable.hpp"
 #include "interfaces/storage_port.hpp"
 
 namespace strapdown {
-
-enum class CalibrationMethod : std::uint8_t { kNone = 0, kPlanar = 1, kEllipsoid = 2, kLevel = 3, kManual = 4, kAlignment = 5 };
-const char* calibration_method_name(CalibrationMethod m);
-
-inline constexpr std::size_t kSensorIdBytes = 32;  // NUL-padded; at most 31 characters
-
-// A calibration and how it was made.
-struct CalibrationRecord {
-  Calibration table{};
-  std::array<char, kSensorIdBytes> sensor_id{};   // the sensor identity it was made for
-  CalibrationMethod method = CalibrationMethod::kNone;        // of the magnetometer part
-  CalibrationMethod acc_method = CalibrationMethod::kNone;    // of the accelerometer/tilt part
-  std::int64_t made_unix_s = 0;       // when
-  std::uint32_t sample_count = 0;     // how many samples the magnetometer fit used
-  double rms_residual_mG = 0.0;       // of that fit
-  double coverage_pct = 0.0;          // of the sphere of field directions
-  double field_G = 0.0;               // radius the fit mapped the field to
-
-  std::string_view sensor() const;
-  void set_sensor(std::string_view id);  // truncated to 31 characters
-};
 
 enum class SlotStatus : std::uint8_t {
   kValid, kMissing, kEmpty, kReadError, kTruncated, kBadMagic, kBadVersion, kBadLength, kBadCrc,
@@ -77,11 +57,6 @@ struct SlotInfo {
   std::uint32_t sequence = 0;
   CalibrationRecord record{};
 };
-
-// kSlotUnreadable: a slot could not be read at load(), so it may hold the newest calibration;
-// writing blind could overwrite it (or lose to its sequence number at the next start-up).
-enum class CommitResult : std::uint8_t { kOk, kInvalidTable, kSwapPending, kWriteFail, kSyncFail, kReadBackMismatch, kSlotUnreadable };
-const char* commit_result_text(CommitResult r);
 
 class CalibrationStore final : public CalibrationSource, public Runnable {
  public:

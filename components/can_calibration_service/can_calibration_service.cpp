@@ -3,7 +3,9 @@
 #include <cmath>
 #include <ctime>
 
-#include "components/can_codec/can_codec.hpp"
+#include "interfaces/units.hpp"
+
+#include "libraries/can_codec/can_codec.hpp"
 
 namespace strapdown {
 namespace cal_service {
@@ -169,7 +171,7 @@ Result CanCalibrationService::start(std::uint8_t method) {
   options.method = m;
   options.two_axis_tilt = two_axis_tilt_;
   if (in_.geomagnetic != nullptr && in_.geomagnetic->has_reference()) {
-    options.expected_field_G = in_.geomagnetic->reference().F_nT / 100000.0;
+    options.expected_field_G = in_.geomagnetic->reference().F_nT / kNtPerGauss;
   }
   options_ = options;
   calibrator_->restart(options_);

@@ -36,9 +36,9 @@
 #include <thread>
 
 #include "components/calibration_store/calibration_store.hpp"
-#include "components/calibrator/calibrator.hpp"
+#include "libraries/calibrator/calibrator.hpp"
 #include "components/geomagnetic_monitor/geomagnetic_monitor.hpp"
-#include "components/node_config/node_config.hpp"
+#include "libraries/node_config/node_config.hpp"
 #include "interfaces/can_consumers.hpp"
 #include "interfaces/messages.hpp"
 #include "interfaces/runnable.hpp"

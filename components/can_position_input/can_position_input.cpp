@@ -3,7 +3,7 @@
 #include <bit>
 #include <cmath>
 
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_codec/can_codec.hpp"
 
 namespace strapdown {
 namespace {

@@ -17,7 +17,7 @@
 #include <cstdint>
 #include <optional>
 
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_codec/can_codec.hpp"
 #include "interfaces/can_port.hpp"
 #include "interfaces/clock_port.hpp"
 #include "interfaces/solution_sink_port.hpp"

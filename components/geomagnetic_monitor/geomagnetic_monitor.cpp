@@ -3,10 +3,10 @@
 #include <cmath>
 
 #include "interfaces/frames.hpp"
+#include "interfaces/units.hpp"
 
 namespace strapdown {
 namespace {
-constexpr double kNtPerGauss = 100000.0;
 constexpr double kEarthMeanRadius_m = 6371008.8;
 }  // namespace
 

@@ -6,10 +6,10 @@
 // Design note: README.md beside this file.
 #pragma once
 
-#include "components/attitude_heading/attitude_heading.hpp"
-#include "components/geomagnetic_model/geomagnetic_model.hpp"
-#include "components/node_config/node_config.hpp"
+#include "libraries/geomagnetic_model/geomagnetic_model.hpp"
+#include "libraries/node_config/node_config.hpp"
 #include "interfaces/position_port.hpp"
+#include "interfaces/queues.hpp"
 #include "interfaces/runnable.hpp"
 
 namespace strapdown {

@@ -4,8 +4,8 @@
 
 #include <array>
 
-#include "components/attitude_heading/attitude_heading.hpp"
 #include "interfaces/node_status.hpp"
+#include "interfaces/queues.hpp"
 #include "interfaces/runnable.hpp"
 #include "interfaces/solution_sink_port.hpp"
 

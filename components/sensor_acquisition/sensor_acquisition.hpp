@@ -6,16 +6,13 @@
 #include <array>
 #include <cstdint>
 
-#include "components/node_config/node_config.hpp"
-#include "components/set_reset_sequencer/set_reset_sequencer.hpp"
+#include "libraries/node_config/node_config.hpp"
 #include "interfaces/messages.hpp"
 #include "interfaces/physical_sample_port.hpp"
 #include "interfaces/runnable.hpp"
-#include "interfaces/spsc_queue.hpp"
+#include "interfaces/queues.hpp"
 
 namespace strapdown {
-
-using SampleQueue = SpscQueue<SensorSample, 4, OverflowPolicy::kReplaceLatest>;
 
 // Counts how often a channel repeats the same value; "stuck" once it reaches the limit.
 class StuckDetector {

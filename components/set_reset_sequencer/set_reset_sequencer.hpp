@@ -4,16 +4,14 @@
 
 #include <cstdint>
 
-#include "components/node_config/node_config.hpp"
+#include "libraries/node_config/node_config.hpp"
 #include "interfaces/clock_port.hpp"
 #include "interfaces/messages.hpp"
 #include "interfaces/runnable.hpp"
 #include "interfaces/sensor_port.hpp"
-#include "interfaces/spsc_queue.hpp"
+#include "interfaces/queues.hpp"
 
 namespace strapdown {
-
-using MeasurementQueue = SpscQueue<SetResetMeasurement, 4, OverflowPolicy::kReplaceLatest>;
 
 class SetResetSequencer final : public Runnable {
  public:
@@ -35,7 +33,7 @@ class SetResetSequencer final : public Runnable {
 
   State state() const { return state_; }
   // Tracked sensor + amplifier offset, expressed as the field it would fake, milligauss.
-  Eigen::Vector3d tracked_offset_mG() const { return tracked_offset_counts_ / counts_per_G_ * 1e3; }
+  Eigen::Vector3d tracked_offset_mG() const { return tracked_offset_counts_ / counts_per_G_ * kMgPerGauss; }
   bool offset_known() const { return offset_known_; }
   std::uint32_t strap_fault_count() const { return strap_fault_count_; }
   std::uint32_t adc_fault_count() const { return adc_fault_count_; }

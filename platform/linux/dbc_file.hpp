@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_codec/can_codec.hpp"
 #include "interfaces/can_port.hpp"
 
 namespace strapdown {

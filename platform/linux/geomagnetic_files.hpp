@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "components/geomagnetic_model/geomagnetic_model.hpp"
-#include "components/node_config/node_config.hpp"
+#include "libraries/geomagnetic_model/geomagnetic_model.hpp"
+#include "libraries/node_config/node_config.hpp"
 
 namespace strapdown {
 

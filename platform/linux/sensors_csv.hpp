@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "components/node_config/node_config.hpp"
+#include "libraries/node_config/node_config.hpp"
 #include "interfaces/messages.hpp"
 #include "interfaces/physical_sample_port.hpp"
 

@@ -6,7 +6,7 @@
 #include <numbers>
 #include <random>
 
-#include "components/attitude_heading/attitude_heading.hpp"
+#include "libraries/heading_math/heading_math.hpp"
 #include "interfaces/frames.hpp"
 
 namespace strapdown::sim {

@@ -12,7 +12,7 @@
 #include <array>
 #include <random>
 
-#include "components/node_config/node_config.hpp"
+#include "libraries/node_config/node_config.hpp"
 #include "interfaces/clock_port.hpp"
 #include "interfaces/sensor_port.hpp"
 #include "platform/sim/trajectory.hpp"

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "interfaces/frames.hpp"
+#include "libraries/heading_math/heading_math.hpp"
 
 using namespace strapdown;
 namespace hm = strapdown::heading_math;

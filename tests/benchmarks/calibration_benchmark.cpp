@@ -4,7 +4,7 @@
 #include <random>
 #include <vector>
 
-#include "components/calibrator/calibrator.hpp"
+#include "libraries/calibrator/calibrator.hpp"
 #include "interfaces/frames.hpp"
 
 namespace {

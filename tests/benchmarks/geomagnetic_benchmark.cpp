@@ -4,7 +4,7 @@
 
 #include <cstdio>
 
-#include "components/geomagnetic_model/geomagnetic_model.hpp"
+#include "libraries/geomagnetic_model/geomagnetic_model.hpp"
 
 namespace {
 

@@ -6,7 +6,7 @@
 
 #include "components/accel_monitor/accel_monitor.hpp"
 #include "components/attitude_heading/attitude_heading.hpp"
-#include "components/node_topology/node_topology.hpp"
+#include "topology/node_topology/node_topology.hpp"
 #include "components/sensor_acquisition/sensor_acquisition.hpp"
 #include "components/set_reset_sequencer/set_reset_sequencer.hpp"
 #include "interfaces/frames.hpp"

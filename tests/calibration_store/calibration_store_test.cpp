@@ -7,7 +7,7 @@
 
 #include "components/attitude_heading/attitude_heading.hpp"
 #include "components/calibration_store/calibration_store.hpp"
-#include "components/node_topology/node_topology.hpp"
+#include "topology/node_topology/node_topology.hpp"
 #include "platform/linux/file_storage.hpp"
 #include "platform/linux/sensors_csv.hpp"
 #include "platform/sim/sim_clock.hpp"

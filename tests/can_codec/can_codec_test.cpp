@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_codec/can_codec.hpp"
 #include "interfaces/flags.hpp"
 #include "platform/linux/dbc_file.hpp"
 

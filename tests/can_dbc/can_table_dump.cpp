@@ -1,11 +1,11 @@
-// Dumps the node's CAN tables (components/can_codec) as JSON, with one frame per message encoded
+// Dumps the node's CAN tables (libraries/can_codec) as JSON, with one frame per message encoded
 // by our codec, so that check_dbc.py can hold them against the DBC files as python3-canmatrix
 // reads them.
 #include <cmath>
 #include <cstdio>
 #include <string>
 
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_codec/can_codec.hpp"
 
 using namespace strapdown::can;
 

@@ -1,4 +1,4 @@
-#include "components/cyclic_executive/cyclic_executive.hpp"
+#include "executive/cyclic_executive/cyclic_executive.hpp"
 
 #include <gtest/gtest.h>
 

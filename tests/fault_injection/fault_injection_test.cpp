@@ -5,7 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "components/can_publisher/can_publisher.hpp"
-#include "components/node_topology/node_topology.hpp"
+#include "topology/node_topology/node_topology.hpp"
 #include "platform/sim/sim_clock.hpp"
 #include "platform/sim/sim_sensor_port.hpp"
 #include "tests/support/memory_can_port.hpp"

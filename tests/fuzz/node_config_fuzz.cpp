@@ -1,14 +1,14 @@
 // node_config: arbitrary text through parse_config. Either there are errors -- and then no config,
 // and each error names a key ("key '...'", "keys '...'", "unknown key '...'") or a line of the
 // file ("fuzz.toml:LINE:COLUMN: ...") -- or there is a config and no errors, and every value lies
-// in the range the parser documents (components/node_config/node_config.cpp, config/strapdown.toml).
+// in the range the parser documents (libraries/node_config/node_config.cpp, config/strapdown.toml).
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <string>
 
-#include "components/node_config/node_config.hpp"
+#include "libraries/node_config/node_config.hpp"
 #include "tests/fuzz/fuzz_check.hpp"
 
 using namespace strapdown;

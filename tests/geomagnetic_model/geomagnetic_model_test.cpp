@@ -10,7 +10,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "components/geomagnetic_model/geomagnetic_model.hpp"
+#include "libraries/geomagnetic_model/geomagnetic_model.hpp"
 #include "platform/linux/geomagnetic_files.hpp"
 #include "tests/support/csv_table.hpp"
 

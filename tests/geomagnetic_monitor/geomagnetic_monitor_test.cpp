@@ -6,7 +6,7 @@
 
 #include "components/accel_monitor/accel_monitor.hpp"
 #include "components/geomagnetic_monitor/geomagnetic_monitor.hpp"
-#include "components/node_topology/node_topology.hpp"
+#include "topology/node_topology/node_topology.hpp"
 #include "interfaces/frames.hpp"
 #include "platform/linux/sensors_csv.hpp"
 #include "platform/sim/sim_clock.hpp"

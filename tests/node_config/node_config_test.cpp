@@ -1,4 +1,4 @@
-#include "components/node_config/node_config.hpp"
+#include "libraries/node_config/node_config.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -11,7 +11,7 @@
 #include "components/can_calibration_service/can_calibration_service.hpp"
 #include "components/can_node_services/can_node_services.hpp"
 #include "components/can_publisher/can_publisher.hpp"
-#include "components/node_topology/node_topology.hpp"
+#include "topology/node_topology/node_topology.hpp"
 #include "platform/linux/candump_log_port.hpp"
 #include "platform/linux/console_sink.hpp"
 #include "platform/linux/geomagnetic_files.hpp"

@@ -7,7 +7,7 @@
 #include <cstring>
 #include <thread>
 
-#include "components/node_topology/node_topology.hpp"
+#include "topology/node_topology/node_topology.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "platform/sim/sim_clock.hpp"
 #include "platform/sim/sim_sensor_port.hpp"

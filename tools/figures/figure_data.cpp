@@ -12,12 +12,13 @@
 #include <vector>
 
 #include "components/attitude_heading/attitude_heading.hpp"
-#include "components/calibrator/calibrator.hpp"
+#include "libraries/calibrator/calibrator.hpp"
 #include "components/sensor_acquisition/sensor_acquisition.hpp"
 #include "components/set_reset_sequencer/set_reset_sequencer.hpp"
 #include "platform/sim/sim_clock.hpp"
 #include "platform/sim/sim_sensor_port.hpp"
 #include "interfaces/frames.hpp"
+#include "libraries/heading_math/heading_math.hpp"
 #include "platform/sim/error_budget.hpp"
 
 using namespace strapdown;

@@ -8,7 +8,7 @@
 #include <unistd.h>
 
 #include "components/calibration_store/calibration_store.hpp"
-#include "components/calibrator/calibrator.hpp"
+#include "libraries/calibrator/calibrator.hpp"
 #include "platform/linux/cli/calibrate_can_client.hpp"
 #include "platform/linux/cli/commands.hpp"
 #include "platform/linux/file_storage.hpp"

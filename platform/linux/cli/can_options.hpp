@@ -14,8 +14,8 @@
 #include "components/can_node_services/can_node_services.hpp"
 #include "components/can_position_input/can_position_input.hpp"
 #include "components/can_publisher/can_publisher.hpp"
-#include "components/node_config/node_config.hpp"
-#include "components/node_topology/node_topology.hpp"
+#include "libraries/node_config/node_config.hpp"
+#include "topology/node_topology/node_topology.hpp"
 #include "platform/linux/candump_log_port.hpp"
 #include "platform/linux/socketcan_port.hpp"
 

@@ -5,8 +5,8 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
-#include "components/geomagnetic_model/geomagnetic_model.hpp"
-#include "components/node_config/node_config.hpp"
+#include "libraries/geomagnetic_model/geomagnetic_model.hpp"
+#include "libraries/node_config/node_config.hpp"
 
 namespace strapdown::cli {
 

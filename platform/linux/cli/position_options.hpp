@@ -5,7 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <optional>
 
-#include "components/node_config/node_config.hpp"
+#include "libraries/node_config/node_config.hpp"
 
 namespace strapdown::cli {
 

@@ -2,7 +2,7 @@
 // the file's own time stamps, as fast as the CPU allows; one solution row per input sample.
 #include <cstdio>
 
-#include "components/node_topology/node_topology.hpp"
+#include "topology/node_topology/node_topology.hpp"
 #include "platform/linux/file_storage.hpp"
 #include "platform/linux/cli/commands.hpp"
 #include "platform/linux/cli/position_options.hpp"

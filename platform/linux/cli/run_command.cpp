@@ -6,7 +6,8 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-#include "components/node_topology/node_topology.hpp"
+#include "interfaces/units.hpp"
+#include "topology/node_topology/node_topology.hpp"
 #include "platform/linux/cli/can_options.hpp"
 #include "platform/linux/cli/commands.hpp"
 #include "platform/linux/cli/position_options.hpp"
@@ -84,7 +85,7 @@ int run(const RunArgs& a) {
     // The simulated flight happens where the node believes it is.
     const PositionConfig& p = config.position;
     const GeomagneticField f = model->evaluate(p.decimal_year, p.lat_deg, p.lon_deg, p.alt_m);
-    config.sim.field_total_G = f.F_nT / 100000.0;
+    config.sim.field_total_G = f.F_nT / kNtPerGauss;
     config.sim.dip_deg = f.inclination_deg;
     config.sim.declination_deg = f.declination_deg;
   }

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "components/node_config/node_config.hpp"
+#include "libraries/node_config/node_config.hpp"
 #include "platform/sim/trajectory.hpp"
 
 namespace strapdown::cli {

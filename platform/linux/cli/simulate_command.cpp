@@ -5,6 +5,7 @@
 #include "components/sensor_acquisition/sensor_acquisition.hpp"
 #include "components/set_reset_sequencer/set_reset_sequencer.hpp"
 #include "interfaces/frames.hpp"
+#include "interfaces/units.hpp"
 #include "platform/linux/cli/commands.hpp"
 #include "platform/linux/cli/position_options.hpp"
 #include "platform/linux/cli/sim_options.hpp"
@@ -37,7 +38,7 @@ bool set_field_from_model(const SimulateArgs& a, NodeConfig& config) {
   if (!model) return false;
   const PositionConfig& p = config.position;
   const GeomagneticField f = model->evaluate(p.decimal_year, p.lat_deg, p.lon_deg, p.alt_m);
-  config.sim.field_total_G = f.F_nT / 100000.0;
+  config.sim.field_total_G = f.F_nT / kNtPerGauss;
   config.sim.dip_deg = f.inclination_deg;
   config.sim.declination_deg = f.declination_deg;
   return true;

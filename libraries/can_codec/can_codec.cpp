@@ -1,4 +1,4 @@
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_codec/can_codec.hpp"
 
 #include <array>
 #include <bit>

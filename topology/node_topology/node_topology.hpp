@@ -11,10 +11,10 @@
 
 #include "components/accel_monitor/accel_monitor.hpp"
 #include "components/attitude_heading/attitude_heading.hpp"
-#include "components/cyclic_executive/cyclic_executive.hpp"
-#include "components/geomagnetic_model/geomagnetic_model.hpp"
+#include "executive/cyclic_executive/cyclic_executive.hpp"
+#include "libraries/geomagnetic_model/geomagnetic_model.hpp"
 #include "components/geomagnetic_monitor/geomagnetic_monitor.hpp"
-#include "components/node_config/node_config.hpp"
+#include "libraries/node_config/node_config.hpp"
 #include "components/output_publisher/output_publisher.hpp"
 #include "components/sensor_acquisition/sensor_acquisition.hpp"
 #include "components/set_reset_sequencer/set_reset_sequencer.hpp"

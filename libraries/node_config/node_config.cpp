@@ -1,4 +1,4 @@
-#include "components/node_config/node_config.hpp"
+#include "libraries/node_config/node_config.hpp"
 
 #include <cmath>
 #include <fstream>

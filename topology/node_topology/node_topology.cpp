@@ -1,4 +1,4 @@
-#include "components/node_topology/node_topology.hpp"
+#include "topology/node_topology/node_topology.hpp"
 
 namespace strapdown {
 namespace {

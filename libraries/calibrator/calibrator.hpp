@@ -22,7 +22,7 @@
 #include <span>
 #include <string>
 
-#include "components/calibration_store/calibration_store.hpp"
+#include "interfaces/calibration_record.hpp"
 #include "interfaces/messages.hpp"
 
 namespace strapdown {

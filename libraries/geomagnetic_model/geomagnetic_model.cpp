@@ -1,4 +1,4 @@
-#include "components/geomagnetic_model/geomagnetic_model.hpp"
+#include "libraries/geomagnetic_model/geomagnetic_model.hpp"
 
 #include <GeographicLib/MagneticModel.hpp>
 #include <filesystem>

@@ -1,4 +1,4 @@
-#include "components/calibrator/calibrator.hpp"
+#include "libraries/calibrator/calibrator.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "interfaces/frames.hpp"
+#include "libraries/heading_math/heading_math.hpp"
 
 namespace strapdown {
 namespace calibration_fit {
@@ -22,8 +23,9 @@ std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0) {
   return text;
 }
 
-double pitch_deg(const Vec3& f) { return rad_to_deg(std::atan2(f.x(), std::hypot(f.y(), f.z()))); }
-double roll_deg(const Vec3& f) { return rad_to_deg(std::atan2(-f.y(), -f.z())); }
+// The node's own tilt formula (heading_math), in degrees for the reject messages.
+double pitch_deg(const Vec3& f) { return rad_to_deg(heading_math::tilt_from_specific_force(f).pitch_rad); }
+double roll_deg(const Vec3& f) { return rad_to_deg(heading_math::tilt_from_specific_force(f).roll_rad); }
 
 std::size_t cell_of(const Vec3& u) {
   const double z = std::clamp(u.z(), -1.0, 1.0 - 1e-12);

@@ -1,0 +1,12 @@
+# Libraries: code the components (and the command line) call, but nothing the executive runs.
+# One static library per folder: folder = library = file.
+strapdown_library(node_config DEPENDS tomlplusplus::tomlplusplus)
+strapdown_library(heading_math)
+strapdown_library(geomagnetic_model DEPENDS ${GeographicLib_LIBRARIES})
+target_include_directories(geomagnetic_model SYSTEM PRIVATE ${GeographicLib_INCLUDE_DIRS})
+
+# Calibration (issue 3): the fits; the A/B-slot store they fill is a component.
+strapdown_library(calibrator DEPENDS heading_math)
+
+# CAN (issue 5): the DBC tables and codec.
+strapdown_library(can_codec)
