@@ -27,8 +27,9 @@ done
 
 # The frames a node sends (run --can-log), time stamps stripped. `run` is real time: under load a
 # frame can start late and be skipped, which changes what is sent. A virtual CLOCK_MONOTONIC
-# (LD_PRELOAD: clock_gettime returns the virtual time, clock_nanosleep moves it to the wake-up
-# time) makes the schedule exact, so the frames of the same flight are the same every run.
+# (LD_PRELOAD: clock_gettime returns the virtual time and moves it on by 1 ns, so the short spin
+# waits end; clock_nanosleep moves it to the wake-up time) makes the schedule exact, so the
+# frames of the same flight are the same every run.
 cat >"$work/virtual_clock.c" <<'C'
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -36,7 +37,7 @@ cat >"$work/virtual_clock.c" <<'C'
 static long long virtual_ns = 1000000000LL;
 static void to_ts(long long ns, struct timespec* ts) { ts->tv_sec = ns / 1000000000LL; ts->tv_nsec = ns % 1000000000LL; }
 int clock_gettime(clockid_t id, struct timespec* ts) {
-  if (id == CLOCK_MONOTONIC) { to_ts(virtual_ns, ts); return 0; }
+  if (id == CLOCK_MONOTONIC) { to_ts(virtual_ns++, ts); return 0; }
   int (*real)(clockid_t, struct timespec*) = (int (*)(clockid_t, struct timespec*))dlsym(RTLD_NEXT, "clock_gettime");
   return real(id, ts);
 }
