@@ -61,7 +61,8 @@ run_frames() {  # NAME ARGS...: run with the virtual clock, print the hash of th
   sed -E 's/^\([0-9.]+\) //' "$work/$name.log" >"$work/$name.frames"
   printf '%-40s %s (%s frames)\n' "run --can-log $name" "$(hash "$work/$name.frames")" "$(wc -l <"$work/$name.frames")"
 }
-run_frames canaerospace-turn --profile canaerospace --sensors sim:turn
-run_frames canfix-turn --profile canfix --sensors sim:turn
-run_frames canaerospace-turn-position --profile canaerospace --sensors sim:turn --lat 47.4 --lon 8.5 --year 2027.0
-run_frames canfix-static-replay --profile canfix --sensors "replay:$work/static.csv"
+turn=(--sensors sim:turn --straight-s 3 --turn-s 8 --heading-deg 30)
+run_frames canaerospace-turn --profile canaerospace "${turn[@]}"
+run_frames canfix-turn --profile canfix "${turn[@]}"
+run_frames canaerospace-turn-position --profile canaerospace "${turn[@]}" --lat 47.4 --lon 8.5 --year 2027.0
+run_frames canfix-cruise-replay --profile canfix --sensors "replay:$work/cruise.csv"
