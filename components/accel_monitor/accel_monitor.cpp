@@ -9,6 +9,7 @@ AccelMonitor::AccelMonitor(const NodeConfig& config, SolutionQueue& in, Solution
       out_(out),
       accel_threshold_g_(config.monitor.accel_threshold_g),
       turn_rate_threshold_deg_s_(config.monitor.turn_rate_threshold_deg_s),
+      dip_rate_threshold_deg_s_(config.monitor.dip_rate_threshold_deg_s),
       hold_ns_(from_seconds(config.monitor.hold_time_s)) {}
 
 void AccelMonitor::run(const FrameContext& /*frame*/) {
@@ -22,20 +23,35 @@ void AccelMonitor::assess(AttitudeSolution& s) {
   if (!started_) {
     // At start-up nothing has been quiet for the hold time yet.
     started_ = true;
-    last_disturbed_ns_ = s.time_ns;
+    last_disturbed_ns_ = last_tilt_disturbed_ns_ = s.time_ns;
   }
-  if (!s.acc_g.allFinite() || std::abs(s.acc_g.norm() - 1.0) > accel_threshold_g_) s.flags |= flag::kAccelGate;
-  if (std::abs(s.heading_rate_deg_s) > turn_rate_threshold_deg_s_) s.flags |= flag::kTurnGate;
+  const Eigen::Vector3d& a = s.acc_filtered_g;
+  if (!a.allFinite() || std::abs(a.norm() - 1.0) > accel_threshold_g_) s.flags |= flag::kAccelGate;
+  // A rate not known yet is not a quiet rate.
+  if (!s.rates_known || !(std::abs(s.heading_rate_deg_s) <= turn_rate_threshold_deg_s_) ||
+      !(std::abs(s.dip_rate_deg_s) <= dip_rate_threshold_deg_s_)) {
+    s.flags |= flag::kTurnGate;
+  }
 
-  // Time going backward (a clock fault) restarts the hold from now rather than from a future
-  // instant, which would hold the heading invalid for as long as the jump.
+  // Time going backward (a clock fault) restarts the holds from now rather than from a future
+  // instant, which would hold the outputs invalid for as long as the jump.
   if (s.time_ns < last_disturbed_ns_) last_disturbed_ns_ = s.time_ns;
+  if (s.time_ns < last_tilt_disturbed_ns_) last_tilt_disturbed_ns_ = s.time_ns;
   const FlagWord disturbing = flag::kHeadingInvalidating & ~flag::kHoldOff;
   if (s.flags & disturbing) {
     last_disturbed_ns_ = s.time_ns;
   } else if (s.time_ns - last_disturbed_ns_ < hold_ns_) {
     s.flags |= flag::kHoldOff;
   }
+  // The attitude's own hold: only what touches the tilt restarts it (a magnetic disturbance
+  // does not). Its hold-off is always inside the heading's, so kHoldOff already says it.
+  bool tilt_held = false;
+  if (s.flags & flag::kAttitudeInvalidating) {
+    last_tilt_disturbed_ns_ = s.time_ns;
+  } else {
+    tilt_held = s.time_ns - last_tilt_disturbed_ns_ < hold_ns_;
+  }
+  s.attitude_valid = s.attitude_valid && (s.flags & flag::kAttitudeInvalidating) == 0 && !tilt_held;
   s.heading_valid = (s.flags & flag::kHeadingInvalidating) == 0;
   s.heading_true_valid = (s.flags & flag::kTrueHeadingInvalidating) == 0;
 }

@@ -282,7 +282,7 @@ void CanCalibrationService::poll_worker() {
     } else if (options_.method == CalibrationMethod::kEllipsoid && q.coverage_pct < 25.0) {
       failure_ = Result::kLowCoverage;
     } else if ((options_.method == CalibrationMethod::kEllipsoid || options_.method == CalibrationMethod::kPlanar) &&
-               q.rms_residual_mG > options_.max_rms_residual_mG) {
+               q.rms_residual_mG > q.residual_limit_mG) {
       failure_ = Result::kHighResidual;
     } else {
       failure_ = Result::kFitRejected;

@@ -45,6 +45,7 @@ class GeomagneticMonitor final : public Runnable {
   double caution_H_nT_;
   double accel_threshold_g_;      // the tilt reference is trusted for the dip only when
   double turn_rate_threshold_deg_s_;  // accel_monitor's gates would stay quiet
+  double dip_rate_threshold_deg_s_;
   bool acc_is_specific_force_;    // false with a 2-axis tilt sensor (angles, no |a| to judge)
 
   bool have_reference_ = false;
