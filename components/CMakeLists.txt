@@ -3,8 +3,8 @@
 strapdown_library(set_reset_sequencer DEPENDS node_config)
 strapdown_library(sensor_acquisition DEPENDS node_config)
 strapdown_library(attitude_heading DEPENDS node_config heading_math)
-strapdown_library(accel_monitor DEPENDS node_config)
-strapdown_library(geomagnetic_monitor DEPENDS node_config geomagnetic_model)
+strapdown_library(accel_monitor DEPENDS node_config motion_gates)
+strapdown_library(geomagnetic_monitor DEPENDS node_config geomagnetic_model motion_gates)
 strapdown_library(output_publisher)
 
 # Calibration (issue 3): the A/B-slot store; its swap is the node's first task.
@@ -12,9 +12,9 @@ strapdown_library(calibration_store DEPENDS ZLIB::ZLIB)
 
 # CAN (issue 5): the frame publisher, the node services.
 strapdown_library(can_publisher DEPENDS can_codec)
-strapdown_library(can_node_services DEPENDS can_publisher)
+strapdown_library(can_node_services DEPENDS can_codec)
+strapdown_library(latency_probe)
 
 # GPS/UTC position from the bus and calibration over CAN (issue 5, second part).
 strapdown_library(can_position_input DEPENDS can_codec)
-strapdown_library(can_calibration_service DEPENDS can_codec calibrator calibration_store geomagnetic_monitor
-                  Threads::Threads)
+strapdown_library(can_calibration_service DEPENDS can_codec calibrator node_config motion_gates Threads::Threads)

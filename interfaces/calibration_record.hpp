@@ -68,4 +68,15 @@ inline const char* commit_result_text(CommitResult r) {
   return "?";
 }
 
+// What calibration over CAN needs of the calibration store (components/calibration_store):
+// the record a new fit builds on, and a commit. Called from the service's worker thread, never
+// from the cyclic loop (a commit writes and syncs a file).
+class CalibrationCommitPort {
+ public:
+  virtual ~CalibrationCommitPort() = default;
+  // The active record when a valid stored calibration is in use; false (out untouched) otherwise.
+  virtual bool base_record(CalibrationRecord& out) const = 0;
+  virtual CommitResult commit(const CalibrationRecord& record) = 0;
+};
+
 }  // namespace strapdown

@@ -1,6 +1,8 @@
-// What the node services hand received frames to (components/can_node_services owns the one
-// receive loop of the CAN port; these are the parts that consume frames from it).
+// The seams around the node services (components/can_node_services owns the one receive loop
+// of the CAN port): the parts that consume frames from it, and what it controls in the publisher.
 #pragma once
+
+#include <cstdint>
 
 #include "interfaces/can_port.hpp"
 
@@ -22,6 +24,20 @@ class NodeServiceExtension {
  public:
   virtual ~NodeServiceExtension() = default;
   virtual bool handle_service(const CanFrame& request, CanFrame& response, bool& malformed) = 0;
+};
+
+// What the node services need of the frame publisher (components/can_publisher), so neither
+// includes the other: who the node is on the bus, TIS (service 5: one published ID's interval),
+// and the count of malformed received frames that the status frame reports.
+class CanTransmitControl {
+ public:
+  virtual ~CanTransmitControl() = default;
+  virtual std::uint8_t node_id() const = 0;
+  // CANaerospace has node services on channel 0; CAN-FIX has none (requests are ignored).
+  virtual bool offers_node_services() const = 0;
+  // False (nothing changed) for an ID not published or an interval it cannot honour.
+  virtual bool set_interval_ms(std::uint32_t can_id, std::int32_t interval_ms) = 0;
+  virtual void count_rx_malformed() = 0;
 };
 
 }  // namespace strapdown

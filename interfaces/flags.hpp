@@ -1,4 +1,4 @@
-// Every flag the pipeline raises, in one place. A flag is one bit of SolutionFlags; the bit
+// Every flag the pipeline raises, in one place. A flag is one bit of a FlagWord; the bit
 // positions are a contract (solution.csv `flags`, the CAN status frame), so bits are only ever
 // added, never renumbered.
 #pragma once
@@ -12,32 +12,37 @@ namespace strapdown {
 using FlagWord = std::uint32_t;
 
 namespace flag {
-// Sensor validity (sensor_acquisition, set_reset_sequencer)
-inline constexpr FlagWord kMagSaturated = 1u << 0;    // a magnetometer count at or near an ADC rail
-inline constexpr FlagWord kMagNotFinite = 1u << 1;    // NaN or infinity in the field
-inline constexpr FlagWord kMagStuck = 1u << 2;        // an axis repeated the same value N times
-inline constexpr FlagWord kMagOutOfRange = 1u << 3;   // |field| beyond the physical limit
-inline constexpr FlagWord kAccSaturated = 1u << 4;
-inline constexpr FlagWord kAccNotFinite = 1u << 5;
-inline constexpr FlagWord kAccStuck = 1u << 6;
-inline constexpr FlagWord kAccOutOfRange = 1u << 7;
-inline constexpr FlagWord kTempInvalid = 1u << 8;     // temperature not finite, stuck or out of range
-inline constexpr FlagWord kStrapFault = 1u << 9;      // set/reset strap driver failed
-inline constexpr FlagWord kAdcFault = 1u << 10;       // an ADC conversion failed
-inline constexpr FlagWord kOffsetDrift = 1u << 11;    // set/reset offset moved beyond its limit
-inline constexpr FlagWord kNoSample = 1u << 12;       // no new sensor sample this frame
-// Heading validity (attitude_heading, accel_monitor, geomagnetic checks)
-inline constexpr FlagWord kPitchLimit = 1u << 13;     // |pitch| near 90°: heading undefined
-inline constexpr FlagWord kAccelGate = 1u << 14;      // | |a| - 1 g | above threshold
-inline constexpr FlagWord kTurnGate = 1u << 15;       // |heading rate| above threshold
-inline constexpr FlagWord kHoldOff = 1u << 16;        // gates quiet, waiting out the hold time
-inline constexpr FlagWord kMagDisturbance = 1u << 17; // field strength or dip disagrees with model
-inline constexpr FlagWord kBlackout = 1u << 18;       // horizontal intensity < 2000 nT
-inline constexpr FlagWord kCaution = 1u << 19;        // horizontal intensity 2000-6000 nT
+// Each bit has one owner, named first: the only component that decides it. Bits are set on the
+// message a component produces and never cleared downstream (a later stage only adds bits).
+// Sensor validity
+inline constexpr FlagWord kMagSaturated = 1u << 0;    // sensor_acquisition: a magnetometer count at or near an ADC rail
+inline constexpr FlagWord kMagNotFinite = 1u << 1;    // sensor_acquisition: NaN or infinity in the field
+inline constexpr FlagWord kMagStuck = 1u << 2;        // sensor_acquisition: an axis repeated the same value N times
+inline constexpr FlagWord kMagOutOfRange = 1u << 3;   // sensor_acquisition: |field| beyond the physical limits
+inline constexpr FlagWord kAccSaturated = 1u << 4;    // sensor_acquisition
+inline constexpr FlagWord kAccNotFinite = 1u << 5;    // sensor_acquisition
+inline constexpr FlagWord kAccStuck = 1u << 6;        // sensor_acquisition
+inline constexpr FlagWord kAccOutOfRange = 1u << 7;   // sensor_acquisition
+inline constexpr FlagWord kTempInvalid = 1u << 8;     // sensor_acquisition: temperature not finite, stuck or out of range
+inline constexpr FlagWord kStrapFault = 1u << 9;      // set_reset_sequencer: the strap driver failed
+inline constexpr FlagWord kAdcFault = 1u << 10;       // set_reset_sequencer: an ADC conversion failed
+inline constexpr FlagWord kOffsetDrift = 1u << 11;    // set_reset_sequencer: offset moved beyond its limit
+// kNoSample: "no new data for this frame". sensor_acquisition raises it when the port gave no
+// sample; attitude_heading and output_publisher raise the same bit only when nothing reached
+// them (an input queue empty), so a stale value is never passed on as new. Never cleared.
+inline constexpr FlagWord kNoSample = 1u << 12;
+// Heading validity
+inline constexpr FlagWord kPitchLimit = 1u << 13;     // attitude_heading: |pitch| near 90 deg, heading undefined
+inline constexpr FlagWord kAccelGate = 1u << 14;      // accel_monitor: | |a| - 1 g | above threshold
+inline constexpr FlagWord kTurnGate = 1u << 15;       // accel_monitor: |heading rate| above threshold
+inline constexpr FlagWord kHoldOff = 1u << 16;        // accel_monitor: gates quiet, waiting out the hold time
+inline constexpr FlagWord kMagDisturbance = 1u << 17; // geomagnetic_monitor: field strength or dip disagrees with model
+inline constexpr FlagWord kBlackout = 1u << 18;       // geomagnetic_monitor: horizontal intensity < 2000 nT
+inline constexpr FlagWord kCaution = 1u << 19;        // geomagnetic_monitor: horizontal intensity 2000-6000 nT
 // Node condition
-inline constexpr FlagWord kUncalibrated = 1u << 20;   // identity calibration in use
-inline constexpr FlagWord kModelExpired = 1u << 21;   // date outside the geomagnetic model window
-inline constexpr FlagWord kNoPosition = 1u << 22;     // no position: true heading unavailable
+inline constexpr FlagWord kUncalibrated = 1u << 20;   // attitude_heading: identity calibration in use
+inline constexpr FlagWord kModelExpired = 1u << 21;   // geomagnetic_monitor: date outside the model window
+inline constexpr FlagWord kNoPosition = 1u << 22;     // geomagnetic_monitor: no model or no fix, no true heading
 
 // Masks: which flags make which output invalid.
 inline constexpr FlagWord kMagFaults = kMagSaturated | kMagNotFinite | kMagStuck | kMagOutOfRange |

@@ -1,4 +1,5 @@
-// Messages between components: plain structs, copied by value through SpscQueue.
+// Messages between components: plain structs, copied by value through the queues declared in
+// interfaces/queues.hpp.
 // Frames: body FRD (x nose, y right wing, z down), navigation NED. Units in the names.
 #pragma once
 
@@ -35,7 +36,8 @@ struct SensorSample {
   FlagWord flags = 0;
 };
 
-// attitude_heading -> accel_monitor -> outputs: the per-sample solution.
+// attitude_heading -> geomagnetic_monitor -> accel_monitor -> output_publisher -> sinks: the
+// per-sample solution; each stage fills its own fields and adds its own flags (flags.hpp).
 struct AttitudeSolution {
   TimeNs time_ns = 0;
   double heading_mag_deg = 0.0;    // [0, 360), clockwise from magnetic north
@@ -48,6 +50,7 @@ struct AttitudeSolution {
   Eigen::Vector3d acc_g{0, 0, -1};     // calibrated specific force, body FRD
   double field_strength_G = 0.0;   // |calibrated field|
   double dip_deg = 0.0;            // measured inclination: angle of the field below the horizon
+  double model_field_G = 0.0;      // the geomagnetic model's field strength here; 0: no reference
   double temp_C = 20.0;
   FlagWord flags = 0;
   bool attitude_valid = false;     // pitch and roll may be used

@@ -1,6 +1,7 @@
-// Node health: counters that only grow, and the latest condition flags. Reported in the status
-// message; kept apart from the per-sample solution so that timing noise (an overrun) never makes
-// two replays of the same input differ.
+// Node health: counters that only grow, and the condition flags of the frame it is sent in.
+// Gathered once per frame by the topology's status task from NodeTopology::counters(), just
+// before output_publisher hands it to the sinks; kept apart from the per-sample solution so that
+// timing noise (an overrun) never makes two replays of the same input differ.
 #pragma once
 
 #include <cstdint>
@@ -10,7 +11,7 @@
 namespace strapdown {
 
 struct NodeStatus {
-  FlagWord flags = 0;                   // latest solution flags
+  FlagWord flags = 0;                   // output_publisher: flags of the solution sent with it
   std::uint32_t overrun_count = 0;      // component over budget, or frame late
   std::uint32_t frame_late_count = 0;   // frames that started after their slot
   std::uint32_t clock_jump_count = 0;   // schedule clock moved backward or far forward

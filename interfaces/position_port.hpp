@@ -1,7 +1,7 @@
 // Position port: where the node is and what date it is, for the geomagnetic model.
-// Now backed by the configuration (a fixed position); the CAN issue adds a port fed by GPS
-// frames from the bus. The port only reports; the geomagnetic monitor decides when a move is
-// large enough to evaluate the model again.
+// Implemented by the configuration (FixedPositionPort below: the [position] section) and by GPS
+// frames from the bus (components/can_position_input, CANaerospace). The port only reports; the
+// geomagnetic monitor decides when a move is large enough to evaluate the model again.
 #pragma once
 
 namespace strapdown {

@@ -19,4 +19,13 @@ using SampleQueue = SpscQueue<SensorSample, 4, OverflowPolicy::kReplaceLatest>;
 // hop). Replace latest: a consumer only ever wants the newest solution.
 using SolutionQueue = SpscQueue<AttitudeSolution, 4, OverflowPolicy::kReplaceLatest>;
 
+// Taps: copies for a consumer beside the pipeline, wired only when that consumer exists (the
+// topology passes the producer a null tap otherwise), drained by it every frame.
+// sensor_acquisition -> the calibration collector (can_calibration_service): every raw
+// (uncalibrated) sample, exactly as attitude_heading receives it. Replace latest.
+using RawSampleTapQueue = SpscQueue<SensorSample, 4, OverflowPolicy::kReplaceLatest>;
+// output_publisher -> can_calibration_service: the solution as published this frame (what the
+// "at rest" check of a calibration start judges). Replace latest.
+using PublishedSolutionTapQueue = SpscQueue<AttitudeSolution, 4, OverflowPolicy::kReplaceLatest>;
+
 }  // namespace strapdown

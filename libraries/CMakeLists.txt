@@ -2,6 +2,9 @@
 # One static library per folder: folder = library = file.
 strapdown_library(node_config DEPENDS tomlplusplus::tomlplusplus)
 strapdown_library(heading_math)
+# "Gates quiet": inline rules, header only.
+add_library(motion_gates INTERFACE)
+target_link_libraries(motion_gates INTERFACE strapdown_interfaces node_config)
 strapdown_library(geomagnetic_model DEPENDS ${GeographicLib_LIBRARIES})
 target_include_directories(geomagnetic_model SYSTEM PRIVATE ${GeographicLib_INCLUDE_DIRS})
 

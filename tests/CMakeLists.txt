@@ -71,14 +71,16 @@ set_tests_properties(calibration_benchmark_runs PROPERTIES LABELS "benchmark")
 # tools/vcan-vm.sh, which boots a small VM with vcan0 where the host kernel has no CAN.
 strapdown_test(can_codec DEPENDS can_codec strapdown_linux)
 strapdown_test(can_publisher DEPENDS can_publisher strapdown_sim)
-strapdown_test(can_node_services DEPENDS can_node_services strapdown_sim)
+strapdown_test(can_node_services DEPENDS can_node_services can_publisher strapdown_sim)
 strapdown_test(socketcan_port DEPENDS strapdown_linux)
 add_dependencies(socketcan_port_test strapdown)
 strapdown_test(candump_log_port DEPENDS strapdown_linux strapdown_sim)
 add_dependencies(candump_log_port_test strapdown)
-strapdown_test(can_position_input DEPENDS can_position_input can_node_services geomagnetic_monitor strapdown_linux strapdown_sim)
+strapdown_test(can_position_input DEPENDS can_position_input can_node_services can_publisher geomagnetic_monitor
+               strapdown_linux strapdown_sim)
 add_dependencies(can_position_input_test geomagnetic_models)
-strapdown_test(can_calibration_service DEPENDS can_calibration_service can_node_services strapdown_sim)
+strapdown_test(can_calibration_service DEPENDS can_calibration_service can_node_services can_publisher
+               calibration_store strapdown_sim)
 add_executable(can_table_dump can_dbc/can_table_dump.cpp)
 target_link_libraries(can_table_dump PRIVATE can_codec)
 add_test(NAME can_dbc_matches_canmatrix
@@ -98,7 +100,7 @@ if(NOT STRAPDOWN_SANITIZE)
 endif()
 
 # Fault injection through the ports (issue 6).
-strapdown_test(fault_injection DEPENDS node_topology can_publisher strapdown_sim)
+strapdown_test(fault_injection DEPENDS node_topology strapdown_sim strapdown_linux)
 
 add_executable(geomagnetic_benchmark benchmarks/geomagnetic_benchmark.cpp)
 target_include_directories(geomagnetic_benchmark PRIVATE ${PROJECT_SOURCE_DIR})
@@ -107,4 +109,4 @@ target_compile_definitions(geomagnetic_benchmark PRIVATE STRAPDOWN_MAGNETIC_DIR=
 add_dependencies(geomagnetic_benchmark geomagnetic_models)
 add_test(NAME geomagnetic_benchmark_runs COMMAND geomagnetic_benchmark --benchmark_min_time=0.001)
 set_tests_properties(geomagnetic_benchmark_runs PROPERTIES LABELS "benchmark")
-strapdown_test(latency_probe DEPENDS strapdown_linux)
+strapdown_test(latency_probe DEPENDS latency_probe strapdown_sim)

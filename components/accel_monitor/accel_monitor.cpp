@@ -4,12 +4,11 @@
 
 namespace strapdown {
 
-AccelMonitor::AccelMonitor(const NodeConfig& config, SolutionQueue& in, SolutionQueue& out)
+AccelMonitor::AccelMonitor(const MonitorConfig& config, SolutionQueue& in, SolutionQueue& out)
     : in_(in),
       out_(out),
-      accel_threshold_g_(config.monitor.accel_threshold_g),
-      turn_rate_threshold_deg_s_(config.monitor.turn_rate_threshold_deg_s),
-      hold_ns_(from_seconds(config.monitor.hold_time_s)) {}
+      gates_(config),
+      hold_ns_(from_seconds(config.hold_time_s)) {}
 
 void AccelMonitor::run(const FrameContext& /*frame*/) {
   AttitudeSolution solution;
@@ -24,8 +23,8 @@ void AccelMonitor::assess(AttitudeSolution& s) {
     started_ = true;
     last_disturbed_ns_ = s.time_ns;
   }
-  if (!s.acc_g.allFinite() || std::abs(s.acc_g.norm() - 1.0) > accel_threshold_g_) s.flags |= flag::kAccelGate;
-  if (std::abs(s.heading_rate_deg_s) > turn_rate_threshold_deg_s_) s.flags |= flag::kTurnGate;
+  if (!gates_.accel_quiet(s.acc_g)) s.flags |= flag::kAccelGate;
+  if (!gates_.turn_quiet(s.heading_rate_deg_s)) s.flags |= flag::kTurnGate;
 
   // Time going backward (a clock fault) restarts the hold from now rather than from a future
   // instant, which would hold the heading invalid for as long as the jump.

@@ -8,6 +8,7 @@
 #pragma once
 
 #include "interfaces/queues.hpp"
+#include "libraries/motion_gates/motion_gates.hpp"
 #include "libraries/node_config/node_config.hpp"
 #include "interfaces/runnable.hpp"
 
@@ -15,7 +16,7 @@ namespace strapdown {
 
 class AccelMonitor final : public Runnable {
  public:
-  AccelMonitor(const NodeConfig& config, SolutionQueue& in, SolutionQueue& out);
+  AccelMonitor(const MonitorConfig& config, SolutionQueue& in, SolutionQueue& out);
   void run(const FrameContext& frame) override;
 
   // Applies the gates and the hold time to one solution (used by run and by tests).
@@ -24,8 +25,7 @@ class AccelMonitor final : public Runnable {
  private:
   SolutionQueue& in_;
   SolutionQueue& out_;
-  double accel_threshold_g_;
-  double turn_rate_threshold_deg_s_;
+  MotionGates gates_;
   TimeNs hold_ns_;
   bool started_ = false;
   TimeNs last_disturbed_ns_ = 0;  // last time anything made the heading invalid

@@ -38,14 +38,14 @@ double HeadingRateEstimator::update(TimeNs time_ns, double heading_deg) {
   return (unwrapped - base.unwrapped_deg) / to_seconds(span_ns);
 }
 
-AttitudeHeading::AttitudeHeading(const NodeConfig& config, const CalibrationSource& calibration,
+AttitudeHeading::AttitudeHeading(const AttitudeConfig& config, const CalibrationSource& calibration,
                                  SampleQueue& in, SolutionQueue& out)
     : calibration_(calibration),
       in_(in),
       out_(out),
-      tilt_sensor_(config.attitude.tilt_sensor),
-      pitch_limit_deg_(config.attitude.pitch_limit_deg),
-      rate_(config.attitude.heading_rate_window_s) {}
+      tilt_sensor_(config.tilt_sensor),
+      pitch_limit_deg_(config.pitch_limit_deg),
+      rate_(config.heading_rate_window_s) {}
 
 void AttitudeHeading::run(const FrameContext& frame) {
   SensorSample sample;
@@ -53,7 +53,6 @@ void AttitudeHeading::run(const FrameContext& frame) {
     sample.time_ns = frame.frame_time_ns;
     sample.flags = flag::kNoSample;
   }
-  last_sample_ = sample;
   out_.push(solve(sample));
 }
 
@@ -104,8 +103,9 @@ AttitudeSolution AttitudeHeading::solve(const SensorSample& sample) {
     s.heading_rate_deg_s = 0.0;
     rate_.reset();
   }
+  // The true heading and kNoPosition are geomagnetic_monitor's: until it adds a declination the
+  // true heading equals the magnetic one.
   s.heading_true_deg = s.heading_mag_deg;
-  s.flags |= flag::kNoPosition;  // until a geomagnetic model gives the declination
   s.heading_valid = false;        // decided by accel_monitor, which sees every gate
   s.heading_true_valid = false;
   return s;

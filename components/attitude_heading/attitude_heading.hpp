@@ -41,18 +41,14 @@ class HeadingRateEstimator {
 
 class AttitudeHeading final : public Runnable {
  public:
-  AttitudeHeading(const NodeConfig& config, const CalibrationSource& calibration, SampleQueue& in,
+  AttitudeHeading(const AttitudeConfig& config, const CalibrationSource& calibration, SampleQueue& in,
                   SolutionQueue& out);
   void run(const FrameContext& frame) override;
 
   // One sample to one solution, without the queues (used by run, tests and tools).
   AttitudeSolution solve(const SensorSample& sample);
-  // The raw (uncalibrated) sample of the latest frame (flags kNoSample when none came): what a
-  // calibration collects.
-  const SensorSample& last_sample() const { return last_sample_; }
 
  private:
-  SensorSample last_sample_{};
   const CalibrationSource& calibration_;
   SampleQueue& in_;
   SolutionQueue& out_;

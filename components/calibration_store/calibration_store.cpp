@@ -302,7 +302,7 @@ void CalibrationStore::run(const FrameContext& /*frame*/) {
   active_slot_ = pending_slot_;
   active_sequence_ = pending_sequence_;
   active_slot_valid_ = true;
-  ++swap_count_;
+  ++counters_.swap_count;
   pending_.store(false, std::memory_order_release);
 }
 

@@ -58,7 +58,7 @@ struct SlotInfo {
   CalibrationRecord record{};
 };
 
-class CalibrationStore final : public CalibrationSource, public Runnable {
+class CalibrationStore final : public CalibrationSource, public CalibrationCommitPort, public Runnable {
  public:
   CalibrationStore(StoragePort& storage, std::string_view sensor_id);
   CalibrationStore(const CalibrationStore&) = delete;
@@ -71,7 +71,7 @@ class CalibrationStore final : public CalibrationSource, public Runnable {
   // Persists a new table (non-real-time: called from the command line or a background step).
   // On success the table is staged and becomes active at the next run(); on any failure the
   // active table is untouched and the slot that failed is treated as invalid.
-  CommitResult commit(const CalibrationRecord& record);
+  CommitResult commit(const CalibrationRecord& record) override;
 
   // First task of every frame: swaps a staged table in, between frames.
   void run(const FrameContext& frame) override;
@@ -79,12 +79,20 @@ class CalibrationStore final : public CalibrationSource, public Runnable {
   const Calibration& active() const override { return records_[active_index_.load(std::memory_order_acquire)].table; }
   const CalibrationRecord& active_record() const { return records_[active_index_.load(std::memory_order_acquire)]; }
   bool has_active_slot() const { return active_slot_valid_; }
+  bool base_record(CalibrationRecord& out) const override {
+    if (!has_active_slot()) return false;
+    out = active_record();
+    return true;
+  }
   StorageSlot active_slot() const { return active_slot_; }
   std::uint32_t active_sequence() const { return active_sequence_; }
   bool swap_pending() const { return pending_.load(std::memory_order_acquire); }
   const SlotInfo& slot(StorageSlot s) const { return slots_[static_cast<std::size_t>(s)]; }
   std::string_view sensor_id() const { return {sensor_id_.data()}; }
-  std::uint32_t swap_count() const { return swap_count_; }
+  struct Counters {
+    std::uint32_t swap_count = 0;  // committed tables swapped in between frames
+  };
+  const Counters& counters() const { return counters_; }
 
  private:
   SlotInfo read_slot(StorageSlot s);
@@ -103,7 +111,7 @@ class CalibrationStore final : public CalibrationSource, public Runnable {
   std::uint32_t active_sequence_ = 0;
   StorageSlot pending_slot_ = StorageSlot::kA;
   std::uint32_t pending_sequence_ = 0;
-  std::uint32_t swap_count_ = 0;
+  Counters counters_{};
   std::array<std::uint8_t, calibration_image::kImageBytes> buffer_{};
 };
 

@@ -3,8 +3,6 @@
 #include <cmath>
 #include <ctime>
 
-#include "interfaces/units.hpp"
-
 #include "libraries/can_codec/can_codec.hpp"
 
 namespace strapdown {
@@ -60,6 +58,17 @@ const char* result_text(Result r) {
   return "unknown reason";
 }
 
+Result result_for(FitRejection rejection) {
+  switch (rejection) {
+    case FitRejection::kTooFewSamples: return Result::kTooFewSamples;
+    case FitRejection::kLowCoverage: return Result::kLowCoverage;
+    case FitRejection::kHighResidual: return Result::kHighResidual;
+    case FitRejection::kNone:
+    case FitRejection::kImplausible: break;
+  }
+  return Result::kFitRejected;
+}
+
 void encode_status(const Status& st, std::uint8_t* data) {
   const StatusLayouts& l = layouts();
   can::encode_signal(*l.state, static_cast<double>(st.state), data, 8);
@@ -82,13 +91,15 @@ Status decode_status(const std::uint8_t* data) {
 using cal_service::Result;
 using cal_service::State;
 
-CanCalibrationService::CanCalibrationService(const NodeConfig& config, std::uint8_t node_id,
-                                             const CalibrationServiceInputs& inputs)
-    : in_(inputs),
+CanCalibrationService::CanCalibrationService(const MonitorConfig& monitor, const AttitudeConfig& attitude,
+                                             std::uint8_t node_id, PublishedSolutionTapQueue& solutions,
+                                             RawSampleTapQueue& samples, CalibrationCommitPort* store)
+    : solutions_(solutions),
+      samples_(samples),
+      store_(store),
       node_id_(node_id),
-      accel_threshold_g_(config.monitor.accel_threshold_g),
-      turn_rate_threshold_deg_s_(config.monitor.turn_rate_threshold_deg_s),
-      two_axis_tilt_(config.attitude.tilt_sensor == TiltSensorKind::kTwoAxis),
+      gates_(monitor),
+      two_axis_tilt_(attitude.tilt_sensor == TiltSensorKind::kTwoAxis),
       calibrator_(std::make_unique<Calibrator>(CalibratorOptions{})) {
   (void)cal_service::layouts();  // resolve the signal table now, not in the loop
   fit_.reason.reserve(256);
@@ -111,12 +122,12 @@ void CanCalibrationService::worker_main() {
     if (job == kStopJob) return;
     if (job == kFitJob) {
       CalibrationRecord base{};
-      if (in_.store != nullptr && in_.store->has_active_slot()) base = in_.store->active_record();
+      if (store_ != nullptr) store_->base_record(base);
       fit_ = calibrator_->fit(base);
     } else if (job == kCommitJob) {
       CalibrationRecord record = fit_.record;
       record.made_unix_s = static_cast<std::int64_t>(std::time(nullptr));
-      commit_ = in_.store->commit(record);
+      commit_ = store_->commit(record);
     }
     int expected = job;
     job_.compare_exchange_strong(expected, kNoJob, std::memory_order_acq_rel);
@@ -130,15 +141,14 @@ void CanCalibrationService::post(Job job) {
   job_.notify_one();
 }
 
+void CanCalibrationService::refresh_solution() { solutions_.pop_latest(solution_); }
+
 bool CanCalibrationService::at_rest() const {
-  if (in_.solution == nullptr) return false;
-  const AttitudeSolution& s = *in_.solution;
+  const AttitudeSolution& s = solution_;
   constexpr FlagWord kMoving = flag::kAccelGate | flag::kTurnGate | flag::kHoldOff | flag::kNoSample |
                                flag::kMagFaults | flag::kAccFaults;
   if (!s.attitude_valid || (s.flags & kMoving) != 0) return false;
-  if (!std::isfinite(s.heading_rate_deg_s) || std::abs(s.heading_rate_deg_s) > turn_rate_threshold_deg_s_) return false;
-  if (two_axis_tilt_) return true;  // angles only: no |a| to judge, the gates above decide
-  return s.acc_g.allFinite() && std::abs(s.acc_g.norm() - 1.0) <= accel_threshold_g_;
+  return gates_.quiet(s.acc_g, s.heading_rate_deg_s, !two_axis_tilt_);
 }
 
 cal_service::Status CanCalibrationService::status() const {
@@ -166,13 +176,14 @@ Result CanCalibrationService::start(std::uint8_t method) {
   }
   if (state_ == State::kCollecting || state_ == State::kCollected) return Result::kOutOfSequence;
   if (state_ == State::kFitting || state_ == State::kCommitting) return Result::kBusy;
+  refresh_solution();  // this frame's published solution (the publisher ran before the services)
   if (!at_rest()) return Result::kNotAtRest;
   CalibratorOptions options;
   options.method = m;
   options.two_axis_tilt = two_axis_tilt_;
-  if (in_.geomagnetic != nullptr && in_.geomagnetic->has_reference()) {
-    options.expected_field_G = in_.geomagnetic->reference().F_nT / kNtPerGauss;
-  }
+  // The model's field strength here, when the geomagnetic monitor has a reference (else 0:
+  // unknown, the fit finds the radius itself).
+  if (solution_.model_field_G > 0.0) options.expected_field_G = solution_.model_field_G;
   options_ = options;
   calibrator_->restart(options_);
   last_sample_ns_ = -1;
@@ -184,7 +195,7 @@ Result CanCalibrationService::start(std::uint8_t method) {
 bool CanCalibrationService::handle_service(const CanFrame& f, CanFrame& response, bool& malformed) {
   const std::uint8_t service = f.data[2];
   if (service < cal_service::kStart || service > cal_service::kAbort) return false;
-  ++requests_;
+  ++counters_.requests;
   malformed = false;
   response.dlc = 0;
   if (f.data[0] != node_id_) {  // broadcast: never answered, never acted on
@@ -227,7 +238,7 @@ bool CanCalibrationService::handle_service(const CanFrame& f, CanFrame& response
         result = Result::kBusy;
       } else if (state_ != State::kFitted) {
         result = Result::kOutOfSequence;
-      } else if (in_.store == nullptr) {
+      } else if (store_ == nullptr) {
         result = Result::kNoStore;
       } else {
         state_ = State::kCommitting;
@@ -251,7 +262,7 @@ bool CanCalibrationService::handle_service(const CanFrame& f, CanFrame& response
       return false;
   }
   const bool failed_status = service == cal_service::kStatus && result != Result::kMalformed;
-  if (result != Result::kOk && !failed_status) ++refused_;
+  if (result != Result::kOk && !failed_status) ++counters_.refused;
   malformed = result == Result::kMalformed;
   response.dlc = 8;
   response.data[0] = node_id_;
@@ -270,23 +281,8 @@ void CanCalibrationService::poll_worker() {
       state_ = State::kFitted;
       return;
     }
-    // A reason code from the quality figures (the text stays on the worker's side).
-    const FitQuality& q = fit_.quality;
-    const std::size_t min_samples = options_.method == CalibrationMethod::kPlanar  ? calibration_fit::kMinPlanarSamples
-                                    : options_.method == CalibrationMethod::kLevel ? calibration_fit::kMinLevelSamples
-                                    : options_.method == CalibrationMethod::kAlignment
-                                        ? calibration_fit::kMinAlignmentSamples
-                                        : calibration_fit::kMinEllipsoidSamples;
-    if (q.sample_count < min_samples) {
-      failure_ = Result::kTooFewSamples;
-    } else if (options_.method == CalibrationMethod::kEllipsoid && q.coverage_pct < 25.0) {
-      failure_ = Result::kLowCoverage;
-    } else if ((options_.method == CalibrationMethod::kEllipsoid || options_.method == CalibrationMethod::kPlanar) &&
-               q.rms_residual_mG > options_.max_rms_residual_mG) {
-      failure_ = Result::kHighResidual;
-    } else {
-      failure_ = Result::kFitRejected;
-    }
+    // The calibrator's own reason, forwarded (the text stays on the worker's side).
+    failure_ = cal_service::result_for(fit_.rejection);
     state_ = State::kRejected;
     return;
   }
@@ -300,8 +296,11 @@ void CanCalibrationService::poll_worker() {
 
 void CanCalibrationService::run(const FrameContext& /*frame*/) {
   poll_worker();
-  if (state_ != State::kCollecting || in_.sample == nullptr) return;
-  const SensorSample& s = *in_.sample;
+  // Both taps are drained every frame, collecting or not, so neither ever overflows.
+  refresh_solution();
+  SensorSample s;
+  const bool fresh = samples_.pop_latest(s);
+  if (state_ != State::kCollecting || !fresh) return;
   if ((s.flags & flag::kNoSample) != 0 || s.time_ns == last_sample_ns_) return;  // nothing new
   last_sample_ns_ = s.time_ns;
   if (calibrator_->add(s) != CollectionState::kCollecting) state_ = State::kCollected;

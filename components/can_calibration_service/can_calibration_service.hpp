@@ -24,6 +24,11 @@
 // fault, | |a| - 1 g | within the accel gate's threshold and |heading rate| below the turn
 // gate's (so a calibration never starts in flight from a stray frame).
 //
+// Inputs, all through interfaces/: the published solution (rest check, the model's field
+// strength) and every raw sample arrive on tap queues the topology wires (output_publisher and
+// sensor_acquisition push them; this service drains both every frame), and the calibration store
+// is reached through CalibrationCommitPort.
+//
 // Real time: run() (a task of the cyclic executive) offers the newest raw sample to the
 // Calibrator (bounded, no allocation) and polls the worker; the fit and the store commit (file
 // write + fsync) run on a worker thread started in the constructor (start-up), never in the loop.
@@ -35,13 +40,14 @@
 #include <memory>
 #include <thread>
 
-#include "components/calibration_store/calibration_store.hpp"
-#include "libraries/calibrator/calibrator.hpp"
-#include "components/geomagnetic_monitor/geomagnetic_monitor.hpp"
-#include "libraries/node_config/node_config.hpp"
+#include "interfaces/calibration_record.hpp"
 #include "interfaces/can_consumers.hpp"
 #include "interfaces/messages.hpp"
+#include "interfaces/queues.hpp"
 #include "interfaces/runnable.hpp"
+#include "libraries/calibrator/calibrator.hpp"
+#include "libraries/motion_gates/motion_gates.hpp"
+#include "libraries/node_config/node_config.hpp"
 
 namespace strapdown {
 
@@ -60,6 +66,8 @@ enum class Result : std::uint8_t {
 };
 const char* state_name(State s);
 const char* result_text(Result r);
+// The result code for a rejected fit: the calibrator's reason, one to one.
+Result result_for(FitRejection rejection);
 
 struct Status {
   State state = State::kIdle;
@@ -72,17 +80,14 @@ void encode_status(const Status& status, std::uint8_t* frame_data);
 Status decode_status(const std::uint8_t* frame_data);
 }  // namespace cal_service
 
-// What the service reads each frame (owned by the topology; pointers live as long as the node).
-struct CalibrationServiceInputs {
-  const AttitudeSolution* solution = nullptr;   // the newest published solution (rest check)
-  const SensorSample* sample = nullptr;         // the newest raw (uncalibrated) sample
-  const GeomagneticMonitor* geomagnetic = nullptr;  // expected field strength, when known
-  CalibrationStore* store = nullptr;            // null: commit answers kNoStore
-};
-
 class CanCalibrationService final : public NodeServiceExtension, public Runnable {
  public:
-  CanCalibrationService(const NodeConfig& config, std::uint8_t node_id, const CalibrationServiceInputs& inputs);
+  // solutions, samples: the taps (owned by the topology, live as long as the node).
+  // store: null -> commit answers kNoStore.
+  // Its config: [monitor]'s gate thresholds (the rest check) and [attitude]'s tilt sensor kind.
+  CanCalibrationService(const MonitorConfig& monitor, const AttitudeConfig& attitude, std::uint8_t node_id,
+                        PublishedSolutionTapQueue& solutions, RawSampleTapQueue& samples,
+                        CalibrationCommitPort* store);
   ~CanCalibrationService() override;
   CanCalibrationService(const CanCalibrationService&) = delete;
   CanCalibrationService& operator=(const CanCalibrationService&) = delete;
@@ -95,8 +100,11 @@ class CanCalibrationService final : public NodeServiceExtension, public Runnable
   cal_service::Result last_failure() const { return failure_; }
   const FitResult& fit_result() const { return fit_; }  // meaningful in fitted/rejected and after
   bool at_rest() const;
-  std::uint32_t requests() const { return requests_; }
-  std::uint32_t refused() const { return refused_; }  // answered with a non-zero result
+  struct Counters {
+    std::uint32_t requests = 0;  // calibration service requests (100-104) handled
+    std::uint32_t refused = 0;   // answered with a non-zero result
+  };
+  const Counters& counters() const { return counters_; }
 
  private:
   enum Job : int { kNoJob = 0, kFitJob = 1, kCommitJob = 2, kStopJob = 3 };
@@ -104,19 +112,22 @@ class CanCalibrationService final : public NodeServiceExtension, public Runnable
   void post(Job job);
   cal_service::Result start(std::uint8_t method);
   void poll_worker();
+  // Drains the solution tap into solution_ (the newest published solution).
+  void refresh_solution();
 
-  CalibrationServiceInputs in_;
+  PublishedSolutionTapQueue& solutions_;
+  RawSampleTapQueue& samples_;
+  CalibrationCommitPort* store_;
+  AttitudeSolution solution_{};  // the newest published solution (default: not valid, not at rest)
   std::uint8_t node_id_;
-  double accel_threshold_g_;
-  double turn_rate_threshold_deg_s_;
+  MotionGates gates_;
   bool two_axis_tilt_;
   CalibratorOptions options_{};
   std::unique_ptr<Calibrator> calibrator_;  // ~60 kB, made once at start-up
   TimeNs last_sample_ns_ = -1;
   cal_service::State state_ = cal_service::State::kIdle;
   cal_service::Result failure_ = cal_service::Result::kOk;
-  std::uint32_t requests_ = 0;
-  std::uint32_t refused_ = 0;
+  Counters counters_{};
 
   // Shared with the worker: the loop posts a job only when none is running (states fitting /
   // committing), and reads fit_/commit_ only after done_ (acquire).

@@ -2,7 +2,7 @@
 
 namespace strapdown {
 
-CanNodeServices::CanNodeServices(CanPort& port, CanPublisher& publisher, NodeIdentity identity)
+CanNodeServices::CanNodeServices(CanPort& port, CanTransmitControl& publisher, NodeIdentity identity)
     : port_(port), publisher_(publisher), identity_(identity) {}
 
 bool CanNodeServices::add_consumer(CanDataConsumer& consumer) {
@@ -23,12 +23,12 @@ void CanNodeServices::run(const FrameContext& /*frame*/) {
 }
 
 void CanNodeServices::reject_malformed() {
-  ++malformed_;
+  ++counters_.malformed;
   publisher_.count_rx_malformed();
 }
 
 void CanNodeServices::respond(const CanFrame& response) {
-  if (port_.send(response) != CanSendResult::kOk) ++response_drops_;
+  if (port_.send(response) != CanSendResult::kOk) ++counters_.response_drops;
 }
 
 void CanNodeServices::handle(const CanFrame& frame) {
@@ -36,11 +36,11 @@ void CanNodeServices::handle(const CanFrame& frame) {
     for (std::size_t i = 0; i < consumer_count_; ++i) {
       if (consumers_[i]->consume(frame)) return;
     }
-    ++ignored_;
+    ++counters_.ignored;
     return;
   }
-  if (publisher_.profile() != can::Profile::kCanaerospace) {
-    ++ignored_;
+  if (!publisher_.offers_node_services()) {
+    ++counters_.ignored;
     return;
   }
   if (frame.dlc < 4 || frame.dlc > 8) {
@@ -52,7 +52,7 @@ void CanNodeServices::handle(const CanFrame& frame) {
   const std::uint8_t service = frame.data[2];
   const std::uint8_t message_code = frame.data[3];
   if (node != 0 && node != publisher_.node_id()) {
-    ++other_node_;
+    ++counters_.other_node;
     return;
   }
   CanFrame response;
@@ -71,7 +71,7 @@ void CanNodeServices::handle(const CanFrame& frame) {
     response.data[5] = identity_.software_revision;
     response.data[6] = 0;  // ID distribution: standard
     response.data[7] = 0;  // header type: standard
-    ++ids_answered_;
+    ++counters_.ids_answered;
     respond(response);
     return;
   }
@@ -85,9 +85,9 @@ void CanNodeServices::handle(const CanFrame& frame) {
     const auto interval_ms = static_cast<std::int16_t>((frame.data[6] << 8) | frame.data[7]);
     const bool ok = can_id >= 0 && publisher_.set_interval_ms(static_cast<std::uint32_t>(can_id), interval_ms);
     if (ok) {
-      ++tis_applied_;
+      ++counters_.tis_applied;
     } else {
-      ++tis_rejected_;
+      ++counters_.tis_rejected;
     }
     response.dlc = 4;
     response.data[1] = can::data_type::kNoData;

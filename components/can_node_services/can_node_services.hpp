@@ -24,7 +24,7 @@
 #include <array>
 #include <cstdint>
 
-#include "components/can_publisher/can_publisher.hpp"
+#include "libraries/can_codec/can_codec.hpp"
 #include "interfaces/can_consumers.hpp"
 #include "interfaces/can_port.hpp"
 #include "interfaces/runnable.hpp"
@@ -45,7 +45,7 @@ class CanNodeServices final : public Runnable {
 
   static constexpr std::size_t kMaxConsumers = 4;
 
-  CanNodeServices(CanPort& port, CanPublisher& publisher, NodeIdentity identity = {});
+  CanNodeServices(CanPort& port, CanTransmitControl& publisher, NodeIdentity identity = {});
   // Start-up only. Frames on other IDs go to the consumers in turn (GPS position input);
   // service codes this class does not know go to the extensions (calibration services 100-104).
   bool add_consumer(CanDataConsumer& consumer);
@@ -54,32 +54,29 @@ class CanNodeServices final : public Runnable {
   // One received frame (run() calls this for each; tests call it directly).
   void handle(const CanFrame& frame);
 
-  std::uint32_t ids_answered() const { return ids_answered_; }
-  std::uint32_t tis_applied() const { return tis_applied_; }
-  std::uint32_t tis_rejected() const { return tis_rejected_; }
-  std::uint32_t malformed() const { return malformed_; }
-  std::uint32_t other_node() const { return other_node_; }
-  std::uint32_t ignored() const { return ignored_; }
-  std::uint32_t response_drops() const { return response_drops_; }
+  struct Counters {
+    std::uint32_t ids_answered = 0;
+    std::uint32_t tis_applied = 0;
+    std::uint32_t tis_rejected = 0;
+    std::uint32_t malformed = 0;       // bad requests addressed to us (also in the status frame)
+    std::uint32_t other_node = 0;      // requests for another node
+    std::uint32_t ignored = 0;         // frames on IDs nobody consumes
+    std::uint32_t response_drops = 0;  // answers the port could not send
+  };
+  const Counters& counters() const { return counters_; }
 
  private:
   void respond(const CanFrame& response);
   void reject_malformed();
 
   CanPort& port_;
-  CanPublisher& publisher_;
+  CanTransmitControl& publisher_;
   std::array<CanDataConsumer*, kMaxConsumers> consumers_{};
   std::size_t consumer_count_ = 0;
   std::array<NodeServiceExtension*, kMaxConsumers> extensions_{};
   std::size_t extension_count_ = 0;
   NodeIdentity identity_;
-  std::uint32_t ids_answered_ = 0;
-  std::uint32_t tis_applied_ = 0;
-  std::uint32_t tis_rejected_ = 0;
-  std::uint32_t malformed_ = 0;
-  std::uint32_t other_node_ = 0;
-  std::uint32_t ignored_ = 0;
-  std::uint32_t response_drops_ = 0;
+  Counters counters_{};
 };
 
 }  // namespace strapdown

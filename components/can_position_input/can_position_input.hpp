@@ -53,7 +53,8 @@ class CanPositionInput final : public PositionPort, public CanDataConsumer {
 
   bool has_gps() const { return have_lat_ && have_lon_ && !lost_; }
   bool stale() const { return stale_; }  // a GPS fix is in use but got no update for kStaleS
-  const CanPositionCounters& counters() const { return counters_; }
+  using Counters = CanPositionCounters;
+  const Counters& counters() const { return counters_; }
   std::uint32_t rejected() const {
     return counters_.wrong_length + counters_.wrong_type + counters_.not_good + counters_.out_of_range;
   }

@@ -158,9 +158,9 @@ void CanPublisher::publish(const AttitudeSolution& solution, const NodeStatus& s
     build(slot, solution, status, frame);
     const CanSendResult result = port_.send(frame);
     if (result == CanSendResult::kOk) {
-      ++sent_;
+      ++counters_.sent_count;
     } else {
-      ++dropped_;
+      ++counters_.dropped_count;
     }
     ++slot.message_code;  // wraps 255 -> 0 by its type
     slot.last_sent_ns = now_ns;
@@ -177,7 +177,7 @@ void CanPublisher::build(const Slot& slot, const AttitudeSolution& s, const Node
   frame.dlc = m.dlc;
   const CanPortCounters port = port_.counters();
   const std::uint32_t tx_drops = port.tx_drop_full + port.tx_error;
-  const std::uint32_t rx_errors = port.rx_error_frames + port.rx_overflow_drops + rx_malformed_;
+  const std::uint32_t rx_errors = port.rx_error_frames + port.rx_overflow_drops + counters_.rx_malformed_count;
 
   if (profile_ == can::Profile::kCanaerospace) {
     // Bytes 0-3 of every frame: node ID, data type, service code, message code.

@@ -18,6 +18,7 @@
 #include <optional>
 
 #include "libraries/can_codec/can_codec.hpp"
+#include "interfaces/can_consumers.hpp"
 #include "interfaces/can_port.hpp"
 #include "interfaces/clock_port.hpp"
 #include "interfaces/solution_sink_port.hpp"
@@ -50,7 +51,7 @@ struct CanfixStatusBits {
 };
 CanfixStatusBits canfix_bits(DataStatus status);
 
-class CanPublisher final : public SolutionSinkPort {
+class CanPublisher final : public SolutionSinkPort, public CanTransmitControl {
  public:
   static constexpr std::size_t kMaxMessages = 16;
 
@@ -61,20 +62,24 @@ class CanPublisher final : public SolutionSinkPort {
 
   // TIS: false (nothing changed) for an ID we do not publish or an interval outside
   // [tick, 32767 ms].
-  bool set_interval_ms(std::uint32_t can_id, std::int32_t interval_ms);
+  bool set_interval_ms(std::uint32_t can_id, std::int32_t interval_ms) override;
   std::optional<std::uint32_t> interval_ms(std::uint32_t can_id) const;
   // The periodic IDs this node publishes, in table order.
   std::size_t message_count() const { return count_; }
   std::uint32_t message_id(std::size_t i) const { return slots_[i].id; }
 
   // Malformed frames on consumed IDs (node services) reach the status frame through here.
-  void count_rx_malformed() { ++rx_malformed_; }
-  std::uint32_t rx_malformed_count() const { return rx_malformed_; }
-  std::uint32_t sent_count() const { return sent_; }
-  std::uint32_t dropped_count() const { return dropped_; }  // kDroppedFull or kError
+  void count_rx_malformed() override { ++counters_.rx_malformed_count; }
+  struct Counters {
+    std::uint32_t sent_count = 0;
+    std::uint32_t dropped_count = 0;       // kDroppedFull or kError
+    std::uint32_t rx_malformed_count = 0;  // reported by the node services
+  };
+  const Counters& counters() const { return counters_; }
 
   can::Profile profile() const { return profile_; }
-  std::uint8_t node_id() const { return node_id_; }
+  std::uint8_t node_id() const override { return node_id_; }
+  bool offers_node_services() const override { return profile_ == can::Profile::kCanaerospace; }
 
  private:
   struct Slot {
@@ -96,9 +101,7 @@ class CanPublisher final : public SolutionSinkPort {
   std::array<Slot, kMaxMessages> slots_{};
   std::size_t count_ = 0;
   bool started_ = false;
-  std::uint32_t rx_malformed_ = 0;
-  std::uint32_t sent_ = 0;
-  std::uint32_t dropped_ = 0;
+  Counters counters_{};
 };
 
 }  // namespace strapdown

@@ -20,21 +20,21 @@ double distance_m(const PositionFix& a, const PositionFix& b) {
   return std::hypot(ground_m, b.alt_m - a.alt_m);
 }
 
-GeomagneticMonitor::GeomagneticMonitor(const NodeConfig& config, const GeomagneticModel* model,
+GeomagneticMonitor::GeomagneticMonitor(const GeomagneticConfig& config, const MonitorConfig& monitor,
+                                       const AttitudeConfig& attitude, const GeomagneticModel* model,
                                        PositionPort* position, SolutionQueue& in, SolutionQueue& out)
     : model_(model),
       position_(position),
       in_(in),
       out_(out),
-      recompute_distance_m_(config.geomagnetic.recompute_distance_m),
-      recompute_period_ns_(from_seconds(config.geomagnetic.recompute_period_s)),
-      strength_tolerance_(config.geomagnetic.field_strength_tolerance_pct / 100.0),
-      dip_tolerance_deg_(config.geomagnetic.dip_tolerance_deg),
-      blackout_H_nT_(config.geomagnetic.blackout_H_nT),
-      caution_H_nT_(config.geomagnetic.caution_H_nT),
-      accel_threshold_g_(config.monitor.accel_threshold_g),
-      turn_rate_threshold_deg_s_(config.monitor.turn_rate_threshold_deg_s),
-      acc_is_specific_force_(config.attitude.tilt_sensor == TiltSensorKind::kAccelerometer) {}
+      recompute_distance_m_(config.recompute_distance_m),
+      recompute_period_ns_(from_seconds(config.recompute_period_s)),
+      strength_tolerance_(config.field_strength_tolerance_pct / 100.0),
+      dip_tolerance_deg_(config.dip_tolerance_deg),
+      blackout_H_nT_(config.blackout_H_nT),
+      caution_H_nT_(config.caution_H_nT),
+      gates_(monitor),
+      acc_is_specific_force_(attitude.tilt_sensor == TiltSensorKind::kAccelerometer) {}
 
 void GeomagneticMonitor::run(const FrameContext& /*frame*/) {
   AttitudeSolution solution;
@@ -54,8 +54,8 @@ bool GeomagneticMonitor::needs_evaluation(const PositionFix& fix, TimeNs time_ns
 void GeomagneticMonitor::assess(AttitudeSolution& s) {
   PositionFix fix;
   if (model_ == nullptr || position_ == nullptr || !position_->latest(fix) || !fix.valid) {
-    // No position now: no declination, so no true heading (kNoPosition from attitude_heading
-    // stays), and no reference to check the measured field against.
+    // No position now: no declination, so no true heading, and no reference to check the
+    // measured field against.
     have_reference_ = false;
     s.flags |= flag::kNoPosition;
     return;
@@ -67,9 +67,9 @@ void GeomagneticMonitor::assess(AttitudeSolution& s) {
     reference_fix_ = fix;
     reference_time_ns_ = s.time_ns;
     have_reference_ = true;
-    ++evaluation_count_;
+    ++counters_.evaluation_count;
   }
-  s.flags &= ~flag::kNoPosition;
+  s.model_field_G = reference_.F_nT / kNtPerGauss;
   s.declination_deg = reference_.declination_deg;
   s.heading_true_deg = wrap_360(s.heading_mag_deg + reference_.declination_deg);
   if (!reference_.within_time_window) s.flags |= flag::kModelExpired;
@@ -90,10 +90,8 @@ void GeomagneticMonitor::check_field(AttitudeSolution& s) const {
   bool disturbed = std::abs(s.field_strength_G - model_F_G) > strength_tolerance_ * model_F_G;
   // The measured dip leans on the tilt sensor's gravity: during accelerations and turns it is
   // the tilt reference that is wrong (accel_monitor flags that), not the field.
-  const bool unaccelerated = !acc_is_specific_force_ ||
-                             (s.acc_g.allFinite() && std::abs(s.acc_g.norm() - 1.0) <= accel_threshold_g_);
-  const bool tilt_trusted = (s.flags & (flag::kAccFaults | flag::kPitchLimit)) == 0 && unaccelerated &&
-                            std::abs(s.heading_rate_deg_s) <= turn_rate_threshold_deg_s_;
+  const bool tilt_trusted = (s.flags & (flag::kAccFaults | flag::kPitchLimit)) == 0 &&
+                            gates_.quiet(s.acc_g, s.heading_rate_deg_s, acc_is_specific_force_);
   if (tilt_trusted && std::isfinite(s.dip_deg) &&
       std::abs(s.dip_deg - reference_.inclination_deg) > dip_tolerance_deg_) {
     disturbed = true;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include "libraries/geomagnetic_model/geomagnetic_model.hpp"
+#include "libraries/motion_gates/motion_gates.hpp"
 #include "libraries/node_config/node_config.hpp"
 #include "interfaces/position_port.hpp"
 #include "interfaces/queues.hpp"
@@ -17,8 +18,10 @@ namespace strapdown {
 class GeomagneticMonitor final : public Runnable {
  public:
   // model or position may be null: then there is no reference field (kNoPosition stays set).
-  GeomagneticMonitor(const NodeConfig& config, const GeomagneticModel* model, PositionPort* position,
-                     SolutionQueue& in, SolutionQueue& out);
+  // Its config: [geomagnetic]; [monitor]'s gate thresholds and [attitude]'s tilt sensor kind
+  // decide when the measured dip can be judged.
+  GeomagneticMonitor(const GeomagneticConfig& config, const MonitorConfig& monitor, const AttitudeConfig& attitude,
+                     const GeomagneticModel* model, PositionPort* position, SolutionQueue& in, SolutionQueue& out);
   void run(const FrameContext& frame) override;
 
   // Applies the model to one solution (used by run and by tests).
@@ -27,7 +30,10 @@ class GeomagneticMonitor final : public Runnable {
   bool has_reference() const { return have_reference_; }
   const GeomagneticField& reference() const { return reference_; }
   const PositionFix& reference_position() const { return reference_fix_; }
-  long evaluation_count() const { return evaluation_count_; }
+  struct Counters {
+    long evaluation_count = 0;  // model evaluations (first fix, moves, periods, new dates)
+  };
+  const Counters& counters() const { return counters_; }
 
  private:
   bool needs_evaluation(const PositionFix& fix, TimeNs time_ns) const;
@@ -43,15 +49,15 @@ class GeomagneticMonitor final : public Runnable {
   double dip_tolerance_deg_;
   double blackout_H_nT_;
   double caution_H_nT_;
-  double accel_threshold_g_;      // the tilt reference is trusted for the dip only when
-  double turn_rate_threshold_deg_s_;  // accel_monitor's gates would stay quiet
+  MotionGates gates_;             // the tilt reference is trusted for the dip only when
+                                  // accel_monitor's gates would stay quiet
   bool acc_is_specific_force_;    // false with a 2-axis tilt sensor (angles, no |a| to judge)
 
   bool have_reference_ = false;
   GeomagneticField reference_{};
   PositionFix reference_fix_{};
   TimeNs reference_time_ns_ = 0;
-  long evaluation_count_ = 0;
+  Counters counters_{};
 };
 
 // Great-circle distance on a sphere of the Earth's mean radius, combined with the height change.

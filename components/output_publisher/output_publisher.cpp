@@ -2,7 +2,8 @@
 
 namespace strapdown {
 
-OutputPublisher::OutputPublisher(SolutionQueue& in, const NodeStatus& status) : in_(in), status_(status) {}
+OutputPublisher::OutputPublisher(SolutionQueue& in, NodeStatus& status, PublishedSolutionTapQueue* tap)
+    : in_(in), status_(status), tap_(tap) {}
 
 bool OutputPublisher::add_sink(SolutionSinkPort& sink, int divisor) {
   if (sink_count_ == kMaxSinks || divisor < 1) return false;
@@ -21,6 +22,9 @@ void OutputPublisher::run(const FrameContext& frame) {
     latest_.heading_valid = latest_.heading_true_valid = latest_.attitude_valid = false;
   }
   if (!have_latest_) return;
+  // The status describes the frame it is sent in: the flags of this very solution.
+  status_.flags = latest_.flags;
+  if (tap_ != nullptr) tap_->push(latest_);
   for (std::size_t i = 0; i < sink_count_; ++i) {
     if (frame.frame_index % static_cast<std::uint64_t>(sinks_[i].divisor) == 0) {
       sinks_[i].port->publish(latest_, status_);

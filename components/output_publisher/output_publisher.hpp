@@ -14,7 +14,10 @@ namespace strapdown {
 class OutputPublisher final : public Runnable {
  public:
   static constexpr std::size_t kMaxSinks = 4;
-  OutputPublisher(SolutionQueue& in, const NodeStatus& status);
+  // status: gathered by the topology's status task just before this one; the publisher stamps
+  // it with the flags of the solution it is sent with (NodeStatus::flags is this component's).
+  // tap: when wired, the solution as published each frame (for the calibration service).
+  OutputPublisher(SolutionQueue& in, NodeStatus& status, PublishedSolutionTapQueue* tap = nullptr);
 
   // Start-up only.
   bool add_sink(SolutionSinkPort& sink, int divisor);
@@ -27,7 +30,8 @@ class OutputPublisher final : public Runnable {
     int divisor = 1;
   };
   SolutionQueue& in_;
-  const NodeStatus& status_;
+  NodeStatus& status_;
+  PublishedSolutionTapQueue* tap_;
   std::array<Sink, kMaxSinks> sinks_{};
   std::size_t sink_count_ = 0;
   AttitudeSolution latest_{};

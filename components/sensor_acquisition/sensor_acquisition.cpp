@@ -12,26 +12,29 @@ bool near_rail(std::int32_t counts, std::int32_t min_count, std::int32_t max_cou
 }
 }  // namespace
 
-SensorAcquisition::SensorAcquisition(const NodeConfig& config, MeasurementQueue* raw_in,
-                                     PhysicalSamplePort* physical_in, SampleQueue& out)
+SensorAcquisition::SensorAcquisition(const MagConfig& mag, const AccConfig& acc, const TempConfig& temp,
+                                     const AttitudeConfig& attitude, MeasurementQueue* raw_in,
+                                     PhysicalSamplePort* physical_in, SampleQueue& out,
+                                     RawSampleTapQueue* raw_tap)
     : raw_in_(raw_in),
       physical_in_(physical_in),
       out_(out),
-      mag_(config.mag),
-      acc_(config.acc),
-      temp_(config.temp),
-      tilt_sensor_(config.attitude.tilt_sensor),
-      counts_per_G_(mag_counts_per_gauss(config.mag)),
-      g_per_count_(acc_g_per_count(config.acc)),
-      mag_max_count_(static_cast<std::int32_t>((1LL << (config.mag.adc_bits - 1)) - 1)),
-      mag_min_count_(static_cast<std::int32_t>(-(1LL << (config.mag.adc_bits - 1)))),
-      acc_max_count_(static_cast<std::int32_t>((1LL << (config.acc.adc_bits - 1)) - 1)),
-      acc_min_count_(static_cast<std::int32_t>(-(1LL << (config.acc.adc_bits - 1)))),
-      mag_stuck_{StuckDetector(config.mag.stuck_count), StuckDetector(config.mag.stuck_count),
-                 StuckDetector(config.mag.stuck_count)},
-      acc_stuck_{StuckDetector(config.acc.stuck_count), StuckDetector(config.acc.stuck_count),
-                 StuckDetector(config.acc.stuck_count)},
-      temp_stuck_(config.temp.stuck_count) {}
+      raw_tap_(raw_tap),
+      mag_(mag),
+      acc_(acc),
+      temp_(temp),
+      tilt_sensor_(attitude.tilt_sensor),
+      counts_per_G_(mag_counts_per_gauss(mag)),
+      g_per_count_(acc_g_per_count(acc)),
+      mag_max_count_(static_cast<std::int32_t>((1LL << (mag.adc_bits - 1)) - 1)),
+      mag_min_count_(static_cast<std::int32_t>(-(1LL << (mag.adc_bits - 1)))),
+      acc_max_count_(static_cast<std::int32_t>((1LL << (acc.adc_bits - 1)) - 1)),
+      acc_min_count_(static_cast<std::int32_t>(-(1LL << (acc.adc_bits - 1)))),
+      mag_stuck_{StuckDetector(mag.stuck_count), StuckDetector(mag.stuck_count),
+                 StuckDetector(mag.stuck_count)},
+      acc_stuck_{StuckDetector(acc.stuck_count), StuckDetector(acc.stuck_count),
+                 StuckDetector(acc.stuck_count)},
+      temp_stuck_(temp.stuck_count) {}
 
 Eigen::Vector3d SensorAcquisition::field_G(const Eigen::Vector3d& field_counts, double temp_C) const {
   const double sensitivity_scale = 1.0 + mag_.sensitivity_tempco_per_C * (temp_C - mag_.reference_temp_C);
@@ -62,7 +65,7 @@ void SensorAcquisition::run(const FrameContext& frame) {
   }
   if (!have) {
     // Never let the previous values pass as new: re-send them flagged as missing.
-    ++missed_sample_count_;
+    ++counters_.missed_sample_count;
     sample = last_;
     sample.time_ns = frame.frame_time_ns;
     sample.flags |= flag::kNoSample;
@@ -70,6 +73,7 @@ void SensorAcquisition::run(const FrameContext& frame) {
     last_ = sample;
   }
   out_.push(sample);
+  if (raw_tap_ != nullptr) raw_tap_->push(sample);
 }
 
 SensorSample SensorAcquisition::from_counts(const SetResetMeasurement& m) {

@@ -37,8 +37,11 @@ class SensorAcquisition final : public Runnable {
  public:
   // Exactly one input is used: raw measurements from the sequencer (the hardware chain), or
   // physical samples from a recording (set/reset already applied by whoever recorded them).
-  SensorAcquisition(const NodeConfig& config, MeasurementQueue* raw_in,
-                    PhysicalSamplePort* physical_in, SampleQueue& out);
+  // raw_tap: when a calibration collector is wired, every sample is copied there too.
+  // Its config: [mag], [acc], [temp], and [attitude] for the kind of tilt sensor.
+  SensorAcquisition(const MagConfig& mag, const AccConfig& acc, const TempConfig& temp,
+                    const AttitudeConfig& attitude, MeasurementQueue* raw_in,
+                    PhysicalSamplePort* physical_in, SampleQueue& out, RawSampleTapQueue* raw_tap = nullptr);
 
   void run(const FrameContext& frame) override;
 
@@ -47,7 +50,10 @@ class SensorAcquisition final : public Runnable {
   Eigen::Vector3d acc_g(const AdcFrame& frame) const;
   double temp_C(std::int32_t counts) const;
 
-  std::uint32_t missed_sample_count() const { return missed_sample_count_; }
+  struct Counters {
+    std::uint32_t missed_sample_count = 0;  // frames with no new sample (re-sent flagged no_sample)
+  };
+  const Counters& counters() const { return counters_; }
 
  private:
   SensorSample from_counts(const SetResetMeasurement& m);
@@ -56,6 +62,7 @@ class SensorAcquisition final : public Runnable {
   MeasurementQueue* raw_in_;
   PhysicalSamplePort* physical_in_;
   SampleQueue& out_;
+  RawSampleTapQueue* raw_tap_;
 
   MagConfig mag_;
   AccConfig acc_;
@@ -70,7 +77,7 @@ class SensorAcquisition final : public Runnable {
   std::array<StuckDetector, 3> acc_stuck_;
   StuckDetector temp_stuck_;
   SensorSample last_{};              // the last sample, re-sent flagged when none arrives
-  std::uint32_t missed_sample_count_ = 0;
+  Counters counters_{};
 };
 
 }  // namespace strapdown

@@ -11,17 +11,17 @@ Eigen::Vector3d mag_vector(const AdcFrame& frame) {
 TimeNs us_to_ns(double us) { return static_cast<TimeNs>(std::llround(us * 1e3)); }
 }  // namespace
 
-SetResetSequencer::SetResetSequencer(const NodeConfig& config, SensorPort& sensor,
+SetResetSequencer::SetResetSequencer(const SetResetConfig& set_reset, const MagConfig& mag, SensorPort& sensor,
                                      ClockPort& clock, MeasurementQueue& out)
     : sensor_(sensor),
       clock_(clock),
       out_(out),
-      set_settle_ns_(us_to_ns(config.set_reset.set_settle_us)),
-      reset_settle_ns_(us_to_ns(config.set_reset.reset_settle_us)),
-      cycle_period_ns_(us_to_ns(config.set_reset.cycle_period_ms * 1e3)),
-      offset_filter_tau_s_(config.set_reset.offset_filter_tau_s),
-      drift_limit_counts_(config.set_reset.offset_drift_limit_mG * 1e-3 * mag_counts_per_gauss(config.mag)),
-      counts_per_G_(mag_counts_per_gauss(config.mag)) {}
+      set_settle_ns_(us_to_ns(set_reset.set_settle_us)),
+      reset_settle_ns_(us_to_ns(set_reset.reset_settle_us)),
+      cycle_period_ns_(us_to_ns(set_reset.cycle_period_ms * 1e3)),
+      offset_filter_tau_s_(set_reset.offset_filter_tau_s),
+      drift_limit_counts_(set_reset.offset_drift_limit_mG * 1e-3 * mag_counts_per_gauss(mag)),
+      counts_per_G_(mag_counts_per_gauss(mag)) {}
 
 void SetResetSequencer::run(const FrameContext& /*frame*/) {
   const TimeNs now_ns = clock_.now_ns();
@@ -83,7 +83,7 @@ void SetResetSequencer::full_cycle(TimeNs start_ns) {
         sticky_faults_ &= ~(flag::kStrapFault | flag::kAdcFault);
         m.tracked_offset_counts = tracked_offset_counts_;
         m.flags = sticky_faults_;
-        ++cycle_count_;
+        ++counters_.cycle_count;
         cycle_pending_ = false;
         // Anchor on the cycle's start so the period does not creep by the settle time.
         next_cycle_ns_ = start_ns + cycle_period_ns_ - cycle_period_ns_ / 100;
@@ -116,8 +116,8 @@ void SetResetSequencer::set_only_reading(TimeNs now_ns) {
 // A fault returns the machine to its first state and is published at once as a flagged
 // measurement, so the downstream heading goes invalid in this frame rather than going stale.
 void SetResetSequencer::fault(FlagWord which, TimeNs now_ns) {
-  if (which == flag::kStrapFault) ++strap_fault_count_;
-  if (which == flag::kAdcFault) ++adc_fault_count_;
+  if (which == flag::kStrapFault) ++counters_.strap_fault_count;
+  if (which == flag::kAdcFault) ++counters_.adc_fault_count;
   sticky_faults_ |= which;
   state_ = State::kIdle;
   cycle_pending_ = true;

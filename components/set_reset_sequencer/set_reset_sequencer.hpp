@@ -26,7 +26,8 @@ class SetResetSequencer final : public Runnable {
     kCompute,
   };
 
-  SetResetSequencer(const NodeConfig& config, SensorPort& sensor, ClockPort& clock,
+  // Its config: [set_reset], and [mag] for counts per gauss.
+  SetResetSequencer(const SetResetConfig& set_reset, const MagConfig& mag, SensorPort& sensor, ClockPort& clock,
                     MeasurementQueue& out);
 
   void run(const FrameContext& frame) override;
@@ -35,9 +36,13 @@ class SetResetSequencer final : public Runnable {
   // Tracked sensor + amplifier offset, expressed as the field it would fake, milligauss.
   Eigen::Vector3d tracked_offset_mG() const { return tracked_offset_counts_ / counts_per_G_ * kMgPerGauss; }
   bool offset_known() const { return offset_known_; }
-  std::uint32_t strap_fault_count() const { return strap_fault_count_; }
-  std::uint32_t adc_fault_count() const { return adc_fault_count_; }
-  std::uint32_t cycle_count() const { return cycle_count_; }
+  // Telemetry (the one shape every component has: a Counters struct, counters()).
+  struct Counters {
+    std::uint32_t strap_fault_count = 0;  // strap pulses the driver reported failed
+    std::uint32_t adc_fault_count = 0;    // conversions that failed
+    std::uint32_t cycle_count = 0;        // full set/reset cycles completed
+  };
+  const Counters& counters() const { return counters_; }
 
  private:
   void full_cycle(TimeNs now_ns);
@@ -67,9 +72,7 @@ class SetResetSequencer final : public Runnable {
   Eigen::Vector3d reference_offset_counts_{0, 0, 0};  // the first offset after start
   TimeNs last_track_ns_ = 0;
   FlagWord sticky_faults_ = 0;       // held until a clean full cycle
-  std::uint32_t strap_fault_count_ = 0;
-  std::uint32_t adc_fault_count_ = 0;
-  std::uint32_t cycle_count_ = 0;
+  Counters counters_{};
 };
 
 }  // namespace strapdown

@@ -62,8 +62,9 @@ bool any_non_finite(std::span<const HeldSample> s) {
   });
 }
 
-FitResult reject(FitResult r, std::string reason) {
+FitResult reject(FitResult r, FitRejection why, std::string reason) {
   r.accepted = false;
+  r.rejection = why;
   r.reason = std::move(reason);
   return r;
 }
@@ -87,18 +88,18 @@ double cost(std::span<const HeldSample> s, const Vec3& c, const Mat3& w, double 
 FitResult fit_ellipsoid(std::span<const HeldSample> s, const CalibratorOptions& o, FitResult r) {
   FitQuality& q = r.quality;
   if (s.size() < kMinEllipsoidSamples) {
-    return reject(r, format("too few samples (%.0f < %.0f): keep turning the unit through more orientations",
+    return reject(r, FitRejection::kTooFewSamples, format("too few samples (%.0f < %.0f): keep turning the unit through more orientations",
                             static_cast<double>(s.size()), static_cast<double>(kMinEllipsoidSamples)));
   }
   spread(s, q);
   if (q.planarity < 0.1) {
-    return reject(r, "all samples in one plane: ellipsoid needs tilt; use --method planar or tumble the unit");
+    return reject(r, FitRejection::kLowCoverage, "all samples in one plane: ellipsoid needs tilt; use --method planar or tumble the unit");
   }
   if (q.pitch_span_deg < 30.0) {
-    return reject(r, format("too little coverage in pitch (%.0f deg): tilt the nose up and down", q.pitch_span_deg));
+    return reject(r, FitRejection::kLowCoverage, format("too little coverage in pitch (%.0f deg): tilt the nose up and down", q.pitch_span_deg));
   }
   if (q.roll_span_deg < 30.0) {
-    return reject(r, format("too little coverage in roll (%.0f deg): roll the unit left and right", q.roll_span_deg));
+    return reject(r, FitRejection::kLowCoverage, format("too little coverage in roll (%.0f deg): roll the unit left and right", q.roll_span_deg));
   }
   // Algebraic fit about the mean (conditioning): a x^2 + b y^2 + c z^2 + 2f yz + 2g xz + 2h xy
   // + 2p x + 2q y + 2r z = 1, linear least squares via the 9x9 normal equations.
@@ -122,11 +123,11 @@ FitResult fit_ellipsoid(std::span<const HeldSample> s, const CalibratorOptions& 
   const Vec3 lin(v(6), v(7), v(8));
   const Vec3 centre_rel = -a.ldlt().solve(lin);
   const double k = 1.0 + centre_rel.dot(a * centre_rel);
-  if (!v.allFinite() || !(k > 0.0)) return reject(r, "the samples do not describe an ellipsoid: repeat the tumble away from steel");
+  if (!v.allFinite() || !(k > 0.0)) return reject(r, FitRejection::kImplausible, "the samples do not describe an ellipsoid: repeat the tumble away from steel");
   const Mat3 m = a / k;
   Eigen::SelfAdjointEigenSolver<Mat3> eig(m);
   if (eig.eigenvalues().minCoeff() <= 0.0) {
-    return reject(r, "the samples do not describe an ellipsoid: repeat the tumble away from steel");
+    return reject(r, FitRejection::kImplausible, "the samples do not describe an ellipsoid: repeat the tumble away from steel");
   }
   const Mat3 sqrt_m = eig.operatorSqrt();
   q.fitted_radius_G = std::pow(m.determinant(), -1.0 / 6.0);  // geometric-mean radius of the raw data
@@ -212,29 +213,29 @@ FitResult fit_ellipsoid(std::span<const HeldSample> s, const CalibratorOptions& 
   rec.coverage_pct = q.coverage_pct;
   rec.field_G = radius;
 
-  if (!c.allFinite() || !soft.allFinite()) return reject(r, "the fit did not converge: repeat the tumble away from steel");
+  if (!c.allFinite() || !soft.allFinite()) return reject(r, FitRejection::kImplausible, "the fit did not converge: repeat the tumble away from steel");
   if (q.fitted_radius_G < 0.15 || q.fitted_radius_G > 0.95) {
-    return reject(r, format("fitted field %.0f mG is not an Earth field (150..950 mG): move away from magnets and steel",
+    return reject(r, FitRejection::kImplausible, format("fitted field %.0f mG is not an Earth field (150..950 mG): move away from magnets and steel",
                             1000.0 * q.fitted_radius_G));
   }
   if (o.expected_field_G > 0.0 && std::abs(q.fitted_radius_G / o.expected_field_G - 1.0) > 0.2) {
-    return reject(r, format("fitted field %.0f mG but %.0f mG expected here: check --expected-field-G, or a magnetic "
+    return reject(r, FitRejection::kImplausible, format("fitted field %.0f mG but %.0f mG expected here: check --expected-field-G, or a magnetic "
                             "disturbance is near", 1000.0 * q.fitted_radius_G, 1000.0 * o.expected_field_G));
   }
   if (c.cwiseAbs().maxCoeff() > 1.0) {
-    return reject(r, format("hard iron %.0f mG on an axis: a magnet or magnetised part is too near the sensor",
+    return reject(r, FitRejection::kImplausible, format("hard iron %.0f mG on an axis: a magnet or magnetised part is too near the sensor",
                             1000.0 * c.cwiseAbs().maxCoeff()));
   }
   if (q.eigen_min < 0.5 || q.eigen_max > 2.0 || q.condition > 2.5) {
-    return reject(r, format("soft-iron correction implausible (eigenvalues %.2f..%.2f): soft iron too near the sensor; "
+    return reject(r, FitRejection::kImplausible, format("soft-iron correction implausible (eigenvalues %.2f..%.2f): soft iron too near the sensor; "
                             "relocate it or remove the steel", q.eigen_min, q.eigen_max));
   }
   if (q.coverage_pct < 25.0) {
-    return reject(r, format("too little coverage (%.0f %% of orientations): turn the unit through more headings, "
+    return reject(r, FitRejection::kLowCoverage, format("too little coverage (%.0f %% of orientations): turn the unit through more headings, "
                             "pitch and roll", q.coverage_pct));
   }
   if (q.rms_residual_mG > o.max_rms_residual_mG) {
-    return reject(r, format("residual %.1f mG above %.1f mG: a magnetic disturbance moved with the unit, or it was "
+    return reject(r, FitRejection::kHighResidual, format("residual %.1f mG above %.1f mG: a magnetic disturbance moved with the unit, or it was "
                             "near steel; repeat away from vehicles and buildings", q.rms_residual_mG, o.max_rms_residual_mG));
   }
   r.accepted = true;
@@ -245,14 +246,14 @@ FitResult fit_ellipsoid(std::span<const HeldSample> s, const CalibratorOptions& 
 FitResult fit_planar(std::span<const HeldSample> s, const CalibratorOptions& o, FitResult r) {
   FitQuality& q = r.quality;
   if (s.size() < kMinPlanarSamples) {
-    return reject(r, format("too few samples (%.0f < %.0f): swing the unit through a full circle",
+    return reject(r, FitRejection::kTooFewSamples, format("too few samples (%.0f < %.0f): swing the unit through a full circle",
                             static_cast<double>(s.size()), static_cast<double>(kMinPlanarSamples)));
   }
   spread(s, q);
   double max_tilt = 0;
   for (const HeldSample& h : s) max_tilt = std::max({max_tilt, std::abs(pitch_deg(h.acc_g)), std::abs(roll_deg(h.acc_g))});
   if (max_tilt > 10.0) {
-    return reject(r, format("the planar method needs a level swing (tilt up to %.0f deg): swing the unit level, or use "
+    return reject(r, FitRejection::kImplausible, format("the planar method needs a level swing (tilt up to %.0f deg): swing the unit level, or use "
                             "--method ellipsoid", max_tilt));
   }
   // Conic a x^2 + b xy + c y^2 + d x + e y = 1 about the mean.
@@ -275,7 +276,7 @@ FitResult fit_planar(std::span<const HeldSample> s, const CalibratorOptions& o, 
   const double k = 1.0 + centre_rel.dot(a * centre_rel);
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(a / k);
   if (!v.allFinite() || !(k > 0) || eig.eigenvalues().minCoeff() <= 0.0) {
-    return reject(r, "the swing does not trace an ellipse: swing through a full circle away from steel");
+    return reject(r, FitRejection::kImplausible, "the swing does not trace an ellipse: swing through a full circle away from steel");
   }
   const Eigen::Vector2d centre = centre_rel + mean;
   const double major = 1.0 / std::sqrt(eig.eigenvalues()(0));  // smallest eigenvalue: longest axis
@@ -314,13 +315,13 @@ FitResult fit_planar(std::span<const HeldSample> s, const CalibratorOptions& o, 
   rec.field_G = minor;
 
   if (sectors.count() < 10) {
-    return reject(r, format("swing through a full circle: only %.0f deg of heading covered", 30.0 * static_cast<double>(sectors.count())));
+    return reject(r, FitRejection::kLowCoverage, format("swing through a full circle: only %.0f deg of heading covered", 30.0 * static_cast<double>(sectors.count())));
   }
   if (minor / major < 0.5) {
-    return reject(r, format("ellipse axis ratio %.2f: soft iron too strong near the sensor; relocate it", minor / major));
+    return reject(r, FitRejection::kImplausible, format("ellipse axis ratio %.2f: soft iron too strong near the sensor; relocate it", minor / major));
   }
   if (q.rms_residual_mG > o.max_rms_residual_mG) {
-    return reject(r, format("residual %.1f mG above %.1f mG: the swing was not level or steel moved nearby; repeat",
+    return reject(r, FitRejection::kHighResidual, format("residual %.1f mG above %.1f mG: the swing was not level or steel moved nearby; repeat",
                             q.rms_residual_mG, o.max_rms_residual_mG));
   }
   r.accepted = true;
@@ -330,7 +331,7 @@ FitResult fit_planar(std::span<const HeldSample> s, const CalibratorOptions& o, 
 FitResult fit_level(std::span<const HeldSample> s, const CalibratorOptions& o, FitResult r) {
   FitQuality& q = r.quality;
   if (s.size() < kMinLevelSamples) {
-    return reject(r, format("too few samples (%.0f < %.0f): leave the unit at rest for longer",
+    return reject(r, FitRejection::kTooFewSamples, format("too few samples (%.0f < %.0f): leave the unit at rest for longer",
                             static_cast<double>(s.size()), static_cast<double>(kMinLevelSamples)));
   }
   Vec3 mean = Vec3::Zero();
@@ -356,19 +357,19 @@ FitResult fit_level(std::span<const HeldSample> s, const CalibratorOptions& o, F
   CalibrationRecord& rec = r.record;
   rec.acc_method = CalibrationMethod::kLevel;
   if (o.two_axis_tilt) {
-    if (std::sqrt(tilt_var / n) > 0.2) return reject(r, "the unit moved during leveling: keep it still on a level surface");
+    if (std::sqrt(tilt_var / n) > 0.2) return reject(r, FitRejection::kImplausible, "the unit moved during leveling: keep it still on a level surface");
     if (std::abs(tilt_p) > 5.0 || std::abs(tilt_r) > 5.0) {
-      return reject(r, format("tilt %.1f/%.1f deg is too large for a zero offset: is the surface level?", tilt_p, tilt_r));
+      return reject(r, FitRejection::kImplausible, format("tilt %.1f/%.1f deg is too large for a zero offset: is the surface level?", tilt_p, tilt_r));
     }
     rec.table.tilt_zero_pitch_deg = tilt_p;
     rec.table.tilt_zero_roll_deg = tilt_r;
   } else {
-    if (std::sqrt(var.maxCoeff()) > 0.01) return reject(r, "the unit moved during leveling: keep it still on a level surface");
+    if (std::sqrt(var.maxCoeff()) > 0.01) return reject(r, FitRejection::kImplausible, "the unit moved during leveling: keep it still on a level surface");
     if (std::abs(mean.norm() - 1.0) > 0.05) {
-      return reject(r, format("the accelerometer reads %.3f g at rest, not 1 g: check the sensor", mean.norm()));
+      return reject(r, FitRejection::kImplausible, format("the accelerometer reads %.3f g at rest, not 1 g: check the sensor", mean.norm()));
     }
     if (std::abs(q.pitch_span_deg) > 5.0 || std::abs(q.roll_span_deg) > 5.0) {
-      return reject(r, format("tilt %.1f/%.1f deg is too large for a leveling offset: is the surface level?",
+      return reject(r, FitRejection::kImplausible, format("tilt %.1f/%.1f deg is too large for a leveling offset: is the surface level?",
                               q.pitch_span_deg, q.roll_span_deg));
     }
     // Zeroes sensor bias and mounting tilt together: after this, this surface reads level.
@@ -386,11 +387,11 @@ FitResult fit_alignment(std::span<const HeldSample> s, FitResult r) {
   FitQuality& q = r.quality;
   spread(s, q);
   if (s.size() < kMinAlignmentSamples) {
-    return reject(r, format("too few samples (%.0f < %.0f): tumble the unit through more orientations",
+    return reject(r, FitRejection::kTooFewSamples, format("too few samples (%.0f < %.0f): tumble the unit through more orientations",
                             static_cast<double>(s.size()), static_cast<double>(kMinAlignmentSamples)));
   }
   if (q.pitch_span_deg < 60.0 || q.roll_span_deg < 60.0) {
-    return reject(r, format("too little tilt for alignment (pitch span %.0f deg, roll span %.0f deg): tumble the unit "
+    return reject(r, FitRejection::kLowCoverage, format("too little tilt for alignment (pitch span %.0f deg, roll span %.0f deg): tumble the unit "
                             "nose up and down and wings left and right, beyond +/-30 deg",
                             q.pitch_span_deg, q.roll_span_deg));
   }
@@ -423,7 +424,7 @@ FitResult fit_alignment(std::span<const HeldSample> s, FitResult r) {
     rms = std::sqrt(sum_sq / static_cast<double>(u.size()));
     const Eigen::Vector4d step = jtj.ldlt().solve(-jtr);
     const Vec3 w = step.head<3>();
-    if (!step.allFinite()) return reject(r, "alignment did not converge: tumble the unit through more orientations");
+    if (!step.allFinite()) return reject(r, FitRejection::kImplausible, "alignment did not converge: tumble the unit through more orientations");
     if (w.norm() > 1e-12) rot = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * rot;
     sin_dip += step[3];
     q.iterations = iteration + 1;
@@ -433,10 +434,10 @@ FitResult fit_alignment(std::span<const HeldSample> s, FitResult r) {
   q.rms_residual_mG = rms * 1e3 * (r.record.field_G > 0 ? r.record.field_G : 1.0);  // dip residual as field, mG
   const double angle_deg = rad_to_deg(Eigen::AngleAxisd(rot).angle());
   if (angle_deg > 10.0) {
-    return reject(r, format("misalignment of %.1f deg is implausible for a mounted unit: check the sensor axes", angle_deg));
+    return reject(r, FitRejection::kImplausible, format("misalignment of %.1f deg is implausible for a mounted unit: check the sensor axes", angle_deg));
   }
   if (rad_to_deg(rms) > 1.0) {
-    return reject(r, format("the dip varies by %.2f deg rms after alignment: the unit was accelerated or steel moved "
+    return reject(r, FitRejection::kImplausible, format("the dip varies by %.2f deg rms after alignment: the unit was accelerated or steel moved "
                             "nearby; tumble it slowly and repeat", rad_to_deg(rms)));
   }
   r.record.table.mag_to_acc = rot;
@@ -460,13 +461,13 @@ FitResult fit(std::span<const HeldSample> samples, const CalibratorOptions& opti
   r.record = base;
   r.quality.expected_field_G = options.expected_field_G;
   r.quality.sample_count = samples.size();
-  if (any_non_finite(samples)) return reject(r, "samples contain NaN or infinity: check the recording and the sensor");
+  if (any_non_finite(samples)) return reject(r, FitRejection::kImplausible, "samples contain NaN or infinity: check the recording and the sensor");
   switch (options.method) {
     case CalibrationMethod::kEllipsoid: return fit_ellipsoid(samples, options, r);
     case CalibrationMethod::kPlanar: return fit_planar(samples, options, r);
     case CalibrationMethod::kLevel: return fit_level(samples, options, r);
     case CalibrationMethod::kAlignment: return fit_alignment(samples, r);
-    default: return reject(r, "unknown calibration method");
+    default: return reject(r, FitRejection::kImplausible, "unknown calibration method");
   }
 }
 

@@ -61,11 +61,22 @@ struct FitQuality {
   int iterations = 0;              // Levenberg-Marquardt
 };
 
+// Why a fit was rejected, for a caller that forwards it (calibration over CAN answers it as its
+// result code); `reason` says the same in words, with the figures and what to do.
+enum class FitRejection : std::uint8_t {
+  kNone = 0,
+  kTooFewSamples,   // fewer held samples than the method needs
+  kLowCoverage,     // too little of the orientations (sphere cells, pitch/roll spans, heading sectors)
+  kHighResidual,    // the fit's rms residual above max_rms_residual_mG
+  kImplausible,     // anything else: an implausible field, hard/soft iron or tilt, no convergence
+};
+
 struct FitResult {
   bool accepted = false;
   std::string reason;              // when rejected: what to do about it
   CalibrationRecord record{};      // the base record with the fitted part replaced
   FitQuality quality{};
+  FitRejection rejection = FitRejection::kNone;  // when rejected: why, as a code
 };
 
 namespace calibration_fit {

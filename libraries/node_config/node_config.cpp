@@ -163,6 +163,10 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.number("accel_monitor_us", c.budget.accel_monitor_us, 1.0, 1e6);
     s.number("output_us", c.budget.output_us, 1.0, 1e6);
     s.number("geomagnetic_monitor_us", c.budget.geomagnetic_monitor_us, 1.0, 1e6);
+    s.number("calibration_store_us", c.budget.calibration_store_us, 1.0, 1e6);
+    s.number("status_us", c.budget.status_us, 1.0, 1e6);
+    s.number("can_node_services_us", c.budget.can_node_services_us, 1.0, 1e6);
+    s.number("can_calibration_us", c.budget.can_calibration_us, 1.0, 1e6);
     s.finish();
   }
   {

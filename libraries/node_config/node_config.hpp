@@ -18,13 +18,17 @@ struct FrameConfig {
   bool operator==(const FrameConfig&) const = default;
 };
 
-struct BudgetConfig {              // execution-time budget per component, microseconds
+struct BudgetConfig {              // execution-time budget per task of the executive, microseconds
   double set_reset_sequencer_us = 400.0;  // includes the two strap settle waits
   double sensor_acquisition_us = 100.0;
   double attitude_heading_us = 100.0;
   double accel_monitor_us = 50.0;
-  double output_us = 2000.0;
+  double output_us = 2000.0;              // output_publisher: every sink together (CAN frames too)
   double geomagnetic_monitor_us = 100.0;  // one model evaluation (WMM, degree 12) fits with margin
+  double calibration_store_us = 20.0;     // the between-frames swap: a flag test and an index flip
+  double status_us = 50.0;                // gathering the counters into the status message
+  double can_node_services_us = 2000.0;   // up to 64 received frames handled, answers sent
+  double can_calibration_us = 500.0;      // offering one sample: one pass over <= 600 held ones
   bool operator==(const BudgetConfig&) const = default;
 };
 
@@ -117,7 +121,7 @@ struct SimConfig {                 // the built-in simulator (platform/sim)
 
 enum class PositionSource { kNone, kConfig };
 
-struct PositionConfig {            // where the node is (the CAN issue adds a position from the bus)
+struct PositionConfig {            // where the node is when no GPS on the bus says otherwise
   PositionSource source = PositionSource::kNone;  // none: no true heading, no field checks
   double lat_deg = 0.0;            // WGS84 geodetic latitude, north +
   double lon_deg = 0.0;            // east +

@@ -5,7 +5,7 @@ target_link_libraries(strapdown_linux PUBLIC strapdown_interfaces node_config)
 add_library(strapdown_cli STATIC cli/simulate_command.cpp cli/replay_command.cpp cli/run_command.cpp
             cli/errbudget_command.cpp cli/common.cpp)
 target_include_directories(strapdown_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(strapdown_cli PUBLIC strapdown_linux strapdown_sim node_topology CLI11::CLI11)
+target_link_libraries(strapdown_cli PUBLIC strapdown_linux strapdown_sim node_topology sensor_chain CLI11::CLI11)
 
 add_executable(strapdown cli/strapdown_main.cpp)
 target_link_libraries(strapdown PRIVATE strapdown_cli)
@@ -30,4 +30,5 @@ target_sources(strapdown_linux PRIVATE socketcan_port.cpp candump_log_port.cpp d
 target_link_libraries(strapdown_linux PUBLIC can_codec PkgConfig::LIBSOCKETCAN)
 target_sources(strapdown_cli PRIVATE cli/monitor_command.cpp cli/can_options.cpp)
 target_link_libraries(strapdown_cli PUBLIC can_publisher can_node_services can_position_input can_calibration_service)
+# latency_probe and the rest of the CAN side come with node_topology, which wires them.
 target_compile_definitions(strapdown_cli PRIVATE STRAPDOWN_DBC_DIR="${PROJECT_SOURCE_DIR}/dbc")

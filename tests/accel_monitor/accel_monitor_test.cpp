@@ -8,7 +8,7 @@ namespace {
 struct Rig {
   NodeConfig config;
   SolutionQueue in, out;
-  AccelMonitor monitor{config, in, out};
+  AccelMonitor monitor{config.monitor, in, out};
   AttitudeSolution at(double t_s, double acc_norm_g = 1.0, double rate_deg_s = 0.0, FlagWord flags = 0) {
     AttitudeSolution s;
     s.time_ns = from_seconds(t_s);
@@ -75,7 +75,7 @@ TEST(AccelMonitor, ThresholdsAndHoldComeFromConfig) {
   config.monitor.turn_rate_threshold_deg_s = 5.0;
   config.monitor.hold_time_s = 0.5;
   SolutionQueue in, out;
-  AccelMonitor m(config, in, out);
+  AccelMonitor m(config.monitor, in, out);
   AttitudeSolution s;
   s.acc_g = {0, 0, -1.05};
   s.heading_rate_deg_s = 4.0;

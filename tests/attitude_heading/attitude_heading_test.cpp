@@ -17,7 +17,7 @@ struct Rig {
   IdentityCalibration identity;
   SampleQueue in;
   SolutionQueue out;
-  AttitudeHeading attitude{config, identity, in, out};
+  AttitudeHeading attitude{config.attitude, identity, in, out};
 };
 
 SensorSample sample_at(double heading_deg, double pitch_deg, double roll_deg, const Eigen::Vector3d& field_ned_G,
@@ -166,7 +166,7 @@ TEST(AttitudeHeading, AppliesTheActiveCalibration) {
   NodeConfig config;
   SampleQueue in;
   SolutionQueue out;
-  AttitudeHeading attitude(config, cal, in, out);
+  AttitudeHeading attitude(config.attitude, cal, in, out);
   SensorSample s = sample_at(200.0, 0, 0, field_ned(0.5, 60, 0));
   s.mag_G += cal.c.hard_iron_G;
   const AttitudeSolution sol = attitude.solve(s);
@@ -185,7 +185,7 @@ TEST(AttitudeHeading, TwoAxisTiltSensorGivesTheAnglesDirectly) {
   IdentityCalibration identity;
   SampleQueue in;
   SolutionQueue out;
-  AttitudeHeading attitude(config, identity, in, out);
+  AttitudeHeading attitude(config.attitude, identity, in, out);
   SensorSample s = sample_at(77.0, 12.0, -8.0, field_ned(0.5, 60, 0));
   s.acc_g = {0, 0, 0};  // unused
   s.tilt_pitch_deg = 12.0;

@@ -53,7 +53,7 @@ void BM_SetResetSequencerFullCycle(benchmark::State& state) {
   SimClock clock;
   CheapPort port;
   MeasurementQueue out;
-  SetResetSequencer seq(config, port, clock, out);
+  SetResetSequencer seq(config.set_reset, config.mag, port, clock, out);
   SetResetMeasurement m;
   std::uint64_t i = 0;
   for (auto _ : state) {
@@ -70,7 +70,7 @@ void BM_SensorAcquisitionFromCounts(benchmark::State& state) {
   config.mag.stuck_count = config.acc.stuck_count = 0;
   MeasurementQueue in;
   SampleQueue out;
-  SensorAcquisition acq(config, &in, nullptr, out);
+  SensorAcquisition acq(config.mag, config.acc, config.temp, config.attitude, &in, nullptr, out);
   SetResetMeasurement m;
   m.field_counts = {400, -300, 900};
   m.set_frame.acc_counts = m.reset_frame.acc_counts = {120, -40, -16384};
@@ -90,7 +90,7 @@ void BM_AttitudeHeadingSolve(benchmark::State& state) {
   IdentityCalibration identity;
   SampleQueue in;
   SolutionQueue out;
-  AttitudeHeading attitude(config, identity, in, out);
+  AttitudeHeading attitude(config.attitude, identity, in, out);
   std::int64_t i = 0;
   for (auto _ : state) {
     AttitudeSolution s = attitude.solve(moving_sample(i++));
@@ -102,7 +102,7 @@ BENCHMARK(BM_AttitudeHeadingSolve);
 void BM_AccelMonitorAssess(benchmark::State& state) {
   NodeConfig config;
   SolutionQueue in, out;
-  AccelMonitor monitor(config, in, out);
+  AccelMonitor monitor(config.monitor, in, out);
   AttitudeSolution s;
   std::int64_t i = 0;
   for (auto _ : state) {

@@ -106,7 +106,7 @@ TEST(CalibrationStore, ACommitTakesEffectOnlyAtTheNextSwapBetweenFrames) {
   store.run({});
   EXPECT_TRUE(store.active().calibrated);
   EXPECT_DOUBLE_EQ(store.active().hard_iron_G.x(), 0.1);
-  EXPECT_EQ(store.swap_count(), 1u);
+  EXPECT_EQ(store.counters().swap_count, 1u);
 }
 
 TEST(CalibrationStore, ASecondCommitWaitsUntilTheFirstIsSwappedIn) {
@@ -277,7 +277,7 @@ TEST(CalibrationStore, TheHeadingComputerFlagsUncalibratedUntilTheSwap) {
   store.load();
   SampleQueue in;
   SolutionQueue out;
-  AttitudeHeading attitude(NodeConfig{}, store, in, out);
+  AttitudeHeading attitude(AttitudeConfig{}, store, in, out);
   SensorSample s;
   s.mag_G = Eigen::Vector3d(0.25, 0.0, 0.43);
   EXPECT_NE(attitude.solve(s).flags & flag::kUncalibrated, 0u);

@@ -57,8 +57,8 @@ Flight fly(const NodeConfig& config, sim::ProfileOptions p, double duration_s) {
   sim::SimSensorPort sensor(config, trajectory, clock);
   MeasurementQueue measurements;
   SampleQueue queue;
-  SetResetSequencer sequencer(config, sensor, clock, measurements);
-  SensorAcquisition acquisition(config, &measurements, nullptr, queue);
+  SetResetSequencer sequencer(config.set_reset, config.mag, sensor, clock, measurements);
+  SensorAcquisition acquisition(config.mag, config.acc, config.temp, config.attitude, &measurements, nullptr, queue);
   Flight f;
   const auto frames = static_cast<std::uint64_t>(duration_s * config.frame.rate_Hz);
   for (std::uint64_t i = 0; i < frames; ++i) {

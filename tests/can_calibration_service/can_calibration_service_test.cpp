@@ -8,7 +8,9 @@
 
 #include "components/can_calibration_service/can_calibration_service.hpp"
 #include "libraries/can_codec/can_codec.hpp"
+#include "components/calibration_store/calibration_store.hpp"
 #include "components/can_node_services/can_node_services.hpp"
+#include "components/can_publisher/can_publisher.hpp"
 #include "platform/sim/sim_clock.hpp"
 #include "tests/support/memory_can_port.hpp"
 #include "tests/support/ram_storage.hpp"
@@ -22,7 +24,8 @@ namespace {
 constexpr std::uint8_t kNode = 3;
 
 // The node's side in miniature: the service behind CanNodeServices on a memory port, fed a
-// solution and a raw sample the test controls.
+// solution and a raw sample the test controls (through the tap queues, as in the node: the
+// solution before every request, the sample before every loop frame).
 struct Rig {
   NodeConfig config;
   SimClock clock;
@@ -33,6 +36,8 @@ struct Rig {
   CalibrationStore store{storage, "strapdown-0001"};
   AttitudeSolution solution;
   SensorSample sample;
+  PublishedSolutionTapQueue solution_tap;
+  RawSampleTapQueue sample_tap;
   std::unique_ptr<CanCalibrationService> cal;
 
   Rig() {
@@ -40,17 +45,14 @@ struct Rig {
     solution.acc_g = {0, 0, -1};
     sample.flags = flag::kNoSample;
     store.load();
-    CalibrationServiceInputs in;
-    in.solution = &solution;
-    in.sample = &sample;
-    in.store = &store;
-    cal = std::make_unique<CanCalibrationService>(config, kNode, in);
+    cal = std::make_unique<CanCalibrationService>(config.monitor, config.attitude, kNode, solution_tap, sample_tap, &store);
     services.add_extension(*cal);
   }
   // Sends one request, returns the response (dlc 0: none).
   CanFrame ask(std::initializer_list<std::uint8_t> bytes) {
     port.sent.clear();
     port.inbox.push_back(frame_of(can::kServiceRequestId, bytes));
+    solution_tap.push(solution);
     services.run(FrameContext{});
     return port.sent.empty() ? CanFrame{} : port.sent.back();
   }
@@ -59,6 +61,7 @@ struct Rig {
   // One frame of the loop with a new raw sample.
   void frame_with(const SensorSample& s) {
     sample = s;
+    sample_tap.push(sample);
     cal->run(FrameContext{});
   }
   // Polls the loop side until the state leaves `busy` (the worker runs on its own thread).
@@ -169,7 +172,7 @@ TEST(CanCalibrationService, OutOfSequenceRequestsGetAnErrorAndChangeNothing) {
   EXPECT_EQ(result_of(rig.start()), Result::kOutOfSequence) << "start while collecting";
   EXPECT_EQ(rig.cal->state(), State::kCollecting);
   EXPECT_EQ(rig.cal->status().sample_count, held) << "the second start did not restart the collection";
-  EXPECT_EQ(rig.cal->refused(), 5u);
+  EXPECT_EQ(rig.cal->counters().refused, 5u);
 }
 
 TEST(CanCalibrationService, MalformedRequestsGetAnErrorResponseAreCountedAndChangeNothing) {
@@ -181,8 +184,8 @@ TEST(CanCalibrationService, MalformedRequestsGetAnErrorResponseAreCountedAndChan
   EXPECT_EQ(result_of(rig.ask({kNode, can::data_type::kFloat, kFinish, 0})), Result::kMalformed) << "finish FLOAT";
   EXPECT_EQ(result_of(rig.start(9)), Result::kUnknownMethod);
   EXPECT_EQ(rig.cal->state(), State::kIdle);
-  EXPECT_EQ(rig.services.malformed(), 5u);
-  EXPECT_EQ(rig.publisher.rx_malformed_count(), 5u);
+  EXPECT_EQ(rig.services.counters().malformed, 5u);
+  EXPECT_EQ(rig.publisher.counters().rx_malformed_count, 5u);
 }
 
 TEST(CanCalibrationService, BroadcastAndOtherNodesRequestsAreNeverActedOn) {
@@ -190,8 +193,8 @@ TEST(CanCalibrationService, BroadcastAndOtherNodesRequestsAreNeverActedOn) {
   EXPECT_EQ(rig.ask({0, can::data_type::kUchar, kStart, 0, 2}).dlc, 0) << "broadcast start: not answered";
   EXPECT_EQ(rig.ask({kNode + 1, can::data_type::kUchar, kStart, 0, 2}).dlc, 0) << "another node";
   EXPECT_EQ(rig.cal->state(), State::kIdle);
-  EXPECT_EQ(rig.services.malformed(), 1u);
-  EXPECT_EQ(rig.services.other_node(), 1u);
+  EXPECT_EQ(rig.services.counters().malformed, 1u);
+  EXPECT_EQ(rig.services.counters().other_node, 1u);
 }
 
 TEST(CanCalibrationService, CollectingTakesOneNewSamplePerFrameAndStatusReportsIt) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "components/can_node_services/can_node_services.hpp"
+#include "components/can_publisher/can_publisher.hpp"
 #include "platform/sim/sim_clock.hpp"
 #include "tests/support/memory_can_port.hpp"
 
@@ -31,7 +32,7 @@ TEST(CanNodeServices, AnswersAnIdsRequestForOurNodeWithTheIdentityInTheNextFrame
   ASSERT_EQ(r.size(), 1u);
   EXPECT_EQ(r[0].dlc, 8);
   EXPECT_EQ(r[0].data, (std::array<std::uint8_t, 8>{0x01, can::data_type::kUchar4, 0x00, 0x00, 3, 4, 0, 0}));
-  EXPECT_EQ(b.services.ids_answered(), 1u);
+  EXPECT_EQ(b.services.counters().ids_answered, 1u);
 }
 
 TEST(CanNodeServices, AnswersABroadcastIdsRequestAndEchoesItsMessageCode) {
@@ -49,7 +50,7 @@ TEST(CanNodeServices, IgnoresRequestsForAnotherNode) {
   b.port.inbox.push_back(frame_of(128, {0x02, 0x0C, 0x05, 0x00, 0x01, 0x37, 0x00, 0x64}));
   b.run();
   EXPECT_TRUE(b.responses().empty());
-  EXPECT_EQ(b.services.other_node(), 2u);
+  EXPECT_EQ(b.services.counters().other_node, 2u);
   EXPECT_EQ(b.publisher.interval_ms(311), 20u);
 }
 
@@ -70,7 +71,7 @@ TEST(CanNodeServices, TisForAnUnknownIdOrABadIntervalIsRejectedAndChangesNothing
   b.port.inbox.push_back(frame_of(128, {0x01, 0x0C, 0x05, 0x00, 0x01, 0x37, 0xFF, 0xFF}));  // -1 ms
   b.port.inbox.push_back(frame_of(128, {0x01, 0x0C, 0x05, 0x00, 0xFF, 0xFF, 0x00, 0xC8}));  // ID -1
   b.run();
-  EXPECT_EQ(b.services.tis_rejected(), 3u);
+  EXPECT_EQ(b.services.counters().tis_rejected, 3u);
   for (const CanFrame& r : b.responses()) EXPECT_EQ(r.data[3], CanNodeServices::kTisRejected);
   for (std::size_t i = 0; i < b.publisher.message_count(); ++i) {
     const std::uint32_t id = b.publisher.message_id(i);
@@ -87,8 +88,8 @@ TEST(CanNodeServices, MalformedRequestsAreCountedUnansweredAndChangeNothing) {
   b.port.inbox.push_back(frame_of(128, {0x01, 0x02, 0x05, 0x00, 0x01, 0x37, 0x00, 0x64}));  // TIS, FLOAT
   b.port.inbox.push_back(frame_of(128, {0x01, 0x00, 0x63, 0x00}));                          // service 99
   b.run();
-  EXPECT_EQ(b.services.malformed(), 6u);
-  EXPECT_EQ(b.publisher.rx_malformed_count(), 6u);
+  EXPECT_EQ(b.services.counters().malformed, 6u);
+  EXPECT_EQ(b.publisher.counters().rx_malformed_count, 6u);
   EXPECT_TRUE(b.responses().empty());
   EXPECT_EQ(b.publisher.interval_ms(311), 20u);
 }
@@ -98,7 +99,7 @@ TEST(CanNodeServices, FramesOnOtherIdsAreIgnored) {
   b.port.inbox.push_back(frame_of(311, {0x01, 0x00, 0x00, 0x00}));
   b.port.inbox.push_back(frame_of(128 | kCanExtendedFlag, {0x01, 0x00, 0x00, 0x00}));
   b.run();
-  EXPECT_EQ(b.services.ignored(), 2u);
+  EXPECT_EQ(b.services.counters().ignored, 2u);
   EXPECT_TRUE(b.responses().empty());
 }
 
@@ -106,7 +107,7 @@ TEST(CanNodeServices, HandlesABoundedNumberOfFramesPerMinorFrame) {
   Bench b;
   for (int i = 0; i < 200; ++i) b.port.inbox.push_back(frame_of(128, {0x01, 0x00, 0x00, 0x00}));
   b.run();
-  EXPECT_EQ(b.services.ids_answered(), static_cast<std::uint32_t>(CanNodeServices::kMaxFramesPerRun));
+  EXPECT_EQ(b.services.counters().ids_answered, static_cast<std::uint32_t>(CanNodeServices::kMaxFramesPerRun));
   EXPECT_EQ(b.port.inbox.size(), 200u - CanNodeServices::kMaxFramesPerRun);
 }
 
@@ -115,5 +116,5 @@ TEST(CanNodeServices, TheCanfixProfileOffersNoCanaerospaceServices) {
   b.port.inbox.push_back(frame_of(128, {0x01, 0x00, 0x00, 0x00}));
   b.run();
   EXPECT_TRUE(b.responses().empty());
-  EXPECT_EQ(b.services.ignored(), 1u);
+  EXPECT_EQ(b.services.counters().ignored, 1u);
 }

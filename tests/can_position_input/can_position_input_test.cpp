@@ -7,6 +7,7 @@
 
 #include "libraries/can_codec/can_codec.hpp"
 #include "components/can_node_services/can_node_services.hpp"
+#include "components/can_publisher/can_publisher.hpp"
 #include "components/can_position_input/can_position_input.hpp"
 #include "components/geomagnetic_monitor/geomagnetic_monitor.hpp"
 #include "platform/linux/geomagnetic_files.hpp"
@@ -166,7 +167,7 @@ TEST(CanPositionInput, TheNodeServicesHandGpsFramesFromThePortToTheInput) {
   PositionFix fix;
   ASSERT_TRUE(in.latest(fix));
   EXPECT_DOUBLE_EQ(fix.lon_deg, 2.0);
-  EXPECT_EQ(services.ignored(), 1u);
+  EXPECT_EQ(services.counters().ignored, 1u);
 }
 
 TEST(CanPositionInput, AGpsMoveRecomputesTheDeclination) {
@@ -176,7 +177,7 @@ TEST(CanPositionInput, AGpsMoveRecomputesTheDeclination) {
   SimClock clock;
   CanPositionInput in(PositionFix{}, 2026.5, clock);
   SolutionQueue a, b;
-  GeomagneticMonitor monitor(config, loaded.model.get(), &in, a, b);
+  GeomagneticMonitor monitor(config.geomagnetic, config.monitor, config.attitude, loaded.model.get(), &in, a, b);
   AttitudeSolution s;
   monitor.assess(s);
   EXPECT_TRUE(s.flags & flag::kNoPosition);
@@ -195,5 +196,5 @@ TEST(CanPositionInput, AGpsMoveRecomputesTheDeclination) {
   monitor.assess(s);
   EXPECT_NEAR(s.declination_deg, loaded.model->evaluate(2026.5, 60.0, -150.0, 0.0).declination_deg, 1e-9);
   EXPECT_GT(std::abs(s.declination_deg - before), 5.0);
-  EXPECT_EQ(monitor.evaluation_count(), 2);
+  EXPECT_EQ(monitor.counters().evaluation_count, 2);
 }

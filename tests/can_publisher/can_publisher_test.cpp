@@ -103,7 +103,7 @@ TEST(CanPublisher, ADroppedFrameIsCountedAndLeavesAGapInItsMessageCode) {
   b.run_for(0.1);
   b.port.fail_next(0, CanSendResult::kOk);
   b.run_for(0.2);
-  EXPECT_GT(b.publisher.dropped_count(), 0u);
+  EXPECT_GT(b.publisher.counters().dropped_count, 0u);
   const auto pitch = b.port.sent_with_id(311);
   bool gap = false;
   for (std::size_t i = 1; i < pitch.size(); ++i) gap |= pitch[i].data[3] != static_cast<std::uint8_t>(pitch[i - 1].data[3] + 1);
@@ -112,7 +112,7 @@ TEST(CanPublisher, ADroppedFrameIsCountedAndLeavesAGapInItsMessageCode) {
   b.run_for(0.6);
   const auto counters = b.port.sent_with_id(1801);
   ASSERT_FALSE(counters.empty());
-  EXPECT_EQ(counters.back().data[4], b.publisher.dropped_count() & 0xFF);
+  EXPECT_EQ(counters.back().data[4], b.publisher.counters().dropped_count & 0xFF);
 }
 
 TEST(CanPublisher, PlacesTheValuesWithTheBusSigns) {

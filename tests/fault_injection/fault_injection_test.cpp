@@ -4,11 +4,11 @@
 // counted and the schedule recovers; CAN write failures are counted and sending resumes.
 #include <gtest/gtest.h>
 
-#include "components/can_publisher/can_publisher.hpp"
 #include "topology/node_topology/node_topology.hpp"
 #include "platform/sim/sim_clock.hpp"
 #include "platform/sim/sim_sensor_port.hpp"
 #include "tests/support/memory_can_port.hpp"
+#include "tests/support/simulated_node.hpp"
 
 using namespace strapdown;
 using strapdown::testing::MemoryCanPort;
@@ -27,32 +27,30 @@ class CaptureSink final : public SolutionSinkPort {
   int count = 0;
 };
 
-// The node on the simulated sensor head, flying straight and level, with a CAN publisher.
+// The node on the simulated sensor head, flying straight and level, with its CAN side (the
+// publisher at the output divisor) on a memory port: the production topology, through the
+// tests' one simulated-node helper.
 struct Node {
   NodeConfig config;
-  sim::Trajectory trajectory{[] {
-    sim::ProfileOptions p;
-    p.kind = sim::ProfileKind::kStatic;
-    p.heading_deg = 75.0;
-    return p;
-  }()};
   SimClock clock;
-  SimClock timer;
-  sim::SimSensorPort sensor{config, trajectory, clock};
-  NodeTopology node{config, [this] {
-                      TopologyPorts p;
-                      p.sensor = &sensor;
-                      p.schedule = &clock;
-                      p.timer = &timer;
-                      return p;
-                    }()};
-  CaptureSink sink;
   MemoryCanPort can{&clock};
-  CanPublisher publisher{can::Profile::kCanaerospace, 1, can, clock, 20 * kNsPerMs};
+  strapdown::testing::SimulatedNode simulated{config, [this] {
+                                                strapdown::testing::SimulatedNodeOptions o;
+                                                o.flight.kind = sim::ProfileKind::kStatic;
+                                                o.flight.heading_deg = 75.0;
+                                                o.wall_clock_timer = false;
+                                                o.schedule = &clock;
+                                                o.can.port = &can;
+                                                o.can.output_divisor = config.frame.output_divisor;
+                                                return o;
+                                              }()};
+  sim::SimSensorPort& sensor = simulated.sensor;
+  NodeTopology& node = simulated.node;
+  CanPublisher& publisher = *node.can_publisher();
+  CaptureSink sink;
 
   Node() {
     node.add_sink(sink, config.frame.output_divisor);
-    node.add_sink(publisher, config.frame.output_divisor);
     run(400);  // 4 s: past the start-up hold time
   }
   void run(int frames) { node.executive().run_realtime(static_cast<std::uint64_t>(frames)); }
@@ -280,7 +278,7 @@ TEST(FaultInjection, CanWritesFailingForSecondsAreCountedAndSendingResumes) {
   n.can.fail_next(5000, CanSendResult::kDroppedFull);  // ENOBUFS for every frame for seconds
   n.run(300);  // 3 s
   EXPECT_EQ(n.can.sent_with_id(kMagneticHeadingId).size(), sent_before);
-  EXPECT_GT(n.publisher.dropped_count(), 500u);
+  EXPECT_GT(n.publisher.counters().dropped_count, 500u);
   EXPECT_EQ(n.node.executive().frame_count(), 700u);  // the loop kept its period
   n.can.fail_next(0, CanSendResult::kDroppedFull);
   n.run(100);

@@ -35,10 +35,7 @@ struct Node {
     solution.flags = at_rest ? 0 : flag::kAccelGate;
     sample.mag_G = {0.2, 0.05, 0.4};
     sample.acc_g = {0, 0, -1};
-    CalibrationServiceInputs inputs;
-    inputs.solution = &solution;
-    inputs.sample = &sample;
-    calibration = std::make_unique<CanCalibrationService>(config, 1, inputs);
+    calibration = std::make_unique<CanCalibrationService>(config.monitor, config.attitude, 1, solution_tap, sample_tap, nullptr);
     PositionFix configured;
     position = std::make_unique<CanPositionInput>(configured, 2027.0, clock);
     services.add_consumer(*position);
@@ -51,6 +48,8 @@ struct Node {
   CanNodeServices services;
   AttitudeSolution solution;
   SensorSample sample;
+  PublishedSolutionTapQueue solution_tap;  // fed every frame, as output_publisher and
+  RawSampleTapQueue sample_tap;            // sensor_acquisition do in the node
   std::unique_ptr<CanCalibrationService> calibration;
   std::unique_ptr<CanPositionInput> position;
   std::uint64_t frame = 0;
@@ -67,6 +66,8 @@ void drive(Node& n, const std::uint8_t* data, std::size_t size, bool at_rest, bo
     const cal_service::State before = n.calibration->state();
     const std::size_t sent_before = n.port.sent.size();
     n.port.inbox.push_back(f);
+    n.solution_tap.push(n.solution);
+    n.sample_tap.push(n.sample);
     n.clock.advance_ns(10 * kNsPerMs);
     const FrameContext ctx{n.frame++, n.clock.now_ns(), 0.01};
     n.services.run(ctx);  // handles the request; the fit's completion is polled below, apart

@@ -37,7 +37,9 @@ void check_ranges(const NodeConfig& c) {
   IN_RANGE(c.frame.rate_Hz, 1.0, 1000.0);
   IN_RANGE(c.frame.output_divisor, 1, 1000);
   for (double b : {c.budget.set_reset_sequencer_us, c.budget.sensor_acquisition_us, c.budget.attitude_heading_us,
-                   c.budget.accel_monitor_us, c.budget.output_us, c.budget.geomagnetic_monitor_us}) {
+                   c.budget.accel_monitor_us, c.budget.output_us, c.budget.geomagnetic_monitor_us,
+                   c.budget.calibration_store_us, c.budget.status_us, c.budget.can_node_services_us,
+                   c.budget.can_calibration_us}) {
     IN_RANGE(b, 1.0, 1e6);
   }
   IN_RANGE(c.mag.adc_bits, 8, 24);

@@ -45,13 +45,13 @@ struct Chain {
   SampleQueue samples;
   SolutionQueue a, b, c;
   MovablePosition position;
-  AttitudeHeading attitude{config, calibration, samples, a};
+  AttitudeHeading attitude{config.attitude, calibration, samples, a};
   GeomagneticMonitor geomagnetic;
-  AccelMonitor accel{config, b, c};
+  AccelMonitor accel{config.monitor, b, c};
   TimeNs time_ns = 0;
 
   explicit Chain(const PositionFix& fix, const GeomagneticModel* m = &model(), const NodeConfig& cfg = NodeConfig{})
-      : config(cfg), geomagnetic(config, m, &position, a, b) {
+      : config(cfg), geomagnetic(config.geomagnetic, config.monitor, config.attitude, m, &position, a, b) {
     position.fix = fix;
   }
   // The Earth field at the current position (NED, gauss), as the model gives it.
@@ -241,22 +241,22 @@ TEST(GeomagneticMonitor, ModelExpiredOutsideItsWindowYetTheTrueHeadingIsStillGiv
 TEST(GeomagneticMonitor, EvaluatesAgainOnlyAfterMovingFurtherThanTheConfiguredDistance) {
   Chain chain(at(45.0, -75.0));
   chain.settle(0.0, 1.0);
-  EXPECT_EQ(chain.geomagnetic.evaluation_count(), 1);
+  EXPECT_EQ(chain.geomagnetic.counters().evaluation_count, 1);
   chain.position.fix.lat_deg += 500.0 / 111195.0;  // 500 m north
   chain.settle(0.0, 1.0);
-  EXPECT_EQ(chain.geomagnetic.evaluation_count(), 1);
+  EXPECT_EQ(chain.geomagnetic.counters().evaluation_count, 1);
   chain.position.fix.lat_deg += 600.0 / 111195.0;  // 1100 m from the reference
   chain.step(0.0);
-  EXPECT_EQ(chain.geomagnetic.evaluation_count(), 2);
+  EXPECT_EQ(chain.geomagnetic.counters().evaluation_count, 2);
   chain.position.fix.alt_m += 1500.0;  // a climb is a move too
   chain.step(0.0);
-  EXPECT_EQ(chain.geomagnetic.evaluation_count(), 3);
+  EXPECT_EQ(chain.geomagnetic.counters().evaluation_count, 3);
 }
 
 TEST(GeomagneticMonitor, EvaluatesAgainOnceAPeriodWhenStandingStill) {
   Chain chain(at(45.0, -75.0));
   chain.settle(0.0, 185.0);
-  EXPECT_EQ(chain.geomagnetic.evaluation_count(), 4);  // t = 0, 60, 120, 180 s
+  EXPECT_EQ(chain.geomagnetic.counters().evaluation_count, 4);  // t = 0, 60, 120, 180 s
 }
 
 TEST(GeomagneticMonitor, LosingThePositionWithdrawsTheTrueHeading) {
@@ -322,6 +322,6 @@ TEST(GeomagneticMonitor, TheNodeRunsItBetweenAttitudeAndAccelMonitorWithoutLoadi
   EXPECT_NEAR(last.heading_true_deg, 250.0, 1e-5);
   EXPECT_NEAR(last.declination_deg, f.declination_deg, 1e-9);
   EXPECT_TRUE(last.heading_true_valid) << "flags " << last.flags;
-  EXPECT_EQ(node.geomagnetic_monitor().evaluation_count(), 3);  // t = 0, 60, 120 s
+  EXPECT_EQ(node.geomagnetic_monitor().counters().evaluation_count, 3);  // t = 0, 60, 120 s
   EXPECT_EQ(GeomagneticModel::load_count(), loads);
 }

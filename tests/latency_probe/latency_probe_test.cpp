@@ -1,4 +1,4 @@
-#include "platform/linux/latency_probe.hpp"
+#include "components/latency_probe/latency_probe.hpp"
 
 #include <gtest/gtest.h>
 

@@ -8,9 +8,6 @@
 #include <cstdlib>
 #include <malloc.h>
 
-#include "components/can_calibration_service/can_calibration_service.hpp"
-#include "components/can_node_services/can_node_services.hpp"
-#include "components/can_publisher/can_publisher.hpp"
 #include "topology/node_topology/node_topology.hpp"
 #include "platform/linux/candump_log_port.hpp"
 #include "platform/linux/console_sink.hpp"
@@ -23,9 +20,12 @@
 #include "platform/sim/sim_sensor_port.hpp"
 
 #include "tests/support/allocation_counter.hpp"
+#include "tests/support/simulated_node.hpp"
 
 using namespace strapdown;
 using strapdown::testing::allocations_during;
+using strapdown::testing::SimulatedNode;
+using strapdown::testing::SimulatedNodeOptions;
 
 TEST(OperationalLoopAllocation, TheCounterSeesAllocations) {
   // Guard against a counter that cannot fail.
@@ -40,19 +40,12 @@ TEST(OperationalLoopAllocation, TheCounterSeesAllocations) {
 
 TEST(OperationalLoopAllocation, SimulatedHardwareChainAllocatesNothingAfterStartUp) {
   NodeConfig config;
-  sim::ProfileOptions profile;
-  profile.kind = sim::ProfileKind::kTurn;
-  profile.straight_s = 5;
-  profile.turn_s = 20;
-  sim::Trajectory trajectory(profile);
-  SimClock clock;
-  MonotonicClock timer;
-  sim::SimSensorPort sensor(config, trajectory, clock);
-  TopologyPorts ports;
-  ports.sensor = &sensor;
-  ports.schedule = &clock;
-  ports.timer = &timer;
-  NodeTopology node(config, ports);
+  SimulatedNodeOptions options;
+  options.flight.kind = sim::ProfileKind::kTurn;
+  options.flight.straight_s = 5;
+  options.flight.turn_s = 20;
+  SimulatedNode simulated(config, options);
+  NodeTopology& node = simulated.node;
   std::FILE* null = std::fopen("/dev/null", "w");
   static char buffer[4096];
   std::setvbuf(null, buffer, _IOFBF, sizeof buffer);
@@ -123,20 +116,13 @@ TEST(OperationalLoopAllocation, GeomagneticModelEvaluationInTheLoopAllocatesNoth
   config.geomagnetic.recompute_period_s = 0.05;
   GeomagneticModel::LoadResult loaded = load_geomagnetic_model(config.geomagnetic);  // start-up
   ASSERT_TRUE(loaded.model) << loaded.error;
-  sim::ProfileOptions profile;
-  profile.kind = sim::ProfileKind::kTurn;
-  sim::Trajectory trajectory(profile);
-  SimClock clock;
-  MonotonicClock timer;
-  sim::SimSensorPort sensor(config, trajectory, clock);
   FlyingPosition position;
-  TopologyPorts ports;
-  ports.sensor = &sensor;
-  ports.schedule = &clock;
-  ports.timer = &timer;
-  ports.geomagnetic_model = loaded.model.get();
-  ports.position = &position;
-  NodeTopology node(config, ports);
+  SimulatedNodeOptions options;
+  options.flight.kind = sim::ProfileKind::kTurn;
+  options.geomagnetic_model = loaded.model.get();
+  options.position = &position;
+  SimulatedNode simulated(config, options);
+  NodeTopology& node = simulated.node;
   std::FILE* null = std::fopen("/dev/null", "w");
   static char buffer[4096];
   std::setvbuf(null, buffer, _IOFBF, sizeof buffer);
@@ -144,9 +130,9 @@ TEST(OperationalLoopAllocation, GeomagneticModelEvaluationInTheLoopAllocatesNoth
   node.add_sink(console, 10);
   node.executive().run_realtime(200);
   const long loads = GeomagneticModel::load_count();
-  const long evaluations_before = node.geomagnetic_monitor().evaluation_count();
+  const long evaluations_before = node.geomagnetic_monitor().counters().evaluation_count;
   const long n = allocations_during([&] { node.executive().run_realtime(3000); });
-  const long evaluations = node.geomagnetic_monitor().evaluation_count() - evaluations_before;
+  const long evaluations = node.geomagnetic_monitor().counters().evaluation_count - evaluations_before;
   std::printf("geomagnetic model evaluated %ld times in 3000 frames: %ld allocations\n", evaluations, n);
   EXPECT_EQ(n, 0);
   EXPECT_GT(evaluations, 1000);  // the counted loop really exercised the model
@@ -156,23 +142,13 @@ TEST(OperationalLoopAllocation, GeomagneticModelEvaluationInTheLoopAllocatesNoth
 }
 
 // CAN (issue 5): the publisher building every DBC frame, the node services answering IDS/TIS and
-// counting malformed requests, and the candump-format port writing lines, all in the loop.
+// counting malformed requests, and the candump-format port writing lines, all in the loop -- the
+// CAN side as the topology wires it for `strapdown run` (GPS input, latency probe, calibration
+// service included with CANaerospace).
 TEST(OperationalLoopAllocation, CanPublisherNodeServicesAndLogPortAllocateNothingAfterStartUp) {
   for (can::Profile profile : {can::Profile::kCanaerospace, can::Profile::kCanfix}) {
     NodeConfig config;
-    sim::ProfileOptions flight;
-    flight.kind = sim::ProfileKind::kTurn;
-    flight.straight_s = 5;
-    flight.turn_s = 20;
-    sim::Trajectory trajectory(flight);
-    SimClock clock;
-    MonotonicClock timer;
-    sim::SimSensorPort sensor(config, trajectory, clock);
-    TopologyPorts ports;
-    ports.sensor = &sensor;
-    ports.schedule = &clock;
-    ports.timer = &timer;
-    NodeTopology node(config, ports);
+    config.can.profile = can::profile_name(profile);
     const std::string requests = std::string(::testing::TempDir()) + "/alloc-can-in.log";
     {
       std::FILE* in = std::fopen(requests.c_str(), "w");
@@ -182,22 +158,31 @@ TEST(OperationalLoopAllocation, CanPublisherNodeServicesAndLogPortAllocateNothin
       }
       std::fclose(in);
     }
+    SimClock clock;
     CandumpLogPort port(&clock);
     std::string error;
     ASSERT_TRUE(port.open_output("/dev/null", "vcan0", error)) << error;
     ASSERT_TRUE(port.open_input(requests, error)) << error;
-    CanPublisher publisher(profile, 1, port, clock, node.executive().period_ns());
-    CanNodeServices services(port, publisher);
-    node.add_sink(publisher, 1);
-    node.executive().add_task("can_node_services", services, 2000.0);
+    SimulatedNodeOptions options;
+    options.flight.kind = sim::ProfileKind::kTurn;
+    options.flight.straight_s = 5;
+    options.flight.turn_s = 20;
+    options.can.port = &port;
+    options.can.gps_position = true;
+    options.can.measure_latency = true;
+    options.schedule = &clock;
+    SimulatedNode simulated(config, options);
+    NodeTopology& node = simulated.node;
+    const CanPublisher& publisher = *node.can_publisher();
+    const CanNodeServices& services = *node.can_node_services();
     node.executive().run_realtime(200);
     const long n = allocations_during([&] { node.executive().run_realtime(6000); });
     EXPECT_EQ(n, 0) << can::profile_name(profile);
-    EXPECT_GT(publisher.sent_count(), profile == can::Profile::kCanfix ? 5000u : 15000u);
+    EXPECT_GT(publisher.counters().sent_count, profile == can::Profile::kCanfix ? 5000u : 15000u);
     if (profile == can::Profile::kCanaerospace) {
-      EXPECT_GT(services.ids_answered(), 50u);
-      EXPECT_GT(services.tis_applied(), 20u);
-      EXPECT_GT(services.malformed(), 20u);
+      EXPECT_GT(services.counters().ids_answered, 50u);
+      EXPECT_GT(services.counters().tis_applied, 20u);
+      EXPECT_GT(services.counters().malformed, 20u);
     }
   }
 }
@@ -206,18 +191,6 @@ TEST(OperationalLoopAllocation, CanPublisherNodeServicesAndLogPortAllocateNothin
 // tumble, with status polls answered; the fit and commit are not in the loop (worker thread).
 TEST(OperationalLoopAllocation, CalibrationCollectingOverCanAllocatesNothing) {
   NodeConfig config;
-  sim::ProfileOptions flight;
-  flight.kind = sim::ProfileKind::kTumble;
-  flight.rest_s = 4.0;
-  sim::Trajectory trajectory(flight);
-  SimClock clock;
-  MonotonicClock timer;
-  sim::SimSensorPort sensor(config, trajectory, clock);
-  TopologyPorts ports;
-  ports.sensor = &sensor;
-  ports.schedule = &clock;
-  ports.timer = &timer;
-  NodeTopology node(config, ports);
   const std::string requests = std::string(::testing::TempDir()) + "/alloc-cal-in.log";
   {
     std::FILE* in = std::fopen(requests.c_str(), "w");
@@ -225,30 +198,28 @@ TEST(OperationalLoopAllocation, CalibrationCollectingOverCanAllocatesNothing) {
     for (int i = 0; i < 100; ++i) std::fprintf(in, "(%d.%06d) vcan0 080#01006500\n", 4 + i / 4, (i % 4) * 250000);
     std::fclose(in);
   }
+  SimClock clock;
   CandumpLogPort port(&clock);
   std::string error;
   ASSERT_TRUE(port.open_output("/dev/null", "vcan0", error)) << error;
   ASSERT_TRUE(port.open_input(requests, error)) << error;
-  CanPublisher publisher(can::Profile::kCanaerospace, 1, port, clock, node.executive().period_ns());
-  CanNodeServices services(port, publisher);
-  CalibrationServiceInputs inputs;
-  inputs.solution = &node.latest();
-  inputs.sample = &node.latest_sample();
-  inputs.geomagnetic = &node.geomagnetic_monitor();
-  CanCalibrationService calibration(config, 1, inputs);
-  services.add_extension(calibration);
-  node.add_sink(publisher, 1);
-  node.executive().add_task("can_node_services", services, 2000.0);
-  node.executive().add_task("can_calibration", calibration, 500.0);
+  SimulatedNodeOptions options;
+  options.flight.kind = sim::ProfileKind::kTumble;
+  options.flight.rest_s = 4.0;
+  options.can.port = &port;
+  options.schedule = &clock;
+  SimulatedNode simulated(config, options);
+  NodeTopology& node = simulated.node;
+  const CanCalibrationService& calibration = *node.can_calibration();
   node.executive().run_realtime(350);  // start-up, and the start request at 3 s
   ASSERT_EQ(calibration.state(), cal_service::State::kCollecting);
   const std::uint32_t before = calibration.status().sample_count;
   const long n = allocations_during([&] { node.executive().run_realtime(2500); });
   const std::uint32_t collected = calibration.status().sample_count - before;
   std::printf("calibration collecting: %u samples held in 2500 frames, %u requests, %ld allocations\n", collected,
-              calibration.requests(), n);
+              calibration.counters().requests, n);
   EXPECT_EQ(n, 0);
   EXPECT_EQ(calibration.state(), cal_service::State::kCollecting);
   EXPECT_GT(collected, 50u) << "the counted loop really collected";
-  EXPECT_GT(calibration.requests(), 50u) << "and answered status requests";
+  EXPECT_GT(calibration.counters().requests, 50u) << "and answered status requests";
 }

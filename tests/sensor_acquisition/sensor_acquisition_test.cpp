@@ -12,7 +12,7 @@ struct Rig {
   NodeConfig config;
   MeasurementQueue raw;
   SampleQueue out;
-  SensorAcquisition acq{config, &raw, nullptr, out};
+  SensorAcquisition acq{config.mag, config.acc, config.temp, config.attitude, &raw, nullptr, out};
   double counts_per_G = mag_counts_per_gauss(config.mag);
   double counts_per_g = 1.0 / acc_g_per_count(config.acc);
   int frame = 0;
@@ -53,7 +53,7 @@ struct PhysicalRig {
   } port;
   NodeConfig config;
   SampleQueue out;
-  SensorAcquisition acq{config, nullptr, &port, out};
+  SensorAcquisition acq{config.mag, config.acc, config.temp, config.attitude, nullptr, &port, out};
   SensorSample feed(Eigen::Vector3d mag, Eigen::Vector3d acc = {0, 0, -1}, double temp = 20.0) {
     port.next = SensorSample{};
     port.next.mag_G = mag;
@@ -156,7 +156,7 @@ TEST(SensorAcquisition, NoSampleThisFrameIsSentFlaggedNeverAsFresh) {
   ASSERT_TRUE(r.out.pop(s));
   EXPECT_TRUE(s.flags & flag::kNoSample);
   EXPECT_EQ(s.time_ns, 50 * kNsPerMs);
-  EXPECT_EQ(r.acq.missed_sample_count(), 1u);
+  EXPECT_EQ(r.acq.counters().missed_sample_count, 1u);
 }
 
 TEST(SensorAcquisition, UpstreamStrapFaultMakesEveryMagneticOutputInvalid) {

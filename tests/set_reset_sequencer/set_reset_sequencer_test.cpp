@@ -56,7 +56,7 @@ TEST(SetResetSequencer, RunsSetSettleSampleResetSettleSampleInOrder) {
   SimClock clock;
   RecordingPort port(clock);
   MeasurementQueue out;
-  SetResetSequencer seq(config, port, clock, out);
+  SetResetSequencer seq(config.set_reset, config.mag, port, clock, out);
   seq.run({0, 0, 0.01});
   ASSERT_EQ(port.log.size(), 4u);
   EXPECT_EQ(port.log[0], "SET@0");
@@ -80,7 +80,7 @@ TEST(SetResetSequencer, SettleTimesComeFromConfig) {
   SimClock clock;
   RecordingPort port(clock);
   MeasurementQueue out;
-  SetResetSequencer seq(config, port, clock, out);
+  SetResetSequencer seq(config.set_reset, config.mag, port, clock, out);
   seq.run({0, 0, 0.01});
   EXPECT_EQ(port.log[1], "ADC@120000");
   EXPECT_EQ(port.log[3], "ADC@150000");
@@ -92,7 +92,7 @@ TEST(SetResetSequencer, BetweenCyclesReadsOnceAndCorrectsWithTheTrackedOffset) {
   SimClock clock;
   RecordingPort port(clock);
   MeasurementQueue out;
-  SetResetSequencer seq(config, port, clock, out);
+  SetResetSequencer seq(config.set_reset, config.mag, port, clock, out);
   int full = 0, single = 0;
   for (int i = 0; i < 10; ++i) {
     clock.set_ns(i * 10 * kNsPerMs);
@@ -125,8 +125,8 @@ TEST(SetResetSequencer, SensorAndAmplifierOffsetsCancelAcrossTheTemperatureRange
   sim::SimSensorPort sensor(config, trajectory, clock);
   MeasurementQueue measurements;
   SampleQueue samples;
-  SetResetSequencer seq(config, sensor, clock, measurements);
-  SensorAcquisition acq(config, &measurements, nullptr, samples);
+  SetResetSequencer seq(config.set_reset, config.mag, sensor, clock, measurements);
+  SensorAcquisition acq(config.mag, config.acc, config.temp, config.attitude, &measurements, nullptr, samples);
   const Eigen::Vector3d truth = sensor.installed_field_G(trajectory.at(0));
   double worst_error_G = 0.0, smallest_offset_G = 1e9;
   for (int i = 0; i < 10000; ++i) {
@@ -155,7 +155,7 @@ TEST(SetResetSequencer, OffsetDriftBeyondTheLimitRaisesTheFlag) {
   SimClock clock;
   sim::SimSensorPort sensor(config, trajectory, clock);
   MeasurementQueue out;
-  SetResetSequencer seq(config, sensor, clock, out);
+  SetResetSequencer seq(config.set_reset, config.mag, sensor, clock, out);
   auto run_until = [&](double t_s) {
     SetResetMeasurement m;
     for (; clock.now_ns() < from_seconds(t_s); clock.advance_ns(10 * kNsPerMs)) {
@@ -179,7 +179,7 @@ TEST(SetResetSequencer, TrackedOffsetFollowsAStepWithTheConfiguredTimeConstant) 
   SimClock clock;
   RecordingPort port(clock);
   MeasurementQueue out;
-  SetResetSequencer seq(config, port, clock, out);
+  SetResetSequencer seq(config.set_reset, config.mag, port, clock, out);
   SetResetMeasurement m;
   seq.run({0, 0, 0.01});
   out.pop(m);
@@ -198,11 +198,11 @@ TEST(SetResetSequencer, StrapFailureReturnsToTheFirstStateAndFlagsAtOnce) {
   SimClock clock;
   RecordingPort port(clock);
   MeasurementQueue out;
-  SetResetSequencer seq(config, port, clock, out);
+  SetResetSequencer seq(config.set_reset, config.mag, port, clock, out);
   port.strap_ok = false;
   seq.run({0, 0, 0.01});
   EXPECT_EQ(seq.state(), SetResetSequencer::State::kIdle);
-  EXPECT_EQ(seq.strap_fault_count(), 1u);
+  EXPECT_EQ(seq.counters().strap_fault_count, 1u);
   SetResetMeasurement m;
   ASSERT_TRUE(out.pop(m));
   EXPECT_TRUE(m.flags & flag::kStrapFault);
@@ -220,7 +220,7 @@ TEST(SetResetSequencer, AdcFailureReturnsToTheFirstStateAndFlags) {
   SimClock clock;
   RecordingPort port(clock);
   MeasurementQueue out;
-  SetResetSequencer seq(config, port, clock, out);
+  SetResetSequencer seq(config.set_reset, config.mag, port, clock, out);
   seq.run({0, 0, 0.01});
   SetResetMeasurement m;
   out.pop(m);
@@ -230,7 +230,7 @@ TEST(SetResetSequencer, AdcFailureReturnsToTheFirstStateAndFlags) {
   EXPECT_EQ(seq.state(), SetResetSequencer::State::kIdle);
   ASSERT_TRUE(out.pop(m));
   EXPECT_TRUE(m.flags & flag::kAdcFault);
-  EXPECT_EQ(seq.adc_fault_count(), 1u);
+  EXPECT_EQ(seq.counters().adc_fault_count, 1u);
 }
 
 TEST(SetResetSequencer, ClockGoingBackwardStartsAFullCycleAtOnce) {
@@ -239,7 +239,7 @@ TEST(SetResetSequencer, ClockGoingBackwardStartsAFullCycleAtOnce) {
   SimClock clock;
   RecordingPort port(clock);
   MeasurementQueue out;
-  SetResetSequencer seq(config, port, clock, out);
+  SetResetSequencer seq(config.set_reset, config.mag, port, clock, out);
   clock.set_ns(50 * kNsPerSecond);
   seq.run({0, clock.now_ns(), 0.01});
   SetResetMeasurement m;

@@ -12,6 +12,7 @@
 #include "platform/sim/sim_clock.hpp"
 #include "platform/sim/sim_sensor_port.hpp"
 #include "tests/support/allocation_counter.hpp"
+#include "tests/support/simulated_node.hpp"
 
 using namespace strapdown;
 using strapdown::testing::allocations_during;
@@ -60,20 +61,13 @@ NodeConfig soak_config(double hours) {
 }
 
 FlightResult fly(const NodeConfig& config, double hours, bool count_allocations) {
-  sim::ProfileOptions profile;
-  profile.kind = sim::ProfileKind::kCruise;
-  profile.gust_g = 0.01;           // light turbulence, below the 0.03 g gate
-  profile.speed_change_kt = 2.0;   // gentle speed changes
-  profile.heading_deg = 123.0;
-  sim::Trajectory trajectory(profile);
-  SimClock clock;
-  MonotonicClock timer;
-  sim::SimSensorPort sensor(config, trajectory, clock);
-  TopologyPorts ports;
-  ports.sensor = &sensor;
-  ports.schedule = &clock;
-  ports.timer = &timer;
-  NodeTopology node(config, ports);
+  strapdown::testing::SimulatedNodeOptions options;
+  options.flight.kind = sim::ProfileKind::kCruise;
+  options.flight.gust_g = 0.01;           // light turbulence, below the 0.03 g gate
+  options.flight.speed_change_kt = 2.0;   // gentle speed changes
+  options.flight.heading_deg = 123.0;
+  strapdown::testing::SimulatedNode simulated(config, options);
+  NodeTopology& node = simulated.node;
   HashingSink sink;
   node.add_sink(sink, config.frame.output_divisor);
   FlightResult r;
@@ -92,7 +86,7 @@ FlightResult fly(const NodeConfig& config, double hours, bool count_allocations)
   r.frames = node.executive().frame_count();
   r.status = node.status();
   r.last_offset_mG = node.sequencer()->tracked_offset_mG();
-  r.cycles = node.sequencer()->cycle_count();
+  r.cycles = node.sequencer()->counters().cycle_count;
   return r;
 }
 

@@ -1,3 +1,3 @@
 add_executable(figure_data figure_data.cpp)
 target_include_directories(figure_data PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(figure_data PRIVATE attitude_heading heading_math calibrator sensor_acquisition set_reset_sequencer strapdown_sim)
+target_link_libraries(figure_data PRIVATE attitude_heading heading_math calibrator sensor_chain strapdown_sim)

@@ -13,13 +13,12 @@
 
 #include "components/attitude_heading/attitude_heading.hpp"
 #include "libraries/calibrator/calibrator.hpp"
-#include "components/sensor_acquisition/sensor_acquisition.hpp"
-#include "components/set_reset_sequencer/set_reset_sequencer.hpp"
 #include "platform/sim/sim_clock.hpp"
 #include "platform/sim/sim_sensor_port.hpp"
 #include "interfaces/frames.hpp"
 #include "libraries/heading_math/heading_math.hpp"
 #include "platform/sim/error_budget.hpp"
+#include "topology/sensor_chain/sensor_chain.hpp"
 
 using namespace strapdown;
 namespace hm = strapdown::heading_math;
@@ -91,18 +90,13 @@ std::vector<std::pair<SensorSample, double>> fly(const NodeConfig& config, sim::
   const sim::Trajectory trajectory(p);
   SimClock clock;
   sim::SimSensorPort sensor(config, trajectory, clock);
-  MeasurementQueue measurements;
-  SampleQueue samples;
-  SetResetSequencer sequencer(config, sensor, clock, measurements);
-  SensorAcquisition acquisition(config, &measurements, nullptr, samples);
+  SensorChain chain(config, sensor, clock);
   std::vector<std::pair<SensorSample, double>> out;
   for (std::uint64_t i = 0; i < static_cast<std::uint64_t>(duration_s * config.frame.rate_Hz); ++i) {
     clock.set_ns(static_cast<TimeNs>(i) * 10 * kNsPerMs);
     const FrameContext f{i, clock.now_ns(), 0.01};
-    sequencer.run(f);
-    acquisition.run(f);
     SensorSample s;
-    if (samples.pop(s)) out.emplace_back(s, trajectory.at(to_seconds(s.time_ns)).heading_deg);
+    if (chain.step(f, s)) out.emplace_back(s, trajectory.at(to_seconds(s.time_ns)).heading_deg);
   }
   return out;
 }

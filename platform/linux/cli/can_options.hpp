@@ -1,23 +1,20 @@
 // `strapdown run`'s CAN side: [--can IFACE | --can-log FILE] [--can-input FILE]
 // [--profile canaerospace|canfix] [--node-id N]. With neither --can nor --can-log the node uses
 // vcan0 when it exists and is up, else writes a candump log to paths.can_log_file.
+// The command line only chooses and opens the port and prints; the topology wires every CAN task.
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <cstdio>
-#include <memory>
 #include <optional>
+#include <span>
 #include <string>
 
-#include "platform/linux/latency_probe.hpp"
-#include "components/can_calibration_service/can_calibration_service.hpp"
-#include "components/can_node_services/can_node_services.hpp"
-#include "components/can_position_input/can_position_input.hpp"
-#include "components/can_publisher/can_publisher.hpp"
 #include "libraries/node_config/node_config.hpp"
-#include "topology/node_topology/node_topology.hpp"
 #include "platform/linux/candump_log_port.hpp"
 #include "platform/linux/socketcan_port.hpp"
+#include "topology/node_topology/node_topology.hpp"
 
 namespace strapdown::cli {
 
@@ -29,36 +26,25 @@ struct CanOptions {
   std::optional<int> node_id;   // empty: can.node_id from the config
 
   void add_to(CLI::App& app);
+  // Writes --profile and --node-id into the config's [can] section (the topology reads it there).
+  void apply(NodeConfig& config) const;
 };
 
-// What the node consumes from the bus besides service requests (null: not consumed).
-struct CanNodeInputs {
-  CanPositionInput* position = nullptr;            // GPS 1036-1038 and UTC 1200 (CANaerospace)
-  CalibrationStore* calibration_store = nullptr;   // commit target of calibration over CAN
-};
-
-// The profile the options and the config select (nullopt: unknown name).
-std::optional<can::Profile> selected_profile(const CanOptions& options, const NodeConfig& config);
-
-// Built once at start-up, before the loop; lives as long as the node.
+// The port the options choose, opened once at start-up; lives as long as the node.
 class CanNode {
  public:
-  // Opens the port, adds the publisher as a sink (every frame) and the node services as a task;
-  // with CANaerospace also the calibration services (and the GPS input when given).
-  bool start(const CanOptions& options, const NodeConfig& config, NodeTopology& node, ClockPort& schedule,
-             std::string& error, const CanNodeInputs& inputs = {});
-  void report(std::FILE* out) const;
+  // receive_ids: what the node consumes (NodeTopology::can_receive_ids), the socket's filter.
+  bool open(const CanOptions& options, const NodeConfig& config, std::span<const std::uint32_t> receive_ids,
+            std::string& error);
+  CanPort* port() { return port_; }
+  // The run summary's CAN lines, from the node's own counters.
+  void report(std::FILE* out, const NodeTopology& node) const;
   const char* where() const { return where_.c_str(); }
 
  private:
   std::optional<SocketCanPort> socket_;
   std::optional<CandumpLogPort> log_;
   CanPort* port_ = nullptr;
-  std::optional<CanPublisher> publisher_;
-  std::optional<CanNodeServices> services_;
-  std::unique_ptr<LatencyProbe> probe_;  // 40 kB of histogram: made once at start-up
-  std::optional<CanCalibrationService> calibration_;
-  CanPositionInput* position_ = nullptr;
   std::string where_;
 };
 

@@ -32,5 +32,8 @@ std::optional<NodeConfig> load_config_or_report(const std::string& path);
 // configured model is loaded (once). On error prints it, prefixed by `command`, and returns null.
 void resolve_position_date(NodeConfig& config);
 std::unique_ptr<GeomagneticModel> load_model_or_report(const NodeConfig& config, const char* command);
+// The simulator's Earth field (strength, dip, declination) from the model at the configured
+// position and date: a simulated flight happens where the node believes it is.
+void simulate_field_at_position(const GeomagneticModel& model, NodeConfig& config);
 
 }  // namespace strapdown::cli

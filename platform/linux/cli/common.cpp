@@ -1,5 +1,6 @@
 #include <cstdio>
 
+#include "interfaces/units.hpp"
 #include "platform/linux/cli/commands.hpp"
 #include "platform/linux/geomagnetic_files.hpp"
 
@@ -20,6 +21,14 @@ std::unique_ptr<GeomagneticModel> load_model_or_report(const NodeConfig& config,
   GeomagneticModel::LoadResult loaded = load_geomagnetic_model(config.geomagnetic);
   if (!loaded.model) std::fprintf(stderr, "strapdown %s: %s\n", command, loaded.error.c_str());
   return std::move(loaded.model);
+}
+
+void simulate_field_at_position(const GeomagneticModel& model, NodeConfig& config) {
+  const PositionConfig& p = config.position;
+  const GeomagneticField f = model.evaluate(p.decimal_year, p.lat_deg, p.lon_deg, p.alt_m);
+  config.sim.field_total_G = f.F_nT / kNtPerGauss;
+  config.sim.dip_deg = f.inclination_deg;
+  config.sim.declination_deg = f.declination_deg;
 }
 
 }  // namespace strapdown::cli

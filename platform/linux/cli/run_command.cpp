@@ -6,7 +6,6 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-#include "interfaces/units.hpp"
 #include "topology/node_topology/node_topology.hpp"
 #include "platform/linux/cli/can_options.hpp"
 #include "platform/linux/cli/commands.hpp"
@@ -78,17 +77,11 @@ int run(const RunArgs& a) {
   NodeConfig config = *loaded;
   a.sim.apply(config);
   a.position.apply(config);
+  a.can.apply(config);
   resolve_position_date(config);
   const std::unique_ptr<GeomagneticModel> model = load_model_or_report(config, "run");
   if (!model) return kExitBadInput;
-  if (config.position.source == PositionSource::kConfig) {
-    // The simulated flight happens where the node believes it is.
-    const PositionConfig& p = config.position;
-    const GeomagneticField f = model->evaluate(p.decimal_year, p.lat_deg, p.lon_deg, p.alt_m);
-    config.sim.field_total_G = f.F_nT / kNtPerGauss;
-    config.sim.dip_deg = f.inclination_deg;
-    config.sim.declination_deg = f.declination_deg;
-  }
+  if (config.position.source == PositionSource::kConfig) simulate_field_at_position(*model, config);
 
   MonotonicClock monotonic;
   OffsetClock clock(monotonic);
@@ -140,18 +133,18 @@ int run(const RunArgs& a) {
   }
   ports.calibration_store = &calibration;
 
-  // GPS from the bus (CANaerospace): the configured position until the first fix.
-  PositionFix configured;
-  configured.valid = config.position.source == PositionSource::kConfig;
-  configured.lat_deg = config.position.lat_deg;
-  configured.lon_deg = config.position.lon_deg;
-  configured.alt_m = config.position.alt_m;
-  configured.decimal_year = config.position.decimal_year;
-  std::optional<CanPositionInput> gps;
-  if (selected_profile(a.can, config) == can::Profile::kCanaerospace) {
-    gps.emplace(configured, config.position.decimal_year, clock);
-    ports.position = &*gps;
+  // The CAN side: every frame to the bus (or a log), GPS/UTC from it (CANaerospace: the
+  // configured position until the first fix), calibration over CAN committing to the store.
+  ports.can.output_divisor = 1;
+  ports.can.gps_position = true;
+  ports.can.measure_latency = true;
+  CanNode can_node;
+  std::string can_error;
+  if (!can_node.open(a.can, config, NodeTopology::can_receive_ids(config, ports.can), can_error)) {
+    std::fprintf(stderr, "strapdown run: %s\n", can_error.c_str());
+    return kExitBadInput;
   }
+  ports.can.port = can_node.port();
 
   NodeTopology node(config, ports);
   const bool tty = isatty(STDOUT_FILENO) != 0;
@@ -159,15 +152,6 @@ int run(const RunArgs& a) {
   // The live line at 5 Hz on a terminal, 1 Hz into a log.
   const int console_divisor = std::max(1, static_cast<int>(config.frame.rate_Hz / (tty ? 5.0 : 1.0)));
   node.add_sink(console, console_divisor);
-  CanNode can_node;
-  std::string can_error;
-  CanNodeInputs can_inputs;
-  can_inputs.position = gps ? &*gps : nullptr;
-  can_inputs.calibration_store = &calibration;
-  if (!can_node.start(a.can, config, node, clock, can_error, can_inputs)) {
-    std::fprintf(stderr, "strapdown run: %s\n", can_error.c_str());
-    return kExitBadInput;
-  }
   std::fprintf(stderr, "strapdown run: CAN %s\n", can_node.where());
 
   std::signal(SIGINT, on_signal);
@@ -184,7 +168,7 @@ int run(const RunArgs& a) {
     std::printf("  %-20s budget %8.1f us  max %8.1f us  overruns %u\n", std::string(t.name).c_str(), t.budget_us,
                 t.max_us, t.overruns);
   }
-  can_node.report(stdout);
+  can_node.report(stdout, node);
   // CPU and memory of the whole process (getrusage), for docs/performance.md.
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);

@@ -2,10 +2,7 @@
 // acquisition -- the same chain as the node -- written as sensors.csv (physical units).
 #include <cstdio>
 
-#include "components/sensor_acquisition/sensor_acquisition.hpp"
-#include "components/set_reset_sequencer/set_reset_sequencer.hpp"
 #include "interfaces/frames.hpp"
-#include "interfaces/units.hpp"
 #include "platform/linux/cli/commands.hpp"
 #include "platform/linux/cli/position_options.hpp"
 #include "platform/linux/cli/sim_options.hpp"
@@ -13,6 +10,7 @@
 #include "platform/linux/sensors_csv.hpp"
 #include "platform/sim/sim_clock.hpp"
 #include "platform/sim/sim_sensor_port.hpp"
+#include "topology/sensor_chain/sensor_chain.hpp"
 
 namespace strapdown::cli {
 namespace {
@@ -36,11 +34,7 @@ bool set_field_from_model(const SimulateArgs& a, NodeConfig& config) {
   resolve_position_date(config);
   const std::unique_ptr<GeomagneticModel> model = load_model_or_report(config, "simulate");
   if (!model) return false;
-  const PositionConfig& p = config.position;
-  const GeomagneticField f = model->evaluate(p.decimal_year, p.lat_deg, p.lon_deg, p.alt_m);
-  config.sim.field_total_G = f.F_nT / kNtPerGauss;
-  config.sim.dip_deg = f.inclination_deg;
-  config.sim.declination_deg = f.declination_deg;
+  simulate_field_at_position(*model, config);
   return true;
 }
 
@@ -63,10 +57,7 @@ int simulate(const SimulateArgs& a) {
   const sim::Trajectory trajectory(profile);
   SimClock clock;
   sim::SimSensorPort sensor(config, trajectory, clock);
-  MeasurementQueue measurements;
-  SampleQueue samples;
-  SetResetSequencer sequencer(config, sensor, clock, measurements);
-  SensorAcquisition acquisition(config, &measurements, nullptr, samples);
+  SensorChain chain(config, sensor, clock);
 
   std::string error;
   OutputFile out;
@@ -91,10 +82,8 @@ int simulate(const SimulateArgs& a) {
       sensor.faults().extra_field_G = 1e-3 * Eigen::Vector3d(a.disturbance_mG[0], a.disturbance_mG[1], a.disturbance_mG[2]);
     }
     const FrameContext frame{i, frame_ns, 1.0 / a.rate_Hz};
-    sequencer.run(frame);
-    acquisition.run(frame);
     SensorSample sample;
-    if (!samples.pop(sample)) continue;
+    if (!chain.step(frame, sample)) continue;
     writer.write(sample);
     if (truth.get() != nullptr) {
       const sim::VehicleState s = trajectory.at(to_seconds(sample.time_ns));

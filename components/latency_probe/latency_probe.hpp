@@ -1,6 +1,7 @@
 // Measures the latency from a sensor sample to its frames leaving write(): wraps the output sink
 // (the CAN publisher), and after each publish records now - the sample's time stamp, both on the
-// node's clock. A fixed histogram (10 us bins to 100 ms): recording allocates nothing.
+// node's clock. A fixed histogram (10 us bins to 100 ms): recording allocates nothing. The
+// topology puts it between output_publisher and the CAN publisher when asked (strapdown run).
 #pragma once
 
 #include <array>
@@ -29,15 +30,7 @@ class LatencyProbe final : public SolutionSinkPort {
 
   std::uint64_t count() const { return count_; }
   // Upper edge of the bin holding the q-quantile, microseconds.
-  double quantile_us(double q) const {
-    const auto target = static_cast<std::uint64_t>(q * static_cast<double>(count_));
-    std::uint64_t seen = 0;
-    for (std::size_t i = 0; i < kBins; ++i) {
-      seen += histogram_[i];
-      if (seen > target) return static_cast<double>((static_cast<TimeNs>(i) + 1) * kBinNs) * 1e-3;
-    }
-    return static_cast<double>(kBins * kBinNs) * 1e-3;
-  }
+  double quantile_us(double q) const;
 
  private:
   SolutionSinkPort& inner_;

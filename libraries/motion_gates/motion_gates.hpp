@@ -1,0 +1,39 @@
+// motion_gates: the one rule for "the tilt reference can be trusted now", used by everyone who
+// needs it -- accel_monitor raises kAccelGate / kTurnGate where a gate is not quiet,
+// geomagnetic_monitor judges the measured dip only while both are quiet, and calibration over
+// CAN starts only at rest (both quiet, no gate or fault flag up). The thresholds are the
+// [monitor] section's.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+
+#include "libraries/node_config/node_config.hpp"
+
+namespace strapdown {
+
+class MotionGates {
+ public:
+  explicit MotionGates(const MonitorConfig& monitor)
+      : accel_threshold_g_(monitor.accel_threshold_g), turn_rate_threshold_deg_s_(monitor.turn_rate_threshold_deg_s) {}
+
+  // | |f| - 1 g | within accel_threshold_g (not finite: not quiet).
+  bool accel_quiet(const Eigen::Vector3d& acc_g) const {
+    return acc_g.allFinite() && std::abs(acc_g.norm() - 1.0) <= accel_threshold_g_;
+  }
+  // |heading rate| within turn_rate_threshold_deg_s (not finite: not quiet).
+  bool turn_quiet(double heading_rate_deg_s) const {
+    return std::isfinite(heading_rate_deg_s) && std::abs(heading_rate_deg_s) <= turn_rate_threshold_deg_s_;
+  }
+  // Both gates quiet. acc_is_specific_force false (a 2-axis tilt sensor gives angles, no |f|):
+  // only the turn gate can judge.
+  bool quiet(const Eigen::Vector3d& acc_g, double heading_rate_deg_s, bool acc_is_specific_force) const {
+    return (!acc_is_specific_force || accel_quiet(acc_g)) && turn_quiet(heading_rate_deg_s);
+  }
+
+ private:
+  double accel_threshold_g_;
+  double turn_rate_threshold_deg_s_;
+};
+
+}  // namespace strapdown
