@@ -4,13 +4,11 @@
 
 namespace strapdown {
 
-AccelMonitor::AccelMonitor(const NodeConfig& config, SolutionQueue& in, SolutionQueue& out)
+AccelMonitor::AccelMonitor(const MonitorConfig& config, SolutionQueue& in, SolutionQueue& out)
     : in_(in),
       out_(out),
-      accel_threshold_g_(config.monitor.accel_threshold_g),
-      turn_rate_threshold_deg_s_(config.monitor.turn_rate_threshold_deg_s),
-      dip_rate_threshold_deg_s_(config.monitor.dip_rate_threshold_deg_s),
-      hold_ns_(from_seconds(config.monitor.hold_time_s)) {}
+      gates_(config),
+      hold_ns_(from_seconds(config.hold_time_s)) {}
 
 void AccelMonitor::run(const FrameContext& /*frame*/) {
   AttitudeSolution solution;
@@ -25,13 +23,9 @@ void AccelMonitor::assess(AttitudeSolution& s) {
     started_ = true;
     last_disturbed_ns_ = last_tilt_disturbed_ns_ = s.time_ns;
   }
-  const Eigen::Vector3d& a = s.acc_filtered_g;
-  if (!a.allFinite() || std::abs(a.norm() - 1.0) > accel_threshold_g_) s.flags |= flag::kAccelGate;
-  // A rate not known yet is not a quiet rate.
-  if (!s.rates_known || !(std::abs(s.heading_rate_deg_s) <= turn_rate_threshold_deg_s_) ||
-      !(std::abs(s.dip_rate_deg_s) <= dip_rate_threshold_deg_s_)) {
-    s.flags |= flag::kTurnGate;
-  }
+  // Judged on the low-passed specific force; a rate not known yet is not a quiet rate.
+  if (!gates_.accel_quiet(s.acc_filtered_g)) s.flags |= flag::kAccelGate;
+  if (!gates_.turn_quiet(s.heading_rate_deg_s, s.dip_rate_deg_s, s.rates_known)) s.flags |= flag::kTurnGate;
 
   // Time going backward (a clock fault) restarts the holds from now rather than from a future
   // instant, which would hold the outputs invalid for as long as the jump.

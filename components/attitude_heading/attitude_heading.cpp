@@ -30,18 +30,18 @@ const Eigen::Vector3d& VectorLowPass::update(TimeNs time_ns, const Eigen::Vector
   return stage2_;
 }
 
-AttitudeHeading::AttitudeHeading(const NodeConfig& config, const CalibrationSource& calibration,
+AttitudeHeading::AttitudeHeading(const AttitudeConfig& config, const CalibrationSource& calibration,
                                  SampleQueue& in, SolutionQueue& out)
     : calibration_(calibration),
       in_(in),
       out_(out),
-      tilt_sensor_(config.attitude.tilt_sensor),
-      pitch_limit_deg_(config.attitude.pitch_limit_deg),
-      mag_filter_(config.attitude.filter_tau_s, config.attitude.max_sample_gap_s),
-      acc_filter_(config.attitude.filter_tau_s, config.attitude.max_sample_gap_s),
-      tilt_filter_(config.attitude.filter_tau_s, config.attitude.max_sample_gap_s),
-      rate_(config.attitude.heading_rate_window_s, config.attitude.max_sample_gap_s),
-      dip_rate_(config.attitude.dip_rate_window_s, config.attitude.max_sample_gap_s) {}
+      tilt_sensor_(config.tilt_sensor),
+      pitch_limit_deg_(config.pitch_limit_deg),
+      mag_filter_(config.filter_tau_s, config.max_sample_gap_s),
+      acc_filter_(config.filter_tau_s, config.max_sample_gap_s),
+      tilt_filter_(config.filter_tau_s, config.max_sample_gap_s),
+      rate_(config.heading_rate_window_s, config.max_sample_gap_s),
+      dip_rate_(config.dip_rate_window_s, config.max_sample_gap_s) {}
 
 void AttitudeHeading::run(const FrameContext& frame) {
   SensorSample sample;
@@ -49,7 +49,6 @@ void AttitudeHeading::run(const FrameContext& frame) {
     sample.time_ns = frame.frame_time_ns;
     sample.flags = flag::kNoSample;
   }
-  last_sample_ = sample;
   out_.push(solve(sample));
 }
 
@@ -130,8 +129,9 @@ AttitudeSolution AttitudeHeading::solve(const SensorSample& sample) {
     dip_rate_.reset();
     have_dip_ = false;
   }
+  // The true heading and kNoPosition are geomagnetic_monitor's: until it adds a declination the
+  // true heading equals the magnetic one.
   s.heading_true_deg = s.heading_mag_deg;
-  s.flags |= flag::kNoPosition;  // until a geomagnetic model gives the declination
   s.heading_valid = false;        // decided by accel_monitor, which sees every gate
   s.heading_true_valid = false;
   return s;
