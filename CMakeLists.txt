@@ -45,6 +45,8 @@ enable_testing()
 
 add_subdirectory(interfaces)
 add_subdirectory(tools/wmm_to_geographiclib)
+add_subdirectory(tools/dbc_codegen)
+add_subdirectory(libraries)
 add_subdirectory(components)
 add_subdirectory(platform)
 add_subdirectory(tests)

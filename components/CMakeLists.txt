@@ -24,12 +24,12 @@ strapdown_component(calibration_store DEPENDS ZLIB::ZLIB)
 strapdown_component(calibrator DEPENDS calibration_store)
 target_link_libraries(node_topology PUBLIC calibration_store)
 
-# CAN (issue 5): the DBC tables and codec, the frame publisher, the node services.
+# CAN (issue 5): the codec (the tables are libraries/can_frames), the frame publisher, the node services.
 strapdown_component(can_codec)
-strapdown_component(can_publisher DEPENDS can_codec)
+strapdown_component(can_publisher DEPENDS can_frames)
 strapdown_component(can_node_services DEPENDS can_publisher)
 
 # GPS/UTC position from the bus and calibration over CAN (issue 5, second part).
-strapdown_component(can_position_input DEPENDS can_codec)
-strapdown_component(can_calibration_service DEPENDS can_codec calibrator calibration_store geomagnetic_monitor
+strapdown_component(can_position_input DEPENDS can_frames)
+strapdown_component(can_calibration_service DEPENDS can_frames calibrator calibration_store geomagnetic_monitor
                     Threads::Threads)

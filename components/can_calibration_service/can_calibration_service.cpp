@@ -3,27 +3,16 @@
 #include <cmath>
 #include <ctime>
 
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_frames/can_frames.hpp"
 
 namespace strapdown {
-namespace cal_service {
 namespace {
-// The status word's layout is the DBC's (can_codec's copy of it): one place for the bits.
-struct StatusLayouts {
-  const can::SignalLayout* state;
-  const can::SignalLayout* coverage;
-  const can::SignalLayout* samples;
-  const can::SignalLayout* residual;
-};
-const StatusLayouts& layouts() {
-  static const StatusLayouts kLayouts = [] {
-    const can::MessageSpec* m = can::find_message(can::Profile::kCanaerospace, can::kServiceResponseId);
-    return StatusLayouts{&m->find("CalState")->layout, &m->find("CalCoverage")->layout,
-                         &m->find("CalSampleCount")->layout, &m->find("CalResidual")->layout};
-  }();
-  return kLayouts;
-}
+// The request and response layouts are the DBC's (generated tables): one place for the bits.
+using Request = can::cas::NodeServiceRequest;
+using Response = can::cas::NodeServiceResponse;
 }  // namespace
+
+namespace cal_service {
 
 const char* state_name(State s) {
   switch (s) {
@@ -59,20 +48,18 @@ const char* result_text(Result r) {
 }
 
 void encode_status(const Status& st, std::uint8_t* data) {
-  const StatusLayouts& l = layouts();
-  can::encode_signal(*l.state, static_cast<double>(st.state), data, 8);
-  can::encode_signal(*l.coverage, st.coverage_pct, data, 8);
-  can::encode_signal(*l.samples, static_cast<double>(st.sample_count), data, 8);
-  can::encode_signal(*l.residual, st.residual_mG, data, 8);
+  can::encode_signal(Response::kCalState.layout, static_cast<double>(st.state), data, Response::kFrameDlc);
+  can::encode_signal(Response::kCalCoverage.layout, st.coverage_pct, data, Response::kFrameDlc);
+  can::encode_signal(Response::kCalSampleCount.layout, static_cast<double>(st.sample_count), data, Response::kFrameDlc);
+  can::encode_signal(Response::kCalResidual.layout, st.residual_mG, data, Response::kFrameDlc);
 }
 
 Status decode_status(const std::uint8_t* data) {
-  const StatusLayouts& l = layouts();
   Status st;
-  st.state = static_cast<State>(static_cast<int>(*can::decode_signal(*l.state, data, 8)));
-  st.coverage_pct = *can::decode_signal(*l.coverage, data, 8);
-  st.sample_count = static_cast<std::uint32_t>(*can::decode_signal(*l.samples, data, 8));
-  st.residual_mG = *can::decode_signal(*l.residual, data, 8);
+  st.state = static_cast<State>(static_cast<int>(*can::decode_signal(Response::kCalState.layout, data, Response::kFrameDlc)));
+  st.coverage_pct = *can::decode_signal(Response::kCalCoverage.layout, data, Response::kFrameDlc);
+  st.sample_count = static_cast<std::uint32_t>(*can::decode_signal(Response::kCalSampleCount.layout, data, Response::kFrameDlc));
+  st.residual_mG = *can::decode_signal(Response::kCalResidual.layout, data, Response::kFrameDlc);
   return st;
 }
 }  // namespace cal_service
@@ -88,7 +75,6 @@ CanCalibrationService::CanCalibrationService(const NodeConfig& config, std::uint
       turn_rate_threshold_deg_s_(config.monitor.turn_rate_threshold_deg_s),
       two_axis_tilt_(config.attitude.tilt_sensor == TiltSensorKind::kTwoAxis),
       calibrator_(std::make_unique<Calibrator>(CalibratorOptions{})) {
-  (void)cal_service::layouts();  // resolve the signal table now, not in the loop
   fit_.reason.reserve(256);
   worker_ = std::thread([this] { worker_main(); });
 }
@@ -180,23 +166,28 @@ Result CanCalibrationService::start(std::uint8_t method) {
 }
 
 bool CanCalibrationService::handle_service(const CanFrame& f, CanFrame& response, bool& malformed) {
-  const std::uint8_t service = f.data[2];
+  // The node services have checked the 4-byte header is there.
+  auto get = [&f](const can::SignalSpec& s) {
+    return static_cast<int>(can::decode_signal(s.layout, f.data.data(), f.dlc).value_or(-1));
+  };
+  const int service = get(Request::kServiceCode);
   if (service < cal_service::kStart || service > cal_service::kAbort) return false;
   ++requests_;
   malformed = false;
   response.dlc = 0;
-  if (f.data[0] != node_id_) {  // broadcast: never answered, never acted on
+  if (get(Request::kNodeId) != node_id_) {  // broadcast: never answered, never acted on
     malformed = true;
     return true;
   }
   Result result = Result::kOk;
-  const bool nodata_ok = f.dlc == 4 && f.data[1] == can::data_type::kNoData;
+  const int type = get(Request::kDataType);
+  const bool nodata_ok = f.dlc == 4 && type == can::data_type::kNoData;
   switch (service) {
     case cal_service::kStart:
-      if (f.dlc != 5 || f.data[1] != can::data_type::kUchar) {
+      if (f.dlc != 5 || type != can::data_type::kUchar) {
         result = Result::kMalformed;
       } else {
-        result = start(f.data[4]);
+        result = start(static_cast<std::uint8_t>(get(Request::kCalMethod)));
       }
       break;
     case cal_service::kStatus:
@@ -251,11 +242,14 @@ bool CanCalibrationService::handle_service(const CanFrame& f, CanFrame& response
   const bool failed_status = service == cal_service::kStatus && result != Result::kMalformed;
   if (result != Result::kOk && !failed_status) ++refused_;
   malformed = result == Result::kMalformed;
-  response.dlc = 8;
-  response.data[0] = node_id_;
-  response.data[1] = cal_service::kDataTypeCalStatus;
-  response.data[2] = service;
-  response.data[3] = static_cast<std::uint8_t>(result);
+  response.dlc = Response::kFrameDlc;
+  auto put = [&response](const can::SignalSpec& s, double value) {
+    can::encode_signal(s.layout, value, response.data.data(), response.dlc);
+  };
+  put(Response::kNodeId, node_id_);
+  put(Response::kDataType, cal_service::kDataTypeCalStatus);
+  put(Response::kServiceCode, service);
+  put(Response::kMessageCode, static_cast<double>(result));
   cal_service::encode_status(status(), &response.data[0]);
   return true;
 }

@@ -42,12 +42,17 @@
 #include "interfaces/can_consumers.hpp"
 #include "interfaces/messages.hpp"
 #include "interfaces/runnable.hpp"
+#include "libraries/can_frames/can_frames.hpp"
 
 namespace strapdown {
 
 namespace cal_service {
-inline constexpr std::uint8_t kStart = 100, kStatus = 101, kFinish = 102, kCommit = 103, kAbort = 104;
-inline constexpr std::uint8_t kDataTypeCalStatus = 100;  // user-defined CANaerospace data type
+// Service codes and the user-defined data type of the responses, as the DBC names them.
+using ServiceCodes = can::cas::NodeServiceRequest::ServiceCodeValues;
+inline constexpr std::uint8_t kStart = ServiceCodes::kCalStart, kStatus = ServiceCodes::kCalStatus,
+                              kFinish = ServiceCodes::kCalFinish, kCommit = ServiceCodes::kCalCommit,
+                              kAbort = ServiceCodes::kCalAbort;
+inline constexpr std::uint8_t kDataTypeCalStatus = can::cas::NodeServiceResponse::DataTypeValues::kCalstatus;
 
 enum class State : std::uint8_t {
   kIdle = 0, kCollecting = 1, kCollected = 2, kFitting = 3, kFitted = 4, kRejected = 5,

@@ -1,10 +1,9 @@
-// can_codec: the DBC files in dbc/ as C++ tables, and one generic pack/unpack driven by them.
+// can_codec: one generic pack/unpack for every CAN signal, driven by the DBC's own description
+// of it (SignalLayout: start bit, length, byte order, value type, factor, offset, range).
 //
-// The tables below are a hand copy of dbc/strapdown-canaerospace.dbc and dbc/strapdown-canfix.dbc
-// (the DBC files are the source). Two tests keep them equal: tests/can_dbc compares a dump of
-// these tables with the DBC as python3-canmatrix parses it (and has canmatrix decode frames we
-// encode), and tests/can_codec compares them with our own DBC reader. Scale and offset live in
-// one place (SignalLayout); encoding rounds to nearest and clamps to the signal's range.
+// The tables themselves are not here: libraries/can_frames holds them, generated at build time
+// by tools/dbc_codegen from dbc/*.dbc. Scale and offset live in one place (SignalLayout);
+// encoding rounds to nearest and clamps to the signal's range.
 #pragma once
 
 #include <cstdint>
@@ -39,44 +38,15 @@ struct SignalSpec {
   int mux = kNotMultiplexed;     // >= 0: present only when the multiplexor signal has this value
 };
 
-// What a message of our own profile carries (how the publisher fills it).
-enum class Quantity : std::uint8_t {
-  kAccLongitudinal_g, kAccLateral_g, kAccNormal_g,
-  kPitch_deg, kRoll_deg,
-  kHeading180_deg, kHeadingRate_deg_s, kHeadingMag_deg, kDeclination_deg, kHeadingTrue180_deg,
-  kStatusFlags, kStatusCounters,
-  kServiceRequest, kServiceResponse,  // node services: not published periodically
-};
-
 struct MessageSpec {
-  std::uint32_t id = 0;
+  std::uint32_t id = 0;          // with kCanExtendedFlag for a 29-bit ID
   std::string_view name;
   std::uint8_t dlc = 8;
   std::uint32_t cycle_ms = 0;    // BA_ "GenMsgCycleTime"; 0 = event-driven
   std::span<const SignalSpec> signals;
-  Quantity quantity = Quantity::kServiceRequest;
 
   const SignalSpec* find(std::string_view signal_name) const;
 };
-
-enum class Profile : std::uint8_t { kCanaerospace, kCanfix };
-
-std::span<const MessageSpec> profile_messages(Profile profile);
-const MessageSpec* find_message(Profile profile, std::uint32_t id);
-std::optional<Profile> profile_from_name(std::string_view name);
-std::string_view profile_name(Profile profile);
-
-// CAN-FIX node-specific messages sit at 1760 + node ID; the tables hold node 1's.
-inline constexpr std::uint32_t kCanfixNodeSpecificBase = 1760;
-// CANaerospace node service channel 0.
-inline constexpr std::uint32_t kServiceRequestId = 128;
-inline constexpr std::uint32_t kServiceResponseId = 129;
-
-// CANaerospace data types (byte 1).
-namespace data_type {
-inline constexpr std::uint8_t kNoData = 0, kError = 1, kFloat = 2, kLong = 3, kUlong = 4, kShort = 6,
-                              kUshort = 7, kChar = 9, kUchar = 10, kShort2 = 12, kUchar4 = 16;
-}
 
 // ---- generic pack / unpack -------------------------------------------------------------------
 // True when every bit of the signal lies inside `dlc` bytes.
@@ -108,7 +78,7 @@ struct BusLoad {
   double percent_nominal(double bitrate) const { return 100.0 * bits_per_s_nominal / bitrate; }
   double percent_worst(double bitrate) const { return 100.0 * bits_per_s_worst / bitrate; }
 };
-// The periodic messages of a profile at their GenMsgCycleTime.
-BusLoad profile_bus_load(Profile profile);
+// The periodic messages of a table at their GenMsgCycleTime.
+BusLoad bus_load(std::span<const MessageSpec> messages);
 
 }  // namespace strapdown::can

@@ -1,6 +1,17 @@
 #include "components/can_node_services/can_node_services.hpp"
 
 namespace strapdown {
+namespace {
+using Request = can::cas::NodeServiceRequest;
+using Response = can::cas::NodeServiceResponse;
+
+int get(const can::SignalSpec& signal, const CanFrame& f) {
+  return static_cast<int>(can::decode_signal(signal.layout, f.data.data(), f.dlc).value_or(-1));
+}
+void put(const can::SignalSpec& signal, double value, CanFrame& f) {
+  can::encode_signal(signal.layout, value, f.data.data(), f.dlc);
+}
+}  // namespace
 
 CanNodeServices::CanNodeServices(CanPort& port, CanPublisher& publisher, NodeIdentity identity)
     : port_(port), publisher_(publisher), identity_(identity) {}
@@ -47,54 +58,58 @@ void CanNodeServices::handle(const CanFrame& frame) {
     reject_malformed();
     return;
   }
-  const std::uint8_t node = frame.data[0];
-  const std::uint8_t type = frame.data[1];
-  const std::uint8_t service = frame.data[2];
-  const std::uint8_t message_code = frame.data[3];
+  const int node = get(Request::kNodeId, frame);
+  const int type = get(Request::kDataType, frame);
+  const int service = get(Request::kServiceCode, frame);
+  const int message_code = get(Request::kMessageCode, frame);
   if (node != 0 && node != publisher_.node_id()) {
     ++other_node_;
     return;
   }
   CanFrame response;
   response.id = can::kServiceResponseId;
-  response.data[0] = publisher_.node_id();
-  response.data[2] = service;
   if (service == kServiceIds) {
     if (type != can::data_type::kNoData) {
       reject_malformed();
       return;
     }
-    response.dlc = 8;
-    response.data[1] = can::data_type::kUchar4;
-    response.data[3] = message_code;
-    response.data[4] = identity_.hardware_revision;
-    response.data[5] = identity_.software_revision;
-    response.data[6] = 0;  // ID distribution: standard
-    response.data[7] = 0;  // header type: standard
+    response.dlc = Response::kFrameDlc;
+    put(Response::kNodeId, publisher_.node_id(), response);
+    put(Response::kDataType, can::data_type::kUchar4, response);
+    put(Response::kServiceCode, service, response);
+    put(Response::kMessageCode, message_code, response);
+    put(Response::kIdsHardwareRevision, identity_.hardware_revision, response);
+    put(Response::kIdsSoftwareRevision, identity_.software_revision, response);
+    put(Response::kIdsIdDistribution, 0, response);  // standard
+    put(Response::kIdsHeaderType, 0, response);      // standard
     ++ids_answered_;
     respond(response);
     return;
   }
   if (service == kServiceTis) {
-    if (frame.dlc != 8 || type != can::data_type::kShort2) {
+    if (frame.dlc != Request::kFrameDlc || type != can::data_type::kShort2) {
       reject_malformed();
       return;
     }
-    // SHORT2: two big-endian signed 16-bit values.
-    const auto can_id = static_cast<std::int16_t>((frame.data[4] << 8) | frame.data[5]);
-    const auto interval_ms = static_cast<std::int16_t>((frame.data[6] << 8) | frame.data[7]);
-    const bool ok = can_id >= 0 && publisher_.set_interval_ms(static_cast<std::uint32_t>(can_id), interval_ms);
+    const int can_id = get(Request::kTisCanId, frame);
+    const int interval_ms = get(Request::kTisInterval, frame);
+    const bool ok = publisher_.set_interval_ms(static_cast<std::uint32_t>(can_id), interval_ms);
     if (ok) {
       ++tis_applied_;
     } else {
       ++tis_rejected_;
     }
-    response.dlc = 4;
-    response.data[1] = can::data_type::kNoData;
-    response.data[3] = ok ? 0 : kTisRejected;
+    response.dlc = 4;  // the header only: NODATA
+    put(Response::kNodeId, publisher_.node_id(), response);
+    put(Response::kDataType, can::data_type::kNoData, response);
+    put(Response::kServiceCode, service, response);
+    put(Response::kMessageCode, ok ? 0 : kTisRejected, response);
     respond(response);
     return;
   }
+  // The extensions fill the response themselves; they find the header bytes set.
+  response.data[0] = publisher_.node_id();
+  response.data[2] = static_cast<std::uint8_t>(service);
   for (std::size_t i = 0; i < extension_count_; ++i) {
     bool malformed = false;
     if (!extensions_[i]->handle_service(frame, response, malformed)) continue;

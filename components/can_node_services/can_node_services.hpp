@@ -39,8 +39,8 @@ struct NodeIdentity {
 class CanNodeServices final : public Runnable {
  public:
   static constexpr int kMaxFramesPerRun = 64;
-  static constexpr std::uint8_t kServiceIds = 0;
-  static constexpr std::uint8_t kServiceTis = 5;
+  static constexpr std::uint8_t kServiceIds = can::cas::NodeServiceRequest::ServiceCodeValues::kIdsIdentification;
+  static constexpr std::uint8_t kServiceTis = can::cas::NodeServiceRequest::ServiceCodeValues::kTisTransmissionInterval;
   static constexpr std::uint8_t kTisRejected = 255;
 
   static constexpr std::size_t kMaxConsumers = 4;

@@ -1,18 +1,24 @@
 #include "components/can_position_input/can_position_input.hpp"
 
-#include <bit>
 #include <cmath>
 
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_frames/can_frames.hpp"
 
 namespace strapdown {
 namespace {
 constexpr double kDaysPerYear = 365.2425;
 
-std::uint32_t be32(const CanFrame& f) {
-  return (static_cast<std::uint32_t>(f.data[4]) << 24) | (static_cast<std::uint32_t>(f.data[5]) << 16) |
-         (static_cast<std::uint32_t>(f.data[6]) << 8) | f.data[7];
+namespace cas = can::cas;
+using Latitude = cas::GpsAircraftLatitude;
+using Longitude = cas::GpsAircraftLongitude;
+using Height = cas::GpsHeightAboveEllipsoid;
+using Utc = cas::Utc;
+
+// Called once the frame's DLC is the DBC's, so every signal of it fits.
+double get(const can::SignalSpec& signal, const CanFrame& f) {
+  return can::decode_signal(signal.layout, f.data.data(), f.dlc).value_or(0.0);
 }
+int get_int(const can::SignalSpec& signal, const CanFrame& f) { return static_cast<int>(get(signal, f)); }
 }  // namespace
 
 CanPositionInput::CanPositionInput(const PositionFix& configured, double date_decimal_year, ClockPort& clock,
@@ -23,13 +29,15 @@ CanPositionInput::CanPositionInput(const PositionFix& configured, double date_de
       hold_ns_(from_seconds(hold_s)),
       alt_m_(configured.alt_m) {}
 
-// FLOAT: the IEEE-754 bits (never a numeric cast); LONG: degrees x 1e-7.
+// By the data type (the DBC multiplexes the value on it): FLOAT degrees (the IEEE-754 bits, never
+// a numeric cast) or LONG degrees x 1e-7, each as the DBC scales it.
 bool CanPositionInput::decode_angle(const CanFrame& f, double& deg) {
-  const std::uint32_t raw = be32(f);
-  if (f.data[1] == can::data_type::kFloat) {
-    deg = static_cast<double>(std::bit_cast<float>(raw));
-  } else if (f.data[1] == can::data_type::kLong) {
-    deg = static_cast<double>(static_cast<std::int32_t>(raw)) * 1e-7;
+  const bool latitude = f.id == kLatitudeId;
+  const int type = get_int(latitude ? Latitude::kDataType : Longitude::kDataType, f);
+  if (type == can::data_type::kFloat) {
+    deg = get(latitude ? Latitude::kLatitudeFloat : Longitude::kLongitudeFloat, f);
+  } else if (type == can::data_type::kLong) {
+    deg = get(latitude ? Latitude::kLatitudeLong : Longitude::kLongitudeLong, f);
   } else {
     ++counters_.wrong_type;
     return false;
@@ -39,21 +47,30 @@ bool CanPositionInput::decode_angle(const CanFrame& f, double& deg) {
 
 bool CanPositionInput::consume(const CanFrame& f) {
   if (f.id != kLatitudeId && f.id != kLongitudeId && f.id != kHeightId && f.id != kUtcId) return false;
-  if (f.dlc != 8) {
+  const can::MessageSpec& message = f.id == kLatitudeId    ? Latitude::kFrame
+                                   : f.id == kLongitudeId ? Longitude::kFrame
+                                   : f.id == kHeightId    ? Height::kFrame
+                                                          : Utc::kFrame;
+  if (f.dlc != message.dlc) {
     ++counters_.wrong_length;
     return true;
   }
-  if (f.data[2] != 0) {
+  // Every signal of the frame fits now. The service code: the sender's word on its data.
+  const can::SignalSpec& service_code = f.id == kLatitudeId    ? Latitude::kServiceCode
+                                        : f.id == kLongitudeId ? Longitude::kServiceCode
+                                        : f.id == kHeightId    ? Height::kServiceCode
+                                                               : Utc::kServiceCode;
+  if (get_int(service_code, f) != 0) {
     ++counters_.not_good;
     return true;
   }
   const TimeNs now_ns = clock_.now_ns();
   if (f.id == kUtcId) {
-    if (f.data[1] != can::data_type::kUchar4) {
+    if (get_int(Utc::kDataType, f) != can::data_type::kUchar4) {
       ++counters_.wrong_type;
       return true;
     }
-    const int h = f.data[4], m = f.data[5], s = f.data[6];
+    const int h = get_int(Utc::kUtcHours, f), m = get_int(Utc::kUtcMinutes, f), s = get_int(Utc::kUtcSeconds, f);
     if (h > 23 || m > 59 || s > 60) {
       ++counters_.out_of_range;
       return true;
@@ -70,10 +87,11 @@ bool CanPositionInput::consume(const CanFrame& f) {
   }
   if (f.id == kHeightId) {
     double alt_m = 0.0;
-    if (f.data[1] == can::data_type::kFloat) {
-      alt_m = static_cast<double>(std::bit_cast<float>(be32(f)));
-    } else if (f.data[1] == can::data_type::kLong) {
-      alt_m = static_cast<double>(static_cast<std::int32_t>(be32(f))) * 1e-3;  // millimetres
+    const int type = get_int(Height::kDataType, f);
+    if (type == can::data_type::kFloat) {
+      alt_m = get(Height::kHeightFloat, f);
+    } else if (type == can::data_type::kLong) {
+      alt_m = get(Height::kHeightLong, f);  // millimetres
     } else {
       ++counters_.wrong_type;
       return true;

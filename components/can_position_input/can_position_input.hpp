@@ -1,4 +1,6 @@
-// can_position_input: the position port fed by CANaerospace GPS frames from the bus.
+// can_position_input: the position port fed by CANaerospace GPS frames from the bus (their layout
+// is dbc/strapdown-canaerospace.dbc's: GpsAircraftLatitude, GpsAircraftLongitude,
+// GpsHeightAboveEllipsoid, Utc).
 //
 //   1036 GPS aircraft latitude   FLOAT deg  | LONG deg x 1e-7 (north +)
 //   1037 GPS aircraft longitude  FLOAT deg  | LONG deg x 1e-7 (east +)
@@ -21,6 +23,7 @@
 #include <cstdint>
 
 #include "interfaces/can_consumers.hpp"
+#include "libraries/can_frames/can_frames.hpp"
 #include "interfaces/clock_port.hpp"
 #include "interfaces/position_port.hpp"
 
@@ -38,7 +41,10 @@ struct CanPositionCounters {
 
 class CanPositionInput final : public PositionPort, public CanDataConsumer {
  public:
-  static constexpr std::uint32_t kLatitudeId = 1036, kLongitudeId = 1037, kHeightId = 1038, kUtcId = 1200;
+  static constexpr std::uint32_t kLatitudeId = can::cas::GpsAircraftLatitude::kFrameId,
+                                 kLongitudeId = can::cas::GpsAircraftLongitude::kFrameId,
+                                 kHeightId = can::cas::GpsHeightAboveEllipsoid::kFrameId,
+                                 kUtcId = can::cas::Utc::kFrameId;
   static constexpr double kDefaultHoldS = 300.0;
   static constexpr double kStaleS = 2.0;
 

@@ -6,8 +6,6 @@
 
 namespace strapdown {
 
-using can::Quantity;
-
 DataStatus attitude_status(const AttitudeSolution& s) {
   if (s.attitude_valid) return DataStatus::kGood;
   if (s.flags & flag::kAccFaults) return DataStatus::kSensorFault;
@@ -80,6 +78,83 @@ CanfixStatusBits canfix_bits(DataStatus status) {
 
 namespace {
 
+namespace cas = can::cas;
+namespace fix = can::fix;
+
+template <class M>
+constexpr PublishedFrame cas_frame(Quantity quantity, const can::SignalSpec* value) {
+  return {&M::kFrame, quantity, value, &M::kNodeId, &M::kDataType, &M::kServiceCode, &M::kMessageCode,
+          nullptr, nullptr, nullptr};
+}
+template <class M>
+constexpr PublishedFrame fix_frame(Quantity quantity, const can::SignalSpec* value) {
+  return {&M::kFrame, quantity, value, &M::kNodeId, nullptr, nullptr, nullptr, &M::kIndex, &M::kQuality, &M::kFailure};
+}
+
+constexpr std::array kCanaerospaceFrames{
+    cas_frame<cas::BodyLongitudinalAcceleration>(Quantity::kAccLongitudinal_g,
+                                                 &cas::BodyLongitudinalAcceleration::kBodyLongitudinalAcceleration),
+    cas_frame<cas::BodyLateralAcceleration>(Quantity::kAccLateral_g, &cas::BodyLateralAcceleration::kBodyLateralAcceleration),
+    cas_frame<cas::BodyNormalAcceleration>(Quantity::kAccNormal_g, &cas::BodyNormalAcceleration::kBodyNormalAcceleration),
+    cas_frame<cas::BodyPitchAngle>(Quantity::kPitch_deg, &cas::BodyPitchAngle::kBodyPitchAngle),
+    cas_frame<cas::BodyRollAngle>(Quantity::kRoll_deg, &cas::BodyRollAngle::kBodyRollAngle),
+    cas_frame<cas::HeadingAngle>(Quantity::kHeading180_deg, &cas::HeadingAngle::kHeadingAngle),
+    cas_frame<cas::HeadingRate>(Quantity::kHeadingRate_deg_s, &cas::HeadingRate::kHeadingRate),
+    cas_frame<cas::MagneticHeading>(Quantity::kHeadingMag_deg, &cas::MagneticHeading::kMagneticHeading),
+    cas_frame<cas::MagneticVariation>(Quantity::kDeclination_deg, &cas::MagneticVariation::kMagneticVariation),
+    cas_frame<cas::TrueHeading>(Quantity::kHeadingTrue180_deg, &cas::TrueHeading::kTrueHeading),
+    cas_frame<cas::StrapdownStatusFlags>(Quantity::kStatusFlags, nullptr),
+    cas_frame<cas::StrapdownStatusCounters>(Quantity::kStatusCounters, nullptr),
+};
+
+constexpr std::array kCanfixFrames{
+    fix_frame<fix::PitchAngle>(Quantity::kPitch_deg, &fix::PitchAngle::kPitchAngle),
+    fix_frame<fix::RollAngle>(Quantity::kRoll_deg, &fix::RollAngle::kRollAngle),
+    fix_frame<fix::Heading>(Quantity::kHeadingMag_deg, &fix::Heading::kHeading),
+    fix_frame<fix::NormalAcceleration>(Quantity::kAccNormal_g, &fix::NormalAcceleration::kNormalAcceleration),
+    fix_frame<fix::LateralAcceleration>(Quantity::kAccLateral_g, &fix::LateralAcceleration::kLateralAcceleration),
+    fix_frame<fix::LongitudinalAcceleration>(Quantity::kAccLongitudinal_g,
+                                             &fix::LongitudinalAcceleration::kLongitudinalAcceleration),
+    fix_frame<fix::TurnRate>(Quantity::kHeadingRate_deg_s, &fix::TurnRate::kTurnRate),
+    PublishedFrame{&fix::NodeStatus::kFrame, Quantity::kStatusFlags},
+};
+
+// Each pipeline flag and the status signal that carries it (both profiles name them alike).
+struct FlagSignal {
+  const can::SignalSpec* signal;
+  FlagWord bit;
+};
+template <class M>
+constexpr std::array<FlagSignal, kFlagNames.size()> flag_signals() {
+  return {{{&M::kMagSaturated, flag::kMagSaturated},     {&M::kMagNotFinite, flag::kMagNotFinite},
+           {&M::kMagStuck, flag::kMagStuck},             {&M::kMagOutOfRange, flag::kMagOutOfRange},
+           {&M::kAccSaturated, flag::kAccSaturated},     {&M::kAccNotFinite, flag::kAccNotFinite},
+           {&M::kAccStuck, flag::kAccStuck},             {&M::kAccOutOfRange, flag::kAccOutOfRange},
+           {&M::kTempInvalid, flag::kTempInvalid},       {&M::kStrapFault, flag::kStrapFault},
+           {&M::kAdcFault, flag::kAdcFault},             {&M::kOffsetDrift, flag::kOffsetDrift},
+           {&M::kNoSample, flag::kNoSample},             {&M::kPitchLimit, flag::kPitchLimit},
+           {&M::kAccelGate, flag::kAccelGate},           {&M::kTurnGate, flag::kTurnGate},
+           {&M::kHoldOff, flag::kHoldOff},               {&M::kMagDisturbance, flag::kMagDisturbance},
+           {&M::kBlackout, flag::kBlackout},             {&M::kCaution, flag::kCaution},
+           {&M::kUncalibrated, flag::kUncalibrated},     {&M::kModelExpired, flag::kModelExpired},
+           {&M::kNoPosition, flag::kNoPosition}}};
+}
+constexpr auto kCasFlagSignals = flag_signals<cas::StrapdownStatusFlags>();
+constexpr auto kFixFlagSignals = flag_signals<fix::NodeStatus>();
+
+// The counters and condition bits of the status frames.
+struct CounterSignals {
+  const can::SignalSpec *tx_drops, *rx_errors, *bus_off, *overrun, *queue_overflow, *heading_valid, *attitude_valid,
+      *true_heading_valid;
+};
+template <class M>
+constexpr CounterSignals counter_signals() {
+  return {&M::kCanTxDropCount, &M::kCanRxErrorCount, &M::kCanBusOffCount,  &M::kOverrunActive,
+          &M::kQueueOverflowActive, &M::kHeadingValid, &M::kAttitudeValid, &M::kTrueHeadingValid};
+}
+constexpr CounterSignals kCasCounterSignals = counter_signals<cas::StrapdownStatusCounters>();
+constexpr CounterSignals kFixCounterSignals = counter_signals<fix::NodeStatus>();
+
 double value_of(Quantity q, const AttitudeSolution& s, can::Profile profile) {
   switch (q) {
     case Quantity::kAccLongitudinal_g: return s.acc_g.x();
@@ -100,23 +175,32 @@ double value_of(Quantity q, const AttitudeSolution& s, can::Profile profile) {
   }
 }
 
-void put(const can::SignalSpec& signal, double value, CanFrame& frame) {
-  can::encode_signal(signal.layout, value, frame.data.data(), frame.dlc);
+void put(const can::SignalSpec* signal, double value, CanFrame& frame) {
+  can::encode_signal(signal->layout, value, frame.data.data(), frame.dlc);
+}
+
+void put_flags(std::span<const FlagSignal> signals, FlagWord flags, CanFrame& frame) {
+  for (const FlagSignal& f : signals) put(f.signal, (flags & f.bit) != 0 ? 1 : 0, frame);
 }
 
 }  // namespace
 
+std::span<const PublishedFrame> published_frames(can::Profile profile) {
+  if (profile == can::Profile::kCanfix) return kCanfixFrames;
+  return kCanaerospaceFrames;
+}
+
 CanPublisher::CanPublisher(can::Profile profile, std::uint8_t node_id, CanPort& port, ClockPort& clock, TimeNs tick_ns)
     : profile_(profile), node_id_(node_id), port_(port), clock_(clock), tick_ns_(tick_ns > 0 ? tick_ns : 1) {
-  for (const can::MessageSpec& m : can::profile_messages(profile)) {
-    if (m.cycle_ms == 0 || count_ == kMaxMessages) continue;
+  for (const PublishedFrame& f : published_frames(profile)) {
+    if (f.message->cycle_ms == 0 || count_ == kMaxMessages) continue;
     Slot& slot = slots_[count_++];
-    slot.spec = &m;
-    slot.id = m.id;
-    if (profile == can::Profile::kCanfix && m.quantity == Quantity::kStatusFlags) {
+    slot.frame = &f;
+    slot.id = f.message->id;
+    if (profile == can::Profile::kCanfix && f.quantity == Quantity::kStatusFlags) {
       slot.id = can::kCanfixNodeSpecificBase + node_id;  // node-specific: 1760 + our node ID
     }
-    slot.interval_ns = static_cast<TimeNs>(m.cycle_ms) * kNsPerMs;
+    slot.interval_ns = static_cast<TimeNs>(f.message->cycle_ms) * kNsPerMs;
   }
 }
 
@@ -172,69 +256,59 @@ void CanPublisher::publish(const AttitudeSolution& solution, const NodeStatus& s
 }
 
 void CanPublisher::build(const Slot& slot, const AttitudeSolution& s, const NodeStatus& status, CanFrame& frame) const {
-  const can::MessageSpec& m = *slot.spec;
-  const std::span<const can::SignalSpec> sig = m.signals;
-  frame.dlc = m.dlc;
+  const PublishedFrame& f = *slot.frame;
+  frame.dlc = f.message->dlc;
   const CanPortCounters port = port_.counters();
   const std::uint32_t tx_drops = port.tx_drop_full + port.tx_error;
   const std::uint32_t rx_errors = port.rx_error_frames + port.rx_overflow_drops + rx_malformed_;
+  auto put_counters = [&](const CounterSignals& c) {
+    put(c.tx_drops, tx_drops & 0xFFu, frame);
+    put(c.rx_errors, rx_errors & 0xFFu, frame);
+    put(c.bus_off, port.bus_off & 0xFFu, frame);
+    put(c.overrun, status.overrun ? 1 : 0, frame);
+    put(c.queue_overflow, status.queue_overflow ? 1 : 0, frame);
+    put(c.heading_valid, s.heading_valid ? 1 : 0, frame);
+    put(c.attitude_valid, s.attitude_valid ? 1 : 0, frame);
+    put(c.true_heading_valid, s.heading_true_valid ? 1 : 0, frame);
+  };
 
   if (profile_ == can::Profile::kCanaerospace) {
     // Bytes 0-3 of every frame: node ID, data type, service code, message code.
-    put(sig[0], node_id_, frame);
-    put(sig[3], slot.message_code, frame);
-    if (m.quantity == Quantity::kStatusFlags) {
-      put(sig[1], can::data_type::kUlong, frame);
-      for (std::size_t n = 4; n < sig.size(); ++n) {
-        put(sig[n], (s.flags >> (n - 4)) & 1u, frame);
-      }
-    } else if (m.quantity == Quantity::kStatusCounters) {
-      put(sig[1], can::data_type::kUchar4, frame);
-      put(sig[4], tx_drops & 0xFFu, frame);
-      put(sig[5], rx_errors & 0xFFu, frame);
-      put(sig[6], port.bus_off & 0xFFu, frame);
-      put(sig[7], status.overrun ? 1 : 0, frame);
-      put(sig[8], status.queue_overflow ? 1 : 0, frame);
-      put(sig[9], s.heading_valid ? 1 : 0, frame);
-      put(sig[10], s.attitude_valid ? 1 : 0, frame);
-      put(sig[11], s.heading_true_valid ? 1 : 0, frame);
+    put(f.node_id, node_id_, frame);
+    put(f.message_code, slot.message_code, frame);
+    if (f.quantity == Quantity::kStatusFlags) {
+      put(f.data_type, can::data_type::kUlong, frame);
+      put_flags(kCasFlagSignals, s.flags, frame);
+    } else if (f.quantity == Quantity::kStatusCounters) {
+      put(f.data_type, can::data_type::kUchar4, frame);
+      put_counters(kCasCounterSignals);
     } else {
-      const double value = value_of(m.quantity, s, profile_);
-      DataStatus code = status_for(m.quantity, s);
+      const double value = value_of(f.quantity, s, profile_);
+      DataStatus code = status_for(f.quantity, s);
       if (code == DataStatus::kGood && !std::isfinite(value)) code = DataStatus::kInvalid;
-      put(sig[1], can::data_type::kFloat, frame);
-      put(sig[2], static_cast<double>(code), frame);
-      put(sig[4], value, frame);
+      put(f.data_type, can::data_type::kFloat, frame);
+      put(f.service_code, static_cast<double>(code), frame);
+      put(f.value, value, frame);
     }
     return;
   }
 
   // CAN-FIX
-  if (m.quantity == Quantity::kStatusFlags) {
-    put(sig[0], 6, frame);  // control code 6: node status
-    std::size_t n = 1;
-    for (; n < sig.size() && sig[n].layout.length_bits == 1 && sig[n].unit.empty() && n <= 23; ++n) {
-      put(sig[n], (s.flags >> (n - 1)) & 1u, frame);
-    }
-    put(*m.find("CanTxDropCount"), tx_drops & 0xFFu, frame);
-    put(*m.find("CanRxErrorCount"), rx_errors & 0xFFu, frame);
-    put(*m.find("CanBusOffCount"), port.bus_off & 0xFFu, frame);
-    put(*m.find("OverrunActive"), status.overrun ? 1 : 0, frame);
-    put(*m.find("QueueOverflowActive"), status.queue_overflow ? 1 : 0, frame);
-    put(*m.find("HeadingValid"), s.heading_valid ? 1 : 0, frame);
-    put(*m.find("AttitudeValid"), s.attitude_valid ? 1 : 0, frame);
-    put(*m.find("TrueHeadingValid"), s.heading_true_valid ? 1 : 0, frame);
+  if (f.quantity == Quantity::kStatusFlags) {
+    put(&fix::NodeStatus::kControlCode, 6, frame);  // control code 6: node status
+    put_flags(kFixFlagSignals, s.flags, frame);
+    put_counters(kFixCounterSignals);
     return;
   }
-  const double value = value_of(m.quantity, s, profile_);
-  DataStatus code = status_for(m.quantity, s);
+  const double value = value_of(f.quantity, s, profile_);
+  DataStatus code = status_for(f.quantity, s);
   if (code == DataStatus::kGood && !std::isfinite(value)) code = DataStatus::kInvalid;
   const CanfixStatusBits bits = canfix_bits(code);
-  put(sig[0], node_id_, frame);
-  put(sig[1], 0, frame);  // index 0
-  put(sig[3], bits.quality ? 1 : 0, frame);
-  put(sig[4], bits.failure ? 1 : 0, frame);
-  put(sig[6], value, frame);
+  put(f.node_id, node_id_, frame);
+  put(f.index, 0, frame);  // index 0
+  put(f.quality, bits.quality ? 1 : 0, frame);
+  put(f.failure, bits.failure ? 1 : 0, frame);
+  put(f.value, value, frame);
 }
 
 }  // namespace strapdown

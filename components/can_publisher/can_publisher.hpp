@@ -17,12 +17,40 @@
 #include <cstdint>
 #include <optional>
 
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_frames/can_frames.hpp"
 #include "interfaces/can_port.hpp"
 #include "interfaces/clock_port.hpp"
 #include "interfaces/solution_sink_port.hpp"
 
 namespace strapdown {
+
+// What a published frame carries (how the publisher fills it).
+enum class Quantity : std::uint8_t {
+  kAccLongitudinal_g, kAccLateral_g, kAccNormal_g,
+  kPitch_deg, kRoll_deg,
+  kHeading180_deg, kHeadingRate_deg_s, kHeadingMag_deg, kDeclination_deg, kHeadingTrue180_deg,
+  kStatusFlags, kStatusCounters,
+};
+
+// One periodic frame of a profile: its DBC message, what it carries, and the signals the
+// publisher fills, all by generated name (libraries/can_frames). Null: the frame has no such
+// signal. CANaerospace frames use node_id..message_code; CAN-FIX frames node_id, index,
+// quality, failure (status: node_id is the control code).
+struct PublishedFrame {
+  const can::MessageSpec* message = nullptr;
+  Quantity quantity = Quantity::kStatusFlags;
+  const can::SignalSpec* value = nullptr;
+  const can::SignalSpec* node_id = nullptr;
+  const can::SignalSpec* data_type = nullptr;
+  const can::SignalSpec* service_code = nullptr;
+  const can::SignalSpec* message_code = nullptr;
+  const can::SignalSpec* index = nullptr;
+  const can::SignalSpec* quality = nullptr;
+  const can::SignalSpec* failure = nullptr;
+};
+// The periodic frames of a profile, in DBC order (tests/can_publisher checks that every periodic
+// message the DBC says the node sends is here).
+std::span<const PublishedFrame> published_frames(can::Profile profile);
 
 // CANaerospace service code of a data frame (dbc VAL_ tables): why the value is not good.
 enum class DataStatus : std::uint8_t {
@@ -42,7 +70,7 @@ DataStatus attitude_status(const AttitudeSolution& s);
 DataStatus heading_status(const AttitudeSolution& s);
 DataStatus true_heading_status(const AttitudeSolution& s);
 DataStatus variation_status(const AttitudeSolution& s);
-DataStatus status_for(can::Quantity quantity, const AttitudeSolution& s);
+DataStatus status_for(Quantity quantity, const AttitudeSolution& s);
 // CAN-FIX function byte bits: quality (bit 1, data may be bad) or failure (bit 2, known bad).
 struct CanfixStatusBits {
   bool quality = false;
@@ -78,7 +106,7 @@ class CanPublisher final : public SolutionSinkPort {
 
  private:
   struct Slot {
-    const can::MessageSpec* spec = nullptr;
+    const PublishedFrame* frame = nullptr;
     std::uint32_t id = 0;
     TimeNs interval_ns = 0;
     TimeNs next_due_ns = 0;

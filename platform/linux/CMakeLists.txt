@@ -23,11 +23,11 @@ target_sources(strapdown_cli PRIVATE cli/calibrate_command.cpp cli/calibrate_can
 target_link_libraries(strapdown_cli PUBLIC calibrator calibration_store)
 
 # CAN (issue 5): SocketCAN (libsocketcan for controller restart), candump log files, the DBC
-# reader, and the `monitor` subcommand; `run` publishes through can_publisher.
+# reader (libraries/dbc_reader), and the `monitor` subcommand; `run` publishes through can_publisher.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBSOCKETCAN REQUIRED IMPORTED_TARGET libsocketcan)
-target_sources(strapdown_linux PRIVATE socketcan_port.cpp candump_log_port.cpp dbc_file.cpp)
-target_link_libraries(strapdown_linux PUBLIC can_codec PkgConfig::LIBSOCKETCAN)
+target_sources(strapdown_linux PRIVATE socketcan_port.cpp candump_log_port.cpp)
+target_link_libraries(strapdown_linux PUBLIC can_frames dbc_reader PkgConfig::LIBSOCKETCAN)
 target_sources(strapdown_cli PRIVATE cli/monitor_command.cpp cli/can_options.cpp)
 target_link_libraries(strapdown_cli PUBLIC can_publisher can_node_services can_position_input can_calibration_service)
 target_compile_definitions(strapdown_cli PRIVATE STRAPDOWN_DBC_DIR="${PROJECT_SOURCE_DIR}/dbc")

@@ -7,7 +7,7 @@
 #include <thread>
 
 #include "components/can_calibration_service/can_calibration_service.hpp"
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_frames/can_frames.hpp"
 #include "components/can_node_services/can_node_services.hpp"
 #include "platform/sim/sim_clock.hpp"
 #include "tests/support/memory_can_port.hpp"

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_frames/can_frames.hpp"
 #include "interfaces/flags.hpp"
-#include "platform/linux/dbc_file.hpp"
+#include "libraries/dbc_reader/dbc_reader.hpp"
 
 using namespace strapdown;
 using namespace strapdown::can;
@@ -138,10 +138,8 @@ TEST(CanCodec, DecodingChecksTheLengthFirst) {
 
 TEST(CanCodec, BothStatusFramesCarryEveryPipelineFlagAtItsBit) {
   for (Profile p : {Profile::kCanaerospace, Profile::kCanfix}) {
-    const MessageSpec* status = nullptr;
-    for (const MessageSpec& m : profile_messages(p)) {
-      if (m.quantity == Quantity::kStatusFlags) status = &m;
-    }
+    const MessageSpec* status = find_message(p, p == Profile::kCanaerospace ? cas::StrapdownStatusFlags::kFrameId
+                                                                            : fix::NodeStatus::kFrameId);
     ASSERT_NE(status, nullptr);
     for (const FlagName& f : kFlagNames) {
       const SignalSpec* s = status->find(camel(f.name));

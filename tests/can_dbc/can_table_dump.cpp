@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <string>
 
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_frames/can_frames.hpp"
 
 using namespace strapdown::can;
 

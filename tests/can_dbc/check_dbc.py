@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """The DBC files as Debian's python3-canmatrix reads them, against the node's C++ tables.
 
-Checks: both DBC files parse; every value signal's unit is the only one of its kind in its frame;
+Checks: both DBC files parse; every value signal's unit is the only one of its kind in its frame
+(multiplexed frames: among the signals present together);
 CANaerospace data frames document their data types and non-zero service codes (VAL_); the C++
-tables (dumped by can_table_dump) equal the DBC message by message and signal by signal;
+tables (generated from the DBC by tools/dbc_codegen, dumped by can_table_dump) equal the DBC message by message and signal by signal;
 canmatrix decodes the frames our codec encoded to the values we meant; the example frames of the
 reference decode as stated. Usage: check_dbc.py DUMP_PROGRAM DBC_DIR
 """
@@ -44,9 +45,12 @@ def main():
         check(sorted(frames) == sorted(m["id"] for m in tables[profile]),
               f"{profile}: DBC IDs {sorted(frames)} != table IDs {sorted(m['id'] for m in tables[profile])}")
         for f in db.frames:
-            units = [s.unit for s in f.signals if s.unit]
-            for u in set(units):
-                check(units.count(u) == 1, f"{path} {f.name}: unit '{u}' on {units.count(u)} signals")
+            # Signals seen together: the plain ones, plus those of one multiplexor value at a time.
+            muxes = {s.multiplex for s in f.signals if isinstance(s.multiplex, int)} or {None}
+            for mux in muxes:
+                units = [s.unit for s in f.signals if s.unit and s.multiplex in (None, "Multiplexor", mux)]
+                for u in set(units):
+                    check(units.count(u) == 1, f"{path} {f.name}: unit '{u}' on {units.count(u)} signals")
         for m in tables[profile]:
             f = frames.get(m["id"])
             if f is None:

@@ -5,7 +5,7 @@
 #include <bit>
 #include <cmath>
 
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_frames/can_frames.hpp"
 #include "components/can_node_services/can_node_services.hpp"
 #include "components/can_position_input/can_position_input.hpp"
 #include "components/geomagnetic_monitor/geomagnetic_monitor.hpp"

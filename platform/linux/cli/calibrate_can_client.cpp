@@ -9,7 +9,7 @@
 #include <unistd.h>
 
 #include "components/can_calibration_service/can_calibration_service.hpp"
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_frames/can_frames.hpp"
 #include "platform/linux/cli/commands.hpp"
 #include "platform/linux/socketcan_port.hpp"
 

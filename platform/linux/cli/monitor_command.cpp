@@ -12,7 +12,7 @@
 
 #include "platform/linux/candump_log_port.hpp"
 #include "platform/linux/cli/commands.hpp"
-#include "platform/linux/dbc_file.hpp"
+#include "libraries/dbc_reader/dbc_reader.hpp"
 #include "platform/linux/socketcan_port.hpp"
 
 #ifndef STRAPDOWN_DBC_DIR

@@ -1,4 +1,4 @@
-#include "platform/linux/dbc_file.hpp"
+#include "libraries/dbc_reader/dbc_reader.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -159,6 +159,7 @@ std::optional<DbcFile> parse_dbc(const std::string& text, std::string& error) {
       m.id = dbc_id(id);
       m.name = t[2];
       m.dlc = static_cast<std::uint8_t>(dlc);
+      m.transmitter = t.size() > 5 ? t[5] : "";
       file.messages.push_back(m);
       current = &file.messages.back();
     } else if (key == "SG_") {
@@ -184,6 +185,19 @@ std::optional<DbcFile> parse_dbc(const std::string& text, std::string& error) {
       DbcMessage* m = find_mutable(file, dbc_id(id));
       if (m == nullptr) return fail("GenMsgCycleTime for an unknown message");
       m->cycle_ms = static_cast<std::uint32_t>(ms);
+    } else if (key == "CM_" && t.size() >= 4 && (t[1] == "BO_" || t[1] == "SG_")) {
+      // CM_ BO_ id "text" ;  /  CM_ SG_ id signal "text" ;  (one line each in our files)
+      double id = 0;
+      if (!to_number(t[2], id)) return fail("malformed CM_");
+      DbcMessage* m = find_mutable(file, dbc_id(id));
+      if (m == nullptr) return fail("CM_ for an unknown message");
+      if (t[1] == "BO_") {
+        m->comment = unquote(t[3]);
+      } else {
+        DbcSignal* s = t.size() >= 5 ? find_signal(m, t[3]) : nullptr;
+        if (s == nullptr) return fail("CM_ for an unknown signal");
+        s->comment = unquote(t[4]);
+      }
     } else if (key == "VAL_" && t.size() >= 3) {
       double id = 0;
       if (!to_number(t[1], id)) continue;  // VAL_ of environment variables: not ours

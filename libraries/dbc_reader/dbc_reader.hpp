@@ -1,7 +1,7 @@
-// A small DBC reader: the subset our DBC files and most others use (BO_, SG_ with simple
-// multiplexing, SIG_VALTYPE_, VAL_, BA_ "GenMsgCycleTime"). `strapdown monitor` decodes by it,
-// so the monitor shows what the given DBC says, not what the node's tables say; a test checks
-// that reading dbc/*.dbc gives the node's tables back.
+// dbc_reader: the one DBC reader in the tree, for the subset our DBC files and most others use
+// (BO_, SG_ with simple multiplexing, SIG_VALTYPE_, VAL_, CM_, BA_ "GenMsgCycleTime").
+// Two users: tools/dbc_codegen turns dbc/*.dbc into the codec's tables at build time, and
+// `strapdown monitor` decodes a bus by whatever DBC it is given at run time.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +21,7 @@ struct DbcSignal {
   can::SignalLayout layout;
   int mux = can::kNotMultiplexed;
   std::map<std::int64_t, std::string> values;  // VAL_ descriptions
+  std::string comment;                         // CM_ SG_
 };
 
 struct DbcMessage {
@@ -28,6 +29,8 @@ struct DbcMessage {
   std::string name;
   std::uint8_t dlc = 0;
   std::uint32_t cycle_ms = 0;
+  std::string transmitter;  // the BO_ line's node ("Vector__XXX": none named)
+  std::string comment;      // CM_ BO_
   std::vector<DbcSignal> signals;
   const DbcSignal* find(const std::string& signal_name) const;
 };
