@@ -1,17 +1,24 @@
-# Libraries: code the components and the command line call, not tasks the executive runs.
+# Libraries: code the components (and the command line) call, but nothing the executive runs.
+# One static library per folder: folder = library = file.
+strapdown_library(node_config DEPENDS tomlplusplus::tomlplusplus)
+strapdown_library(heading_math)
+strapdown_library(geomagnetic_model DEPENDS ${GeographicLib_LIBRARIES})
+target_include_directories(geomagnetic_model SYSTEM PRIVATE ${GeographicLib_INCLUDE_DIRS})
 
-# The tree's one DBC reader: tools/dbc_codegen generates the tables with it, `monitor` decodes by it.
-add_library(dbc_reader STATIC dbc_reader/dbc_reader.cpp)
-target_include_directories(dbc_reader PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(dbc_reader PUBLIC strapdown_interfaces can_codec)
+# Calibration (issue 3): the fits; the A/B-slot store they fill is a component.
+strapdown_library(calibrator DEPENDS heading_math)
 
-# The node's CAN profiles: tables generated from dbc/*.dbc into the build tree (issue 9).
+# CAN (issue 5): the generic codec, the tree's one DBC reader (tools/dbc_codegen generates the
+# tables with it, `monitor` decodes by it), and the node's CAN profiles: tables generated from
+# dbc/*.dbc into the build tree (issue 9).
+strapdown_library(can_codec)
+strapdown_library(dbc_reader DEPENDS can_codec)
 set(STRAPDOWN_GENERATED_DIR ${CMAKE_BINARY_DIR}/generated)
 set(_can_frame_headers)
 strapdown_dbc_header(_can_frame_headers ${STRAPDOWN_GENERATED_DIR} ${PROJECT_SOURCE_DIR}/dbc/strapdown-canaerospace.dbc canaerospace)
 strapdown_dbc_header(_can_frame_headers ${STRAPDOWN_GENERATED_DIR} ${PROJECT_SOURCE_DIR}/dbc/strapdown-canfix.dbc canfix)
 add_custom_target(can_frame_tables DEPENDS ${_can_frame_headers})
-add_library(can_frames STATIC can_frames/can_frames.cpp ${_can_frame_headers})
-target_include_directories(can_frames PUBLIC ${PROJECT_SOURCE_DIR} ${STRAPDOWN_GENERATED_DIR})
-target_link_libraries(can_frames PUBLIC can_codec)
+strapdown_library(can_frames DEPENDS can_codec)
+target_sources(can_frames PRIVATE ${_can_frame_headers})
+target_include_directories(can_frames PUBLIC ${STRAPDOWN_GENERATED_DIR})
 add_dependencies(can_frames can_frame_tables)

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <ctime>
 
+#include "interfaces/units.hpp"
+
 #include "libraries/can_frames/can_frames.hpp"
 
 namespace strapdown {
@@ -155,7 +157,7 @@ Result CanCalibrationService::start(std::uint8_t method) {
   options.method = m;
   options.two_axis_tilt = two_axis_tilt_;
   if (in_.geomagnetic != nullptr && in_.geomagnetic->has_reference()) {
-    options.expected_field_G = in_.geomagnetic->reference().F_nT / 100000.0;
+    options.expected_field_G = in_.geomagnetic->reference().F_nT / kNtPerGauss;
   }
   options_ = options;
   calibrator_->restart(options_);

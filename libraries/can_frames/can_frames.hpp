@@ -14,7 +14,7 @@
 #include <span>
 #include <string_view>
 
-#include "components/can_codec/can_codec.hpp"
+#include "libraries/can_codec/can_codec.hpp"
 #include "dbc/strapdown_canaerospace.hpp"
 #include "dbc/strapdown_canfix.hpp"
 

@@ -1,4 +1,4 @@
-// Dumps the node's CAN tables (components/can_codec) as JSON, with one frame per message encoded
+// Dumps the node's CAN tables (libraries/can_codec) as JSON, with one frame per message encoded
 // by our codec, so that check_dbc.py can hold them against the DBC files as python3-canmatrix
 // reads them.
 #include <cmath>
