@@ -13,7 +13,7 @@ void put(const can::SignalSpec& signal, double value, CanFrame& f) {
 }
 }  // namespace
 
-CanNodeServices::CanNodeServices(CanPort& port, CanPublisher& publisher, NodeIdentity identity)
+CanNodeServices::CanNodeServices(CanPort& port, CanTransmitControl& publisher, NodeIdentity identity)
     : port_(port), publisher_(publisher), identity_(identity) {}
 
 bool CanNodeServices::add_consumer(CanDataConsumer& consumer) {
@@ -34,12 +34,12 @@ void CanNodeServices::run(const FrameContext& /*frame*/) {
 }
 
 void CanNodeServices::reject_malformed() {
-  ++malformed_;
+  ++counters_.malformed;
   publisher_.count_rx_malformed();
 }
 
 void CanNodeServices::respond(const CanFrame& response) {
-  if (port_.send(response) != CanSendResult::kOk) ++response_drops_;
+  if (port_.send(response) != CanSendResult::kOk) ++counters_.response_drops;
 }
 
 void CanNodeServices::handle(const CanFrame& frame) {
@@ -47,11 +47,11 @@ void CanNodeServices::handle(const CanFrame& frame) {
     for (std::size_t i = 0; i < consumer_count_; ++i) {
       if (consumers_[i]->consume(frame)) return;
     }
-    ++ignored_;
+    ++counters_.ignored;
     return;
   }
-  if (publisher_.profile() != can::Profile::kCanaerospace) {
-    ++ignored_;
+  if (!publisher_.offers_node_services()) {
+    ++counters_.ignored;
     return;
   }
   if (frame.dlc < 4 || frame.dlc > 8) {
@@ -63,7 +63,7 @@ void CanNodeServices::handle(const CanFrame& frame) {
   const int service = get(Request::kServiceCode, frame);
   const int message_code = get(Request::kMessageCode, frame);
   if (node != 0 && node != publisher_.node_id()) {
-    ++other_node_;
+    ++counters_.other_node;
     return;
   }
   CanFrame response;
@@ -82,7 +82,7 @@ void CanNodeServices::handle(const CanFrame& frame) {
     put(Response::kIdsSoftwareRevision, identity_.software_revision, response);
     put(Response::kIdsIdDistribution, 0, response);  // standard
     put(Response::kIdsHeaderType, 0, response);      // standard
-    ++ids_answered_;
+    ++counters_.ids_answered;
     respond(response);
     return;
   }
@@ -95,9 +95,9 @@ void CanNodeServices::handle(const CanFrame& frame) {
     const int interval_ms = get(Request::kTisInterval, frame);
     const bool ok = publisher_.set_interval_ms(static_cast<std::uint32_t>(can_id), interval_ms);
     if (ok) {
-      ++tis_applied_;
+      ++counters_.tis_applied;
     } else {
-      ++tis_rejected_;
+      ++counters_.tis_rejected;
     }
     response.dlc = 4;  // the header only: NODATA
     put(Response::kNodeId, publisher_.node_id(), response);

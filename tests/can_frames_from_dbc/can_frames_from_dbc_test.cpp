@@ -119,7 +119,7 @@ TEST(CanFramesFromDbc, TisAcceptsTheNewIdAndRefusesTheOldOne) {
   CanNodeServices services(port, publisher);
   services.handle(frame(128, {1, can::data_type::kShort2, 5, 0, 0x01, 0x37, 0x00, 0xC8}));  // 311, 200 ms
   services.handle(frame(128, {1, can::data_type::kShort2, 5, 0, 0x01, 0x39, 0x00, 0xC8}));  // 313, 200 ms
-  EXPECT_EQ(services.tis_rejected(), 1u);
-  EXPECT_EQ(services.tis_applied(), 1u);
+  EXPECT_EQ(services.counters().tis_rejected, 1u);
+  EXPECT_EQ(services.counters().tis_applied, 1u);
   EXPECT_EQ(publisher.interval_ms(313), 200u);
 }
