@@ -11,5 +11,17 @@ target_include_directories(geomagnetic_model SYSTEM PRIVATE ${GeographicLib_INCL
 # Calibration (issue 3): the fits; the A/B-slot store they fill is a component.
 strapdown_library(calibrator DEPENDS heading_math)
 
-# CAN (issue 5): the DBC tables and codec.
+# CAN (issue 5): the generic codec, the tree's one DBC reader (tools/dbc_codegen generates the
+# tables with it, `monitor` decodes by it), and the node's CAN profiles: tables generated from
+# dbc/*.dbc into the build tree (issue 9).
 strapdown_library(can_codec)
+strapdown_library(dbc_reader DEPENDS can_codec)
+set(STRAPDOWN_GENERATED_DIR ${CMAKE_BINARY_DIR}/generated)
+set(_can_frame_headers)
+strapdown_dbc_header(_can_frame_headers ${STRAPDOWN_GENERATED_DIR} ${PROJECT_SOURCE_DIR}/dbc/strapdown-canaerospace.dbc canaerospace)
+strapdown_dbc_header(_can_frame_headers ${STRAPDOWN_GENERATED_DIR} ${PROJECT_SOURCE_DIR}/dbc/strapdown-canfix.dbc canfix)
+add_custom_target(can_frame_tables DEPENDS ${_can_frame_headers})
+strapdown_library(can_frames DEPENDS can_codec)
+target_sources(can_frames PRIVATE ${_can_frame_headers})
+target_include_directories(can_frames PUBLIC ${STRAPDOWN_GENERATED_DIR})
+add_dependencies(can_frames can_frame_tables)
