@@ -33,3 +33,4 @@ strapdown_component(can_node_services DEPENDS can_publisher)
 strapdown_component(can_position_input DEPENDS can_codec)
 strapdown_component(can_calibration_service DEPENDS can_codec calibrator calibration_store geomagnetic_monitor
                     Threads::Threads)
+strapdown_component(service_heartbeat)

@@ -6,12 +6,13 @@ set -euo pipefail
 build_packages=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libgeographiclib-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev libtomlplusplus-dev libsocketcan-dev zlib1g-dev
+  libcli11-dev libtomlplusplus-dev libsocketcan-dev zlib1g-dev libsystemd-dev
 )
 test_packages=(
   python3 python3-can python3-canmatrix can-utils iproute2
   qemu-system-x86 busybox-static cpio
   clang libclang-rt-14-dev
+  lintian systemd
 )
 
 what=${1:-test}

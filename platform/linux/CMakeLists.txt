@@ -31,3 +31,9 @@ target_link_libraries(strapdown_linux PUBLIC can_codec PkgConfig::LIBSOCKETCAN)
 target_sources(strapdown_cli PRIVATE cli/monitor_command.cpp cli/can_options.cpp)
 target_link_libraries(strapdown_cli PUBLIC can_publisher can_node_services can_position_input can_calibration_service)
 target_compile_definitions(strapdown_cli PRIVATE STRAPDOWN_DBC_DIR="${PROJECT_SOURCE_DIR}/dbc")
+add_subdirectory(service)
+
+# Running as a service (issue 14): systemd notify protocol, real-time scheduling and memory locking.
+pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+target_sources(strapdown_linux PRIVATE systemd_notifier.cpp realtime.cpp)
+target_link_libraries(strapdown_linux PUBLIC PkgConfig::LIBSYSTEMD)
