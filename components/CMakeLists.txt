@@ -16,8 +16,9 @@ target_include_directories(geomagnetic_model SYSTEM PRIVATE ${GeographicLib_INCL
 strapdown_component(geomagnetic_monitor DEPENDS node_config attitude_heading geomagnetic_model)
 strapdown_component(cyclic_executive)
 strapdown_component(output_publisher DEPENDS attitude_heading)
+strapdown_component(service_heartbeat)
 strapdown_component(node_topology DEPENDS set_reset_sequencer sensor_acquisition attitude_heading
-                    accel_monitor cyclic_executive output_publisher geomagnetic_monitor)
+                    accel_monitor cyclic_executive output_publisher geomagnetic_monitor service_heartbeat)
 
 # Calibration (issue 3): the A/B-slot store and the fits; the store's swap is the node's first task.
 strapdown_component(calibration_store DEPENDS ZLIB::ZLIB)
@@ -33,4 +34,3 @@ strapdown_component(can_node_services DEPENDS can_publisher)
 strapdown_component(can_position_input DEPENDS can_codec)
 strapdown_component(can_calibration_service DEPENDS can_codec calibrator calibration_store geomagnetic_monitor
                     Threads::Threads)
-strapdown_component(service_heartbeat)

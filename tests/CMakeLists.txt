@@ -108,3 +108,11 @@ add_dependencies(geomagnetic_benchmark geomagnetic_models)
 add_test(NAME geomagnetic_benchmark_runs COMMAND geomagnetic_benchmark --benchmark_min_time=0.001)
 set_tests_properties(geomagnetic_benchmark_runs PROPERTIES LABELS "benchmark")
 strapdown_test(latency_probe DEPENDS strapdown_linux)
+
+# Running as a service (issue 14): the heartbeat task, the notify protocol against a real
+# NOTIFY_SOCKET with the real binary, and the install layout / .deb / systemd unit.
+strapdown_test(service_heartbeat DEPENDS service_heartbeat)
+strapdown_test(service_notify DEPENDS strapdown_interfaces)
+add_dependencies(service_notify_test strapdown)
+add_test(NAME service_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/service_install/service_install_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(service_install PROPERTIES LABELS "install" TIMEOUT 300)

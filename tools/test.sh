@@ -13,7 +13,7 @@ tools/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTRAPDOWN_SANITIZE
 (cd build-asan &&
   ASAN_OPTIONS=halt_on_error=1:abort_on_error=1:detect_leaks=1 \
   UBSAN_OPTIONS=halt_on_error=1:abort_on_error=1:print_stacktrace=1 \
-  ctest --output-on-failure -j2 -LE "vcan|benchmark|fuzz|soak")
+  ctest --output-on-failure -j2 -LE "vcan|benchmark|fuzz|soak|install")
 echo "test: sanitizer pass took ${SECONDS} s"
 
 # Fuzzing (issue 6): every libFuzzer target for a short run on a copy of its seed corpus.

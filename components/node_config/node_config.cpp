@@ -1,3 +1,4 @@
+#include <algorithm>
 #include "components/node_config/node_config.hpp"
 
 #include <cmath>
@@ -91,6 +92,46 @@ class Section {
     out = values;
   }
 
+  void boolean(const char* key, bool& out) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    auto b = node->as_boolean();
+    if (!b) {
+      error(key, "must be true or false");
+      return;
+    }
+    out = b->get();
+  }
+
+  // An array of at most `max_count` distinct integers, each in [min, max].
+  void integers(const char* key, std::vector<int>& out, std::size_t max_count, int min, int max) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    auto array = node->as_array();
+    if (!array || array->size() > max_count) {
+      error(key, "must be an array of at most " + std::to_string(max_count) + " integers");
+      return;
+    }
+    std::vector<int> values;
+    for (const toml::node& element : *array) {
+      auto i = element.as_integer();
+      if (!i) {
+        error(key, "must be an array of integers");
+        return;
+      }
+      if (i->get() < min || i->get() > max) {
+        range_error(key, static_cast<double>(i->get()), min, max);
+        return;
+      }
+      if (std::find(values.begin(), values.end(), static_cast<int>(i->get())) != values.end()) {
+        error(key, "names " + std::to_string(i->get()) + " twice");
+        return;
+      }
+      values.push_back(static_cast<int>(i->get()));
+    }
+    out = values;
+  }
+
   template <typename Enum>
   void choice(const char* key, Enum& out, std::initializer_list<std::pair<const char*, Enum>> options) {
     const toml::node* node = find(key);
@@ -163,6 +204,7 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.number("accel_monitor_us", c.budget.accel_monitor_us, 1.0, 1e6);
     s.number("output_us", c.budget.output_us, 1.0, 1e6);
     s.number("geomagnetic_monitor_us", c.budget.geomagnetic_monitor_us, 1.0, 1e6);
+    s.number("service_heartbeat_us", c.budget.service_heartbeat_us, 1.0, 1e6);
     s.finish();
   }
   {
@@ -287,6 +329,14 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     Section s = section("can");
     s.integer("node_id", c.can.node_id, 1, 255);
     s.choice<std::string>("profile", c.can.profile, {{"canaerospace", "canaerospace"}, {"canfix", "canfix"}});
+    s.finish();
+  }
+  {
+    Section s = section("realtime");
+    s.integer("fifo_priority", c.realtime.fifo_priority, 0, 99);
+    s.integers("cpu_affinity", c.realtime.cpu_affinity, 64, 0, 1023);
+    s.boolean("lock_memory", c.realtime.lock_memory);
+    s.integer("prefault_stack_kB", c.realtime.prefault_stack_kB, 0, 4096);
     s.finish();
   }
   for (const auto& [key, node] : root) {

@@ -25,6 +25,7 @@ struct BudgetConfig {              // execution-time budget per component, micro
   double accel_monitor_us = 50.0;
   double output_us = 2000.0;
   double geomagnetic_monitor_us = 100.0;  // one model evaluation (WMM, degree 12) fits with margin
+  double service_heartbeat_us = 100.0;    // one sd_notify datagram (socket, sendmsg, close)
   bool operator==(const BudgetConfig&) const = default;
 };
 
@@ -157,6 +158,14 @@ struct CanConfig {                 // the CAN bus (strapdown run --can IFACE | -
   bool operator==(const CanConfig&) const = default;
 };
 
+struct RealtimeConfig {            // real-time scheduling of `strapdown run` (docs/service.md)
+  int fifo_priority = 0;           // SCHED_FIFO priority 1-99; 0 = the default scheduler
+  std::vector<int> cpu_affinity;   // CPUs to run on; empty = any
+  bool lock_memory = false;        // mlockall(MCL_CURRENT | MCL_FUTURE) before the loop
+  int prefault_stack_kB = 0;       // stack touched before the loop, kB (0-4096)
+  bool operator==(const RealtimeConfig&) const = default;
+};
+
 struct NodeConfig {
   FrameConfig frame;
   BudgetConfig budget;
@@ -172,6 +181,7 @@ struct NodeConfig {
   PositionConfig position;
   GeomagneticConfig geomagnetic;
   CanConfig can;
+  RealtimeConfig realtime;
   bool operator==(const NodeConfig&) const = default;
 };
 

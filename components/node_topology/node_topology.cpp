@@ -43,6 +43,10 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
   executive_.add_task("accel_monitor", monitor_, b.accel_monitor_us);
   executive_.add_task("status", collector_, b.accel_monitor_us);
   executive_.add_task("output_publisher", publisher_, b.output_us);
+  if (ports.service != nullptr) {
+    heartbeat_.emplace(*ports.service);
+    executive_.add_task("service_heartbeat", *heartbeat_, b.service_heartbeat_us);
+  }
 }
 
 void NodeTopology::StatusCollector::run(const FrameContext& /*frame*/) {

@@ -22,6 +22,8 @@
 #include "interfaces/calibration.hpp"
 #include "interfaces/node_status.hpp"
 #include "interfaces/position_port.hpp"
+#include "interfaces/service_port.hpp"
+#include "components/service_heartbeat/service_heartbeat.hpp"
 
 namespace strapdown {
 
@@ -37,6 +39,8 @@ struct TopologyPorts {
   // Loaded at start-up by the caller; null: no declination and no field checks (kNoPosition).
   const GeomagneticModel* geomagnetic_model = nullptr;
   PositionPort* position = nullptr;          // null: the configured [position]
+  // The service manager (systemd's notify protocol); null: no heartbeat task.
+  ServicePort* service = nullptr;
 };
 
 class NodeTopology {
@@ -51,6 +55,7 @@ class NodeTopology {
   const AttitudeSolution& latest() const { return publisher_.latest(); }
   const SetResetSequencer* sequencer() const { return sequencer_ ? &*sequencer_ : nullptr; }
   const GeomagneticMonitor& geomagnetic_monitor() const { return geomagnetic_; }
+  const ServiceHeartbeat* heartbeat() const { return heartbeat_ ? &*heartbeat_ : nullptr; }
   const SensorSample& latest_sample() const { return attitude_.last_sample(); }  // raw, for calibration
 
  private:
@@ -80,6 +85,7 @@ class NodeTopology {
   AccelMonitor monitor_;
   StatusCollector collector_;
   OutputPublisher publisher_;
+  std::optional<ServiceHeartbeat> heartbeat_;
   CyclicExecutive executive_;
 };
 

@@ -7,6 +7,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <malloc.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <thread>
+#include <sys/un.h>
+#include <unistd.h>
 
 #include "components/can_calibration_service/can_calibration_service.hpp"
 #include "components/can_node_services/can_node_services.hpp"
@@ -19,6 +24,7 @@
 #include "platform/linux/output_file.hpp"
 #include "platform/linux/sensors_csv.hpp"
 #include "platform/linux/solution_csv_sink.hpp"
+#include "platform/linux/systemd_notifier.hpp"
 #include "platform/sim/sim_clock.hpp"
 #include "platform/sim/sim_sensor_port.hpp"
 
@@ -63,6 +69,63 @@ TEST(OperationalLoopAllocation, SimulatedHardwareChainAllocatesNothingAfterStart
   EXPECT_EQ(n, 0);
   EXPECT_EQ(node.executive().frame_count(), 6200u);
   std::fclose(null);
+}
+
+TEST(OperationalLoopAllocation, SystemdKeepAlivesFromTheLoopAllocateNothing) {
+  // A real notify socket, as systemd provides it: sd_notify must not allocate in the loop.
+  const std::string socket_path = std::string(::testing::TempDir()) + "/alloc-notify-" + std::to_string(getpid());
+  const int listener = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", socket_path.c_str());
+  ASSERT_EQ(bind(listener, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  setenv("NOTIFY_SOCKET", socket_path.c_str(), 1);
+  setenv("WATCHDOG_USEC", "1000000", 1);
+  setenv("WATCHDOG_PID", std::to_string(getpid()).c_str(), 1);
+  SystemdNotifier notifier;  // sd_notify reads NOTIFY_SOCKET at every call: unset at the end
+  ASSERT_TRUE(notifier.supervised());
+  ASSERT_EQ(notifier.keep_alive_interval_ns(), 500 * kNsPerMs);
+
+  NodeConfig config;
+  sim::ProfileOptions profile;
+  profile.kind = sim::ProfileKind::kCruise;
+  sim::Trajectory trajectory(profile);
+  SimClock clock;
+  MonotonicClock timer;
+  sim::SimSensorPort sensor(config, trajectory, clock);
+  TopologyPorts ports;
+  ports.sensor = &sensor;
+  ports.schedule = &clock;
+  ports.timer = &timer;
+  ports.service = &notifier;
+  NodeTopology node(config, ports);
+  // systemd reads its socket at once; so does this thread (an AF_UNIX datagram queue holds only
+  // net.unix.max_dgram_qlen = 10 datagrams, after which a sender blocks). recv allocates nothing.
+  std::atomic<bool> done{false};
+  std::atomic<unsigned> received{0};
+  std::thread reader([&] {
+    char buf[64];
+    while (!done.load()) {
+      pollfd p{listener, POLLIN, 0};
+      if (poll(&p, 1, 10) > 0 && recv(listener, buf, sizeof buf, MSG_DONTWAIT) > 0) ++received;
+    }
+    while (recv(listener, buf, sizeof buf, MSG_DONTWAIT) > 0) ++received;
+  });
+  node.executive().run_realtime(200);  // start-up: READY and the first keep-alives
+  const long n = allocations_during([&] { node.executive().run_realtime(3000); });  // 30 s of frames
+  done.store(true);
+  reader.join();
+  EXPECT_EQ(n, 0);
+  EXPECT_EQ(notifier.ready_sent(), 1u);
+  EXPECT_GE(notifier.keep_alives_sent(), 60u);
+  EXPECT_EQ(notifier.send_errors(), 0u);
+  // What the loop sent reached the socket.
+  EXPECT_EQ(received.load(), notifier.ready_sent() + notifier.keep_alives_sent());
+  close(listener);
+  unlink(socket_path.c_str());
+  unsetenv("NOTIFY_SOCKET");
+  unsetenv("WATCHDOG_USEC");
+  unsetenv("WATCHDOG_PID");
 }
 
 TEST(OperationalLoopAllocation, ReplayChainWithCsvOutputAllocatesNothingAfterStartUp) {

@@ -14,6 +14,8 @@
 #include "platform/linux/console_sink.hpp"
 #include "platform/linux/file_storage.hpp"
 #include "platform/linux/monotonic_clock.hpp"
+#include "platform/linux/realtime.hpp"
+#include "platform/linux/systemd_notifier.hpp"
 #include "platform/linux/sensors_csv.hpp"
 #include "platform/sim/sim_sensor_port.hpp"
 
@@ -139,6 +141,14 @@ int run(const RunArgs& a) {
   }
   ports.calibration_store = &calibration;
 
+  // Run as a systemd service: READY and the watchdog keep-alives come from a task in the loop.
+  SystemdNotifier notifier;
+  if (notifier.supervised()) {
+    ports.service = &notifier;
+    std::fprintf(stderr, "strapdown run: supervised by systemd, keep-alive every %.2f s\n",
+                 to_seconds(notifier.keep_alive_interval_ns()));
+  }
+
   // GPS from the bus (CANaerospace): the configured position until the first fix.
   PositionFix configured;
   configured.valid = config.position.source == PositionSource::kConfig;
@@ -169,11 +179,25 @@ int run(const RunArgs& a) {
   }
   std::fprintf(stderr, "strapdown run: CAN %s\n", can_node.where());
 
+  // Every terminating signal ends the loop at a frame boundary and the summary is written; SIGHUP
+  // too (a closed terminal or a service manager's reload must not lose the summary).
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
+  std::signal(SIGHUP, on_signal);
+  // Real time last: everything that allocates or opens files is done, so the locked, pinned,
+  // high-priority process is the loop alone.
+  RealtimeSettings realtime;
+  realtime.fifo_priority = config.realtime.fifo_priority;
+  realtime.cpu_affinity = config.realtime.cpu_affinity;
+  realtime.lock_memory = config.realtime.lock_memory;
+  realtime.prefault_stack_kB = static_cast<std::uint32_t>(config.realtime.prefault_stack_kB);
+  const RealtimeOutcome rt = apply_realtime(realtime);
+  for (const std::string& line : rt.applied) std::fprintf(stderr, "strapdown run: real time: %s\n", line.c_str());
+  for (const std::string& line : rt.refused) std::fprintf(stderr, "strapdown run: real time refused: %s\n", line.c_str());
   const auto frames = static_cast<std::uint64_t>(std::llround(a.duration_s * config.frame.rate_Hz));
   const TimeNs started_ns = monotonic.now_ns();
   node.executive().run_realtime(frames, &g_stop);
+  notifier.stopping();
   if (tty) std::fputc('\n', stdout);
   const CyclicExecutive& e = node.executive();
   std::printf("strapdown run: %llu frames, %u overruns, %u late frames\n",
@@ -184,6 +208,14 @@ int run(const RunArgs& a) {
                 t.max_us, t.overruns);
   }
   can_node.report(stdout);
+  if (const ServiceHeartbeat* h = node.heartbeat()) {
+    std::printf("  systemd: READY sent %u, keep-alives %u, send errors %u\n", h->counters().ready_sent,
+                h->counters().keep_alives_sent, notifier.send_errors());
+  }
+  if (!rt.applied.empty() || !rt.refused.empty()) {
+    std::printf("  real time: %zu applied, %zu refused%s\n", rt.applied.size(), rt.refused.size(),
+                rt.refused.empty() ? "" : " (see the start-up messages)");
+  }
   // CPU and memory of the whole process (getrusage), for docs/performance.md.
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
