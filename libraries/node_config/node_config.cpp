@@ -1,6 +1,6 @@
-#include <algorithm>
-#include "components/node_config/node_config.hpp"
+#include "libraries/node_config/node_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <set>
