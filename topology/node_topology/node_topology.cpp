@@ -116,6 +116,7 @@ NodeCounters NodeTopology::counters() const {
   if (node_services_) c.can_node_services = node_services_->counters();
   if (gps_) c.can_position = gps_->counters();
   if (calibration_service_) c.can_calibration = calibration_service_->counters();
+  if (heartbeat_) c.heartbeat = heartbeat_->counters();
   return c;
 }
 

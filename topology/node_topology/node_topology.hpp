@@ -64,6 +64,8 @@ struct TopologyPorts {
   const GeomagneticModel* geomagnetic_model = nullptr;
   PositionPort* position = nullptr;          // null: the configured [position]
   CanTopologyPorts can;
+  // The service manager (systemd's notify protocol); null: no heartbeat task.
+  ServicePort* service = nullptr;
 };
 
 // Every part's telemetry in one place (each component's Counters, the executive's, the queues'):
@@ -83,8 +85,7 @@ struct NodeCounters {
   CanNodeServices::Counters can_node_services{};
   CanPositionInput::Counters can_position{};
   CanCalibrationService::Counters can_calibration{};
-  // The service manager (systemd's notify protocol); null: no heartbeat task.
-  ServicePort* service = nullptr;
+  ServiceHeartbeat::Counters heartbeat{};
 };
 
 class NodeTopology {
