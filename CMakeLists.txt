@@ -58,6 +58,7 @@ endfunction()
 
 add_subdirectory(interfaces)
 add_subdirectory(tools/wmm_to_geographiclib)
+add_subdirectory(tools/dbc_codegen)
 add_subdirectory(libraries)
 add_subdirectory(components)
 add_subdirectory(executive)

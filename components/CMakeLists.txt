@@ -11,11 +11,11 @@ strapdown_library(service_heartbeat)
 # Calibration (issue 3): the A/B-slot store; its swap is the node's first task.
 strapdown_library(calibration_store DEPENDS ZLIB::ZLIB)
 
-# CAN (issue 5): the frame publisher, the node services.
-strapdown_library(can_publisher DEPENDS can_codec)
-strapdown_library(can_node_services DEPENDS can_codec)
+# CAN (issue 5): the frame publisher, the node services (the tables: libraries/can_frames).
+strapdown_library(can_publisher DEPENDS can_frames)
+strapdown_library(can_node_services DEPENDS can_frames)
 strapdown_library(latency_probe)
 
 # GPS/UTC position from the bus and calibration over CAN (issue 5, second part).
-strapdown_library(can_position_input DEPENDS can_codec)
-strapdown_library(can_calibration_service DEPENDS can_codec calibrator node_config motion_gates Threads::Threads)
+strapdown_library(can_position_input DEPENDS can_frames)
+strapdown_library(can_calibration_service DEPENDS can_frames calibrator node_config motion_gates Threads::Threads)

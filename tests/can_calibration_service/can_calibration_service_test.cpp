@@ -7,7 +7,7 @@
 #include <thread>
 
 #include "components/can_calibration_service/can_calibration_service.hpp"
-#include "libraries/can_codec/can_codec.hpp"
+#include "libraries/can_frames/can_frames.hpp"
 #include "components/calibration_store/calibration_store.hpp"
 #include "components/can_node_services/can_node_services.hpp"
 #include "components/can_publisher/can_publisher.hpp"

@@ -5,7 +5,7 @@
 #include <bit>
 #include <cmath>
 
-#include "libraries/can_codec/can_codec.hpp"
+#include "libraries/can_frames/can_frames.hpp"
 #include "components/can_node_services/can_node_services.hpp"
 #include "components/can_publisher/can_publisher.hpp"
 #include "components/can_position_input/can_position_input.hpp"
