@@ -6,6 +6,7 @@ strapdown_library(attitude_heading DEPENDS node_config heading_math)
 strapdown_library(accel_monitor DEPENDS node_config motion_gates)
 strapdown_library(geomagnetic_monitor DEPENDS node_config geomagnetic_model motion_gates)
 strapdown_library(output_publisher)
+strapdown_library(service_heartbeat)
 
 # Calibration (issue 3): the A/B-slot store; its swap is the node's first task.
 strapdown_library(calibration_store DEPENDS ZLIB::ZLIB)

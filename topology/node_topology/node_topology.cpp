@@ -73,6 +73,10 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
   executive_.add_task("accel_monitor", monitor_, b.accel_monitor_us);
   executive_.add_task("status", collector_, b.status_us);
   executive_.add_task("output_publisher", publisher_, b.output_us);
+  if (ports.service != nullptr) {
+    heartbeat_.emplace(*ports.service);
+    executive_.add_task("service_heartbeat", *heartbeat_, b.service_heartbeat_us);
+  }
   if (!can_profile_) return;
 
   // The CAN side: the publisher as a sink of output_publisher (behind the latency probe when
@@ -112,6 +116,7 @@ NodeCounters NodeTopology::counters() const {
   if (node_services_) c.can_node_services = node_services_->counters();
   if (gps_) c.can_position = gps_->counters();
   if (calibration_service_) c.can_calibration = calibration_service_->counters();
+  if (heartbeat_) c.heartbeat = heartbeat_->counters();
   return c;
 }
 

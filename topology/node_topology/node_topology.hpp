@@ -35,6 +35,8 @@
 #include "interfaces/queues.hpp"
 #include "libraries/geomagnetic_model/geomagnetic_model.hpp"
 #include "libraries/node_config/node_config.hpp"
+#include "interfaces/service_port.hpp"
+#include "components/service_heartbeat/service_heartbeat.hpp"
 
 namespace strapdown {
 
@@ -62,6 +64,8 @@ struct TopologyPorts {
   const GeomagneticModel* geomagnetic_model = nullptr;
   PositionPort* position = nullptr;          // null: the configured [position]
   CanTopologyPorts can;
+  // The service manager (systemd's notify protocol); null: no heartbeat task.
+  ServicePort* service = nullptr;
 };
 
 // Every part's telemetry in one place (each component's Counters, the executive's, the queues'):
@@ -81,6 +85,7 @@ struct NodeCounters {
   CanNodeServices::Counters can_node_services{};
   CanPositionInput::Counters can_position{};
   CanCalibrationService::Counters can_calibration{};
+  ServiceHeartbeat::Counters heartbeat{};
 };
 
 class NodeTopology {
@@ -110,6 +115,7 @@ class NodeTopology {
   const CanPositionInput* can_position() const { return gps_ ? &*gps_ : nullptr; }
   const LatencyProbe* can_latency() const { return latency_probe_ ? &*latency_probe_ : nullptr; }
   std::optional<can::Profile> can_profile() const { return can_profile_; }
+  const ServiceHeartbeat* heartbeat() const { return heartbeat_ ? &*heartbeat_ : nullptr; }
 
  private:
   // Gathers the counters of every part into the status message, once per frame, just before
@@ -146,6 +152,7 @@ class NodeTopology {
   AccelMonitor monitor_;
   StatusCollector collector_;
   OutputPublisher publisher_;
+  std::optional<ServiceHeartbeat> heartbeat_;
   CyclicExecutive executive_;
   std::optional<CanPublisher> can_publisher_;
   std::optional<LatencyProbe> latency_probe_;
