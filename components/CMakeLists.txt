@@ -16,8 +16,11 @@ target_include_directories(geomagnetic_model SYSTEM PRIVATE ${GeographicLib_INCL
 strapdown_component(geomagnetic_monitor DEPENDS node_config attitude_heading geomagnetic_model)
 strapdown_component(cyclic_executive)
 strapdown_component(output_publisher DEPENDS attitude_heading)
+# AHRS (issue 10): the gyro-stabilised filter, after the compass chain's gates.
+strapdown_component(ahrs DEPENDS attitude_heading)
+target_sources(ahrs PRIVATE ahrs/ahrs_filters.cpp)
 strapdown_component(node_topology DEPENDS set_reset_sequencer sensor_acquisition attitude_heading
-                    accel_monitor cyclic_executive output_publisher geomagnetic_monitor)
+                    accel_monitor ahrs cyclic_executive output_publisher geomagnetic_monitor)
 
 # Calibration (issue 3): the A/B-slot store and the fits; the store's swap is the node's first task.
 strapdown_component(calibration_store DEPENDS ZLIB::ZLIB)

@@ -62,11 +62,17 @@ constexpr std::array<SignalSpec, 12> kResponse{
 
 // Signal names of the flag bits, index = bit (interfaces/flags.hpp kFlagNames in CamelCase;
 // tests/can_codec checks the correspondence).
-constexpr std::array<std::string_view, 23> kFlagSignals{
+constexpr std::array<std::string_view, 31> kFlagSignals{
     "MagSaturated", "MagNotFinite", "MagStuck", "MagOutOfRange", "AccSaturated", "AccNotFinite",
     "AccStuck", "AccOutOfRange", "TempInvalid", "StrapFault", "AdcFault", "OffsetDrift",
     "NoSample", "PitchLimit", "AccelGate", "TurnGate", "HoldOff", "MagDisturbance",
-    "Blackout", "Caution", "Uncalibrated", "ModelExpired", "NoPosition"};
+    "Blackout", "Caution", "Uncalibrated", "ModelExpired", "NoPosition", "GyroSaturated",
+    "GyroNotFinite", "GyroStuck", "GyroOutOfRange", "Ahrs", "HeadingFree", "FreeLimit", "AhrsAligning"};
+// CAN-FIX's 8-byte node-status frame has room for flags 0-22 at bits 8-30 and four spare bits
+// (31, 61-63): those carry the AHRS heading-mode flags 27-30. The gyro's own fault flags (23-26)
+// reach CAN-FIX only through the parameters' quality bits (the compass-only fallback).
+constexpr std::size_t kFixFlagsInWord = 23;
+constexpr std::array<std::uint16_t, 4> kFixAhrsFlagBits{31, 61, 62, 63};
 
 constexpr std::array<SignalSpec, 4 + kFlagSignals.size()> cas_flags() {
   std::array<SignalSpec, 4 + kFlagSignals.size()> out{kNodeId, kDataType, kServiceCode, kMessageCode};
@@ -126,13 +132,13 @@ constexpr auto kFixLateral = fix_value("LateralAcceleration", ValueType::kSigned
 constexpr auto kFixLong = fix_value("LongitudinalAcceleration", ValueType::kSigned, 0.001, -32.767, 32.767, "g");
 constexpr auto kFixTurn = fix_value("TurnRate", ValueType::kSigned, 0.1, -3276.7, 3276.7, "deg/s");
 
-constexpr std::array<SignalSpec, 1 + kFlagSignals.size() + 8> fix_status() {
-  std::array<SignalSpec, 1 + kFlagSignals.size() + 8> out{};
+constexpr std::array<SignalSpec, 1 + kFixFlagsInWord + 8 + kFixAhrsFlagBits.size()> fix_status() {
+  std::array<SignalSpec, 1 + kFixFlagsInWord + 8 + kFixAhrsFlagBits.size()> out{};
   out[0] = SignalSpec{"ControlCode", le(0, 8, 1, 0, 255), ""};
-  for (std::size_t n = 0; n < kFlagSignals.size(); ++n) {
+  for (std::size_t n = 0; n < kFixFlagsInWord; ++n) {
     out[1 + n] = SignalSpec{kFlagSignals[n], le(static_cast<std::uint16_t>(8 + n), 1, 1, 0, 1), ""};
   }
-  std::size_t i = 1 + kFlagSignals.size();
+  std::size_t i = 1 + kFixFlagsInWord;
   out[i++] = SignalSpec{"CanTxDropCount", le(32, 8, 1, 0, 255), "frames"};
   out[i++] = SignalSpec{"CanRxErrorCount", le(40, 8, 1, 0, 255), "errors"};
   out[i++] = SignalSpec{"CanBusOffCount", le(48, 8, 1, 0, 255), "events"};
@@ -141,6 +147,9 @@ constexpr std::array<SignalSpec, 1 + kFlagSignals.size() + 8> fix_status() {
   out[i++] = SignalSpec{"HeadingValid", le(58, 1, 1, 0, 1), ""};
   out[i++] = SignalSpec{"AttitudeValid", le(59, 1, 1, 0, 1), ""};
   out[i++] = SignalSpec{"TrueHeadingValid", le(60, 1, 1, 0, 1), ""};
+  for (std::size_t k = 0; k < kFixAhrsFlagBits.size(); ++k) {
+    out[i++] = SignalSpec{kFlagSignals[kFlagSignals.size() - kFixAhrsFlagBits.size() + k], le(kFixAhrsFlagBits[k], 1, 1, 0, 1), ""};
+  }
   return out;
 }
 constexpr auto kFixStatus = fix_status();

@@ -224,6 +224,11 @@ void CanPublisher::build(const Slot& slot, const AttitudeSolution& s, const Node
     put(*m.find("HeadingValid"), s.heading_valid ? 1 : 0, frame);
     put(*m.find("AttitudeValid"), s.attitude_valid ? 1 : 0, frame);
     put(*m.find("TrueHeadingValid"), s.heading_true_valid ? 1 : 0, frame);
+    // The AHRS heading-mode flags sit in the frame's spare bits.
+    put(*m.find("Ahrs"), (s.flags & flag::kAhrs) ? 1 : 0, frame);
+    put(*m.find("HeadingFree"), (s.flags & flag::kHeadingFree) ? 1 : 0, frame);
+    put(*m.find("FreeLimit"), (s.flags & flag::kFreeLimit) ? 1 : 0, frame);
+    put(*m.find("AhrsAligning"), (s.flags & flag::kAhrsAligning) ? 1 : 0, frame);
     return;
   }
   const double value = value_of(m.quantity, s, profile_);

@@ -24,8 +24,9 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
       geomagnetic_(config_, ports.geomagnetic_model, ports.position != nullptr ? ports.position : &configured_position_,
                    attitude_queue_, geomagnetic_queue_),
       monitor_(config_, geomagnetic_queue_, monitor_queue_),
+      ahrs_(config_, monitor_queue_, ahrs_queue_),
       collector_(*this),
-      publisher_(monitor_queue_, status_),
+      publisher_(ahrs_queue_, status_),
       executive_(*ports.schedule, *ports.timer, config_.frame.rate_Hz) {
   const BudgetConfig& b = config_.budget;
   // A flag test and an index flip: no configurable budget needed.
@@ -41,6 +42,7 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
   executive_.add_task("attitude_heading", attitude_, b.attitude_heading_us);
   executive_.add_task("geomagnetic_monitor", geomagnetic_, b.geomagnetic_monitor_us);
   executive_.add_task("accel_monitor", monitor_, b.accel_monitor_us);
+  executive_.add_task("ahrs", ahrs_, b.ahrs_us);
   executive_.add_task("status", collector_, b.accel_monitor_us);
   executive_.add_task("output_publisher", publisher_, b.output_us);
 }
@@ -55,7 +57,7 @@ void NodeTopology::StatusCollector::run(const FrameContext& /*frame*/) {
   s.clock_jump_count = e.clock_jump_count();
   const std::uint32_t overflows = n.measurement_queue_.overflow_count() + n.sample_queue_.overflow_count() +
                                   n.attitude_queue_.overflow_count() + n.geomagnetic_queue_.overflow_count() +
-                                  n.monitor_queue_.overflow_count();
+                                  n.monitor_queue_.overflow_count() + n.ahrs_queue_.overflow_count();
   s.queue_overflow = overflows != s.queue_overflow_count;
   s.queue_overflow_count = overflows;
   s.missed_sample_count = n.acquisition_.missed_sample_count();

@@ -3,13 +3,14 @@
 //
 //   sensor port -> set_reset_sequencer -> sensor_acquisition -> attitude_heading
 //                    (or a recorded sensors.csv -> sensor_acquisition)
-//   attitude_heading -> geomagnetic_monitor -> accel_monitor -> [status collector] -> output_publisher -> sinks
+//   attitude_heading -> geomagnetic_monitor -> accel_monitor -> ahrs -> [status collector] -> output_publisher -> sinks
 //                         (model + position port)
 #pragma once
 
 #include <optional>
 
 #include "components/accel_monitor/accel_monitor.hpp"
+#include "components/ahrs/ahrs.hpp"
 #include "components/attitude_heading/attitude_heading.hpp"
 #include "components/cyclic_executive/cyclic_executive.hpp"
 #include "components/geomagnetic_model/geomagnetic_model.hpp"
@@ -51,6 +52,7 @@ class NodeTopology {
   const AttitudeSolution& latest() const { return publisher_.latest(); }
   const SetResetSequencer* sequencer() const { return sequencer_ ? &*sequencer_ : nullptr; }
   const GeomagneticMonitor& geomagnetic_monitor() const { return geomagnetic_; }
+  const Ahrs& ahrs() const { return ahrs_; }
   const SensorSample& latest_sample() const { return attitude_.last_sample(); }  // raw, for calibration
 
  private:
@@ -71,6 +73,7 @@ class NodeTopology {
   SolutionQueue attitude_queue_;
   SolutionQueue geomagnetic_queue_;
   SolutionQueue monitor_queue_;
+  SolutionQueue ahrs_queue_;
   FixedPositionPort configured_position_;
   NodeStatus status_;
   std::optional<SetResetSequencer> sequencer_;
@@ -78,6 +81,7 @@ class NodeTopology {
   AttitudeHeading attitude_;
   GeomagneticMonitor geomagnetic_;
   AccelMonitor monitor_;
+  Ahrs ahrs_;
   StatusCollector collector_;
   OutputPublisher publisher_;
   CyclicExecutive executive_;

@@ -49,12 +49,15 @@ class SensorAcquisition final : public Runnable {
   Eigen::Vector3d field_G(const Eigen::Vector3d& field_counts, double temp_C) const;
   Eigen::Vector3d acc_g(const AdcFrame& frame) const;
   double temp_C(std::int32_t counts) const;
+  Eigen::Vector3d gyro_dps(const AdcFrame& frame) const;
 
   std::uint32_t missed_sample_count() const { return missed_sample_count_; }
 
  private:
   SensorSample from_counts(const SetResetMeasurement& m);
   void validate_physical(SensorSample& sample);
+  // The gyro checks shared by both inputs: stuck (every axis repeating), range.
+  void check_gyro(SensorSample& sample, const std::array<double, 3>& stuck_values);
 
   MeasurementQueue* raw_in_;
   PhysicalSamplePort* physical_in_;
@@ -63,14 +66,18 @@ class SensorAcquisition final : public Runnable {
   MagConfig mag_;
   AccConfig acc_;
   TempConfig temp_;
+  GyroConfig gyro_;
   TiltSensorKind tilt_sensor_;
   double counts_per_G_;
   double g_per_count_;
   std::int32_t mag_max_count_, mag_min_count_;
   std::int32_t acc_max_count_, acc_min_count_;
+  double dps_per_count_;
+  std::int32_t gyro_max_count_, gyro_min_count_;
 
   std::array<StuckDetector, 3> mag_stuck_;
   std::array<StuckDetector, 3> acc_stuck_;
+  std::array<StuckDetector, 3> gyro_stuck_;
   StuckDetector temp_stuck_;
   SensorSample last_{};              // the last sample, re-sent flagged when none arrives
   std::uint32_t missed_sample_count_ = 0;
