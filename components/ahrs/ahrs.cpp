@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "interfaces/frames.hpp"
+#include "libraries/heading_math/heading_math.hpp"
 
 namespace strapdown {
 namespace {

@@ -9,11 +9,11 @@
 
 #include <cstdint>
 
-#include "components/ahrs/ahrs_filters.hpp"
-#include "components/attitude_heading/attitude_heading.hpp"
-#include "components/node_config/node_config.hpp"
 #include "interfaces/messages.hpp"
+#include "interfaces/queues.hpp"
 #include "interfaces/runnable.hpp"
+#include "libraries/attitude_filters/attitude_filters.hpp"
+#include "libraries/node_config/node_config.hpp"
 
 namespace strapdown {
 

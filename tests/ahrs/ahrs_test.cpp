@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "components/ahrs/ahrs.hpp"
+#include "libraries/heading_math/heading_math.hpp"
 #include "interfaces/frames.hpp"
 #include "platform/sim/sim_flight.hpp"
 

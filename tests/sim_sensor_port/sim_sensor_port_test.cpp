@@ -7,7 +7,7 @@
 #include <complex>
 #include <numbers>
 
-#include "components/node_config/node_config.hpp"
+#include "libraries/node_config/node_config.hpp"
 #include "interfaces/frames.hpp"
 #include "platform/sim/sim_clock.hpp"
 

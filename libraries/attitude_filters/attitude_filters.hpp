@@ -1,4 +1,4 @@
-// The two attitude filters the AHRS was chosen between (components/ahrs/README.md has the
+// attitude_filters: the two attitude filters the AHRS was chosen between (components/ahrs/README.md has the
 // equations and the measurements). Both hold the attitude as a quaternion q_nb (Hamilton, body ->
 // NED) and a gyro bias, in fixed-size Eigen types: no heap, O(1) per sample.
 //

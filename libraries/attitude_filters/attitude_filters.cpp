@@ -1,4 +1,4 @@
-#include "components/ahrs/ahrs_filters.hpp"
+#include "libraries/attitude_filters/attitude_filters.hpp"
 
 #include <algorithm>
 #include <cmath>
