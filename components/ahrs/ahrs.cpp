@@ -50,12 +50,13 @@ constexpr double kAlignedBiasSigma_rad_s = 0.05 * kRadPerDeg;
 double lowpass_alpha(double dt_s, double tau_s) { return dt_s / (tau_s + dt_s); }
 }  // namespace
 
-Ahrs::Ahrs(const NodeConfig& config, SolutionQueue& in, SolutionQueue& out)
+Ahrs::Ahrs(const AhrsConfig& ahrs, const AttitudeConfig& attitude, const MonitorConfig& monitor, SolutionQueue& in,
+           SolutionQueue& out)
     : in_(in),
       out_(out),
-      config_(config.ahrs),
-      pitch_limit_deg_(config.attitude.pitch_limit_deg),
-      hold_time_s_(config.monitor.hold_time_s) {
+      config_(ahrs),
+      pitch_limit_deg_(attitude.pitch_limit_deg),
+      hold_time_s_(monitor.hold_time_s) {
   mekf_.set_noise({deg_to_rad(config_.gyro_noise_dps_rt_Hz), deg_to_rad(config_.gyro_bias_drift_dps_per_rt_s),
                    kGravityNoise_rad_rt_s, kHeadingNoise_rad_rt_s});
 }

@@ -27,7 +27,9 @@ class Ahrs final : public Runnable {
     std::uint32_t gravity_rejected_samples = 0;  // gravity directions refused by the innovation gate
   };
 
-  Ahrs(const NodeConfig& config, SolutionQueue& in, SolutionQueue& out);
+  // Its config: [ahrs], [attitude] (pitch limit), [monitor] (the hold before slaving again).
+  Ahrs(const AhrsConfig& ahrs, const AttitudeConfig& attitude, const MonitorConfig& monitor, SolutionQueue& in,
+       SolutionQueue& out);
   void run(const FrameContext& frame) override;
 
   // One compass-chain solution in, the AHRS solution out (used by run, tests and tools).

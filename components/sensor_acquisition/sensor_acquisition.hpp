@@ -37,8 +37,13 @@ class SensorAcquisition final : public Runnable {
  public:
   // Exactly one input is used: raw measurements from the sequencer (the hardware chain), or
   // physical samples from a recording (set/reset already applied by whoever recorded them).
-  SensorAcquisition(const NodeConfig& config, MeasurementQueue* raw_in,
-                    PhysicalSamplePort* physical_in, SampleQueue& out);
+  // raw_tap: when a calibration collector is wired, every sample is copied there too.
+  // Its config: [mag], [acc], [temp], [attitude] for the kind of tilt sensor, [gyro] (none fitted
+  // by default).
+  SensorAcquisition(const MagConfig& mag, const AccConfig& acc, const TempConfig& temp,
+                    const AttitudeConfig& attitude, MeasurementQueue* raw_in,
+                    PhysicalSamplePort* physical_in, SampleQueue& out, RawSampleTapQueue* raw_tap = nullptr,
+                    const GyroConfig& gyro = GyroConfig{});
 
   void run(const FrameContext& frame) override;
 
@@ -48,7 +53,10 @@ class SensorAcquisition final : public Runnable {
   double temp_C(std::int32_t counts) const;
   Eigen::Vector3d gyro_dps(const AdcFrame& frame) const;
 
-  std::uint32_t missed_sample_count() const { return missed_sample_count_; }
+  struct Counters {
+    std::uint32_t missed_sample_count = 0;  // frames with no new sample (re-sent flagged no_sample)
+  };
+  const Counters& counters() const { return counters_; }
 
  private:
   SensorSample from_counts(const SetResetMeasurement& m);
@@ -59,6 +67,7 @@ class SensorAcquisition final : public Runnable {
   MeasurementQueue* raw_in_;
   PhysicalSamplePort* physical_in_;
   SampleQueue& out_;
+  RawSampleTapQueue* raw_tap_;
 
   MagConfig mag_;
   AccConfig acc_;
@@ -77,7 +86,7 @@ class SensorAcquisition final : public Runnable {
   std::array<StuckDetector, 3> gyro_stuck_;
   StuckDetector temp_stuck_;
   SensorSample last_{};              // the last sample, re-sent flagged when none arrives
-  std::uint32_t missed_sample_count_ = 0;
+  Counters counters_{};
 };
 
 }  // namespace strapdown

@@ -110,7 +110,7 @@ TEST(AhrsFilters, MekfCovarianceGrowsWhileFreeAndShrinksWithAGravityObservation)
 TEST(Ahrs, WithoutAGyroTheCompassSolutionPassesThroughAsMagneticOrNone) {
   NodeConfig config;
   SolutionQueue in, out;
-  Ahrs ahrs(config, in, out);
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
   AttitudeSolution s = level_solution(1.0, {0, 0, 0});
   s.gyro_present = false;
   s.pitch_deg = 3.0;
@@ -127,7 +127,7 @@ TEST(Ahrs, AlignsThenSlavesThenRunsFreeAndGoesInvalidAfterTheFreeLimit) {
   NodeConfig config;
   config.ahrs.free_heading_limit_s = 20.0;
   SolutionQueue in, out;
-  Ahrs ahrs(config, in, out);
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
   double t = 0.0;
   AttitudeSolution s;
   for (; t < 30.0; t += 0.01) {
@@ -170,7 +170,7 @@ TEST(Ahrs, AlignsThenSlavesThenRunsFreeAndGoesInvalidAfterTheFreeLimit) {
 TEST(Ahrs, AGyroFaultFallsBackToTheCompassSolutionAndRealigns) {
   NodeConfig config;
   SolutionQueue in, out;
-  Ahrs ahrs(config, in, out);
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
   AttitudeSolution s;
   double t = 0.0;
   for (; t < 20.0; t += 0.01) {
@@ -196,7 +196,7 @@ TEST(Ahrs, AGyroFaultFallsBackToTheCompassSolutionAndRealigns) {
 TEST(Ahrs, AGapLongerThanMaxGapRestartsTheAlignment) {
   NodeConfig config;
   SolutionQueue in, out;
-  Ahrs ahrs(config, in, out);
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
   AttitudeSolution s;
   double t = 0.0;
   for (; t < 20.0; t += 0.01) {
@@ -216,7 +216,7 @@ TEST(Ahrs, NotAlignedWhileTheCompassChainSeesATurnAtStartUp) {
   // The AHRS must not align to "wings level".
   NodeConfig config;
   SolutionQueue in, out;
-  Ahrs ahrs(config, in, out);
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
   for (double t = 0.0; t < 60.0; t += 0.01) {
     AttitudeSolution s = level_solution(t, {0, 0, 3.0});
     s.flags |= flag::kTurnGate;

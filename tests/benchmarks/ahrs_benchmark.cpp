@@ -50,7 +50,7 @@ void BM_AhrsComponentStep(benchmark::State& state) {
   NodeConfig config;
   config.ahrs.filter = state.range(0) == 0 ? AhrsFilterKind::kMekf : AhrsFilterKind::kMahony;
   SolutionQueue in, out;
-  Ahrs ahrs(config, in, out);
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
   AttitudeSolution s;
   s.gyro_present = true;
   s.acc_g = {0, 0, -1};
