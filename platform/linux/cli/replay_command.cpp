@@ -30,9 +30,9 @@ int replay(const ReplayArgs& a) {
   resolve_position_date(*config);
   const std::unique_ptr<GeomagneticModel> model = load_model_or_report(*config, "replay");
   if (!model) return kExitBadInput;
-  const SensorsCsv csv = read_sensors_csv(a.input, config->attitude.tilt_sensor);
-  if (!csv.error.empty()) {
-    std::fprintf(stderr, "strapdown replay: %s\n", csv.error.c_str());
+  SensorsCsvReader reader(config->attitude.tilt_sensor);
+  if (!reader.open(a.input)) {
+    std::fprintf(stderr, "strapdown replay: %s\n", reader.error().c_str());
     return kExitBadInput;
   }
   std::string error;
@@ -41,7 +41,7 @@ int replay(const ReplayArgs& a) {
     std::fprintf(stderr, "strapdown replay: %s\n", error.c_str());
     return kExitBadInput;
   }
-  RecordedSamplePort recording(csv.samples);
+  StreamedSamplePort recording;
   SimClock schedule;
   MonotonicClock timer;
   TopologyPorts ports;
@@ -65,9 +65,20 @@ int replay(const ReplayArgs& a) {
   NodeTopology node(*config, ports);
   SolutionCsvSink sink(out.get());
   node.add_sink(sink, 1);
-  for (const SensorSample& sample : csv.samples) {
+  // Row by row: read one sample, run its frame, write its solution. Memory stays that of one row
+  // whatever the length of the recording.
+  SensorSample sample;
+  SensorsCsvReader::Status status;
+  while ((status = reader.next(sample)) == SensorsCsvReader::Status::kSample) {
+    recording.offer(sample);
     schedule.set_ns(sample.time_ns);
     node.executive().run_frame(sample.time_ns);
+  }
+  if (status == SensorsCsvReader::Status::kError) {
+    // The output is abandoned: its temporary file goes, nothing is left looking complete.
+    std::fprintf(stderr, "strapdown replay: %s: %s\n", a.input == "-" ? "standard input" : a.input.c_str(),
+                 reader.error().c_str());
+    return kExitBadInput;
   }
   if (!out.commit(error)) {
     std::fprintf(stderr, "strapdown replay: %s\n", error.c_str());
@@ -81,8 +92,8 @@ int replay(const ReplayArgs& a) {
 Command add_replay(CLI::App& app) {
   auto args = std::make_shared<ReplayArgs>();
   CLI::App* sub = app.add_subcommand("replay", "run a recorded sensors.csv through the node, write solution.csv");
-  sub->add_option("--input", args->input, "sensors.csv")->required();
-  sub->add_option("--output", args->output, "solution.csv to write")->required();
+  sub->add_option("--input", args->input, "sensors.csv ('-': standard input)")->required();
+  sub->add_option("--output", args->output, "solution.csv to write ('-': standard output)")->required();
   sub->add_option("--config", args->config, "configuration file (TOML)");
   sub->add_option("--calibration", args->calibration, "calibration store file to apply (strapdown calibrate)");
   args->position.add_to(*sub, "overrides [position]");
