@@ -97,7 +97,7 @@ NumberResult parse_number(std::string_view cell, double& out) {
 
 SensorsCsvReader::SensorsCsvReader(TiltSensorKind tilt_sensor, std::size_t buffer_bytes)
     : tilt_sensor_(tilt_sensor),
-      buffer_(std::make_unique<char[]>(buffer_bytes < 16 ? 16 : buffer_bytes)),
+      buffer_(std::make_unique_for_overwrite<char[]>(buffer_bytes < 16 ? 16 : buffer_bytes)),
       capacity_(buffer_bytes < 16 ? 16 : buffer_bytes),
       cell_of_column_(kSensorsCsvColumnCount, kNone) {}
 
@@ -329,9 +329,17 @@ SensorsCsvReader::Status SensorsCsvReader::next(SensorSample& out) {
   }
 }
 
+bool SensorsCsvReader::has_column(std::string_view name) const {
+  for (std::size_t k = 0; k < kSensorsCsvColumnCount; ++k) {
+    if (kSensorsCsvColumns[k].name == name) return have_header_ && cell_of_column_[k] != kNone;
+  }
+  return false;
+}
+
 SensorsCsv parse_sensors_csv(std::string_view text, TiltSensorKind tilt_sensor, std::size_t buffer_bytes) {
   SensorsCsv result;
-  SensorsCsvReader reader(tilt_sensor, buffer_bytes);
+  // A buffer longer than the text changes nothing (every line fits either way): no larger.
+  SensorsCsvReader reader(tilt_sensor, std::min(buffer_bytes, text.size() + 1));
   reader.open_text(text);
   SensorSample s;
   SensorsCsvReader::Status status;

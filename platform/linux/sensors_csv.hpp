@@ -64,6 +64,10 @@ class SensorsCsvReader {
   // "line N[, column 'NAME']: what" (no path: the caller knows it).
   const std::string& error() const { return error_; }
   std::uint64_t rows() const { return rows_; }
+  std::uint64_t line() const { return line_number_; }  // the last line read
+  // After the header: whether it has this known column (an optional one absent leaves the
+  // samples' default, e.g. no gyro fitted).
+  bool has_column(std::string_view name) const;
   std::uint64_t bytes_consumed() const { return bytes_consumed_; }
   // The file's size when it is a regular file (for progress), otherwise nullopt.
   std::optional<std::uint64_t> size_bytes() const { return size_bytes_; }

@@ -188,3 +188,14 @@ TEST(SensorsCsv, WriterUsesTheShortestDigitsThatReadBackAndExactNanoseconds) {
   std::free(buffer);
   EXPECT_THAT(text, HasSubstr("\n8000000000.000000123,0.25,-0.1,0.45,0,0,-1,20,0,0,0\n"));
 }
+
+TEST(SensorsCsv, TheReaderSaysWhichKnownColumnsTheHeaderHas) {
+  SensorsCsvReader reader(TiltSensorKind::kAccelerometer);
+  const std::string text = std::string(kHeader) + "0,0.2,0,0.4,0,0,-1,20\n";
+  reader.open_text(text);
+  SensorSample s;
+  ASSERT_EQ(reader.next(s), SensorsCsvReader::Status::kSample);
+  EXPECT_TRUE(reader.has_column("mag_x_G"));
+  EXPECT_FALSE(reader.has_column("tilt_pitch_deg"));
+  EXPECT_FALSE(reader.has_column("no_such_column"));
+}
