@@ -25,7 +25,7 @@
 #include <string_view>
 #include <vector>
 
-#include "components/node_config/node_config.hpp"
+#include "libraries/node_config/node_config.hpp"
 #include "interfaces/messages.hpp"
 #include "interfaces/physical_sample_port.hpp"
 
