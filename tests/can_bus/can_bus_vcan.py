@@ -273,7 +273,7 @@ def main():
     t_req, resp = answer_to("010C0500046D00C8", 5)
     check(resp is not None and resp[1][3] == 0, "A: TIS 1133 -> 200 ms acknowledged (message code 0)")
     t_req, resp = answer_to("010C050003E700C8", 5)
-    check(resp is not None and resp[1][3] == 255, "A: TIS for an unknown ID rejected (message code 255)")
+    check(resp is not None and resp[1][3] == 0xFA, "A: TIS for an unknown ID refused with the spec's -6 (0xFA), out of range")
     # Status counters: malformed requests (and random frames) counted; the injected bus-off counted.
     counters = [(t, decode(cas_db, 1801, d)) for (t, d) in own(frames, 1801, 1, 8)]
     late = [c for (t, c) in counters if t > events["random_end"] + 0.6]

@@ -1,6 +1,7 @@
 #include "platform/linux/cli/can_options.hpp"
 
 #include <array>
+#include <vector>
 
 namespace strapdown::cli {
 
@@ -26,17 +27,19 @@ bool CanNode::start(const CanOptions& o, const NodeConfig& config, NodeTopology&
     return false;
   }
   const auto node_id = static_cast<std::uint8_t>(o.node_id.value_or(config.can.node_id));
-  // The IDs this node consumes, exactly: CANaerospace node service requests (channel 0), and
-  // with the GPS input the position and UTC frames.
-  static constexpr std::array<std::uint32_t, 1> kServicesOnly{can::kServiceRequestId};
-  static constexpr std::array<std::uint32_t, 5> kWithGps{can::kServiceRequestId, CanPositionInput::kLatitudeId,
-                                                         CanPositionInput::kLongitudeId, CanPositionInput::kHeightId,
-                                                         CanPositionInput::kUtcId};
+  // The IDs this node consumes, exactly: the node service requests of the profile (CANaerospace
+  // channel 0; CAN-FIX every other node's node-specific channel), and with the GPS input
+  // (CANaerospace) the position and UTC frames.
   const bool canaerospace = *profile == can::Profile::kCanaerospace;
-  const std::span<const std::uint32_t> consumed =
-      !canaerospace ? std::span<const std::uint32_t>()
-      : inputs.position != nullptr ? std::span<const std::uint32_t>(kWithGps)
-                                   : std::span<const std::uint32_t>(kServicesOnly);
+  std::vector<std::uint32_t> consumed_ids;
+  for (std::uint32_t id : CanNodeServices::requests_consumed(*profile)) consumed_ids.push_back(id);
+  if (canaerospace && inputs.position != nullptr) {
+    for (std::uint32_t id : {CanPositionInput::kLatitudeId, CanPositionInput::kLongitudeId,
+                             CanPositionInput::kHeightId, CanPositionInput::kUtcId}) {
+      consumed_ids.push_back(id);
+    }
+  }
+  const std::span<const std::uint32_t> consumed = consumed_ids;
 
   if (!o.interface.empty()) {
     socket_.emplace();
