@@ -74,13 +74,15 @@ TEST(CanFramesFromDbc, CanfixPitchGoesOutOnTheNewIdAtTheNewFactor) {
 }
 
 TEST(CanFramesFromDbc, CanfixRollCarriesTheNewOffset) {
-  const CanFrame* roll = first_on(publish_one_second(can::Profile::kCanfix), 385);
+  const std::vector<CanFrame> sent = publish_one_second(can::Profile::kCanfix);  // outlives the pointer
+  const CanFrame* roll = first_on(sent, 385);
   ASSERT_NE(roll, nullptr);
   EXPECT_EQ(le_bits(*roll, 3, 2), 234u);  // (12.34 - 10) / 0.01 (the stock DBC: 1234)
 }
 
 TEST(CanFramesFromDbc, CanfixHeadingIsPackedInTheNewLength) {
-  const CanFrame* heading = first_on(publish_one_second(can::Profile::kCanfix), 389);
+  const std::vector<CanFrame> sent = publish_one_second(can::Profile::kCanfix);  // outlives the pointer
+  const CanFrame* heading = first_on(sent, 389);
   ASSERT_NE(heading, nullptr);
   // 359.0 deg / 0.1 = 3590 = 0xE06 in 12 bits: the top nibble of byte 4 stays clear.
   EXPECT_EQ(heading->data[3], 0x06);
