@@ -13,6 +13,7 @@
 
 using namespace strapdown;
 using strapdown::testing::MemoryCanPort;
+using strapdown::testing::frame_of;
 
 namespace {
 
@@ -51,15 +52,6 @@ std::uint32_t le_bits(const CanFrame& f, int from_byte, int bytes) {
   std::uint32_t v = 0;
   for (int i = bytes - 1; i >= 0; --i) v = (v << 8) | f.data[static_cast<std::size_t>(from_byte + i)];
   return v;
-}
-
-CanFrame frame(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
-  CanFrame f;
-  f.id = id;
-  f.dlc = static_cast<std::uint8_t>(bytes.size());
-  std::size_t i = 0;
-  for (std::uint8_t b : bytes) f.data[i++] = b;
-  return f;
 }
 
 }  // namespace
@@ -103,14 +95,14 @@ TEST(CanFramesFromDbc, GpsLatitudeIsReadAtTheNewFactorAndUtcOnTheNewId) {
   PositionFix configured;
   CanPositionInput gps(configured, 2027.0, clock);
   // LONG 60 000 000: 60 deg at the modified 1e-6 (the stock 1e-7 would read 6 deg).
-  EXPECT_TRUE(gps.consume(frame(1036, {1, can::data_type::kLong, 0, 0, 0x03, 0x93, 0x87, 0x00})));
-  EXPECT_TRUE(gps.consume(frame(1037, {1, can::data_type::kFloat, 0, 0, 0x41, 0x20, 0x00, 0x00})));  // 10 deg
+  EXPECT_TRUE(gps.consume(frame_of(1036, {1, can::data_type::kLong, 0, 0, 0x03, 0x93, 0x87, 0x00})));
+  EXPECT_TRUE(gps.consume(frame_of(1037, {1, can::data_type::kFloat, 0, 0, 0x41, 0x20, 0x00, 0x00})));  // 10 deg
   PositionFix fix;
   ASSERT_TRUE(gps.latest(fix));
   EXPECT_DOUBLE_EQ(fix.lat_deg, 60.0);
   EXPECT_DOUBLE_EQ(fix.lon_deg, 10.0);
-  EXPECT_FALSE(gps.consume(frame(1200, {1, can::data_type::kUchar4, 0, 0, 12, 0, 0, 0})));  // not consumed now
-  EXPECT_TRUE(gps.consume(frame(1201, {1, can::data_type::kUchar4, 0, 0, 12, 0, 0, 0})));
+  EXPECT_FALSE(gps.consume(frame_of(1200, {1, can::data_type::kUchar4, 0, 0, 12, 0, 0, 0})));  // not consumed now
+  EXPECT_TRUE(gps.consume(frame_of(1201, {1, can::data_type::kUchar4, 0, 0, 12, 0, 0, 0})));
   EXPECT_EQ(gps.counters().utc, 1u);
 }
 
@@ -119,8 +111,8 @@ TEST(CanFramesFromDbc, TisAcceptsTheNewIdAndRefusesTheOldOne) {
   MemoryCanPort port(&clock);
   CanPublisher publisher(can::Profile::kCanaerospace, 1, port, clock, kTick);
   CanNodeServices services(port, publisher);
-  services.handle(frame(128, {1, can::data_type::kShort2, 5, 0, 0x01, 0x37, 0x00, 0xC8}));  // 311, 200 ms
-  services.handle(frame(128, {1, can::data_type::kShort2, 5, 0, 0x01, 0x39, 0x00, 0xC8}));  // 313, 200 ms
+  services.handle(frame_of(128, {1, can::data_type::kShort2, 5, 0, 0x01, 0x37, 0x00, 0xC8}));  // 311, 200 ms
+  services.handle(frame_of(128, {1, can::data_type::kShort2, 5, 0, 0x01, 0x39, 0x00, 0xC8}));  // 313, 200 ms
   EXPECT_EQ(services.counters().tis_rejected, 1u);
   EXPECT_EQ(services.counters().tis_applied, 1u);
   EXPECT_EQ(publisher.interval_ms(313), 200u);
