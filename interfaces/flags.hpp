@@ -34,8 +34,9 @@ inline constexpr FlagWord kNoSample = 1u << 12;
 // Heading validity
 inline constexpr FlagWord kPitchLimit = 1u << 13;     // attitude_heading: |pitch| near 90 deg, heading undefined
 inline constexpr FlagWord kAccelGate = 1u << 14;      // accel_monitor: | |a| - 1 g | above threshold
-inline constexpr FlagWord kTurnGate = 1u << 15;       // accel_monitor: |heading rate| above threshold
+inline constexpr FlagWord kTurnGate = 1u << 15;       // accel_monitor: |heading rate| or |dip rate| above threshold, or not known yet
 inline constexpr FlagWord kHoldOff = 1u << 16;        // accel_monitor: gates quiet, waiting out the hold time
+                                                      // (heading; and attitude, after a tilt gate)
 inline constexpr FlagWord kMagDisturbance = 1u << 17; // geomagnetic_monitor: field strength or dip disagrees with model
 inline constexpr FlagWord kBlackout = 1u << 18;       // geomagnetic_monitor: horizontal intensity < 2000 nT
 inline constexpr FlagWord kCaution = 1u << 19;        // geomagnetic_monitor: horizontal intensity 2000-6000 nT
@@ -49,7 +50,11 @@ inline constexpr FlagWord kMagFaults = kMagSaturated | kMagNotFinite | kMagStuck
                                        kStrapFault | kAdcFault | kOffsetDrift;
 inline constexpr FlagWord kAccFaults = kAccSaturated | kAccNotFinite | kAccStuck | kAccOutOfRange |
                                        kAdcFault;
-inline constexpr FlagWord kAttitudeInvalidating = kAccFaults | kNoSample;
+// Compass-only pitch and roll: the accelerometer is the only vertical, and it is none while
+// accelerated or turning (a coordinated turn reads level). accel_monitor also holds the attitude
+// invalid for the hold time after these (kHoldOff is then set too: the attitude's hold is part of
+// the heading's, which magnetic conditions can only lengthen).
+inline constexpr FlagWord kAttitudeInvalidating = kAccFaults | kNoSample | kAccelGate | kTurnGate;
 inline constexpr FlagWord kHeadingInvalidating = kMagFaults | kAccFaults | kNoSample | kPitchLimit |
                                                  kAccelGate | kTurnGate | kHoldOff |
                                                  kMagDisturbance | kBlackout;

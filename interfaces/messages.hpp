@@ -45,15 +45,28 @@ struct AttitudeSolution {
   double declination_deg = 0.0;    // east positive
   double pitch_deg = 0.0;          // nose up +
   double roll_deg = 0.0;           // right wing down +
-  double heading_rate_deg_s = 0.0; // clockwise +, over the configured window
-  Eigen::Vector3d mag_cal_G{0, 0, 0};  // calibrated field, body FRD
-  Eigen::Vector3d acc_g{0, 0, -1};     // calibrated specific force, body FRD
-  double field_strength_G = 0.0;   // |calibrated field|
+  double heading_rate_deg_s = 0.0; // clockwise +, least-squares slope over the configured window
+  // Rate of change of the measured dip, the angle between the field and the accelerometer's
+  // vertical. It is the same at every attitude while the accelerometer is a gravity reference
+  // (gentle rocking in turbulence leaves it alone); it moves when the accelerometer stops
+  // following the attitude -- a roll-in, whose accelerometer reads level -- or the field changes.
+  double dip_rate_deg_s = 0.0;
+  // Both rates are measurements only when known: a full window of samples since the start, a
+  // gap in the input, a time step backward or a heading that could not be computed. Unknown is
+  // never "quiet": accel_monitor treats it as turning.
+  bool rates_known = false;
+  Eigen::Vector3d mag_cal_G{0, 0, 0};  // calibrated field, body FRD (this sample)
+  Eigen::Vector3d acc_g{0, 0, -1};     // calibrated specific force, body FRD (this sample)
+  // The same two vectors low-passed (attitude.filter_tau_s): pitch, roll, heading, |a| and the
+  // dip come from these, so vibration and sensor noise are averaged before the trigonometry.
+  Eigen::Vector3d mag_filtered_G{0, 0, 0};
+  Eigen::Vector3d acc_filtered_g{0, 0, -1};
+  double field_strength_G = 0.0;   // |low-passed calibrated field|
   double dip_deg = 0.0;            // measured inclination: angle of the field below the horizon
   double model_field_G = 0.0;      // the geomagnetic model's field strength here; 0: no reference
   double temp_C = 20.0;
   FlagWord flags = 0;
-  bool attitude_valid = false;     // pitch and roll may be used
+  bool attitude_valid = false;     // pitch and roll may be used (compass-only: decided by accel_monitor)
   bool heading_valid = false;      // magnetic heading may be used
   bool heading_true_valid = false; // true heading may be used
 };

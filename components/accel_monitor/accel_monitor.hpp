@@ -1,10 +1,14 @@
-// accel_monitor: flags the heading invalid while the tilt reference is corrupted.
-// Independent gates, each its own flag bit:
-//   accel gate: | |a| - 1 g | > accel_threshold_g   (linear accelerations, gusts, pull-ups)
-//   turn gate:  |heading rate| > turn_rate_threshold_deg_s   (coordinated turns, which the
-//               accel gate misses: a standard-rate turn at 60 kt raises |a| by only 1.3 %)
+// accel_monitor: flags the heading -- and, in compass-only mode, pitch and roll -- invalid while
+// the tilt reference is corrupted. Independent gates, each its own flag bit:
+//   accel gate: | |a_lp| - 1 g | > accel_threshold_g, a_lp the low-passed specific force
+//               (linear accelerations, gusts, pull-ups; engine vibration is filtered out first)
+//   turn gate:  |heading rate| > turn_rate_threshold_deg_s (coordinated turns, which the accel
+//               gate misses: a standard-rate turn at 60 kt raises |a| by only 1.3 %), or the
+//               measured dip changing faster than dip_rate_threshold_deg_s (the accelerometer no
+//               longer follows the attitude: roll-in, roll-out), or either rate not known yet.
 // The heading becomes valid again only after every gate, and every other heading-invalidating
-// condition, has been quiet for hold_time_s.
+// condition, has been quiet for hold_time_s; pitch and roll after the tilt gates (accel, turn,
+// accelerometer faults, no sample) have been quiet for hold_time_s.
 #pragma once
 
 #include "interfaces/queues.hpp"
@@ -28,7 +32,8 @@ class AccelMonitor final : public Runnable {
   MotionGates gates_;
   TimeNs hold_ns_;
   bool started_ = false;
-  TimeNs last_disturbed_ns_ = 0;  // last time anything made the heading invalid
+  TimeNs last_disturbed_ns_ = 0;       // last time anything made the heading invalid
+  TimeNs last_tilt_disturbed_ns_ = 0;  // last time the accelerometer was no gravity reference
 };
 
 }  // namespace strapdown

@@ -8,34 +8,26 @@
 namespace strapdown {
 
 double HeadingRateEstimator::update(TimeNs time_ns, double heading_deg) {
-  double unwrapped = heading_deg;
-  if (count_ > 0) {
-    const Entry& last = ring_[(head_ + kCapacity - 1) % kCapacity];
-    unwrapped = last.unwrapped_deg + wrap_180(heading_deg - wrap_360(last.unwrapped_deg));
-    if (time_ns <= last.time_ns) {
-      // Time stood still or went backward (a clock fault): the history no longer measures a rate.
-      count_ = 0;
-      ready_ = false;
-      ring_[head_] = {time_ns, heading_deg};
-      head_ = (head_ + 1) % kCapacity;
-      count_ = 1;
-      return 0.0;
-    }
+  // Changes are taken across 0/360 (a step of more than 180 deg between two samples would be
+  // over 1800 deg/s at 10 Hz: not a heading).
+  const double change = have_last_ ? wrap_180(heading_deg - last_deg_) : 0.0;
+  have_last_ = true;
+  last_deg_ = heading_deg;
+  slope_.update(time_ns, Eigen::Matrix<double, 1, 1>(change));
+  return slope_.known() ? slope_.slope_per_s()(0) : 0.0;
+}
+
+const Eigen::Vector3d& VectorLowPass::update(TimeNs time_ns, const Eigen::Vector3d& x) {
+  if (!started_ || tau_s_ <= 0.0 || time_ns <= last_ns_ || time_ns - last_ns_ > max_gap_ns_) {
+    started_ = true;
+    stage1_ = stage2_ = x;
+  } else {
+    const double a = -std::expm1(-to_seconds(time_ns - last_ns_) / tau_s_);  // 1 - e^(-dt/tau)
+    stage1_ += a * (x - stage1_);
+    stage2_ += a * (stage1_ - stage2_);
   }
-  ring_[head_] = {time_ns, unwrapped};
-  head_ = (head_ + 1) % kCapacity;
-  if (count_ < kCapacity) ++count_;
-  // The newest entry at least a window old, else the oldest held.
-  std::size_t back = 1;
-  Entry base = ring_[(head_ + kCapacity - 1) % kCapacity];
-  for (; back < count_; ++back) {
-    base = ring_[(head_ + kCapacity - 1 - back) % kCapacity];
-    if (time_ns - base.time_ns >= window_ns_) break;
-  }
-  const TimeNs span_ns = time_ns - base.time_ns;
-  ready_ = span_ns * 2 >= window_ns_;
-  if (!ready_) return 0.0;
-  return (unwrapped - base.unwrapped_deg) / to_seconds(span_ns);
+  last_ns_ = time_ns;
+  return stage2_;
 }
 
 AttitudeHeading::AttitudeHeading(const AttitudeConfig& config, const CalibrationSource& calibration,
@@ -45,7 +37,11 @@ AttitudeHeading::AttitudeHeading(const AttitudeConfig& config, const Calibration
       out_(out),
       tilt_sensor_(config.tilt_sensor),
       pitch_limit_deg_(config.pitch_limit_deg),
-      rate_(config.heading_rate_window_s) {}
+      mag_filter_(config.filter_tau_s, config.max_sample_gap_s),
+      acc_filter_(config.filter_tau_s, config.max_sample_gap_s),
+      tilt_filter_(config.filter_tau_s, config.max_sample_gap_s),
+      rate_(config.heading_rate_window_s, config.max_sample_gap_s),
+      dip_rate_(config.dip_rate_window_s, config.max_sample_gap_s) {}
 
 void AttitudeHeading::run(const FrameContext& frame) {
   SensorSample sample;
@@ -64,44 +60,74 @@ AttitudeSolution AttitudeHeading::solve(const SensorSample& sample) {
   s.flags = sample.flags;
   if (!cal.calibrated) s.flags |= flag::kUncalibrated;
 
-  heading_math::Tilt tilt{};
+  // Only good samples enter the filters (one NaN would poison them for good); a bad one
+  // restarts them, so what comes out after a fault is made of samples from after it.
   s.acc_g = cal.apply_acc(sample.acc_g);
-  if (tilt_sensor_ == TiltSensorKind::kTwoAxis) {
-    tilt = {deg_to_rad(sample.tilt_pitch_deg - cal.tilt_zero_pitch_deg),
-            deg_to_rad(sample.tilt_roll_deg - cal.tilt_zero_roll_deg)};
+  const bool tilt_usable = (s.flags & (flag::kAccFaults | flag::kNoSample)) == 0;
+  if (tilt_usable && s.acc_g.allFinite()) {
+    s.acc_filtered_g = acc_filter_.update(s.time_ns, s.acc_g);
   } else {
-    tilt = heading_math::tilt_from_specific_force(s.acc_g);
+    acc_filter_.reset();
+    s.acc_filtered_g = s.acc_g;
   }
+  // The tilt reference as a specific-force-like vector, so both kinds of tilt sensor are
+  // filtered alike: the accelerometer itself, or (0,0,-1) g rotated by a 2-axis sensor's angles.
+  Eigen::Vector3d tilt_vector = s.acc_filtered_g;
+  if (tilt_sensor_ == TiltSensorKind::kTwoAxis) {
+    const double p = deg_to_rad(sample.tilt_pitch_deg - cal.tilt_zero_pitch_deg);
+    const double r = deg_to_rad(sample.tilt_roll_deg - cal.tilt_zero_roll_deg);
+    tilt_vector = Eigen::Vector3d(std::sin(p), -std::cos(p) * std::sin(r), -std::cos(p) * std::cos(r));
+    if (tilt_usable && tilt_vector.allFinite()) {
+      tilt_vector = tilt_filter_.update(s.time_ns, tilt_vector);
+    } else {
+      tilt_filter_.reset();
+    }
+  }
+  const heading_math::Tilt tilt = heading_math::tilt_from_specific_force(tilt_vector);
   s.pitch_deg = rad_to_deg(tilt.pitch_rad);
   s.roll_deg = rad_to_deg(tilt.roll_rad);
+  // Sensor-level validity only; in compass-only mode accel_monitor adds the gates and the hold.
   s.attitude_valid = (s.flags & flag::kAttitudeInvalidating) == 0 && std::isfinite(s.pitch_deg) &&
                      std::isfinite(s.roll_deg);
 
   s.mag_cal_G = cal.apply_mag(sample.mag_G);
-  s.field_strength_G = s.mag_cal_G.norm();
+  if ((s.flags & (flag::kMagFaults | flag::kNoSample)) == 0 && s.mag_cal_G.allFinite()) {
+    s.mag_filtered_G = mag_filter_.update(s.time_ns, s.mag_cal_G);
+  } else {
+    mag_filter_.reset();
+    s.mag_filtered_G = s.mag_cal_G;
+  }
+  const Eigen::Vector3d& m = s.mag_filtered_G;
+  s.field_strength_G = m.norm();
   // Down in the body is along -f at rest; the dip is the field's angle below the horizon.
-  const Eigen::Vector3d down = tilt_sensor_ == TiltSensorKind::kTwoAxis
-                                   ? Eigen::Vector3d(-std::sin(tilt.pitch_rad),
-                                                     std::cos(tilt.pitch_rad) * std::sin(tilt.roll_rad),
-                                                     std::cos(tilt.pitch_rad) * std::cos(tilt.roll_rad))
-                                   : Eigen::Vector3d(-s.acc_g.normalized());
-  s.dip_deg = s.field_strength_G > 0 ? rad_to_deg(std::asin(std::clamp(s.mag_cal_G.dot(down) / s.field_strength_G, -1.0, 1.0)))
+  const Eigen::Vector3d down = -tilt_vector.normalized();
+  s.dip_deg = s.field_strength_G > 0 ? rad_to_deg(std::asin(std::clamp(m.dot(down) / s.field_strength_G, -1.0, 1.0)))
                                      : 0.0;
 
   if (std::abs(s.pitch_deg) > pitch_limit_deg_) s.flags |= flag::kPitchLimit;
-  const Eigen::Vector2d horizontal = heading_math::horizontal_field(s.mag_cal_G, tilt);
+  const Eigen::Vector2d horizontal = heading_math::horizontal_field(m, tilt);
   const double heading = heading_math::heading_deg(horizontal);
-  const bool computable = std::isfinite(heading) &&
+  const bool computable = std::isfinite(heading) && s.field_strength_G > 0.0 &&
                           (s.flags & (flag::kMagFaults | flag::kAccFaults | flag::kNoSample | flag::kPitchLimit)) == 0;
   if (computable) {
     s.heading_mag_deg = heading;
     s.heading_rate_deg_s = rate_.update(s.time_ns, heading);
+    dip_rate_.update(s.time_ns, Eigen::Matrix<double, 1, 1>(have_dip_ ? s.dip_deg - last_dip_deg_ : 0.0));
+    have_dip_ = true;
+    last_dip_deg_ = s.dip_deg;
+    s.rates_known = rate_.ready() && dip_rate_.known();
+    s.dip_rate_deg_s = s.rates_known ? dip_rate_.slope_per_s()(0) : 0.0;
   } else {
     // A heading that cannot be computed is not made up, and the rate history it would have
-    // fed is dropped so an old rate cannot leak past the gap.
+    // fed is dropped so an old rate cannot leak past the gap: the rates are unknown until a
+    // full window has come in again.
     s.heading_mag_deg = std::isfinite(heading) ? heading : 0.0;
     s.heading_rate_deg_s = 0.0;
+    s.dip_rate_deg_s = 0.0;
+    s.rates_known = false;
     rate_.reset();
+    dip_rate_.reset();
+    have_dip_ = false;
   }
   // The true heading and kNoPosition are geomagnetic_monitor's: until it adds a declination the
   // true heading equals the magnetic one.

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 
 #include "libraries/node_config/node_config.hpp"
 #include "interfaces/calibration.hpp"
@@ -12,31 +13,113 @@
 
 namespace strapdown {
 
-// Heading rate as the change of the unwrapped heading over a fixed time window: a plain
-// difference of two samples 0.5 s apart is far quieter than a per-sample derivative and still
-// follows a roll-in within the window.
-class HeadingRateEstimator {
+// Least-squares slope against time of N channels at once, exponentially weighted (time constant
+// tau = window / 2, so the estimate lags a ramp by window / 2 like a plain window would), in O(1)
+// work per sample and no history buffer: five running sums, at any sample rate and with jitter.
+// The sums are kept in coordinates centred on the newest sample (time relative to it, values as
+// changes from it), shifted at each update, so nothing grows with time or with the heading's
+// turns and no large nearly equal numbers are subtracted.
+// "Not known yet" is explicit: known() only once `window` of samples has come in since the last
+// (re)start; a step longer than max_gap, or a step backward, restarts it.
+template <int N>
+class SlopeEstimator {
  public:
-  static constexpr std::size_t kCapacity = 1024;
-  explicit HeadingRateEstimator(double window_s) : window_ns_(from_seconds(window_s)) {}
-  // Returns the rate in deg/s, or 0 until half a window of history exists.
-  double update(TimeNs time_ns, double heading_deg);
-  void reset() {
-    count_ = 0;
-    ready_ = false;
-  }
-  bool ready() const { return ready_; }
+  using Vector = Eigen::Matrix<double, N, 1>;
+  SlopeEstimator(double window_s, double max_gap_s)
+      : tau_s_(window_s / 2.0), window_ns_(from_seconds(window_s)), max_gap_ns_(from_seconds(max_gap_s)) {}
+  // One sample whose values changed by `change` since the previous sample (ignored on the first).
+  void update(TimeNs time_ns, const Vector& change);
+  void reset() { started_ = false; }
+  // A window of time and at least three samples (a slope through two points is a difference).
+  bool known() const { return started_ && last_ns_ - start_ns_ >= window_ns_ && count_ >= 3; }
+  Vector slope_per_s() const;
+  double weight() const { return s0_; }  // sum of weights: about rate x tau once settled
 
  private:
-  struct Entry {
-    TimeNs time_ns;
-    double unwrapped_deg;
-  };
+  double tau_s_;
   TimeNs window_ns_;
-  std::array<Entry, kCapacity> ring_{};
-  std::size_t head_ = 0;   // next write
-  std::size_t count_ = 0;
-  bool ready_ = false;
+  TimeNs max_gap_ns_;
+  bool started_ = false;
+  TimeNs start_ns_ = 0;
+  TimeNs last_ns_ = 0;
+  long count_ = 0;                   // samples since the (re)start
+  double s0_ = 0, s1_ = 0, s2_ = 0;  // sums of w, w x, w x^2 (x = t - t_newest, seconds)
+  Vector sy_ = Vector::Zero();       // sum of w y (y = value - value_newest)
+  Vector sxy_ = Vector::Zero();      // sum of w x y
+};
+
+// Heading rate, deg/s: the slope of the unwrapped heading (changes taken across 0/360).
+template <int N>
+void SlopeEstimator<N>::update(TimeNs time_ns, const Vector& change) {
+  if (!started_ || time_ns <= last_ns_ || time_ns - last_ns_ > max_gap_ns_) {
+    started_ = true;
+    start_ns_ = last_ns_ = time_ns;
+    count_ = 1;
+    s0_ = 1.0;
+    s1_ = s2_ = 0.0;
+    sy_.setZero();
+    sxy_.setZero();
+    return;
+  }
+  const double dt = to_seconds(time_ns - last_ns_);
+  // Move the origin to the new sample (x -> x - dt, y -> y - change), then age every weight.
+  sxy_ = sxy_ - change * s1_ - dt * sy_ + (dt * s0_) * change;
+  s2_ = s2_ - 2.0 * dt * s1_ + dt * dt * s0_;
+  s1_ -= dt * s0_;
+  sy_ -= s0_ * change;
+  const double decay = std::exp(-dt / tau_s_);
+  s0_ = decay * s0_ + 1.0;  // the new sample: weight 1 at x = 0, y = 0
+  s1_ *= decay;
+  s2_ *= decay;
+  sy_ *= decay;
+  sxy_ *= decay;
+  last_ns_ = time_ns;
+  ++count_;
+}
+
+template <int N>
+typename SlopeEstimator<N>::Vector SlopeEstimator<N>::slope_per_s() const {
+  const double spread = s0_ * s2_ - s1_ * s1_;  // s0^2 x the weighted variance of time: >= 0
+  if (!started_ || !(spread > 0.0)) return Vector::Zero();
+  return (s0_ * sxy_ - s1_ * sy_) / spread;
+}
+
+class HeadingRateEstimator {
+ public:
+  HeadingRateEstimator(double window_s, double max_gap_s) : slope_(window_s, max_gap_s) {}
+  // Returns the rate in deg/s, or 0 while not known.
+  double update(TimeNs time_ns, double heading_deg);
+  void reset() {
+    slope_.reset();
+    have_last_ = false;
+  }
+  bool ready() const { return slope_.known(); }
+
+ private:
+  SlopeEstimator<1> slope_;
+  bool have_last_ = false;
+  double last_deg_ = 0.0;
+};
+
+// Low-pass for 3-vectors: two first-order stages of time constant tau each (critically damped,
+// unity gain at DC), coefficients from each sample's own time step, so the corner is the same
+// at any rate. Starts from the first sample (no settling from zero). tau = 0: passes through.
+// A step longer than max_gap (or backward) restarts it from that sample: a filter never blends
+// across a hole in the input.
+class VectorLowPass {
+ public:
+  VectorLowPass(double tau_s, double max_gap_s) : tau_s_(tau_s), max_gap_ns_(from_seconds(max_gap_s)) {}
+  const Eigen::Vector3d& update(TimeNs time_ns, const Eigen::Vector3d& x);
+  void reset() { started_ = false; }
+  const Eigen::Vector3d& value() const { return stage2_; }
+
+ private:
+  double tau_s_;
+  TimeNs max_gap_ns_;
+  bool started_ = false;
+  TimeNs last_ns_ = 0;
+  Eigen::Vector3d stage1_{0, 0, 0};
+  Eigen::Vector3d stage2_{0, 0, 0};
 };
 
 class AttitudeHeading final : public Runnable {
@@ -54,7 +137,16 @@ class AttitudeHeading final : public Runnable {
   SolutionQueue& out_;
   TiltSensorKind tilt_sensor_;
   double pitch_limit_deg_;
+  TimeNs max_gap_ns_;
+  bool have_last_time_ = false;
+  TimeNs last_time_ns_ = 0;
+  VectorLowPass mag_filter_;
+  VectorLowPass acc_filter_;
+  VectorLowPass tilt_filter_;  // the tilt reference: the accelerometer, or a 2-axis sensor's angles as a vector
   HeadingRateEstimator rate_;
+  SlopeEstimator<1> dip_rate_;  // d(measured dip)/dt
+  bool have_dip_ = false;
+  double last_dip_deg_ = 0.0;
 };
 
 }  // namespace strapdown

@@ -10,7 +10,19 @@ DataStatus attitude_status(const AttitudeSolution& s) {
   if (s.attitude_valid) return DataStatus::kGood;
   if (s.flags & flag::kAccFaults) return DataStatus::kSensorFault;
   if (s.flags & flag::kNoSample) return DataStatus::kNoSample;
+  // Compass-only: the accelerometer is no vertical while accelerated or turning, or in the hold
+  // after (accel_monitor); a coordinated turn reads wings level, so this is never sent as good.
+  if (s.flags & (flag::kAccelGate | flag::kTurnGate | flag::kHoldOff)) return DataStatus::kAccelOrTurn;
   return DataStatus::kInvalid;
+}
+
+// The body accelerations are measurements, good whenever the accelerometer is: a turn makes
+// the attitude doubtful, not the g it reads.
+DataStatus acceleration_status(const AttitudeSolution& s) {
+  if (s.flags & flag::kAccFaults) return DataStatus::kSensorFault;
+  if (s.flags & flag::kNoSample) return DataStatus::kNoSample;
+  if (!s.acc_g.allFinite()) return DataStatus::kInvalid;
+  return DataStatus::kGood;
 }
 
 DataStatus heading_status(const AttitudeSolution& s) {
@@ -43,6 +55,7 @@ DataStatus status_for(Quantity q, const AttitudeSolution& s) {
     case Quantity::kAccLongitudinal_g:
     case Quantity::kAccLateral_g:
     case Quantity::kAccNormal_g:
+      return acceleration_status(s);
     case Quantity::kPitch_deg:
     case Quantity::kRoll_deg:
       return attitude_status(s);

@@ -68,6 +68,7 @@ enum class DataStatus : std::uint8_t {
 };
 
 DataStatus attitude_status(const AttitudeSolution& s);
+DataStatus acceleration_status(const AttitudeSolution& s);
 DataStatus heading_status(const AttitudeSolution& s);
 DataStatus true_heading_status(const AttitudeSolution& s);
 DataStatus variation_status(const AttitudeSolution& s);

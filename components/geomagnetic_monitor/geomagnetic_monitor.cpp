@@ -85,13 +85,23 @@ void GeomagneticMonitor::check_field(AttitudeSolution& s) const {
   // A faulty or missing magnetometer sample is already flagged; comparing it would only add a
   // second, misleading reason.
   if (s.flags & (flag::kMagFaults | flag::kNoSample)) return;
+  // An uncalibrated head measures hard iron, soft iron and gain errors along with the Earth's
+  // field (a real sensor read 425-448 mG against a 498 mG model): comparing that with the model
+  // would be a false alarm, not a disturbance. The check needs the calibrated field; until there
+  // is one, the `uncalibrated` flag is the reason nothing is judged.
+  if (s.flags & flag::kUncalibrated) return;
   const double model_F_G = reference_.F_nT / kNtPerGauss;
   if (!std::isfinite(s.field_strength_G) || model_F_G <= 0.0) return;
   bool disturbed = std::abs(s.field_strength_G - model_F_G) > strength_tolerance_ * model_F_G;
   // The measured dip leans on the tilt sensor's gravity: during accelerations and turns it is
   // the tilt reference that is wrong (accel_monitor flags that), not the field.
+  // Judged on the low-passed vectors (vibration and noise averaged) and from the rates
+  // themselves, not from accel_monitor's flags: the least-squares rates are quiet on real
+  // sensor noise, so the check is not switched off by noise; it is off only while the body
+  // really turns or rotates, or the rates are not known yet.
   const bool tilt_trusted = (s.flags & (flag::kAccFaults | flag::kPitchLimit)) == 0 &&
-                            gates_.quiet(s.acc_g, s.heading_rate_deg_s, acc_is_specific_force_);
+                            gates_.quiet(s.acc_filtered_g, s.heading_rate_deg_s, s.dip_rate_deg_s, s.rates_known,
+                                         acc_is_specific_force_);
   if (tilt_trusted && std::isfinite(s.dip_deg) &&
       std::abs(s.dip_deg - reference_.inclination_deg) > dip_tolerance_deg_) {
     disturbed = true;

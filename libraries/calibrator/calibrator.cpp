@@ -62,6 +62,19 @@ bool any_non_finite(std::span<const HeldSample> s) {
   });
 }
 
+// The acceptance limit for an rms residual: a perfect fit to noisy data leaves about the noise
+// (its radial part); what is above that must be small against the field itself.
+double residual_limit_mG(const CalibratorOptions& o, double radius_G) {
+  if (o.max_rms_residual_mG > 0.0) return o.max_rms_residual_mG;
+  return 3.0 * o.measured_noise_mG + 0.01 * 1000.0 * radius_G;
+}
+
+std::string residual_limit_text(const CalibratorOptions& o, double radius_G) {
+  if (o.max_rms_residual_mG > 0.0) return format("%.1f mG (--max-rms-mG)", o.max_rms_residual_mG);
+  return format("%.1f mG (3 x the measured noise %.1f mG + 1 %% of the %.0f mG field)", residual_limit_mG(o, radius_G),
+                o.measured_noise_mG, 1000.0 * radius_G);
+}
+
 FitResult reject(FitResult r, FitRejection why, std::string reason) {
   r.accepted = false;
   r.rejection = why;
@@ -193,6 +206,8 @@ FitResult fit_ellipsoid(std::span<const HeldSample> s, const CalibratorOptions& 
   q.sample_count = s.size();
   q.radius_G = radius;
   q.rms_residual_mG = 1000.0 * std::sqrt(f / static_cast<double>(s.size()));
+  q.noise_mG = o.measured_noise_mG;
+  q.residual_limit_mG = residual_limit_mG(o, radius);
   // W maps the raw field onto the sphere of the Earth field's radius: it is the soft-iron table.
   const Mat3 soft = w;
   const Vec3 ev = Eigen::SelfAdjointEigenSolver<Mat3>(soft).eigenvalues();
@@ -234,9 +249,10 @@ FitResult fit_ellipsoid(std::span<const HeldSample> s, const CalibratorOptions& 
     return reject(r, FitRejection::kLowCoverage, format("too little coverage (%.0f %% of orientations): turn the unit through more headings, "
                             "pitch and roll", q.coverage_pct));
   }
-  if (q.rms_residual_mG > o.max_rms_residual_mG) {
-    return reject(r, FitRejection::kHighResidual, format("residual %.1f mG above %.1f mG: a magnetic disturbance moved with the unit, or it was "
-                            "near steel; repeat away from vehicles and buildings", q.rms_residual_mG, o.max_rms_residual_mG));
+  if (q.rms_residual_mG > q.residual_limit_mG) {
+    return reject(r, FitRejection::kHighResidual, format("residual %.1f mG above ", q.rms_residual_mG) + residual_limit_text(o, radius) +
+                         ": a magnetic disturbance moved with the unit, or it was near steel; repeat away from vehicles "
+                         "and buildings");
   }
   r.accepted = true;
   return r;
@@ -320,9 +336,11 @@ FitResult fit_planar(std::span<const HeldSample> s, const CalibratorOptions& o, 
   if (minor / major < 0.5) {
     return reject(r, FitRejection::kImplausible, format("ellipse axis ratio %.2f: soft iron too strong near the sensor; relocate it", minor / major));
   }
-  if (q.rms_residual_mG > o.max_rms_residual_mG) {
-    return reject(r, FitRejection::kHighResidual, format("residual %.1f mG above %.1f mG: the swing was not level or steel moved nearby; repeat",
-                            q.rms_residual_mG, o.max_rms_residual_mG));
+  q.noise_mG = o.measured_noise_mG;
+  q.residual_limit_mG = residual_limit_mG(o, minor);
+  if (q.rms_residual_mG > q.residual_limit_mG) {
+    return reject(r, FitRejection::kHighResidual, format("residual %.1f mG above ", q.rms_residual_mG) + residual_limit_text(o, minor) +
+                         ": the swing was not level or steel moved nearby; repeat");
   }
   r.accepted = true;
   return r;
@@ -493,6 +511,9 @@ void Calibrator::restart(const CalibratorOptions& options) {
   non_finite_ = 0;
   faulty_ = 0;
   first_non_finite_s_ = 0.0;
+  previous_count_ = 0;
+  second_difference_sq_.setZero();
+  second_difference_count_ = 0;
 }
 
 CollectionState Calibrator::add(const SensorSample& sample) {
@@ -510,8 +531,16 @@ CollectionState Calibrator::add(const SensorSample& sample) {
   }
   if ((sample.flags & (flag::kMagFaults | flag::kAccFaults)) != 0) {
     ++faulty_;
+    previous_count_ = 0;  // no second difference across a fault
     return state_;
   }
+  if (previous_count_ == 2) {
+    second_difference_sq_ += (h.mag_G - 2.0 * previous_[1] + previous_[0]).cwiseAbs2();
+    ++second_difference_count_;
+  }
+  previous_[0] = previous_[1];
+  previous_[1] = h.mag_G;
+  previous_count_ = std::min<std::size_t>(2, previous_count_ + 1);
   if (count_ == 0) last_accept_ns_ = sample.time_ns;
   bool keep = true;
   if (options_.method != CalibrationMethod::kLevel && count_ > 0) {
@@ -553,8 +582,16 @@ std::string Calibrator::stop_reason() const {
   return "?";
 }
 
+double Calibrator::measured_noise_mG() const {
+  if (second_difference_count_ == 0) return 0.0;
+  const Eigen::Vector3d var = second_difference_sq_ / (6.0 * static_cast<double>(second_difference_count_));
+  return 1000.0 * std::sqrt(var.mean());  // rms over the axes, per axis
+}
+
 FitResult Calibrator::fit(const CalibrationRecord& base) const {
-  return calibration_fit::fit(samples(), options_, base);
+  CalibratorOptions options = options_;
+  if (options.measured_noise_mG <= 0.0) options.measured_noise_mG = measured_noise_mG();
+  return calibration_fit::fit(samples(), options, base);
 }
 
 }  // namespace strapdown

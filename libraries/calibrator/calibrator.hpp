@@ -32,7 +32,12 @@ struct CalibratorOptions {
   double expected_field_G = 0.0;      // Earth field strength here; 0 = unknown (fit finds it)
   double separation_fraction = 0.11;  // keep a sample >= this x field radius from every held one
   double timeout_s = 30.0;            // no new sample for this long ends the collection
-  double max_rms_residual_mG = 10.0;  // ellipsoid/planar fits above this are rejected
+  // Ellipsoid/planar fits with an rms residual above this are rejected. 0 (the default): relative
+  // to this sensor and this field, 3 x the measured noise + 1 % of the field strength.
+  double max_rms_residual_mG = 0.0;
+  // The sensor's noise per axis, mG; Calibrator::fit fills it from the samples it was offered
+  // (0 = unknown: the acceptance then allows the field-relative part only).
+  double measured_noise_mG = 0.0;
   bool two_axis_tilt = false;         // level: zero the 2-axis tilt sensor instead of the accelerometer
 };
 
@@ -48,6 +53,8 @@ enum class CollectionState : std::uint8_t { kCollecting, kFull, kTimedOut };
 struct FitQuality {
   std::size_t sample_count = 0;
   double rms_residual_mG = 0.0;    // |corrected field| - radius, rms
+  double noise_mG = 0.0;           // the sensor's measured noise per axis (second differences)
+  double residual_limit_mG = 0.0;  // the acceptance limit the residual was judged against
   double fitted_radius_G = 0.0;    // radius of the raw data (before any constraint)
   double radius_G = 0.0;           // radius the correction maps the field to
   double expected_field_G = 0.0;   // 0 = not given
@@ -106,6 +113,9 @@ class Calibrator {
   std::size_t sample_count() const { return count_; }
   double coverage_pct() const { return 100.0 * static_cast<double>(cells_.count()) / calibration_fit::kCoverageCells; }
   std::size_t non_finite_count() const { return non_finite_; }
+  // Noise per axis from every good sample offered (held or not): the rms second difference
+  // m[i] - 2 m[i-1] + m[i-2] over sqrt(6), which a slow tumble's motion does not reach.
+  double measured_noise_mG() const;
   std::size_t faulty_count() const { return faulty_; }
   std::string stop_reason() const;
   std::span<const HeldSample> samples() const { return {held_.data(), count_}; }
@@ -122,6 +132,10 @@ class Calibrator {
   TimeNs last_accept_ns_ = 0;
   std::size_t non_finite_ = 0;
   std::size_t faulty_ = 0;
+  Eigen::Vector3d previous_[2]{{0, 0, 0}, {0, 0, 0}};  // the last two good fields offered
+  std::size_t previous_count_ = 0;
+  Eigen::Vector3d second_difference_sq_{0, 0, 0};
+  std::size_t second_difference_count_ = 0;
   double first_non_finite_s_ = 0.0;
 };
 

@@ -15,7 +15,9 @@ namespace strapdown {
 class MotionGates {
  public:
   explicit MotionGates(const MonitorConfig& monitor)
-      : accel_threshold_g_(monitor.accel_threshold_g), turn_rate_threshold_deg_s_(monitor.turn_rate_threshold_deg_s) {}
+      : accel_threshold_g_(monitor.accel_threshold_g),
+        turn_rate_threshold_deg_s_(monitor.turn_rate_threshold_deg_s),
+        dip_rate_threshold_deg_s_(monitor.dip_rate_threshold_deg_s) {}
 
   // | |f| - 1 g | within accel_threshold_g (not finite: not quiet).
   bool accel_quiet(const Eigen::Vector3d& acc_g) const {
@@ -24,6 +26,17 @@ class MotionGates {
   // |heading rate| within turn_rate_threshold_deg_s (not finite: not quiet).
   bool turn_quiet(double heading_rate_deg_s) const {
     return std::isfinite(heading_rate_deg_s) && std::abs(heading_rate_deg_s) <= turn_rate_threshold_deg_s_;
+  }
+  // The full turn gate: heading rate and dip rate both within their thresholds, and both known
+  // (a rate not known yet is not a quiet rate; not finite: not quiet).
+  bool turn_quiet(double heading_rate_deg_s, double dip_rate_deg_s, bool rates_known) const {
+    return rates_known && turn_quiet(heading_rate_deg_s) && std::isfinite(dip_rate_deg_s) &&
+           std::abs(dip_rate_deg_s) <= dip_rate_threshold_deg_s_;
+  }
+  // Both gates quiet, with the dip rate and "rates known" (acc_g: the low-passed specific force).
+  bool quiet(const Eigen::Vector3d& acc_g, double heading_rate_deg_s, double dip_rate_deg_s, bool rates_known,
+             bool acc_is_specific_force) const {
+    return (!acc_is_specific_force || accel_quiet(acc_g)) && turn_quiet(heading_rate_deg_s, dip_rate_deg_s, rates_known);
   }
   // Both gates quiet. acc_is_specific_force false (a 2-axis tilt sensor gives angles, no |f|):
   // only the turn gate can judge.
@@ -34,6 +47,7 @@ class MotionGates {
  private:
   double accel_threshold_g_;
   double turn_rate_threshold_deg_s_;
+  double dip_rate_threshold_deg_s_;
 };
 
 }  // namespace strapdown

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -260,13 +261,17 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.choice("tilt_sensor", c.attitude.tilt_sensor,
              {{"accelerometer", TiltSensorKind::kAccelerometer}, {"two_axis", TiltSensorKind::kTwoAxis}});
     s.number("pitch_limit_deg", c.attitude.pitch_limit_deg, 10.0, 89.9);
-    s.number("heading_rate_window_s", c.attitude.heading_rate_window_s, 0.02, 5.0);
+    s.number("filter_tau_s", c.attitude.filter_tau_s, 0.0, 10.0);
+    s.number("heading_rate_window_s", c.attitude.heading_rate_window_s, 0.01, 60.0);
+    s.number("dip_rate_window_s", c.attitude.dip_rate_window_s, 0.01, 60.0);
+    s.number("max_sample_gap_s", c.attitude.max_sample_gap_s, 1e-4, 3600.0);
     s.finish();
   }
   {
     Section s = section("monitor");
     s.number("accel_threshold_g", c.monitor.accel_threshold_g, 0.001, 1.0);
     s.number("turn_rate_threshold_deg_s", c.monitor.turn_rate_threshold_deg_s, 0.01, 100.0);
+    s.number("dip_rate_threshold_deg_s", c.monitor.dip_rate_threshold_deg_s, 0.01, 1000.0);
     s.number("hold_time_s", c.monitor.hold_time_s, 0.0, 600.0);
     s.finish();
   }
@@ -288,6 +293,7 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.number("sensitivity_mismatch_per_C", c.sim.sensitivity_mismatch_per_C, -0.1, 0.1);
     s.number("acc_noise_g", c.sim.acc_noise_g, 0.0, 1.0);
     s.number("acc_offset_g", c.sim.acc_offset_g, -1.0, 1.0);
+    s.number("vibration_g", c.sim.vibration_g, 0.0, 1.0);
     s.number("temp_start_C", c.sim.temp_start_C, -55.0, 125.0);
     s.number("temp_rate_C_per_s", c.sim.temp_rate_C_per_s, -10.0, 10.0);
     s.numbers("hard_iron_G", c.sim.hard_iron_G, 3, -2.0, 2.0);
@@ -360,10 +366,16 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     errors.push_back("key 'geomagnetic.model_name' must be a model name (no folder; use geomagnetic.model_path)");
   }
   const double frame_period_ms = 1000.0 / c.frame.rate_Hz;
-  // The heading-rate history holds 1024 samples (attitude_heading's HeadingRateEstimator).
-  if (c.attitude.heading_rate_window_s * c.frame.rate_Hz > 1000.0) {
-    errors.push_back("key 'attitude.heading_rate_window_s' times 'frame.rate_Hz' must not exceed 1000 samples");
+  // The filters' delay (2 tau) must be over before a quiet gate counts, or the first "valid"
+  // samples after a turn would still carry the turn.
+  if (c.monitor.hold_time_s < 2.0 * c.attitude.filter_tau_s) {
+    errors.push_back("key 'monitor.hold_time_s' must be at least 2 x 'attitude.filter_tau_s' (the filters' delay)");
   }
+  if (std::min(c.attitude.heading_rate_window_s, c.attitude.dip_rate_window_s) < 2.0 * c.attitude.filter_tau_s) {
+    errors.push_back("keys 'attitude.heading_rate_window_s' and 'attitude.dip_rate_window_s' must be at least "
+                     "2 x 'attitude.filter_tau_s' (the filters' delay)");
+  }
+  for (std::string& e : rate_errors(c, c.frame.rate_Hz)) errors.push_back(std::move(e));
   if ((c.set_reset.set_settle_us + c.set_reset.reset_settle_us) * 1e-3 >= frame_period_ms) {
     errors.push_back("keys 'set_reset.set_settle_us' + 'set_reset.reset_settle_us' must fit in one frame");
   }
@@ -399,6 +411,57 @@ ConfigResult load_config_file(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   return parse_config(text.str(), path);
+}
+
+std::vector<std::string> rate_errors(const NodeConfig& c, double rate_Hz) {
+  std::vector<std::string> errors;
+  if (!(rate_Hz > 0.0) || !std::isfinite(rate_Hz)) {
+    errors.push_back("the sample rate is not known (fewer than two samples, or time stamps that do not advance)");
+    return errors;
+  }
+  char rate_text[64];
+  std::snprintf(rate_text, sizeof rate_text, "%.6g Hz", rate_Hz);
+  const double period_s = 1.0 / rate_Hz;
+  // A slope needs samples to be a slope: fewer than this many in the window is a two-point
+  // difference again, with all its noise.
+  constexpr double kMinSamplesPerWindow = 3.0;
+  for (const auto& [key, window_s] : {std::pair{"attitude.heading_rate_window_s", c.attitude.heading_rate_window_s},
+                                      std::pair{"attitude.dip_rate_window_s", c.attitude.dip_rate_window_s}}) {
+    if (window_s * rate_Hz < kMinSamplesPerWindow) {
+      std::ostringstream m;
+      m << "key '" << key << "' = " << window_s << " s holds fewer than " << kMinSamplesPerWindow << " samples at "
+        << rate_text << " (needs >= " << kMinSamplesPerWindow * period_s << " s)";
+      errors.push_back(m.str());
+    }
+  }
+  // Every ordinary step (with 50 % jitter) must be shorter than a gap, or every sample restarts.
+  if (c.attitude.max_sample_gap_s < 1.5 * period_s) {
+    std::ostringstream m;
+    m << "key 'attitude.max_sample_gap_s' = " << c.attitude.max_sample_gap_s << " s is shorter than 1.5 sample periods at "
+      << rate_text << " (needs >= " << 1.5 * period_s << " s)";
+    errors.push_back(m.str());
+  }
+  if (c.monitor.hold_time_s > 0.0 && c.monitor.hold_time_s < 2.0 * period_s) {
+    std::ostringstream m;
+    m << "key 'monitor.hold_time_s' = " << c.monitor.hold_time_s << " s is shorter than two samples at " << rate_text
+      << " (needs 0 or >= " << 2.0 * period_s << " s)";
+    errors.push_back(m.str());
+  }
+  if (c.attitude.max_sample_gap_s >= std::min(c.attitude.heading_rate_window_s, c.attitude.dip_rate_window_s)) {
+    errors.push_back("key 'attitude.max_sample_gap_s' must be shorter than 'attitude.heading_rate_window_s' and "
+                     "'attitude.dip_rate_window_s' (a window must never span a gap)");
+  }
+  return errors;
+}
+
+double rate_from_time_stamps_Hz(const std::vector<std::int64_t>& time_ns) {
+  if (time_ns.size() < 2) return 0.0;
+  std::vector<std::int64_t> steps;
+  steps.reserve(time_ns.size() - 1);
+  for (std::size_t i = 1; i < time_ns.size(); ++i) steps.push_back(time_ns[i] - time_ns[i - 1]);
+  const auto middle = steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2);
+  std::nth_element(steps.begin(), middle, steps.end());
+  return *middle > 0 ? 1e9 / static_cast<double>(*middle) : 0.0;
 }
 
 double mag_volts_per_count(const MagConfig& mag) {

@@ -84,13 +84,25 @@ struct SetResetConfig {
 struct AttitudeConfig {
   TiltSensorKind tilt_sensor = TiltSensorKind::kAccelerometer;
   double pitch_limit_deg = 80.0;   // beyond this |pitch| the heading is flagged invalid
-  double heading_rate_window_s = 0.5;  // heading rate = change over this window
+  // Each of the two low-pass stages applied to the calibrated field and specific force before
+  // tilt, heading, |a| and dip (a critically damped pair: -40 dB/decade, delay 2 tau). Averages
+  // sensor noise and engine vibration; 0 = per-sample (no filtering).
+  double filter_tau_s = 0.1;
+  // Heading rate: an exponentially weighted least-squares slope with a time
+  // constant of half this window (the same delay as a plain window of this length); known only
+  // once this much time of samples has come in since the last (re)start.
+  double heading_rate_window_s = 0.8;
+  // The dip rate alike, over a shorter window: it guards the roll-in, where every tenth of a
+  // second unflagged is bank the accelerometer cannot see.
+  double dip_rate_window_s = 0.4;
+  double max_sample_gap_s = 0.25;   // a longer step between samples restarts filters and rates
   bool operator==(const AttitudeConfig&) const = default;
 };
 
 struct MonitorConfig {
   double accel_threshold_g = 0.03;       // | |a| - 1 g | above this: tilt reference corrupted
   double turn_rate_threshold_deg_s = 1.5;  // |heading rate| above this: turning
+  double dip_rate_threshold_deg_s = 2.0;  // |measured dip rate| above this: the accelerometer is no vertical
   double hold_time_s = 2.0;              // every gate quiet this long before valid again
   bool operator==(const MonitorConfig&) const = default;
 };
@@ -113,6 +125,10 @@ struct SimConfig {                 // the built-in simulator (platform/sim)
   double sensitivity_mismatch_per_C = 0.0001;  // the note's residual 0.01 %/degC
   double acc_noise_g = 0.0005;
   double acc_offset_g = 0.0;
+  // Engine vibration on the accelerometer: a two-blade propeller at 2400 rpm, lines at 40 and
+  // 80 Hz, peak vibration_g on body z (0.6 and 0.4 of it) and half that on x and y, sampled as it
+  // comes (at 100 Hz, 40 and 80 Hz alias to 40 and 20 Hz).
+  double vibration_g = 0.0;
   double temp_start_C = 20.0;
   double temp_rate_C_per_s = 0.0;
   std::vector<double> hard_iron_G = {0.0, 0.0, 0.0};
@@ -198,6 +214,14 @@ struct ConfigResult {
 // error naming the key; nothing is silently defaulted.
 ConfigResult parse_config(const std::string& toml_text, const std::string& source_name);
 ConfigResult load_config_file(const std::string& path);
+
+// The rules a configuration must meet at a given sample rate (every window, filter and hold is
+// in seconds, but a window must still hold enough samples): each error names the key. Checked
+// for frame.rate_Hz by parse_config, and by replay for the rate its input's time stamps show.
+std::vector<std::string> rate_errors(const NodeConfig& config, double rate_Hz);
+// The sample rate of a recording from its time stamps: the median interval, so jitter and the
+// odd gap do not move it. 0 when fewer than two samples.
+double rate_from_time_stamps_Hz(const std::vector<std::int64_t>& time_ns);
 
 // Derived constants used by more than one component.
 double mag_volts_per_count(const MagConfig& mag);

@@ -98,8 +98,15 @@ bool SimSensorPort::read_adc(AdcFrame& out) {
     out.acc_counts[1] = to_counts(state.roll_deg + sim_.acc_offset_g, tilt_deg_per_count_, 1 << 20);
     out.acc_counts[2] = 0;
   } else {
+    constexpr std::array<double, 3> kVibrationShare{0.5, 0.5, 1.0};
+    constexpr std::array<double, 3> kPhase{0.3, 1.9, 4.1};
+    constexpr double kVibrationHz = 40.0;  // 2400 rpm; the blade-pass line at twice it
+    const double w = 2.0 * std::numbers::pi * kVibrationHz * t_s;
     for (int axis = 0; axis < 3; ++axis) {
-      const double f = state.specific_force_body_g[axis] + sim_.acc_offset_g + sim_.acc_noise_g * normal_(rng_);
+      const std::size_t a = static_cast<std::size_t>(axis);
+      const double vibration = sim_.vibration_g * kVibrationShare[a] *
+                               (0.6 * std::sin(w + kPhase[a]) + 0.4 * std::sin(2.0 * w + 2.0 * kPhase[a] + 1.0));
+      const double f = state.specific_force_body_g[axis] + vibration + sim_.acc_offset_g + sim_.acc_noise_g * normal_(rng_);
       out.acc_counts[static_cast<std::size_t>(axis)] = to_counts(f, acc_g_per_count_, acc_max_count_);
     }
   }

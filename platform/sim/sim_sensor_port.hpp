@@ -6,7 +6,8 @@
 //   e  = noise + linearity + hysteresis + repeatability (the note's Table 1 terms)
 //   strap = +1 after a SET pulse, -1 after a RESET pulse; S(T) has a matched tempco plus a small
 //   per-axis mismatch; Vos drifts with temperature (uncorrelated between axes).
-// Accelerometer: f_body + offset + noise. Temperature: a ramp.
+// Accelerometer: f_body + engine vibration (sim.vibration_g, 40 and 80 Hz) + offset +
+// noise. Temperature: a ramp.
 #pragma once
 
 #include <array>

@@ -12,8 +12,10 @@ struct Rig {
   AttitudeSolution at(double t_s, double acc_norm_g = 1.0, double rate_deg_s = 0.0, FlagWord flags = 0) {
     AttitudeSolution s;
     s.time_ns = from_seconds(t_s);
-    s.acc_g = {0, 0, -acc_norm_g};
+    s.acc_g = s.acc_filtered_g = {0, 0, -acc_norm_g};
     s.heading_rate_deg_s = rate_deg_s;
+    s.rates_known = true;
+    s.attitude_valid = true;  // as attitude_heading says for good sensors
     s.flags = flags;
     monitor.assess(s);
     return s;
@@ -77,8 +79,9 @@ TEST(AccelMonitor, ThresholdsAndHoldComeFromConfig) {
   SolutionQueue in, out;
   AccelMonitor m(config.monitor, in, out);
   AttitudeSolution s;
-  s.acc_g = {0, 0, -1.05};
+  s.acc_filtered_g = {0, 0, -1.05};
   s.heading_rate_deg_s = 4.0;
+  s.rates_known = true;
   m.assess(s);
   s.time_ns = from_seconds(0.5);
   s.flags = 0;
@@ -91,9 +94,81 @@ TEST(AccelMonitor, NonFiniteAccelerationCountsAsCorrupted) {
   r.at(0.0);
   AttitudeSolution s;
   s.time_ns = from_seconds(5);
-  s.acc_g = {NAN, 0, -1};
+  s.acc_filtered_g = {NAN, 0, -1};
+  s.rates_known = true;
   r.monitor.assess(s);
   EXPECT_TRUE(s.flags & flag::kAccelGate);
+}
+
+TEST(AccelMonitor, TheGateJudgesTheLowPassedAccelerationNotTheVibratingSample) {
+  Rig r;
+  r.at(0.0);
+  AttitudeSolution s;
+  s.time_ns = from_seconds(5.0);
+  s.acc_g = {0.2, -0.25, -1.3};      // one sample of engine vibration
+  s.acc_filtered_g = {0, 0, -1.01};  // what the filter makes of it
+  s.rates_known = true;
+  r.monitor.assess(s);
+  EXPECT_FALSE(s.flags & flag::kAccelGate);
+}
+
+TEST(AccelMonitor, ARateNotKnownYetIsNotQuiet) {
+  Rig r;
+  r.at(0.0);
+  AttitudeSolution s;
+  s.time_ns = from_seconds(5.0);
+  s.rates_known = false;  // start, gap or fault: heading_rate_deg_s = 0 means nothing
+  r.monitor.assess(s);
+  EXPECT_TRUE(s.flags & flag::kTurnGate);
+  EXPECT_FALSE(s.heading_valid);
+  EXPECT_FALSE(s.attitude_valid);
+}
+
+TEST(AccelMonitor, DipChangingFasterThanTheThresholdTripsTheTurnGateAtRollIn) {
+  Rig r;
+  r.at(0.0);
+  AttitudeSolution s;
+  s.time_ns = from_seconds(5.0);
+  s.rates_known = true;
+  s.attitude_valid = true;
+  s.dip_rate_deg_s = -2.1;  // rolling: the heading rate has not built up yet
+  r.monitor.assess(s);
+  EXPECT_TRUE(s.flags & flag::kTurnGate);
+  EXPECT_FALSE(s.attitude_valid);
+  AttitudeSolution slower;
+  slower.time_ns = from_seconds(5.01);
+  slower.rates_known = true;
+  slower.dip_rate_deg_s = 1.9;
+  r.monitor.assess(slower);
+  EXPECT_FALSE(slower.flags & flag::kTurnGate);
+}
+
+TEST(AccelMonitor, CompassOnlyAttitudeIsInvalidInATurnAndItsHoldButNotForAMagneticDisturbance) {
+  Rig r;
+  r.at(0.0);
+  EXPECT_TRUE(r.at(3.0).attitude_valid);
+  EXPECT_FALSE(r.at(4.0, 1.0, 3.0).attitude_valid);  // turning: the accelerometer reads level
+  AttitudeSolution held = r.at(5.99);
+  EXPECT_FALSE(held.attitude_valid);
+  EXPECT_TRUE(held.flags & flag::kHoldOff);  // the attitude's hold is inside the heading's
+  EXPECT_TRUE(r.at(6.0).attitude_valid);
+  EXPECT_FALSE(r.at(7.0, 1.1).attitude_valid);  // accelerating
+  EXPECT_TRUE(r.at(9.0).attitude_valid);
+  const AttitudeSolution disturbed = r.at(10.0, 1.0, 0.0, flag::kMagDisturbance);
+  EXPECT_FALSE(disturbed.heading_valid);
+  EXPECT_TRUE(disturbed.attitude_valid);  // the field does not touch the tilt
+  const AttitudeSolution after = r.at(11.0);
+  EXPECT_FALSE(after.heading_valid);
+  EXPECT_TRUE(after.attitude_valid);
+}
+
+TEST(AccelMonitor, AccelerometerFaultInvalidatesTheAttitudeAndRestartsItsHold) {
+  Rig r;
+  r.at(0.0);
+  AttitudeSolution s = r.at(5.0, 1.0, 0.0, flag::kAccStuck);
+  EXPECT_FALSE(s.attitude_valid);
+  EXPECT_FALSE(r.at(6.9).attitude_valid);
+  EXPECT_TRUE(r.at(7.0).attitude_valid);
 }
 
 TEST(AccelMonitor, TimeGoingBackwardRestartsTheHoldFromThenNotFromTheFuture) {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include "interfaces/frames.hpp"
@@ -12,8 +13,15 @@ namespace hm = strapdown::heading_math;
 
 namespace {
 
+// The geometry tests feed unrelated attitudes one after another: per sample, no filtering.
+NodeConfig per_sample() {
+  NodeConfig c;
+  c.attitude.filter_tau_s = 0.0;
+  return c;
+}
+
 struct Rig {
-  NodeConfig config;
+  NodeConfig config = per_sample();
   IdentityCalibration identity;
   SampleQueue in;
   SolutionQueue out;
@@ -124,22 +132,111 @@ TEST(AttitudeHeading, MeasuresFieldStrengthAndDip) {
 }
 
 TEST(AttitudeHeading, HeadingRateFollowsATurnThroughNorth) {
-  HeadingRateEstimator rate(0.5);
+  HeadingRateEstimator rate(1.0, 0.5);
   double last = 0.0;
-  for (int i = 0; i <= 200; ++i) {
+  for (int i = 0; i <= 300; ++i) {
     const double t = i * 0.01;
     last = rate.update(from_seconds(t), wrap_360(355.0 + 3.0 * t));  // crosses 360 -> 0
   }
-  EXPECT_NEAR(last, 3.0, 1e-6);
+  EXPECT_NEAR(last, 3.0, 1e-9);
   EXPECT_TRUE(rate.ready());
 }
 
-TEST(AttitudeHeading, HeadingRateIsNotReportedUntilHalfAWindowExists) {
-  HeadingRateEstimator rate(0.5);
-  EXPECT_EQ(rate.update(0, 10.0), 0.0);
-  EXPECT_EQ(rate.update(from_seconds(0.1), 20.0), 0.0);
+TEST(AttitudeHeading, HeadingRateIsNotKnownUntilAFullWindowHasComeIn) {
+  HeadingRateEstimator rate(1.0, 0.5);
+  for (int i = 0; i < 100; ++i) {
+    EXPECT_EQ(rate.update(from_seconds(i * 0.01), 10.0 + 2.0 * i * 0.01), 0.0) << i;
+    EXPECT_FALSE(rate.ready()) << i;
+  }
+  EXPECT_NEAR(rate.update(from_seconds(1.0), 12.0), 2.0, 1e-9);
+  EXPECT_TRUE(rate.ready());
+}
+
+TEST(AttitudeHeading, HeadingRateHistoryRestartsWhenTimeGoesBackward) {
+  HeadingRateEstimator rate(1.0, 0.5);
+  for (int i = 0; i <= 150; ++i) rate.update(from_seconds(10.0 + i * 0.01), 3.0 * i * 0.01);
+  EXPECT_TRUE(rate.ready());
+  EXPECT_EQ(rate.update(from_seconds(5.0), 200.0), 0.0);  // no 'rate' across a backward jump
   EXPECT_FALSE(rate.ready());
-  EXPECT_NEAR(rate.update(from_seconds(0.3), 40.0), 100.0, 1e-9);
+  for (int i = 1; i <= 110; ++i) rate.update(from_seconds(5.0 + i * 0.01), 200.0 + 1.0 * i * 0.01);
+  EXPECT_NEAR(rate.update(from_seconds(6.11), 201.11), 1.0, 1e-6);
+}
+
+TEST(AttitudeHeading, HeadingRateAfterAGapIsNotKnownUntilAFullWindowAgain) {
+  HeadingRateEstimator rate(1.0, 0.5);
+  for (int i = 0; i <= 200; ++i) rate.update(from_seconds(i * 0.01), 0.0);
+  ASSERT_TRUE(rate.ready());
+  // A 1e6 s hole in the input: what was quiet before says nothing about after.
+  rate.update(from_seconds(1e6), 90.0);
+  EXPECT_FALSE(rate.ready());
+  for (int i = 1; i < 100; ++i) {
+    rate.update(from_seconds(1e6 + i * 0.01), 90.0 + 2.0 * i * 0.01);
+    EXPECT_FALSE(rate.ready()) << i;
+  }
+  EXPECT_NEAR(rate.update(from_seconds(1e6 + 1.0), 92.0), 2.0, 1e-6);
+}
+
+TEST(AttitudeHeading, HeadingRateAtTenKilohertzReadsATwoDegreePerSecondTurn) {
+  // The old 1024-entry history covered 0.1 s at 10 kHz and read 0 deg/s here.
+  HeadingRateEstimator rate(1.0, 0.5);
+  double last = 0.0;
+  for (int i = 0; i <= 30000; ++i) last = rate.update(i * 100'000LL, wrap_360(359.0 + 2.0 * i * 1e-4));
+  EXPECT_TRUE(rate.ready());
+  EXPECT_NEAR(last, 2.0, 1e-6);
+}
+
+TEST(AttitudeHeading, HeadingRateStaysExactOverHoursOfTurningAtOneKilohertz) {
+  // The sums live in coordinates centred on the newest sample: nothing grows with time or
+  // with the number of turns, so there is no cancellation to lose digits to.
+  HeadingRateEstimator rate(1.0, 0.5);
+  double last = 0.0;
+  const TimeNs start = from_seconds(86400.0 * 365);  // a year of uptime on the clock
+  for (long i = 0; i <= 4'000'000; ++i) {
+    last = rate.update(start + i * 1'000'000LL, wrap_360(7.0 * static_cast<double>(i) * 1e-3));  // 7 deg/s, 77 turns
+  }
+  EXPECT_NEAR(last, 7.0, 1e-7);
+}
+
+TEST(AttitudeHeading, HeadingRateNoiseIsTheWeightedLeastSquaresPrediction) {
+  // White heading noise sigma at rate fs, exponential weights of time constant T = window / 2:
+  // var(slope) = sigma^2 / (4 fs T^3). MEMS-grade: 2 deg per sample at 100 Hz, 1 s window ->
+  // 0.28 deg/s, a fifth of the 1.5 deg/s gate (a two-point difference 0.5 s apart: 5.7 deg/s).
+  HeadingRateEstimator rate(1.0, 0.5);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 2.0);
+  double sum = 0, sum_sq = 0;
+  int n = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const double r = rate.update(from_seconds(i * 0.01), wrap_360(100.0 + noise(rng)));
+    if (i > 500) {
+      sum += r;
+      sum_sq += r * r;
+      ++n;
+    }
+  }
+  const double mean = sum / n, sd = std::sqrt(sum_sq / n - mean * mean);
+  const double predicted = std::sqrt(4.0 / (4.0 * 100.0 * std::pow(0.5, 3)));
+  std::printf("rate noise %.3f deg/s rms, predicted %.3f\n", sd, predicted);
+  EXPECT_NEAR(sd, predicted, 0.1 * predicted);
+  EXPECT_NEAR(mean, 0.0, 0.01);
+}
+
+TEST(AttitudeHeading, LowPassCornerIsInSecondsAtAnyRateAndNeverBlendsAcrossAGap) {
+  // A unit step through two stages of tau = 0.1 s: 1 - (1 + t/tau) e^(-t/tau) at t, whatever the rate.
+  for (double rate_Hz : {10.0, 100.0, 1000.0, 10000.0}) {
+    VectorLowPass lp(0.1, 0.5);
+    lp.update(0, Eigen::Vector3d::Zero());
+    const auto steps = static_cast<long>(std::llround(0.2 * rate_Hz));
+    Eigen::Vector3d y;
+    for (long i = 1; i <= steps; ++i) y = lp.update(from_seconds(static_cast<double>(i) / rate_Hz), Eigen::Vector3d(1, 2, 3));
+    const double expected = 1.0 - 3.0 * std::exp(-2.0);
+    // the discrete stages lead by about half a sample: 0.1 at 10 Hz, 0.013 at 100 Hz
+    EXPECT_NEAR(y.x(), expected, 0.15 * 10.0 / rate_Hz + 1e-3) << rate_Hz;
+    EXPECT_NEAR(y.z(), 3.0 * y.x(), 1e-12);
+  }
+  VectorLowPass lp(0.1, 0.5);
+  lp.update(0, Eigen::Vector3d::Zero());
+  EXPECT_EQ(lp.update(from_seconds(10.0), Eigen::Vector3d(1, 1, 1)), Eigen::Vector3d(1, 1, 1));  // restarted
 }
 
 TEST(AttitudeHeading, MissingSampleIsPublishedFlaggedNotStale) {
@@ -196,12 +293,3 @@ TEST(AttitudeHeading, TwoAxisTiltSensorGivesTheAnglesDirectly) {
   EXPECT_NEAR(sol.dip_deg, 60.0, 1e-9);
 }
 
-TEST(AttitudeHeading, HeadingRateHistoryRestartsWhenTimeGoesBackward) {
-  HeadingRateEstimator rate(0.5);
-  for (int i = 0; i <= 100; ++i) rate.update(from_seconds(10.0 + i * 0.01), 3.0 * i * 0.01);
-  EXPECT_TRUE(rate.ready());
-  EXPECT_EQ(rate.update(from_seconds(5.0), 200.0), 0.0);  // no 'rate' across a backward jump
-  EXPECT_FALSE(rate.ready());
-  for (int i = 1; i <= 60; ++i) rate.update(from_seconds(5.0 + i * 0.01), 200.0 + 1.0 * i * 0.01);
-  EXPECT_NEAR(rate.update(from_seconds(5.61), 200.61), 1.0, 1e-6);
-}

@@ -99,6 +99,38 @@ void BM_AttitudeHeadingSolve(benchmark::State& state) {
 }
 BENCHMARK(BM_AttitudeHeadingSolve);
 
+// The gates' estimators on their own: O(1) per sample whatever the window or the rate.
+void BM_HeadingRateEstimatorUpdate(benchmark::State& state) {
+  HeadingRateEstimator rate(0.8, 0.25);
+  std::int64_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(rate.update(i * 10 * kNsPerMs, std::fmod(static_cast<double>(i) * 0.03, 360.0)));
+    ++i;
+  }
+}
+BENCHMARK(BM_HeadingRateEstimatorUpdate);
+
+void BM_DipRateEstimatorUpdate(benchmark::State& state) {
+  SlopeEstimator<1> slope(0.4, 0.25);
+  std::int64_t i = 0;
+  const Eigen::Matrix<double, 1, 1> change(1e-3);
+  for (auto _ : state) {
+    slope.update(i++ * 10 * kNsPerMs, change);
+    benchmark::DoNotOptimize(slope.slope_per_s());
+  }
+}
+BENCHMARK(BM_DipRateEstimatorUpdate);
+
+void BM_VectorLowPassUpdate(benchmark::State& state) {
+  VectorLowPass lp(0.1, 0.25);
+  std::int64_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(lp.update(i * 10 * kNsPerMs, Eigen::Vector3d(0.01 * static_cast<double>(i & 7), 0, -1)));
+    ++i;
+  }
+}
+BENCHMARK(BM_VectorLowPassUpdate);
+
 void BM_AccelMonitorAssess(benchmark::State& state) {
   NodeConfig config;
   SolutionQueue in, out;
@@ -109,6 +141,7 @@ void BM_AccelMonitorAssess(benchmark::State& state) {
     s.time_ns = i++ * 10 * kNsPerMs;
     s.flags = 0;
     s.heading_rate_deg_s = 0.5;
+    s.rates_known = true;
     monitor.assess(s);
     benchmark::DoNotOptimize(s);
   }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 
 #include "tests/support/csv_table.hpp"
@@ -18,7 +19,8 @@ const char* kInstalled = " --hard-iron-mG 400,-350,250 --soft-iron 1.1,0.05,-0.0
 
 std::string write_config(const TempDir& dir, const std::string& extra = "") {
   const std::string path = dir.file("node.toml");
-  std::ofstream(path) << "[mag]\nadc_bits = 13\nadc_ref_V = 1.024\nmax_field_G = 2.0\n" << extra;
+  // Per-sample solutions (no low-pass): the tests compare every sample of a tilt sweep with the truth.
+  std::ofstream(path) << "[mag]\nadc_bits = 13\nadc_ref_V = 1.024\nmax_field_G = 2.0\n[attitude]\nfilter_tau_s = 0.0\n" << extra;
   return path;
 }
 
@@ -45,6 +47,7 @@ TEST(CalibrateCommand, TumbleCalibrationIsAcceptedCommittedAndFixesTheTiltedHead
                           " --expected-field-G 0.5 --config " + config, &out), 0) << out;
   EXPECT_THAT(out, HasSubstr("ACCEPTED: written to"));
   EXPECT_THAT(out, HasSubstr("rms residual"));
+  EXPECT_THAT(out, HasSubstr("measured noise"));  // acceptance relative to the sensor and the field
   ASSERT_EQ(run_strapdown("calibration show " + dir.file("cal.bin"), &out), 0) << out;
   EXPECT_THAT(out, HasSubstr("slot A: valid, sequence 1"));
   EXPECT_THAT(out, HasSubstr("slot B: invalid: missing"));
@@ -125,4 +128,13 @@ TEST(CalibrateCommand, AStoreMadeForAnotherSensorIsRejectedByShowAndReplay) {
   EXPECT_EQ(run_strapdown("replay --input " + dir.file("tumble.csv") + " --output " + dir.file("s.csv") + " --config " + other +
                           " --calibration " + dir.file("cal.bin"), &out), 2);
   EXPECT_THAT(out, HasSubstr("made for another sensor"));
+}
+
+TEST(CalibrateCommand, AnExplicitResidualLimitStillRefusesAFitAboveIt) {
+  TempDir dir;
+  std::string out;
+  ASSERT_EQ(run_strapdown("simulate --profile tumble --duration 120 --output " + dir.file("tumble.csv"), &out), 0) << out;
+  EXPECT_EQ(run_strapdown("calibrate --input " + dir.file("tumble.csv") + " --output " + dir.file("cal.bin") +
+                          " --max-rms-mG 0.01", &out), 1) << out;
+  EXPECT_THAT(out, HasSubstr("(--max-rms-mG)"));
 }

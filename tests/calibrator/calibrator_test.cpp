@@ -372,3 +372,66 @@ TEST(Calibrator, AlignmentWithoutEnoughTiltIsRejectedAskingForATumble) {
   EXPECT_FALSE(r.accepted);
   EXPECT_NE(r.reason.find("too little tilt for alignment"), std::string::npos) << r.reason;
 }
+
+// ---- Acceptance relative to the sensor (issue 10 item 5) ----
+
+TEST(Calibrator, TheSensorsNoiseIsMeasuredAndTheAcceptanceFollowsIt) {
+  // A MEMS-grade head: 7 mG per axis. A fixed 10 mG limit refused real tumbles of such sensors.
+  NodeConfig config = installed_config(60.0);
+  config.sim.mag_noise_G = 0.007;
+  const Flight tumble = fly(config, profile(sim::ProfileKind::kTumble), 120.0);
+  const FitResult r = calibrate(tumble, CalibrationMethod::kEllipsoid, 0.5);
+  std::printf("MEMS tumble: noise %.2f mG measured, residual %.2f mG, limit %.2f mG\n", r.quality.noise_mG,
+              r.quality.rms_residual_mG, r.quality.residual_limit_mG);
+  // Each field is (set - reset) / 2 of two conversions with their own noise: 7 / sqrt(2) per sample.
+  EXPECT_NEAR(r.quality.noise_mG, 7.0 / std::sqrt(2.0), 0.5);
+  EXPECT_NEAR(r.quality.residual_limit_mG, 3.0 * r.quality.noise_mG + 5.0, 1e-9);
+  EXPECT_TRUE(r.accepted) << r.reason;
+  const Eigen::Vector3d hard_error_mG = 1e3 * (r.record.table.hard_iron_G - kHardIron_G);
+  EXPECT_LT(hard_error_mG.cwiseAbs().maxCoeff(), 3.0);
+}
+
+TEST(Calibrator, AFieldThatChangesWithTheUnitsMotionIsStillRefusedForItsResidual) {
+  // Smooth data (tiny sample-to-sample noise) whose radius wanders by +/-30 mG as the unit turns:
+  // a disturbance moving with the unit. The limit is then 1 % of the field plus 3 x ~0 noise.
+  CalibratorOptions o;
+  o.method = CalibrationMethod::kEllipsoid;
+  auto c = std::make_unique<Calibrator>(o);
+  for (int i = 0; i < 12000; ++i) {
+    const double t = i * 0.01;
+    const Eigen::Matrix3d r = body_from_ned(deg_to_rad(360.0 * t / 41.0), deg_to_rad(80.0 * std::sin(t / 29.0 * 2 * M_PI)),
+                                            deg_to_rad(wrap_180(360.0 * t / 17.0)));
+    const double radius = 0.5 + 0.03 * std::sin(2 * M_PI * t / 13.0);
+    c->add(synthetic(t, r * Eigen::Vector3d(radius, 0, 0), r * Eigen::Vector3d(0, 0, -1)));
+  }
+  const FitResult fit = c->fit(CalibrationRecord{});
+  std::printf("wandering radius: residual %.1f mG, limit %.1f mG, noise %.3f mG\n", fit.quality.rms_residual_mG,
+              fit.quality.residual_limit_mG, fit.quality.noise_mG);
+  EXPECT_FALSE(fit.accepted);
+  EXPECT_THAT(fit.reason, HasSubstr("residual"));
+  EXPECT_THAT(fit.reason, HasSubstr("measured noise"));
+}
+
+namespace {
+NodeConfig mems_misaligned_config(double angle_deg) {
+  NodeConfig c;  // the default 12-bit ADC, no iron: what a factory-aligned IMU looks like
+  c.sim.mag_noise_G = 0.007;
+  c.sim.acc_noise_g = 0.002;
+  const Eigen::Matrix3d s = Eigen::AngleAxisd(deg_to_rad(angle_deg), Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  c.sim.soft_iron = {s(0, 0), s(0, 1), s(0, 2), s(1, 0), s(1, 1), s(1, 2), s(2, 0), s(2, 1), s(2, 2)};
+  return c;
+}
+}  // namespace
+
+TEST(Calibrator, AlignmentOfAFactoryAlignedMemsImuFindsItsTwoDegreesNotNineteen) {
+  const NodeConfig config = mems_misaligned_config(2.0);
+  const Flight tumble = fly(config, profile(sim::ProfileKind::kTumble), 180.0);
+  const FitResult iron = calibrate(tumble, CalibrationMethod::kEllipsoid, 0.5);
+  ASSERT_TRUE(iron.accepted) << iron.reason;
+  const FitResult aligned = align(tumble, iron.record);
+  const double angle_deg = rad_to_deg(Eigen::AngleAxisd(Eigen::Matrix3d(aligned.record.table.mag_to_acc)).angle());
+  std::printf("2 deg misaligned, 7 mG noise: alignment %s, %.2f deg (%s)\n", aligned.accepted ? "accepted" : "rejected",
+              angle_deg, aligned.reason.c_str());
+  ASSERT_TRUE(aligned.accepted) << aligned.reason;
+  EXPECT_NEAR(angle_deg, 2.0, 0.3);
+}

@@ -227,8 +227,10 @@ def main():
                 if c1 != (c0 + 1) % 256 and not (events["down"] - 0.1 <= t1 <= events["up"] + 1.5)]
         check(not gaps and len(seq) > 10, f"A: ID {ident} message codes count up without gaps over {len(seq)} frames"
               + (f" (gaps: {gaps[:3]})" if gaps else ""))
-    # Values per the DBC (canmatrix), after the 2 s hold-off, through the random and flood phases.
-    value_window = [(t, i, d) for (t, i, d) in frames if t0 + 3.0 <= t <= events["down"] - 0.1]
+    # Values per the DBC (canmatrix), after the start-up (first valid at 2.8 s of node time, see
+    # components/accel_monitor/README.md; +1.2 s for the process start in the guest), through the
+    # random and flood phases.
+    value_window = [(t, i, d) for (t, i, d) in frames if t0 + 4.0 <= t <= events["down"] - 0.1]
     worst = {"pitch": 0.0, "roll": 0.0, "heading": 0.0}
     bad_codes = 0
     for ident, sig, key in ((311, "BodyPitchAngle", "pitch"), (312, "BodyRollAngle", "roll"),
@@ -302,7 +304,7 @@ def main():
     worst_b = {"pitch": 0.0, "roll": 0.0, "heading": 0.0}
     flags_b = 0
     for ident, sig, key in ((384, "PitchAngle", "pitch"), (385, "RollAngle", "roll"), (389, "Heading", "heading")):
-        for (t, d) in [x for x in own(frames, ident, 1, 5) if t0b + 3.0 <= x[0] <= t0b + 5.5][::2]:
+        for (t, d) in [x for x in own(frames, ident, 1, 5) if t0b + 4.0 <= x[0] <= t0b + 5.5][::2]:
             v = decode(fix_db, ident, d)
             worst_b[key] = max(worst_b[key], angle_error(v[sig], truth[key]))
             flags_b += v["Quality"] + v["Failure"]

@@ -235,3 +235,27 @@ TEST(CanPublisher, AStallReanchorsInsteadOfSendingABurst) {
   b.publisher.publish(good_solution(), b.status);
   EXPECT_EQ(b.port.sent_with_id(311).size(), before + 1);
 }
+
+// Issue 10: in a compass-only turn the accelerometer reads wings level, so pitch and roll are
+// sent as doubtful (CANaerospace service code accel_or_turn on 311/312, CAN-FIX quality bit on
+// PITCH/ROLL) -- never as good -- while the body accelerations, which are measured right, stay good.
+TEST(CanPublisher, CompassOnlyAttitudeInATurnIsSentDoubtfulAndTheAccelerationsStayGood) {
+  AttitudeSolution s = good_solution();
+  s.attitude_valid = s.heading_valid = false;
+  s.flags = flag::kTurnGate;
+  EXPECT_EQ(attitude_status(s), DataStatus::kAccelOrTurn);
+  EXPECT_EQ(acceleration_status(s), DataStatus::kGood);
+  s.flags = flag::kHoldOff;  // the hold after the roll-out
+  EXPECT_EQ(attitude_status(s), DataStatus::kAccelOrTurn);
+  Bench canaerospace(can::Profile::kCanaerospace);
+  s.flags = flag::kTurnGate;
+  canaerospace.run_for(0.5, s);
+  for (std::uint32_t id : {311u, 312u}) {
+    ASSERT_FALSE(canaerospace.port.sent_with_id(id).empty()) << id;
+    EXPECT_EQ(canaerospace.port.sent_with_id(id).back().data[2], static_cast<std::uint8_t>(DataStatus::kAccelOrTurn)) << id;
+  }
+  Bench canfix(can::Profile::kCanfix);
+  canfix.run_for(0.5, s);
+  EXPECT_EQ(canfix.port.sent_with_id(384).back().data[2], 0x02);  // PITCH: quality, may be bad
+  EXPECT_EQ(canfix.port.sent_with_id(385).back().data[2], 0x02);  // ROLL
+}

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 
 #include "interfaces/flags.hpp"
 #include "interfaces/frames.hpp"
@@ -33,11 +34,19 @@ Errors errors(const FlightRecord& r) {
   return e;
 }
 
+// The maths tests compare every sample of a sweep with the truth: per sample, no low-pass (whose
+// 0.2 s delay is an error against the truth while the body rotates, and is gated in flight).
+std::string per_sample_args(const TempDir& dir) {
+  std::ofstream(dir.file("per_sample.toml")) << "[attitude]\nfilter_tau_s = 0.0\n";
+  return "--config " + dir.file("per_sample.toml");
+}
+
 }  // namespace
 
 TEST(EndToEnd, NoiseFreeTiltSweepToSixtyDegreesIsExactToAHundredthOfADegree) {
   TempDir dir;
-  const FlightRecord r = simulate_and_replay(dir, "--profile tilt-sweep --tilt-limit-deg 60 --duration 120 --rate 100 --sensor-errors none");
+  const FlightRecord r = simulate_and_replay(dir, "--profile tilt-sweep --tilt-limit-deg 60 --duration 120 --rate 100 --sensor-errors none",
+                                             per_sample_args(dir));
   ASSERT_EQ(r.solution.size(), 12000u);
   const Errors e = errors(r);
   std::printf("noise-free tilt sweep +/-60: max heading %.2e deg, pitch %.2e, roll %.2e\n", e.heading_max, e.pitch_max, e.roll_max);
@@ -57,7 +66,7 @@ TEST(EndToEnd, Table1NoiseHeadingErrorIsWhatTheSensorsAllowAtEveryDip) {
     char args[256];
     std::snprintf(args, sizeof args,
                   "--profile tilt-sweep --tilt-limit-deg 45 --duration 60 --rate 100 --dip-deg %.1f --field-G 0.5", dip);
-    const FlightRecord r = simulate_and_replay(dir, args);
+    const FlightRecord r = simulate_and_replay(dir, args, per_sample_args(dir));
     const Errors e = errors(r);
     const double h_G = 0.5 * std::cos(dip * M_PI / 180.0);
     const double field_term = 0.55e-3 / h_G;                          // rad
@@ -72,8 +81,10 @@ TEST(EndToEnd, Table1NoiseHeadingErrorIsWhatTheSensorsAllowAtEveryDip) {
 
 namespace {
 
-// The turn-profile claims: invalid from at most 1 s after the bank is established until the
-// turn ends; valid again within hold + 1 s after rolling out; straight and level stays valid.
+// The turn-profile claims: heading and (compass-only) attitude invalid from at most 1 s after
+// the bank is established until the turn ends; valid again after the hold, once the rates'
+// windows have emptied of the turn (hold + window 0.8 s + filter delay 0.2 s + 0.5 s);
+// straight and level stays valid.
 void check_turn(double speed_kt) {
   TempDir dir;
   const double straight_s = 20, turn_s = 40, roll_rate = 5, rate = 3;
@@ -94,17 +105,19 @@ void check_turn(double speed_kt) {
   int invalid_in_straight = 0, valid_in_turn = 0, invalid_after_recovery = 0;
   for (const Row& s : r.solution) {
     const double t = s.at("time_s");
-    const bool valid = s.at("heading_valid") != 0;
-    if (t > hold_s + 0.1 && t < straight_s && !valid) ++invalid_in_straight;
-    if (t >= bank_established + 1.0 && t <= turn_end && valid) ++valid_in_turn;
-    if (t > turn_end && valid && first_valid_after < 0) first_valid_after = t;
-    if (first_valid_after > 0 && t > first_valid_after && !valid) ++invalid_after_recovery;
+    const bool any_valid = s.at("heading_valid") != 0 || s.at("attitude_valid") != 0;
+    const bool all_valid = s.at("heading_valid") != 0 && s.at("attitude_valid") != 0;
+    if (t > hold_s + 1.0 && t < straight_s && !all_valid) ++invalid_in_straight;
+    if (t >= bank_established + 1.0 && t <= turn_end && any_valid) ++valid_in_turn;
+    if (t > turn_end && all_valid && first_valid_after < 0) first_valid_after = t;
+    if (first_valid_after > 0 && t > first_valid_after && !all_valid) ++invalid_after_recovery;
   }
   std::printf("%.0f kt: bank %.1f deg; valid again %.2f s after rolling out\n", speed_kt, bank_deg, first_valid_after - turn_end);
   EXPECT_EQ(invalid_in_straight, 0) << speed_kt << " kt";
   EXPECT_EQ(valid_in_turn, 0) << speed_kt << " kt";
   ASSERT_GT(first_valid_after, 0) << speed_kt << " kt";
-  EXPECT_LE(first_valid_after - turn_end, hold_s + 1.0);
+  EXPECT_GE(first_valid_after - turn_end, hold_s);
+  EXPECT_LE(first_valid_after - turn_end, hold_s + 0.8 + 0.2 + 0.5);
   EXPECT_EQ(invalid_after_recovery, 0);
 }
 
@@ -118,7 +131,7 @@ TEST(EndToEnd, StraightAndLevelUnacceleratedFlightStaysValid) {
   const FlightRecord r = simulate_and_replay(dir, "--profile cruise --gust-g 0 --speed-change-kt 0 --duration 60 --rate 100 --heading-deg 237");
   int invalid = 0;
   for (const Row& s : r.solution) {
-    if (s.at("time_s") > 2.1 && s.at("heading_valid") == 0) ++invalid;
+    if (s.at("time_s") > 2.9 && (s.at("heading_valid") == 0 || s.at("attitude_valid") == 0)) ++invalid;  // window + hold
   }
   EXPECT_EQ(invalid, 0);
 }

@@ -113,19 +113,26 @@ TEST(FaultInjection, NoSampleFromTheAdcInvalidatesHeadingAndAttitudeWithinOneOut
   n.sensor.faults().adc_fails = false;
   n.run(10);
   EXPECT_FALSE(n.sink.last.heading_valid);
-  EXPECT_TRUE(n.sink.last.attitude_valid);
-  EXPECT_TRUE(n.sink.last.flags & flag::kHoldOff);
-  n.run(200);
+  // Compass-only: the accelerometer's first samples after the fault have no history yet (rates
+  // not known, then the hold), so pitch and roll wait with the heading.
+  EXPECT_FALSE(n.sink.last.attitude_valid);
+  EXPECT_TRUE(n.sink.last.flags & (flag::kTurnGate | flag::kHoldOff));
+  n.run(300);  // window 0.8 s + hold 2 s
   EXPECT_TRUE(n.sink.last.heading_valid);
+  EXPECT_TRUE(n.sink.last.attitude_valid);
 }
 
-TEST(FaultInjection, StrapDriverFailureInvalidatesTheHeadingButNotTheAttitude) {
+// Compass-only, a failed magnetometer also blinds the turn detection (its rates are not known),
+// and without it the accelerometer cannot be defended as a vertical: pitch and roll go invalid
+// too, as "accel_or_turn", not as a sensor fault of their own.
+TEST(FaultInjection, StrapDriverFailureInvalidatesTheHeadingAndTheCompassOnlyAttitude) {
   Node n;
   n.sensor.faults().strap_fails = true;
   n.one_output_frame();
   EXPECT_FALSE(n.sink.last.heading_valid);
   EXPECT_TRUE(n.sink.last.flags & flag::kStrapFault);
-  EXPECT_TRUE(n.sink.last.attitude_valid);
+  EXPECT_FALSE(n.sink.last.attitude_valid);
+  EXPECT_TRUE(n.sink.last.flags & flag::kTurnGate);
   EXPECT_TRUE(n.next_frames_flagged({kMagneticHeadingId}));
 }
 
@@ -135,9 +142,9 @@ TEST(FaultInjection, SaturatedMagnetometerInvalidatesTheHeadingWithinOneOutputFr
   n.one_output_frame();
   EXPECT_FALSE(n.sink.last.heading_valid);
   EXPECT_TRUE(n.sink.last.flags & flag::kMagSaturated);
-  EXPECT_TRUE(n.sink.last.attitude_valid);
+  EXPECT_FALSE(n.sink.last.attitude_valid);  // compass-only: the turn detection is blind too
   EXPECT_TRUE(n.next_frames_flagged({kMagneticHeadingId}));
-  EXPECT_EQ(n.service_code(kPitchId), 0);
+  EXPECT_EQ(n.service_code(kPitchId), 6);  // accel_or_turn
 }
 
 TEST(FaultInjection, FrozenAdcIsFlaggedAtOnceAndAsStuckAfterTheConfiguredCount) {

@@ -2,6 +2,8 @@
 // magnetic-disturbance checks, when the model is evaluated again, and its wiring in the node.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <cmath>
 
 #include "components/accel_monitor/accel_monitor.hpp"
@@ -39,9 +41,24 @@ PositionFix at(double lat, double lon, double year = 2026.0, double alt_m = 0.0)
 }
 
 // attitude_heading -> geomagnetic_monitor -> accel_monitor on hand-made samples.
+// The identity table, but marked calibrated: the field checks judge only a calibrated field.
+class CalibratedIdentity final : public CalibrationSource {
+ public:
+  explicit CalibratedIdentity(bool calibrated) { table_.calibrated = calibrated; }
+  const Calibration& active() const override { return table_; }
+
+ private:
+  Calibration table_{};
+};
+
+NodeConfig per_sample(NodeConfig c) {
+  c.attitude.filter_tau_s = 0.0;  // hand-made samples: each one stands for itself
+  return c;
+}
+
 struct Chain {
   NodeConfig config;
-  IdentityCalibration calibration;
+  CalibratedIdentity calibration;
   SampleQueue samples;
   SolutionQueue a, b, c;
   MovablePosition position;
@@ -50,8 +67,10 @@ struct Chain {
   AccelMonitor accel{config.monitor, b, c};
   TimeNs time_ns = 0;
 
-  explicit Chain(const PositionFix& fix, const GeomagneticModel* m = &model(), const NodeConfig& cfg = NodeConfig{})
-      : config(cfg), geomagnetic(config.geomagnetic, config.monitor, config.attitude, m, &position, a, b) {
+  explicit Chain(const PositionFix& fix, const GeomagneticModel* m = &model(), const NodeConfig& cfg = NodeConfig{},
+                 bool calibrated = true)
+      : config(per_sample(cfg)), calibration(calibrated),
+        geomagnetic(config.geomagnetic, config.monitor, config.attitude, m, &position, a, b) {
     position.fix = fix;
   }
   // The Earth field at the current position (NED, gauss), as the model gives it.
@@ -75,6 +94,13 @@ struct Chain {
     return solution;
   }
   AttitudeSolution step(double true_heading_deg) { return step(true_heading_deg, model_field_G()); }
+  // Held still at this attitude and field for `seconds`: the rates see no rotation any more.
+  AttitudeSolution hold(double true_heading_deg, const Eigen::Vector3d& ned_G, double pitch_deg, double roll_deg,
+                        double seconds = 1.5) {
+    AttitudeSolution s;
+    for (int i = 0; i < static_cast<int>(seconds * 100); ++i) s = step(true_heading_deg, ned_G, pitch_deg, roll_deg);
+    return s;
+  }
   AttitudeSolution settle(double true_heading_deg, double seconds = 3.0) {
     AttitudeSolution s;
     for (int i = 0; i < static_cast<int>(seconds * 100); ++i) s = step(true_heading_deg);
@@ -187,10 +213,36 @@ TEST(GeomagneticMonitor, DipMoreThanThreeDegreesFromTheModelIsADisturbance) {
   Chain chain(at(-43.5, 172.6));  // southern hemisphere: the field points up
   chain.settle(10.0);
   const Eigen::Vector3d f = chain.model_field_G();
-  EXPECT_FALSE(chain.step(10.0, with_dip_changed(f, 2.5), 10.0, -20.0).flags & flag::kMagDisturbance);
-  EXPECT_FALSE(chain.step(10.0, with_dip_changed(f, -2.5), -15.0, 25.0).flags & flag::kMagDisturbance);
-  EXPECT_TRUE(chain.step(10.0, with_dip_changed(f, 3.5), 10.0, -20.0).flags & flag::kMagDisturbance);
-  EXPECT_TRUE(chain.step(10.0, with_dip_changed(f, -3.5), -15.0, 25.0).flags & flag::kMagDisturbance);
+  EXPECT_FALSE(chain.hold(10.0, with_dip_changed(f, 2.5), 10.0, -20.0).flags & flag::kMagDisturbance);
+  EXPECT_FALSE(chain.hold(10.0, with_dip_changed(f, -2.5), -15.0, 25.0).flags & flag::kMagDisturbance);
+  EXPECT_TRUE(chain.hold(10.0, with_dip_changed(f, 3.5), 10.0, -20.0).flags & flag::kMagDisturbance);
+  EXPECT_TRUE(chain.hold(10.0, with_dip_changed(f, -3.5), -15.0, 25.0).flags & flag::kMagDisturbance);
+}
+
+TEST(GeomagneticMonitor, TheDipIsJudgedOnHeadingRateNoiseThatUsedToSwitchTheCheckOff) {
+  // Heading noise of 0.4 deg per sample (a MEMS head at a high dip) made the
+  // old two-point rate exceed the turn threshold and so skipped the dip check; the least-squares
+  // rate stays quiet and the dip is judged.
+  Chain chain(at(45.4, -75.7));
+  chain.settle(10.0);
+  const Eigen::Vector3d tilted = with_dip_changed(chain.model_field_G(), 5.0);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> wobble(0.0, 0.4);
+  chain.hold(10.0, tilted, 0.0, 0.0, 1.0);  // the step into the tilted field is a rotation: let it pass
+  int flagged = 0;
+  for (int i = 0; i < 300; ++i) flagged += (chain.step(10.0 + wobble(rng), tilted).flags & flag::kMagDisturbance) ? 1 : 0;
+  EXPECT_GT(flagged, 290);  // the old rate: 1.1 deg/s of noise, the check off on ~18 % of the samples
+}
+
+TEST(GeomagneticMonitor, AnUncalibratedFieldIsNotJudgedTheUncalibratedFlagSaysWhy) {
+  // A real uncalibrated head read 425-448 mG against a 498 mG model: a false alarm on 94 % of
+  // undisturbed samples. Without a calibration there is nothing to compare with the model.
+  Chain chain(at(45.4, -75.7), &model(), NodeConfig{}, false);
+  AttitudeSolution s;
+  for (int i = 0; i < 400; ++i) s = chain.step(10.0, 0.87 * chain.model_field_G());
+  EXPECT_TRUE(s.flags & flag::kUncalibrated);
+  EXPECT_FALSE(s.flags & flag::kMagDisturbance);
+  EXPECT_TRUE(s.heading_valid);
 }
 
 TEST(GeomagneticMonitor, DipIsNotJudgedWhileTheTiltReferenceIsAccelerated) {

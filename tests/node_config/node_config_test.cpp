@@ -83,9 +83,52 @@ TEST(NodeConfig, SettleTimesThatDoNotFitInAFrameAreRejected) {
   EXPECT_THAT(all_errors(r), HasSubstr("set_reset.set_settle_us"));
 }
 
-TEST(NodeConfig, HeadingRateWindowLongerThanTheHistoryIsRejected) {
-  const ConfigResult r = parse_config("[frame]\nrate_Hz = 1000\n[attitude]\nheading_rate_window_s = 2\n", "t");
+TEST(NodeConfig, AnyRateWindowFitsAtAThousandHertzBecauseNothingIsBufferedBySamples) {
+  // The old 1024-entry history refused (or silently shortened) a 2 s window at 1 kHz.
+  const ConfigResult r = parse_config("[frame]\nrate_Hz = 1000\n[attitude]\nheading_rate_window_s = 30\n", "t");
+  EXPECT_TRUE(r.config.has_value()) << all_errors(r);
+}
+
+TEST(NodeConfig, AWindowHoldingTooFewSamplesAtTheFrameRateIsAnErrorNamingTheKey) {
+  const ConfigResult r = parse_config("[frame]\nrate_Hz = 10\n[attitude]\nheading_rate_window_s = 0.2\n", "t");
+  EXPECT_FALSE(r.config.has_value());
   EXPECT_THAT(all_errors(r), HasSubstr("attitude.heading_rate_window_s"));
+  EXPECT_THAT(all_errors(r), HasSubstr("10 Hz"));
+}
+
+TEST(NodeConfig, TheDefaultsCanBeHonouredAtEveryRateFrom10To1000HzAndAt10kHz) {
+  for (double rate_Hz : {10.0, 25.0, 50.0, 100.0, 285.7, 400.0, 1000.0, 10000.0}) {
+    EXPECT_TRUE(rate_errors(NodeConfig{}, rate_Hz).empty()) << rate_Hz;
+  }
+}
+
+TEST(NodeConfig, BelowTheRateTheDefaultsCanHonourEachProblemNamesItsKey) {
+  const std::vector<std::string> e = rate_errors(NodeConfig{}, 5.0);
+  std::string all;
+  for (const std::string& x : e) all += x + "\n";
+  EXPECT_THAT(all, HasSubstr("attitude.dip_rate_window_s"));
+  EXPECT_THAT(all, HasSubstr("attitude.max_sample_gap_s"));
+  EXPECT_THAT(all, HasSubstr("5 Hz"));
+}
+
+TEST(NodeConfig, HoldOrWindowShorterThanTheFiltersDelayIsRejected) {
+  const ConfigResult r = parse_config("[attitude]\nfilter_tau_s = 1.5\n", "t");
+  EXPECT_THAT(all_errors(r), HasSubstr("monitor.hold_time_s"));
+  EXPECT_THAT(all_errors(r), HasSubstr("attitude.dip_rate_window_s"));
+}
+
+TEST(NodeConfig, RateFromTimeStampsIsTheMedianIntervalDespiteJitterAndGaps) {
+  std::vector<std::int64_t> t;
+  std::int64_t now = 0;
+  for (int i = 0; i < 1000; ++i) {
+    now += (i % 2 == 0 ? 2'600'000 : 4'400'000);  // 285.7 Hz mean, +/-30 % jitter
+    if (i == 500) now += 1'000'000'000'000'000LL;  // a 1e6 s gap
+    t.push_back(now);
+  }
+  const double rate = rate_from_time_stamps_Hz(t);
+  EXPECT_GT(rate, 1e9 / 4'400'000 - 1);
+  EXPECT_LT(rate, 1e9 / 2'600'000 + 1);
+  EXPECT_EQ(rate_from_time_stamps_Hz({5}), 0.0);
 }
 
 TEST(NodeConfig, MissingFileIsAnError) {

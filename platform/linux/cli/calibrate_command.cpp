@@ -24,7 +24,7 @@ struct CalibrateArgs {
   std::string config;
   double expected_field_G = 0.0;
   double timeout_s = 30.0;
-  double max_rms_mG = 10.0;
+  double max_rms_mG = 0.0;  // 0: relative to the measured noise and the field
   // Over CAN instead of a file (the two modes are exclusive):
   std::string can;
   std::optional<int> node;
@@ -112,6 +112,9 @@ void print_quality(const FitQuality& q, CalibrationMethod method) {
     return;
   }
   std::printf("  rms residual           %.2f mG\n", q.rms_residual_mG);
+  if (q.residual_limit_mG > 0.0) {
+    std::printf("  measured noise         %.2f mG per axis; residual limit %.2f mG\n", q.noise_mG, q.residual_limit_mG);
+  }
   std::printf("  fitted radius          %.1f mG", 1000.0 * q.fitted_radius_G);
   if (q.expected_field_G > 0) {
     std::printf(" (expected %.1f mG, %+.1f %%)", 1000.0 * q.expected_field_G,
@@ -261,7 +264,7 @@ Command add_calibrate(CLI::App& app) {
       sub->add_option("--timeout-s", args->timeout_s, "no new orientation for this long ends the collection")
           ->check(CLI::Range(0.1, 1e6)));
   args->file_only.push_back(
-      sub->add_option("--max-rms-mG", args->max_rms_mG, "reject a fit whose rms residual exceeds this")
+      sub->add_option("--max-rms-mG", args->max_rms_mG, "reject a fit whose rms residual exceeds this (default: 3 x the measured noise + 1 % of the field)")
           ->check(CLI::Range(0.01, 1000.0)));
   sub->add_option("--can", args->can, "calibrate the node on this SocketCAN interface (e.g. can0, vcan0)");
   sub->add_option("--node", args->node, "with --can: the node ID to calibrate")->check(CLI::Range(1, 255));

@@ -35,6 +35,23 @@ int replay(const ReplayArgs& a) {
     std::fprintf(stderr, "strapdown replay: %s\n", csv.error.c_str());
     return kExitBadInput;
   }
+  // Every window, filter and hold is in seconds, but the input's own rate decides whether the
+  // configuration can be honoured (a window must hold enough samples): the rate from the time
+  // stamps, not frame.rate_Hz, which describes the live node.
+  {
+    std::vector<std::int64_t> stamps;
+    stamps.reserve(csv.samples.size());
+    for (const SensorSample& sample : csv.samples) stamps.push_back(sample.time_ns);
+    const double input_rate_Hz = rate_from_time_stamps_Hz(stamps);
+    if (stamps.size() >= 2) {
+      const std::vector<std::string> problems = rate_errors(*config, input_rate_Hz);
+      for (const std::string& p : problems) {
+        std::fprintf(stderr, "strapdown replay: config: %s (the input '%s' is sampled at %.6g Hz)\n", p.c_str(),
+                     a.input.c_str(), input_rate_Hz);
+      }
+      if (!problems.empty()) return kExitBadInput;
+    }
+  }
   std::string error;
   OutputFile out;
   if (!out.open(a.output, error)) {
