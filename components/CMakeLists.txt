@@ -7,6 +7,8 @@ strapdown_library(accel_monitor DEPENDS node_config motion_gates)
 strapdown_library(geomagnetic_monitor DEPENDS node_config geomagnetic_model motion_gates)
 strapdown_library(output_publisher)
 strapdown_library(service_heartbeat)
+# AHRS (issue 10): the gyro-stabilised filter, after the compass chain's gates.
+strapdown_library(ahrs DEPENDS node_config heading_math attitude_filters)
 
 # Calibration (issue 3): the A/B-slot store; its swap is the node's first task.
 strapdown_library(calibration_store DEPENDS ZLIB::ZLIB)

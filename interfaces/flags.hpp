@@ -44,6 +44,17 @@ inline constexpr FlagWord kCaution = 1u << 19;        // geomagnetic_monitor: ho
 inline constexpr FlagWord kUncalibrated = 1u << 20;   // attitude_heading: identity calibration in use
 inline constexpr FlagWord kModelExpired = 1u << 21;   // geomagnetic_monitor: date outside the model window
 inline constexpr FlagWord kNoPosition = 1u << 22;     // geomagnetic_monitor: no model or no fix, no true heading
+// Rate gyro validity
+inline constexpr FlagWord kGyroSaturated = 1u << 23;  // sensor_acquisition: a gyro count at or near an ADC rail
+inline constexpr FlagWord kGyroNotFinite = 1u << 24;  // sensor_acquisition: NaN or infinity in the rate
+inline constexpr FlagWord kGyroStuck = 1u << 25;      // sensor_acquisition: every axis repeated the same value N times
+inline constexpr FlagWord kGyroOutOfRange = 1u << 26; // sensor_acquisition: |rate| on an axis beyond gyro.max_dps
+// AHRS: the heading mode on the bus. ahrs set: attitude and heading are gyro-stabilised; with
+// heading_free also set the heading runs free on the gyro (not slaved to the compass).
+inline constexpr FlagWord kAhrs = 1u << 27;           // ahrs: AHRS mode, gyro-stabilised solution
+inline constexpr FlagWord kHeadingFree = 1u << 28;    // ahrs: heading from the gyro alone (not slaved)
+inline constexpr FlagWord kFreeLimit = 1u << 29;      // ahrs: free longer than ahrs.free_heading_limit_s
+inline constexpr FlagWord kAhrsAligning = 1u << 30;   // ahrs: gyro present, filter not yet aligned
 
 // Masks: which flags make which output invalid.
 inline constexpr FlagWord kMagFaults = kMagSaturated | kMagNotFinite | kMagStuck | kMagOutOfRange |
@@ -59,6 +70,7 @@ inline constexpr FlagWord kHeadingInvalidating = kMagFaults | kAccFaults | kNoSa
                                                  kAccelGate | kTurnGate | kHoldOff |
                                                  kMagDisturbance | kBlackout;
 inline constexpr FlagWord kTrueHeadingInvalidating = kHeadingInvalidating | kNoPosition;
+inline constexpr FlagWord kGyroFaults = kGyroSaturated | kGyroNotFinite | kGyroStuck | kGyroOutOfRange;
 }  // namespace flag
 
 struct FlagName {
@@ -66,7 +78,7 @@ struct FlagName {
   std::string_view name;
 };
 
-inline constexpr std::array<FlagName, 23> kFlagNames{{
+inline constexpr std::array<FlagName, 31> kFlagNames{{
     {flag::kMagSaturated, "mag_saturated"},     {flag::kMagNotFinite, "mag_not_finite"},
     {flag::kMagStuck, "mag_stuck"},             {flag::kMagOutOfRange, "mag_out_of_range"},
     {flag::kAccSaturated, "acc_saturated"},     {flag::kAccNotFinite, "acc_not_finite"},
@@ -78,7 +90,11 @@ inline constexpr std::array<FlagName, 23> kFlagNames{{
     {flag::kHoldOff, "hold_off"},               {flag::kMagDisturbance, "mag_disturbance"},
     {flag::kBlackout, "blackout"},              {flag::kCaution, "caution"},
     {flag::kUncalibrated, "uncalibrated"},      {flag::kModelExpired, "model_expired"},
-    {flag::kNoPosition, "no_position"},
+    {flag::kNoPosition, "no_position"},         {flag::kGyroSaturated, "gyro_saturated"},
+    {flag::kGyroNotFinite, "gyro_not_finite"},  {flag::kGyroStuck, "gyro_stuck"},
+    {flag::kGyroOutOfRange, "gyro_out_of_range"}, {flag::kAhrs, "ahrs"},
+    {flag::kHeadingFree, "heading_free"},       {flag::kFreeLimit, "free_limit"},
+    {flag::kAhrsAligning, "ahrs_aligning"},
 }};
 
 }  // namespace strapdown

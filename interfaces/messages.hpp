@@ -33,10 +33,33 @@ struct SensorSample {
   // With a 2-axis tilt sensor the angles come directly (config attitude.tilt_sensor).
   double tilt_pitch_deg = 0.0;
   double tilt_roll_deg = 0.0;
+  // Rate gyro (config gyro.present, or gyro_* columns in a recording): body FRD angular rate
+  // (p, q, r), right-handed about x, y, z, deg/s, uncorrected (the AHRS estimates the bias).
+  bool gyro_present = false;
+  Eigen::Vector3d gyro_dps{0, 0, 0};
   FlagWord flags = 0;
 };
 
-// attitude_heading -> geomagnetic_monitor -> accel_monitor -> output_publisher -> sinks: the
+// Where the published heading comes from (solution.csv `heading_mode`, the live line, the status
+// flags ahrs / heading_free on the bus).
+enum class HeadingMode : std::uint8_t {
+  kNone,      // no heading may be used
+  kMagnetic,  // compass only: the tilt-compensated magnetic heading (no gyro)
+  kSlaved,    // AHRS: gyro heading slaved to the magnetic heading while that is trustworthy
+  kFree,      // AHRS: gyro heading running free while the magnetometer is not trustworthy
+};
+
+inline const char* heading_mode_name(HeadingMode mode) {
+  switch (mode) {
+    case HeadingMode::kNone: return "none";
+    case HeadingMode::kMagnetic: return "magnetic";
+    case HeadingMode::kSlaved: return "slaved";
+    case HeadingMode::kFree: return "free";
+  }
+  return "none";
+}
+
+// attitude_heading -> geomagnetic_monitor -> accel_monitor -> ahrs -> output_publisher -> sinks: the
 // per-sample solution; each stage fills its own fields and adds its own flags (flags.hpp).
 struct AttitudeSolution {
   TimeNs time_ns = 0;
@@ -65,6 +88,12 @@ struct AttitudeSolution {
   double dip_deg = 0.0;            // measured inclination: angle of the field below the horizon
   double model_field_G = 0.0;      // the geomagnetic model's field strength here; 0: no reference
   double temp_C = 20.0;
+  bool gyro_present = false;
+  Eigen::Vector3d gyro_dps{0, 0, 0};   // raw rate gyro, body FRD, deg/s (when gyro_present)
+  // AHRS (components/ahrs) when a gyro is present; kMagnetic / kNone otherwise.
+  HeadingMode heading_mode = HeadingMode::kNone;
+  double heading_free_s = 0.0;     // time the heading has run free on the gyro alone
+  Eigen::Vector3d gyro_bias_dps{0, 0, 0};  // the AHRS's estimate of the gyro bias
   FlagWord flags = 0;
   bool attitude_valid = false;     // pitch and roll may be used (compass-only: decided by accel_monitor)
   bool heading_valid = false;      // magnetic heading may be used

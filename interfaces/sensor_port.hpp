@@ -1,6 +1,7 @@
 // Sensor port: what the node's electronics offer the software. A three-axis MR bridge behind an
 // amplifier and an ADC, a set/reset strap driver, a tilt sensor (3-axis accelerometer, or a
-// 2-axis tilt sensor on the first two accelerometer channels) and a temperature sensor.
+// 2-axis tilt sensor on the first two accelerometer channels), a temperature sensor and, where
+// fitted, a three-axis rate gyro (config gyro.present).
 // Counts are signed, two's-complement, bipolar around zero volts at the ADC input.
 #pragma once
 
@@ -15,6 +16,7 @@ struct AdcFrame {
   std::array<std::int32_t, 3> mag_counts{};  // MR bridge x, y, z after the amplifier (body FRD)
   std::array<std::int32_t, 3> acc_counts{};  // accelerometer x, y, z specific force (body FRD)
   std::int32_t temp_counts = 0;              // temperature sensor
+  std::array<std::int32_t, 3> gyro_counts{}; // rate gyro p, q, r (body FRD, right-handed); 0 when none
 };
 
 class SensorPort {

@@ -2,6 +2,8 @@
 # One static library per folder: folder = library = file.
 strapdown_library(node_config DEPENDS tomlplusplus::tomlplusplus)
 strapdown_library(heading_math)
+# The two attitude filters the AHRS was chosen between (components/ahrs).
+strapdown_library(attitude_filters)
 # "Gates quiet": inline rules, header only.
 add_library(motion_gates INTERFACE)
 target_link_libraries(motion_gates INTERFACE strapdown_interfaces node_config)

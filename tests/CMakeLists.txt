@@ -23,9 +23,12 @@ strapdown_test(set_reset_sequencer DEPENDS set_reset_sequencer sensor_acquisitio
 strapdown_test(sensor_acquisition DEPENDS sensor_acquisition strapdown_sim)
 strapdown_test(attitude_heading DEPENDS attitude_heading heading_math)
 strapdown_test(accel_monitor DEPENDS accel_monitor)
+strapdown_test(ahrs DEPENDS ahrs heading_math node_topology strapdown_sim)
 strapdown_test(cyclic_executive DEPENDS cyclic_executive strapdown_sim)
 strapdown_test(sensors_csv DEPENDS strapdown_linux)
 strapdown_test(error_budget DEPENDS strapdown_sim)
+strapdown_test(trajectory DEPENDS strapdown_sim)
+strapdown_test(sim_sensor_port DEPENDS strapdown_sim)
 strapdown_test(end_to_end DEPENDS strapdown_interfaces)
 add_dependencies(end_to_end_test strapdown)
 strapdown_test(compass_only DEPENDS strapdown_interfaces)
@@ -56,6 +59,13 @@ target_include_directories(pipeline_benchmark PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(pipeline_benchmark PRIVATE node_topology strapdown_sim strapdown_linux benchmark::benchmark)
 add_test(NAME pipeline_benchmark_runs COMMAND pipeline_benchmark --benchmark_min_time=0.001)
 set_tests_properties(pipeline_benchmark_runs PROPERTIES LABELS "benchmark")
+
+# AHRS (issue 10): one filter update per sample, both candidates.
+add_executable(ahrs_benchmark benchmarks/ahrs_benchmark.cpp)
+target_include_directories(ahrs_benchmark PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(ahrs_benchmark PRIVATE ahrs benchmark::benchmark)
+add_test(NAME ahrs_benchmark_runs COMMAND ahrs_benchmark --benchmark_min_time=0.001)
+set_tests_properties(ahrs_benchmark_runs PROPERTIES LABELS "benchmark")
 
 # Calibration (issue 3): the store, the calibrator, the calibrate/calibration commands, the fit's speed.
 strapdown_test(calibration_store DEPENDS calibration_store attitude_heading node_topology strapdown_linux strapdown_sim)

@@ -83,24 +83,62 @@ for ax, dip in zip(axes, ("40", "70")):
 axes[0].legend(fontsize=8)
 save(fig, "error_budget.png")
 
-# A coordinated turn: the heading's turning error and the interval flagged invalid.
-sol, truth = table("turn_solution.csv"), table("turn_truth.csv")
-time = num(sol["time_s"])
-err = [wrap180(a - b) for a, b in zip(num(sol["heading_mag_deg"]), num(truth["heading_mag_deg"]))]
-valid = num(sol["heading_valid"])
-fig, ax = plt.subplots(figsize=(9, 4.5))
-ax.plot(time, err, lw=0.8, label="heading error (tilt sensor fooled by the turn)")
-ax.fill_between(time, min(err) - 1, max(err) + 1, where=[v == 0 for v in valid], color="red", alpha=0.15,
-                label="heading_valid = 0")
-ax2 = ax.twinx()
-ax2.plot(time, num(truth["roll_deg"]), "g--", lw=0.8, label="true bank (deg)")
-ax2.set_ylabel("true bank (deg)")
-ax.set(xlabel="time (s)", ylabel="heading error (deg)",
-       title="Standard-rate turn at 100 kt, dip 60°: turning error and the flagged interval")
-ax.grid(True, alpha=0.3)
-ax.legend(loc="upper left", fontsize=8)
-ax2.legend(loc="upper right", fontsize=8)
+# A standard-rate 360 deg turn at 100 kt (dip -66 deg), then a 30 s magnetic disturbance, the same
+# sensor data in both modes (tools/figures/ahrs_data series): compass-only and AHRS.
+series = table("ahrs_series.csv")
+modes = {}
+for i, m in enumerate(series["mode"]):
+    modes.setdefault(m, []).append(i)
+
+
+def column(mode, name):
+    return [float(series[name][i]) for i in modes[mode]]
+
+
+def text_column(mode, name):
+    return [series[name][i] for i in modes[mode]]
+
+
+fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+for ax, mode, title in [(axes[0], "compass", "compass only (no gyro)"), (axes[1], "ahrs", "AHRS (gyro, MEKF)")]:
+    time = column(mode, "time_s")
+    err = [wrap180(a - b) for a, b in zip(column(mode, "heading_deg"), column(mode, "truth_heading_deg"))]
+    valid = column(mode, "heading_valid")
+    ax.plot(time, err, lw=0.8, label="heading error (deg)")
+    lo, hi = min(min(err), -2) - 1, max(max(err), 2) + 1
+    ax.fill_between(time, lo, hi, where=[v == 0 for v in valid], color="red", alpha=0.15, label="heading_valid = 0")
+    if mode == "ahrs":
+        free = [m == "free" for m in text_column(mode, "heading_mode")]
+        ax.fill_between(time, lo, hi, where=free, color="orange", alpha=0.2, label="heading_mode = free (gyro alone)")
+    ax2 = ax.twinx()
+    ax2.plot(time, column(mode, "truth_roll_deg"), "g--", lw=0.8, label="true bank (deg)")
+    ax2.set_ylabel("true bank (deg)")
+    ax.set(ylabel="heading error (deg)", title=f"Standard-rate 360° turn at 100 kt near Wellington (dip −66°): {title}")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
+    ax2.legend(loc="upper right", fontsize=8)
+axes[1].set_xlabel("time (s)")
 save(fig, "turn_flagged_interval.png")
+
+fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+ax = axes[0]
+ax.plot(column("ahrs", "time_s"), column("ahrs", "truth_roll_deg"), "k-", lw=1.5, label="true roll")
+ax.plot(column("compass", "time_s"), column("compass", "roll_deg"), lw=0.8, label="compass only: accelerometer roll")
+ax.plot(column("ahrs", "time_s"), column("ahrs", "roll_deg"), lw=0.8, label="AHRS roll")
+ax.set(ylabel="roll (deg)", title="A 360° standard-rate turn at 100 kt (dip −66°), then a 150 mG magnetic disturbance (200-230 s)")
+ax.grid(True, alpha=0.3)
+ax.legend(fontsize=8)
+ax = axes[1]
+for mode, label in [("compass", "compass only"), ("ahrs", "AHRS")]:
+    time = column(mode, "time_s")
+    err = [wrap180(a - b) if v else float("nan")
+           for a, b, v in zip(column(mode, "heading_deg"), column(mode, "truth_heading_deg"), column(mode, "heading_valid"))]
+    ax.plot(time, err, lw=0.9, label=f"{label}: heading error where valid")
+ax.axvspan(200, 230, color="red", alpha=0.1, label="magnetic disturbance")
+ax.set(xlabel="time (s)", ylabel="heading error (deg)")
+ax.grid(True, alpha=0.3)
+ax.legend(fontsize=8)
+save(fig, "ahrs_vs_compass.png")
 
 # Figures 9-13, when the iron data is present (needs the calibrator).
 if (data / "iron.csv").exists():

@@ -13,7 +13,6 @@ $bin/figure_data fig4 "$work/fig4.csv"
 $bin/figure_data fig14 "$work/fig14.csv"
 $bin/figure_data budget "$work/budget.csv"
 $bin/figure_data iron "$work/iron.csv"
-$bin/strapdown simulate --profile turn --speed-kt 100 --turn-rate-deg-s 3 --straight-s 20 --turn-s 40 \
-  --duration 90 --dip-deg 60 --output "$work/turn_sensors.csv" --truth "$work/turn_truth.csv"
-$bin/strapdown replay --input "$work/turn_sensors.csv" --output "$work/turn_solution.csv"
+# The turn in both modes and the AHRS against compass-only (the node's topology, in-process).
+$bin/ahrs_data series "$work/ahrs_series.csv"
 /usr/bin/python3 tools/plots.py "$work" docs/figures

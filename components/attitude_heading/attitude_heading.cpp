@@ -57,6 +57,8 @@ AttitudeSolution AttitudeHeading::solve(const SensorSample& sample) {
   AttitudeSolution s;
   s.time_ns = sample.time_ns;
   s.temp_C = sample.temp_C;
+  s.gyro_present = sample.gyro_present;
+  s.gyro_dps = sample.gyro_dps;  // raw: the AHRS estimates the bias
   s.flags = sample.flags;
   if (!cal.calibrated) s.flags |= flag::kUncalibrated;
 

@@ -137,8 +137,9 @@ struct FlagSignal {
   const can::SignalSpec* signal;
   FlagWord bit;
 };
+// Flags 0-22: every status frame carries them.
 template <class M>
-constexpr std::array<FlagSignal, kFlagNames.size()> flag_signals() {
+constexpr std::array<FlagSignal, 23> compass_flag_signals() {
   return {{{&M::kMagSaturated, flag::kMagSaturated},     {&M::kMagNotFinite, flag::kMagNotFinite},
            {&M::kMagStuck, flag::kMagStuck},             {&M::kMagOutOfRange, flag::kMagOutOfRange},
            {&M::kAccSaturated, flag::kAccSaturated},     {&M::kAccNotFinite, flag::kAccNotFinite},
@@ -152,8 +153,33 @@ constexpr std::array<FlagSignal, kFlagNames.size()> flag_signals() {
            {&M::kUncalibrated, flag::kUncalibrated},     {&M::kModelExpired, flag::kModelExpired},
            {&M::kNoPosition, flag::kNoPosition}}};
 }
-constexpr auto kCasFlagSignals = flag_signals<cas::StrapdownStatusFlags>();
-constexpr auto kFixFlagSignals = flag_signals<fix::NodeStatus>();
+// Flags 27-30: the AHRS heading mode.
+template <class M>
+constexpr std::array<FlagSignal, 4> ahrs_flag_signals() {
+  return {{{&M::kAhrs, flag::kAhrs},
+           {&M::kHeadingFree, flag::kHeadingFree},
+           {&M::kFreeLimit, flag::kFreeLimit},
+           {&M::kAhrsAligning, flag::kAhrsAligning}}};
+}
+template <std::size_t A, std::size_t B>
+constexpr std::array<FlagSignal, A + B> joined(const std::array<FlagSignal, A>& a, const std::array<FlagSignal, B>& b) {
+  std::array<FlagSignal, A + B> out{};
+  for (std::size_t i = 0; i < A; ++i) out[i] = a[i];
+  for (std::size_t i = 0; i < B; ++i) out[A + i] = b[i];
+  return out;
+}
+// CANaerospace's ULONG carries every flag as bit n.
+constexpr auto kCasFlagSignals =
+    joined(joined(compass_flag_signals<cas::StrapdownStatusFlags>(),
+                  std::array<FlagSignal, 4>{{{&cas::StrapdownStatusFlags::kGyroSaturated, flag::kGyroSaturated},
+                                             {&cas::StrapdownStatusFlags::kGyroNotFinite, flag::kGyroNotFinite},
+                                             {&cas::StrapdownStatusFlags::kGyroStuck, flag::kGyroStuck},
+                                             {&cas::StrapdownStatusFlags::kGyroOutOfRange, flag::kGyroOutOfRange}}}),
+           ahrs_flag_signals<cas::StrapdownStatusFlags>());
+static_assert(kCasFlagSignals.size() == kFlagNames.size(), "every flag has a CANaerospace status bit");
+// CAN-FIX's 8-byte node status has room for flags 0-22 and the four AHRS flags in its spare bits;
+// the gyro's fault flags (23-26) reach CAN-FIX only through the parameters' quality bits.
+constexpr auto kFixFlagSignals = joined(compass_flag_signals<fix::NodeStatus>(), ahrs_flag_signals<fix::NodeStatus>());
 
 // The counters and condition bits of the status frames.
 struct CounterSignals {

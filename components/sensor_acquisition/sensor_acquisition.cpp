@@ -15,7 +15,7 @@ bool near_rail(std::int32_t counts, std::int32_t min_count, std::int32_t max_cou
 SensorAcquisition::SensorAcquisition(const MagConfig& mag, const AccConfig& acc, const TempConfig& temp,
                                      const AttitudeConfig& attitude, MeasurementQueue* raw_in,
                                      PhysicalSamplePort* physical_in, SampleQueue& out,
-                                     RawSampleTapQueue* raw_tap)
+                                     RawSampleTapQueue* raw_tap, const GyroConfig& gyro)
     : raw_in_(raw_in),
       physical_in_(physical_in),
       out_(out),
@@ -23,6 +23,7 @@ SensorAcquisition::SensorAcquisition(const MagConfig& mag, const AccConfig& acc,
       mag_(mag),
       acc_(acc),
       temp_(temp),
+      gyro_(gyro),
       tilt_sensor_(attitude.tilt_sensor),
       counts_per_G_(mag_counts_per_gauss(mag)),
       g_per_count_(acc_g_per_count(acc)),
@@ -30,10 +31,15 @@ SensorAcquisition::SensorAcquisition(const MagConfig& mag, const AccConfig& acc,
       mag_min_count_(static_cast<std::int32_t>(-(1LL << (mag.adc_bits - 1)))),
       acc_max_count_(static_cast<std::int32_t>((1LL << (acc.adc_bits - 1)) - 1)),
       acc_min_count_(static_cast<std::int32_t>(-(1LL << (acc.adc_bits - 1)))),
+      dps_per_count_(gyro_dps_per_count(gyro)),
+      gyro_max_count_(static_cast<std::int32_t>((1LL << (gyro.adc_bits - 1)) - 1)),
+      gyro_min_count_(static_cast<std::int32_t>(-(1LL << (gyro.adc_bits - 1)))),
       mag_stuck_{StuckDetector(mag.stuck_count), StuckDetector(mag.stuck_count),
                  StuckDetector(mag.stuck_count)},
       acc_stuck_{StuckDetector(acc.stuck_count), StuckDetector(acc.stuck_count),
                  StuckDetector(acc.stuck_count)},
+      gyro_stuck_{StuckDetector(gyro.stuck_count), StuckDetector(gyro.stuck_count),
+                  StuckDetector(gyro.stuck_count)},
       temp_stuck_(temp.stuck_count) {}
 
 Eigen::Vector3d SensorAcquisition::field_G(const Eigen::Vector3d& field_counts, double temp_C) const {
@@ -44,6 +50,19 @@ Eigen::Vector3d SensorAcquisition::field_G(const Eigen::Vector3d& field_counts, 
 Eigen::Vector3d SensorAcquisition::acc_g(const AdcFrame& frame) const {
   return {frame.acc_counts[0] * g_per_count_, frame.acc_counts[1] * g_per_count_,
           frame.acc_counts[2] * g_per_count_};
+}
+
+Eigen::Vector3d SensorAcquisition::gyro_dps(const AdcFrame& frame) const {
+  return {frame.gyro_counts[0] * dps_per_count_, frame.gyro_counts[1] * dps_per_count_,
+          frame.gyro_counts[2] * dps_per_count_};
+}
+
+void SensorAcquisition::check_gyro(SensorSample& s, const std::array<double, 3>& stuck_values) {
+  std::array<bool, 3> repeating{};
+  for (std::size_t axis = 0; axis < 3; ++axis) repeating[axis] = gyro_stuck_[axis].update(stuck_values[axis]);
+  if (all_of(repeating)) s.flags |= flag::kGyroStuck;
+  // A NaN compares false: the range check cannot clear a not-finite flag, nor raise a second one.
+  if (s.gyro_dps.allFinite() && s.gyro_dps.cwiseAbs().maxCoeff() > gyro_.max_dps) s.flags |= flag::kGyroOutOfRange;
 }
 
 double SensorAcquisition::temp_C(std::int32_t counts) const {
@@ -85,7 +104,12 @@ SensorSample SensorAcquisition::from_counts(const SetResetMeasurement& m) {
     s.mag_G = last_.mag_G;
     s.acc_g = last_.acc_g;
     s.temp_C = last_.temp_C;
-    if (m.flags & flag::kAdcFault) s.flags |= flag::kTempInvalid;  // kAdcFault voids tilt too
+    s.gyro_present = gyro_.present;
+    s.gyro_dps = last_.gyro_dps;
+    if (m.flags & flag::kAdcFault) {
+      s.flags |= flag::kTempInvalid;  // kAdcFault voids tilt too
+      if (gyro_.present) s.flags |= flag::kGyroNotFinite;  // and the rate: there is no conversion
+    }
     return s;
   }
   const AdcFrame& a = m.set_frame;
@@ -127,6 +151,18 @@ SensorSample SensorAcquisition::from_counts(const SetResetMeasurement& m) {
     s.flags |= flag::kAccOutOfRange;
   }
   if (s.temp_C < temp_.min_C || s.temp_C > temp_.max_C) s.flags |= flag::kTempInvalid;
+  if (gyro_.present) {
+    s.gyro_present = true;
+    s.gyro_dps = 0.5 * (gyro_dps(a) + gyro_dps(b));
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+      if (near_rail(a.gyro_counts[axis], gyro_min_count_, gyro_max_count_, gyro_.saturation_margin_counts) ||
+          near_rail(b.gyro_counts[axis], gyro_min_count_, gyro_max_count_, gyro_.saturation_margin_counts)) {
+        s.flags |= flag::kGyroSaturated;
+      }
+    }
+    check_gyro(s, {static_cast<double>(a.gyro_counts[0]), static_cast<double>(a.gyro_counts[1]),
+                   static_cast<double>(a.gyro_counts[2])});
+  }
   return s;
 }
 
@@ -157,6 +193,11 @@ void SensorAcquisition::validate_physical(SensorSample& s) {
     s.flags |= flag::kMagOutOfRange;
   }
   if (!tilt_direct && s.acc_g.allFinite() && s.acc_g.norm() > acc_.max_g) s.flags |= flag::kAccOutOfRange;
+  // A recording with gyro columns carries a gyro whatever the config says; one without has none.
+  if (s.gyro_present) {
+    if (!s.gyro_dps.allFinite()) s.flags |= flag::kGyroNotFinite;
+    check_gyro(s, {s.gyro_dps[0], s.gyro_dps[1], s.gyro_dps[2]});
+  }
 }
 
 }  // namespace strapdown

@@ -38,10 +38,12 @@ class SensorAcquisition final : public Runnable {
   // Exactly one input is used: raw measurements from the sequencer (the hardware chain), or
   // physical samples from a recording (set/reset already applied by whoever recorded them).
   // raw_tap: when a calibration collector is wired, every sample is copied there too.
-  // Its config: [mag], [acc], [temp], and [attitude] for the kind of tilt sensor.
+  // Its config: [mag], [acc], [temp], [attitude] for the kind of tilt sensor, [gyro] (none fitted
+  // by default).
   SensorAcquisition(const MagConfig& mag, const AccConfig& acc, const TempConfig& temp,
                     const AttitudeConfig& attitude, MeasurementQueue* raw_in,
-                    PhysicalSamplePort* physical_in, SampleQueue& out, RawSampleTapQueue* raw_tap = nullptr);
+                    PhysicalSamplePort* physical_in, SampleQueue& out, RawSampleTapQueue* raw_tap = nullptr,
+                    const GyroConfig& gyro = GyroConfig{});
 
   void run(const FrameContext& frame) override;
 
@@ -49,6 +51,7 @@ class SensorAcquisition final : public Runnable {
   Eigen::Vector3d field_G(const Eigen::Vector3d& field_counts, double temp_C) const;
   Eigen::Vector3d acc_g(const AdcFrame& frame) const;
   double temp_C(std::int32_t counts) const;
+  Eigen::Vector3d gyro_dps(const AdcFrame& frame) const;
 
   struct Counters {
     std::uint32_t missed_sample_count = 0;  // frames with no new sample (re-sent flagged no_sample)
@@ -58,6 +61,8 @@ class SensorAcquisition final : public Runnable {
  private:
   SensorSample from_counts(const SetResetMeasurement& m);
   void validate_physical(SensorSample& sample);
+  // The gyro checks shared by both inputs: stuck (every axis repeating), range.
+  void check_gyro(SensorSample& sample, const std::array<double, 3>& stuck_values);
 
   MeasurementQueue* raw_in_;
   PhysicalSamplePort* physical_in_;
@@ -67,14 +72,18 @@ class SensorAcquisition final : public Runnable {
   MagConfig mag_;
   AccConfig acc_;
   TempConfig temp_;
+  GyroConfig gyro_;
   TiltSensorKind tilt_sensor_;
   double counts_per_G_;
   double g_per_count_;
   std::int32_t mag_max_count_, mag_min_count_;
   std::int32_t acc_max_count_, acc_min_count_;
+  double dps_per_count_;
+  std::int32_t gyro_max_count_, gyro_min_count_;
 
   std::array<StuckDetector, 3> mag_stuck_;
   std::array<StuckDetector, 3> acc_stuck_;
+  std::array<StuckDetector, 3> gyro_stuck_;
   StuckDetector temp_stuck_;
   SensorSample last_{};              // the last sample, re-sent flagged when none arrives
   Counters counters_{};

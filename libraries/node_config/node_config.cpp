@@ -210,6 +210,7 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.number("can_node_services_us", c.budget.can_node_services_us, 1.0, 1e6);
     s.number("can_calibration_us", c.budget.can_calibration_us, 1.0, 1e6);
     s.number("service_heartbeat_us", c.budget.service_heartbeat_us, 1.0, 1e6);
+    s.number("ahrs_us", c.budget.ahrs_us, 1.0, 1e6);
     s.finish();
   }
   {
@@ -248,6 +249,16 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.finish();
   }
   {
+    Section s = section("gyro");
+    s.boolean("present", c.gyro.present);
+    s.integer("adc_bits", c.gyro.adc_bits, 8, 24);
+    s.number("full_scale_dps", c.gyro.full_scale_dps, 1.0, 10000.0);
+    s.integer("saturation_margin_counts", c.gyro.saturation_margin_counts, 0, 1000);
+    s.integer("stuck_count", c.gyro.stuck_count, 0, 100000);
+    s.number("max_dps", c.gyro.max_dps, 1.0, 10000.0);
+    s.finish();
+  }
+  {
     Section s = section("set_reset");
     s.number("set_settle_us", c.set_reset.set_settle_us, 0.0, 5000.0);
     s.number("reset_settle_us", c.set_reset.reset_settle_us, 0.0, 5000.0);
@@ -276,6 +287,21 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.finish();
   }
   {
+    Section s = section("ahrs");
+    s.choice("filter", c.ahrs.filter, {{"mekf", AhrsFilterKind::kMekf}, {"mahony", AhrsFilterKind::kMahony}});
+    s.number("airspeed_kt", c.ahrs.airspeed_kt, 0.0, 1000.0);
+    s.number("align_time_s", c.ahrs.align_time_s, 0.0, 600.0);
+    s.number("free_heading_limit_s", c.ahrs.free_heading_limit_s, 0.0, 86400.0);
+    s.number("free_attitude_limit_s", c.ahrs.free_attitude_limit_s, 0.0, 86400.0);
+    s.number("accel_tolerance_g", c.ahrs.accel_tolerance_g, 0.001, 1.0);
+    s.number("turn_rate_tolerance_deg_s", c.ahrs.turn_rate_tolerance_deg_s, 0.01, 100.0);
+    s.number("max_gap_s", c.ahrs.max_gap_s, 0.001, 10.0);
+    s.number("gyro_noise_dps_rt_Hz", c.ahrs.gyro_noise_dps_rt_Hz, 1e-6, 10.0);
+    s.number("gyro_bias_drift_dps_per_rt_s", c.ahrs.gyro_bias_drift_dps_per_rt_s, 1e-7, 10.0);
+    s.number("gyro_bias_initial_dps", c.ahrs.gyro_bias_initial_dps, 1e-3, 100.0);
+    s.finish();
+  }
+  {
     Section s = section("sim");
     s.number("field_total_G", c.sim.field_total_G, 0.0, 2.0);
     s.number("dip_deg", c.sim.dip_deg, -90.0, 90.0);
@@ -293,11 +319,19 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.number("sensitivity_mismatch_per_C", c.sim.sensitivity_mismatch_per_C, -0.1, 0.1);
     s.number("acc_noise_g", c.sim.acc_noise_g, 0.0, 1.0);
     s.number("acc_offset_g", c.sim.acc_offset_g, -1.0, 1.0);
-    s.number("vibration_g", c.sim.vibration_g, 0.0, 1.0);
     s.number("temp_start_C", c.sim.temp_start_C, -55.0, 125.0);
     s.number("temp_rate_C_per_s", c.sim.temp_rate_C_per_s, -10.0, 10.0);
     s.numbers("hard_iron_G", c.sim.hard_iron_G, 3, -2.0, 2.0);
     s.numbers("soft_iron", c.sim.soft_iron, 9, -kBig, kBig);
+    s.numbers("gyro_bias_dps", c.sim.gyro_bias_dps, 3, -100.0, 100.0);
+    s.number("gyro_bias_tempco_dps_per_C", c.sim.gyro_bias_tempco_dps_per_C, -1.0, 1.0);
+    s.number("gyro_scale_error", c.sim.gyro_scale_error, -0.5, 0.5);
+    s.number("gyro_misalignment_deg", c.sim.gyro_misalignment_deg, -10.0, 10.0);
+    s.number("gyro_noise_dps_rt_Hz", c.sim.gyro_noise_dps_rt_Hz, 0.0, 10.0);
+    s.number("vibration_g", c.sim.vibration_g, 0.0, 10.0);
+    s.number("vibration_dps", c.sim.vibration_dps, 0.0, 100.0);
+    s.number("vibration_rpm", c.sim.vibration_rpm, 0.0, 20000.0);
+    s.integer("vibration_blades", c.sim.vibration_blades, 1, 8);
     s.finish();
   }
   {
@@ -356,6 +390,12 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
   }
   // Cross-key rules: each names the keys involved.
   if (c.temp.min_C >= c.temp.max_C) errors.push_back("key 'temp.min_C' must be below 'temp.max_C'");
+  if (c.ahrs.max_gap_s * c.frame.rate_Hz < 1.0) {
+    errors.push_back("key 'ahrs.max_gap_s' must hold at least one frame at 'frame.rate_Hz'");
+  }
+  if (c.gyro.max_dps > c.gyro.full_scale_dps) {
+    errors.push_back("key 'gyro.max_dps' must not exceed 'gyro.full_scale_dps'");
+  }
   if (c.position.decimal_year != 0.0 && c.position.decimal_year < 1900.0) {
     errors.push_back("key 'position.decimal_year' must be 0 (the date at start-up) or a year from 1900");
   }
@@ -472,5 +512,6 @@ double mag_volts_per_gauss(const MagConfig& mag) {
 }
 double mag_counts_per_gauss(const MagConfig& mag) { return mag_volts_per_gauss(mag) / mag_volts_per_count(mag); }
 double acc_g_per_count(const AccConfig& acc) { return 2.0 * acc.full_scale_g / std::ldexp(1.0, acc.adc_bits); }
+double gyro_dps_per_count(const GyroConfig& gyro) { return 2.0 * gyro.full_scale_dps / std::ldexp(1.0, gyro.adc_bits); }
 
 }  // namespace strapdown

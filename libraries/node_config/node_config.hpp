@@ -23,6 +23,7 @@ struct BudgetConfig {              // execution-time budget per task of the exec
   double sensor_acquisition_us = 100.0;
   double attitude_heading_us = 100.0;
   double accel_monitor_us = 50.0;
+  double ahrs_us = 50.0;                  // ahrs: one filter update (measured well under 1 us)
   double output_us = 2000.0;              // output_publisher: every sink together (CAN frames too)
   double geomagnetic_monitor_us = 100.0;  // one model evaluation (WMM, degree 12) fits with margin
   double calibration_store_us = 20.0;     // the between-frames swap: a flag test and an index flip
@@ -59,6 +60,16 @@ struct AccConfig {                 // accelerometer (or 2-axis tilt sensor) and 
   double max_g = 1.95;             // |specific force| beyond this is out of range
   double tilt_deg_per_count = 0.01;  // 2-axis tilt sensor scale (tilt_sensor = "two_axis")
   bool operator==(const AccConfig&) const = default;
+};
+
+struct GyroConfig {                // rate gyro (optional): body FRD, right-handed about each axis
+  bool present = false;            // a gyro is fitted: acquisition reads it and the AHRS runs
+  int adc_bits = 16;
+  double full_scale_dps = 250.0;   // +/- full scale, deg/s (a common MEMS range)
+  int saturation_margin_counts = 2;
+  int stuck_count = 50;            // every axis the same count this many times in a row: stuck
+  double max_dps = 245.0;          // |rate| on an axis beyond this: out of range (near full scale)
+  bool operator==(const GyroConfig&) const = default;
 };
 
 struct TempConfig {
@@ -107,6 +118,23 @@ struct MonitorConfig {
   bool operator==(const MonitorConfig&) const = default;
 };
 
+enum class AhrsFilterKind { kMekf, kMahony };
+
+struct AhrsConfig {                // components/ahrs: runs when a gyro is present (gyro.present)
+  AhrsFilterKind filter = AhrsFilterKind::kMekf;  // chosen by measurement (components/ahrs/README.md)
+  double airspeed_kt = 0.0;        // true airspeed for the centripetal correction; 0 = unknown
+  double align_time_s = 10.0;      // gravity-aided this long after start (or a fault) before valid
+  double free_heading_limit_s = 180.0;   // heading free on the gyro longer than this: invalid
+  double free_attitude_limit_s = 300.0;  // attitude without a gravity reference longer: invalid
+  double accel_tolerance_g = 0.1;  // accelerometer weight falls to 0 at | |a|lp - 1 g | = this
+  double turn_rate_tolerance_deg_s = 1.0;  // no airspeed: weight falls to 0 at this turn rate
+  double max_gap_s = 0.1;          // a gap in the gyro data longer than this: realign
+  double gyro_noise_dps_rt_Hz = 0.015;     // gyro rate noise density (the filter's process noise)
+  double gyro_bias_drift_dps_per_rt_s = 0.002;  // gyro bias random walk (the filter's bias noise)
+  double gyro_bias_initial_dps = 2.0;      // turn-on bias uncertainty (1 sigma)
+  bool operator==(const AhrsConfig&) const = default;
+};
+
 struct SimConfig {                 // the built-in simulator (platform/sim)
   double field_total_G = 0.5;      // Earth field strength
   double dip_deg = 60.0;           // inclination, down positive
@@ -125,14 +153,24 @@ struct SimConfig {                 // the built-in simulator (platform/sim)
   double sensitivity_mismatch_per_C = 0.0001;  // the note's residual 0.01 %/degC
   double acc_noise_g = 0.0005;
   double acc_offset_g = 0.0;
-  // Engine vibration on the accelerometer: a two-blade propeller at 2400 rpm, lines at 40 and
-  // 80 Hz, peak vibration_g on body z (0.6 and 0.4 of it) and half that on x and y, sampled as it
-  // comes (at 100 Hz, 40 and 80 Hz alias to 40 and 20 Hz).
-  double vibration_g = 0.0;
   double temp_start_C = 20.0;
   double temp_rate_C_per_s = 0.0;
   std::vector<double> hard_iron_G = {0.0, 0.0, 0.0};
   std::vector<double> soft_iron = {1, 0, 0, 0, 1, 0, 0, 0, 1};  // row-major 3x3
+  // Rate gyro (used when gyro.present): MEMS-class errors.
+  std::vector<double> gyro_bias_dps = {0.2, -0.15, 0.1};  // turn-on bias, body FRD, deg/s
+  double gyro_bias_tempco_dps_per_C = 0.005;  // bias drift with temperature (signs +, -, + by axis)
+  double gyro_scale_error = 0.003;            // scale-factor error (signs +, -, + by axis)
+  double gyro_misalignment_deg = 0.1;         // non-orthogonality of the gyro axes
+  double gyro_noise_dps_rt_Hz = 0.01;         // rate noise density (rms = density * sqrt(rate/2))
+  // Engine vibration felt by the sensors: at `vibration_rpm` a propeller of `vibration_blades`
+  // blades puts lines at rpm / 60 (shaft, 0.6 of the peak) and blades * rpm / 60 Hz (blade pass,
+  // 0.4): 40 and 80 Hz for two blades at 2400 rpm; sampled as it comes (at 100 Hz, 80 Hz aliases
+  // to 20 Hz). The peak is on body z, half of it on x and y. 0 = none.
+  double vibration_g = 0.0;        // peak in the specific force (body z), g
+  double vibration_dps = 0.0;      // peak in the angular rate (body z), deg/s
+  double vibration_rpm = 2400.0;
+  int vibration_blades = 2;
   bool operator==(const SimConfig&) const = default;
 };
 
@@ -192,9 +230,11 @@ struct NodeConfig {
   MagConfig mag;
   AccConfig acc;
   TempConfig temp;
+  GyroConfig gyro;
   SetResetConfig set_reset;
   AttitudeConfig attitude;
   MonitorConfig monitor;
+  AhrsConfig ahrs;
   SimConfig sim;
   PathsConfig paths;
   CalibrationConfig calibration;
@@ -228,5 +268,6 @@ double mag_volts_per_count(const MagConfig& mag);
 double mag_volts_per_gauss(const MagConfig& mag);
 double mag_counts_per_gauss(const MagConfig& mag);
 double acc_g_per_count(const AccConfig& acc);
+double gyro_dps_per_count(const GyroConfig& gyro);
 
 }  // namespace strapdown

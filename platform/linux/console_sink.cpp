@@ -19,8 +19,8 @@ void ConsoleSink::publish(const AttitudeSolution& s, const NodeStatus& status) {
                             used ? "," : "", static_cast<int>(f.name.size()), f.name.data());
     }
   }
-  std::fprintf(out_, "%st=%8.2f s  hdg %6.1f%s  true %6.1f%s  pitch %6.1f  roll %6.1f  rate %5.1f deg/s  overruns %u  flags %s%s",
-               tty_ ? "\r\033[K" : "", to_seconds(s.time_ns), shown_heading(s.heading_mag_deg), s.heading_valid ? " " : "?",
+  std::fprintf(out_, "%st=%8.2f s  hdg %6.1f%s %-8s true %6.1f%s  pitch %6.1f  roll %6.1f  rate %5.1f deg/s  overruns %u  flags %s%s",
+               tty_ ? "\r\033[K" : "", to_seconds(s.time_ns), shown_heading(s.heading_mag_deg), s.heading_valid ? " " : "?", heading_mode_name(s.heading_mode),
                shown_heading(s.heading_true_deg), s.heading_true_valid ? " " : "?", s.pitch_deg, s.roll_deg, s.heading_rate_deg_s,
                status.overrun_count, used ? names : "-", tty_ ? "" : "\n");
   std::fflush(out_);

@@ -32,9 +32,48 @@ SimSensorPort::SimSensorPort(const NodeConfig& config, const Trajectory& traject
       reference_temp_C_(config.mag.reference_temp_C),
       field_ned_G_(field_ned(config.sim.field_total_G, config.sim.dip_deg, config.sim.declination_deg)),
       hard_iron_G_(config.sim.hard_iron_G[0], config.sim.hard_iron_G[1], config.sim.hard_iron_G[2]),
-      rng_(config.sim.seed) {
+      rng_(config.sim.seed),
+      gyro_present_(config.gyro.present),
+      gyro_dps_per_count_(gyro_dps_per_count(config.gyro)),
+      gyro_max_count_(static_cast<std::int32_t>((1LL << (config.gyro.adc_bits - 1)) - 1)),
+      gyro_bias_dps_(config.sim.gyro_bias_dps[0], config.sim.gyro_bias_dps[1], config.sim.gyro_bias_dps[2]),
+      gyro_noise_dps_(config.sim.gyro_noise_dps_rt_Hz * std::sqrt(config.frame.rate_Hz / 2.0)),
+      vibration_Hz_(config.sim.vibration_rpm / 60.0),
+      vibration_blades_(config.sim.vibration_blades),
+      gyro_rng_(config.sim.seed + 0x9E3779B9u) {
+  const double m = deg_to_rad(config.sim.gyro_misalignment_deg);
+  const double k = config.sim.gyro_scale_error;
+  gyro_misalignment_ << 1.0 + k, m, -m, -m, 1.0 - k, m, m, -m, 1.0 + k;
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) soft_iron_(r, c) = config.sim.soft_iron[static_cast<std::size_t>(3 * r + c)];
+}
+
+Eigen::Vector3d SimSensorPort::vibration(double t_s, double amplitude) const {
+  if (amplitude == 0.0) return Eigen::Vector3d::Zero();
+  // The shaft line (rpm / 60: imbalance, 0.6 of the peak) and the blade-pass line (blades x
+  // rpm / 60, 0.4), mostly along the engine mount's vertical (body z), half of it fore-aft and
+  // lateral, each axis at its own phase.
+  constexpr std::array<double, 3> kShare{0.5, 0.5, 1.0};
+  constexpr std::array<double, 3> kPhase{0.3, 1.9, 4.1};
+  const double w = 2.0 * std::numbers::pi * vibration_Hz_ * t_s;
+  const double blades = static_cast<double>(vibration_blades_);
+  Eigen::Vector3d out;
+  for (std::size_t a = 0; a < 3; ++a) {
+    out[static_cast<int>(a)] = amplitude * kShare[a] *
+        (0.6 * std::sin(w + kPhase[a]) + 0.4 * std::sin(blades * (w + kPhase[a]) + 1.0));
+  }
+  return out;
+}
+
+Eigen::Vector3d SimSensorPort::gyro_reading_dps(double t_s, double temp_C) {
+  const Eigen::Vector3d true_dps = trajectory_.body_rate_dps(t_s);
+  static const std::array<double, 3> kTempcoSign{1.0, -1.0, 1.0};
+  Eigen::Vector3d w = gyro_misalignment_ * true_dps + gyro_bias_dps_ + vibration(t_s, sim_.vibration_dps);
+  for (int axis = 0; axis < 3; ++axis) {
+    w[axis] += kTempcoSign[static_cast<std::size_t>(axis)] * sim_.gyro_bias_tempco_dps_per_C * (temp_C - reference_temp_C_) +
+               gyro_noise_dps_ * normal_(gyro_rng_);
+  }
+  return w;
 }
 
 double SimSensorPort::temperature_C(double t_s) const { return sim_.temp_start_C + sim_.temp_rate_C_per_s * t_s; }
@@ -98,16 +137,16 @@ bool SimSensorPort::read_adc(AdcFrame& out) {
     out.acc_counts[1] = to_counts(state.roll_deg + sim_.acc_offset_g, tilt_deg_per_count_, 1 << 20);
     out.acc_counts[2] = 0;
   } else {
-    constexpr std::array<double, 3> kVibrationShare{0.5, 0.5, 1.0};
-    constexpr std::array<double, 3> kPhase{0.3, 1.9, 4.1};
-    constexpr double kVibrationHz = 40.0;  // 2400 rpm; the blade-pass line at twice it
-    const double w = 2.0 * std::numbers::pi * kVibrationHz * t_s;
+    const Eigen::Vector3d shake_g = vibration(t_s, sim_.vibration_g);
     for (int axis = 0; axis < 3; ++axis) {
-      const std::size_t a = static_cast<std::size_t>(axis);
-      const double vibration = sim_.vibration_g * kVibrationShare[a] *
-                               (0.6 * std::sin(w + kPhase[a]) + 0.4 * std::sin(2.0 * w + 2.0 * kPhase[a] + 1.0));
-      const double f = state.specific_force_body_g[axis] + vibration + sim_.acc_offset_g + sim_.acc_noise_g * normal_(rng_);
+      const double f = state.specific_force_body_g[axis] + shake_g[axis] + sim_.acc_offset_g + sim_.acc_noise_g * normal_(rng_);
       out.acc_counts[static_cast<std::size_t>(axis)] = to_counts(f, acc_g_per_count_, acc_max_count_);
+    }
+  }
+  if (gyro_present_) {
+    const Eigen::Vector3d w = gyro_reading_dps(t_s, temp_C);
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+      out.gyro_counts[axis] = to_counts(w[static_cast<int>(axis)], gyro_dps_per_count_, gyro_max_count_);
     }
   }
   out.temp_counts = static_cast<std::int32_t>(std::lround((temp_C - temp_offset_C_) / temp_C_per_count_));

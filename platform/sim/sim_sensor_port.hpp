@@ -6,8 +6,16 @@
 //   e  = noise + linearity + hysteresis + repeatability (the note's Table 1 terms)
 //   strap = +1 after a SET pulse, -1 after a RESET pulse; S(T) has a matched tempco plus a small
 //   per-axis mismatch; Vos drifts with temperature (uncorrelated between axes).
-// Accelerometer: f_body + engine vibration (sim.vibration_g, 40 and 80 Hz) + offset +
-// noise. Temperature: a ramp.
+// Accelerometer: f_body + offset + noise + engine vibration. Temperature: a ramp.
+// Rate gyro (gyro.present), per conversion:
+//   w = M * (1 + k) * w_true + b0 + b_T * (T - T_ref) + noise + engine vibration
+//   w_true from the trajectory's attitude (body rates of C_bn(t)); M = I + misalignment (small
+//   off-diagonal angles), k = scale-factor error per axis, b0 the turn-on bias, b_T its drift with
+//   temperature, noise = density * sqrt(rate / 2) rms (white, the sampled band).
+// Engine vibration: two lines (rpm / 60, the shaft, and blades * rpm / 60, the blade pass: 40 and
+// 80 Hz for two blades at 2400 rpm), peak on body z and half of it on x and y, in the specific
+// force and in the rate, evaluated at the conversion instant -- no anti-alias filter, so they
+// alias as on hardware.
 #pragma once
 
 #include <array>
@@ -44,6 +52,8 @@ class SimSensorPort final : public SensorPort {
 
  private:
   double axis_error_G(int axis, double field_G);
+  Eigen::Vector3d vibration(double t_s, double amplitude) const;
+  Eigen::Vector3d gyro_reading_dps(double t_s, double temp_C);
 
   const Trajectory& trajectory_;
   ClockPort& clock_;
@@ -77,6 +87,17 @@ class SimSensorPort final : public SensorPort {
   bool have_last_frame_ = false;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
+  // The gyro has its own noise stream: the same flight with and without a gyro has the same
+  // magnetometer and accelerometer noise (AHRS and compass-only compared on identical data).
+  bool gyro_present_;
+  double gyro_dps_per_count_;
+  std::int32_t gyro_max_count_;
+  Eigen::Matrix3d gyro_misalignment_;
+  Eigen::Vector3d gyro_bias_dps_;
+  double gyro_noise_dps_;           // per conversion, rms
+  double vibration_Hz_;             // the shaft line; the blade-pass line is vibration_blades_ times it
+  double vibration_blades_;
+  std::mt19937_64 gyro_rng_;
 };
 
 }  // namespace strapdown::sim

@@ -1,5 +1,6 @@
 #include "platform/sim/trajectory.hpp"
 
+#include <Eigen/Geometry>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -28,6 +29,62 @@ Trajectory::Trajectory(const ProfileOptions& options) : options_(options) {
     gusts_.push_back({options.gust_g / std::sqrt(5.0) * (0.5 + unit(rng)), 0.1 + 1.4 * unit(rng),
                       kTwoPi * unit(rng)});
   }
+  if (options.turbulence != Turbulence::kNone) {
+    const bool moderate = options.turbulence == Turbulence::kModerate;
+    // rms of each channel: vertical g, roll, pitch, yaw deg
+    const std::array<double, 4> rms = moderate ? std::array<double, 4>{0.15, 3.0, 1.5, 1.0}
+                                               : std::array<double, 4>{0.05, 1.0, 0.5, 0.3};
+    std::mt19937 turbulence_rng(options.seed ^ 0x5bd1e995u);
+    for (std::size_t c = 0; c < 4; ++c) {
+      // Five sines of equal amplitude give rms = A * sqrt(5 / 2).
+      const double amplitude = rms[c] / std::sqrt(2.5);
+      for (int i = 0; i < 5; ++i) {
+        turbulence_[c].push_back({amplitude, 0.1 + 1.4 * unit(turbulence_rng), kTwoPi * unit(turbulence_rng)});
+      }
+    }
+  }
+}
+
+Eigen::Vector3d Trajectory::body_rate_dps(double t) const {
+  constexpr double h = 1e-4;  // s
+  auto c_bn = [this](double tau) {
+    const VehicleState s = at(tau);
+    return body_from_ned(deg_to_rad(s.heading_deg), deg_to_rad(s.pitch_deg), deg_to_rad(s.roll_deg));
+  };
+  // C_bn(t + h) = exp(-[w x] 2h) C_bn(t - h): the rotation vector of the step is -2h w.
+  const Eigen::Matrix3d step = c_bn(t + h) * c_bn(t - h).transpose();
+  const Eigen::AngleAxisd aa(step);
+  return -rad_to_deg(aa.angle() / (2.0 * h)) * aa.axis();
+}
+
+void Trajectory::add_turbulence(double t, VehicleState& s) const {
+  auto channel = [&](std::size_t c, double& rate) {
+    double v = 0.0;
+    rate = 0.0;
+    for (const Gust& g : turbulence_[c]) {
+      const double w = kTwoPi * g.frequency_Hz;
+      v += g.amplitude * std::sin(w * t + g.phase);
+      rate += g.amplitude * w * std::cos(w * t + g.phase);
+    }
+    return v;
+  };
+  double unused = 0.0, yaw_rate = 0.0;
+  const double vertical_g = channel(0, unused);
+  const double d_roll = channel(1, unused);
+  const double d_pitch = channel(2, unused);
+  const double d_yaw = channel(3, yaw_rate);
+  // The motion the base profile flies, recovered from its specific force: a_n = g (C_nb f + down).
+  const Eigen::Matrix3d c_bn = body_from_ned(deg_to_rad(s.heading_deg), deg_to_rad(s.pitch_deg), deg_to_rad(s.roll_deg));
+  Eigen::Vector3d accel_m_s2 = kG * (c_bn.transpose() * s.specific_force_body_g + Eigen::Vector3d(0, 0, 1));
+  const double psi = deg_to_rad(s.heading_deg);
+  accel_m_s2 += Eigen::Vector3d(0, 0, -kG * vertical_g);  // up positive
+  // The banked lift (which carries the gust load too) accelerates the aircraft sideways.
+  accel_m_s2 += kG * (1.0 + vertical_g) * std::tan(deg_to_rad(d_roll)) * Eigen::Vector3d(-std::sin(psi), std::cos(psi), 0.0);
+  s.heading_deg = wrap_360(s.heading_deg + d_yaw);
+  s.pitch_deg += d_pitch;
+  s.roll_deg = wrap_180(s.roll_deg + d_roll);
+  s.turn_rate_deg_s += yaw_rate;
+  s.specific_force_body_g = specific_force_g(s.heading_deg, s.pitch_deg, s.roll_deg, accel_m_s2);
 }
 
 std::optional<TurnTimeline> Trajectory::turn_timeline() const {
@@ -40,6 +97,12 @@ std::optional<TurnTimeline> Trajectory::turn_timeline() const {
 }
 
 VehicleState Trajectory::at(double t) const {
+  VehicleState s = base_at(t);
+  if (options_.turbulence != Turbulence::kNone) add_turbulence(t, s);
+  return s;
+}
+
+VehicleState Trajectory::base_at(double t) const {
   const ProfileOptions& o = options_;
   VehicleState s;
   switch (o.kind) {
@@ -66,6 +129,10 @@ VehicleState Trajectory::at(double t) const {
       return tumble_at(t);
     case ProfileKind::kOrientations24:
       return orientations24_at(t);
+    case ProfileKind::kClimb:
+      return climb_at(t);
+    case ProfileKind::kTakeoff:
+      return takeoff_at(t);
   }
   // Rotations about the sensor itself: no linear acceleration.
   s.specific_force_body_g = specific_force_g(s.heading_deg, s.pitch_deg, s.roll_deg, Eigen::Vector3d::Zero());
@@ -105,7 +172,8 @@ VehicleState Trajectory::turn_at(double t) const {
   VehicleState s;
   const double omega = sign * kG * std::tan(bank_rad) / v;  // rad/s
   s.heading_deg = wrap_360(o.heading_deg + sign * rad_to_deg(kG * integral / v));
-  s.roll_deg = sign * rad_to_deg(bank_rad);
+  // The turn rate is flown; an uncoordinated turn banks less (slip) or more (skid) for it.
+  s.roll_deg = sign * rad_to_deg(bank_rad) * (1.0 - o.slip_fraction);
   s.pitch_deg = 0.0;
   s.turn_rate_deg_s = rad_to_deg(omega);
   const double psi = deg_to_rad(s.heading_deg);
@@ -179,6 +247,78 @@ VehicleState Trajectory::orientations24_at(double t) const {
   return s;
 }
 
+namespace {
+// A smooth change from 0 to 1 over [0, 1] (half a cosine) and its derivative.
+double smooth_step(double u) { return u <= 0 ? 0.0 : u >= 1 ? 1.0 : 0.5 * (1.0 - std::cos(std::numbers::pi * u)); }
+double smooth_step_rate(double u) { return u <= 0 || u >= 1 ? 0.0 : 0.5 * std::numbers::pi * std::sin(std::numbers::pi * u); }
+
+// Wings level along heading psi, flight path angle gamma changing at gamma_rate (rad, rad/s), speed
+// v changing at v_rate: the acceleration of the velocity V (cos g cos psi, cos g sin psi, -sin g).
+Eigen::Vector3d path_acceleration(double psi, double gamma, double gamma_rate, double v, double v_rate) {
+  const Eigen::Vector3d along(std::cos(gamma) * std::cos(psi), std::cos(gamma) * std::sin(psi), -std::sin(gamma));
+  const Eigen::Vector3d normal(-std::sin(gamma) * std::cos(psi), -std::sin(gamma) * std::sin(psi), -std::cos(gamma));
+  return v_rate * along + v * gamma_rate * normal;
+}
+}  // namespace
+
+// Climb and descent: the pitch follows the flight path (a constant angle of attack is folded
+// into it); each pull-up and push-over is a normal acceleration V * dgamma/dt.
+VehicleState Trajectory::climb_at(double t) const {
+  const ProfileOptions& o = options_;
+  const double v = o.speed_kt * kMsPerKt;
+  const double g1 = deg_to_rad(o.climb_deg);
+  const double T = o.transition_s;
+  // Phases: level, up, climb, level-off, level, down, descend, level-off, level.
+  const std::array<double, 4> starts{o.straight_s, o.straight_s + T + o.climb_s, o.straight_s + 2 * T + o.climb_s + o.straight_s,
+                                     o.straight_s + 3 * T + 2 * o.climb_s + o.straight_s};
+  const std::array<double, 4> deltas{g1, -g1, -g1, g1};
+  double gamma = 0.0, gamma_rate = 0.0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    const double u = (t - starts[i]) / T;
+    gamma += deltas[i] * smooth_step(u);
+    gamma_rate += deltas[i] * smooth_step_rate(u) / T;
+  }
+  VehicleState s;
+  s.heading_deg = wrap_360(o.heading_deg);
+  s.pitch_deg = rad_to_deg(gamma);
+  const double psi = deg_to_rad(s.heading_deg);
+  s.specific_force_body_g = specific_force_g(s.heading_deg, s.pitch_deg, 0.0, path_acceleration(psi, gamma, gamma_rate, v, 0.0));
+  return s;
+}
+
+// Take-off: run-up at rest, the run (a constant acceleration along the runway: the accelerometer
+// reads it as nose-up tilt, atan(0.25) = 14 deg), rotation and lift-off, a steady climb.
+VehicleState Trajectory::takeoff_at(double t) const {
+  const ProfileOptions& o = options_;
+  const double accel = o.takeoff_accel_g * kG;
+  const double v_rotate = o.speed_kt * kMsPerKt;
+  const double run_s = v_rotate / accel;
+  const double rotate_start = o.straight_s + run_s;
+  const double T = o.transition_s;
+  const double psi = deg_to_rad(o.heading_deg);
+  VehicleState s;
+  s.heading_deg = wrap_360(o.heading_deg);
+  Eigen::Vector3d a_n = Eigen::Vector3d::Zero();
+  if (t > o.straight_s && t <= rotate_start) {
+    a_n = path_acceleration(psi, 0.0, 0.0, accel * (t - o.straight_s), accel);
+  } else if (t > rotate_start) {
+    const double u = (t - rotate_start) / T;
+    const double gamma = deg_to_rad(o.climb_deg) * smooth_step(u);
+    const double gamma_rate = deg_to_rad(o.climb_deg) * smooth_step_rate(u) / T;
+    s.pitch_deg = rad_to_deg(gamma) + 2.0 * smooth_step(u);  // 2 deg of angle of attack once flying
+    a_n = path_acceleration(psi, gamma, gamma_rate, v_rotate, 0.0);
+  }
+  s.specific_force_body_g = specific_force_g(s.heading_deg, s.pitch_deg, 0.0, a_n);
+  return s;
+}
+
+std::optional<Turbulence> turbulence_from_name(const std::string& name) {
+  if (name == "none") return Turbulence::kNone;
+  if (name == "light") return Turbulence::kLight;
+  if (name == "moderate") return Turbulence::kModerate;
+  return std::nullopt;
+}
+
 std::optional<ProfileKind> profile_from_name(const std::string& name) {
   if (name == "static") return ProfileKind::kStatic;
   if (name == "swing") return ProfileKind::kSwing;
@@ -187,6 +327,8 @@ std::optional<ProfileKind> profile_from_name(const std::string& name) {
   if (name == "cruise") return ProfileKind::kCruise;
   if (name == "tumble") return ProfileKind::kTumble;
   if (name == "orientations24") return ProfileKind::kOrientations24;
+  if (name == "climb") return ProfileKind::kClimb;
+  if (name == "takeoff") return ProfileKind::kTakeoff;
   return std::nullopt;
 }
 
@@ -199,6 +341,8 @@ const char* profile_name(ProfileKind kind) {
     case ProfileKind::kCruise: return "cruise";
     case ProfileKind::kTumble: return "tumble";
     case ProfileKind::kOrientations24: return "orientations24";
+    case ProfileKind::kClimb: return "climb";
+    case ProfileKind::kTakeoff: return "takeoff";
   }
   return "?";
 }

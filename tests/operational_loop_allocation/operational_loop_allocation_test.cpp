@@ -121,6 +121,47 @@ TEST(OperationalLoopAllocation, SystemdKeepAlivesFromTheLoopAllocateNothing) {
   unsetenv("WATCHDOG_PID");
 }
 
+// Issue 10: a gyro-equipped node (AHRS mode, both filters) aligning, slaved, then free through a
+// turn: nothing allocates.
+TEST(OperationalLoopAllocation, GyroEquippedNodeInAhrsModeAllocatesNothingAfterStartUp) {
+  for (AhrsFilterKind filter : {AhrsFilterKind::kMekf, AhrsFilterKind::kMahony}) {
+    NodeConfig config;
+    config.gyro.present = true;
+    config.ahrs.filter = filter;
+    sim::ProfileOptions profile;
+    profile.kind = sim::ProfileKind::kTurn;
+    profile.straight_s = 30;
+    profile.turn_s = 20;
+    sim::Trajectory trajectory(profile);
+    SimClock clock;
+    MonotonicClock timer;
+    sim::SimSensorPort sensor(config, trajectory, clock);
+    TopologyPorts ports;
+    ports.sensor = &sensor;
+    ports.schedule = &clock;
+    ports.timer = &timer;
+    NodeTopology node(config, ports);
+    std::FILE* null = std::fopen("/dev/null", "w");
+    static char buffer[4096];
+    std::setvbuf(null, buffer, _IOFBF, sizeof buffer);
+    ConsoleSink console(null, false);
+    node.add_sink(console, 10);
+    node.executive().run_realtime(200);
+    bool slaved = false, free = false;
+    const long n = allocations_during([&] {
+      for (int i = 0; i < 60; ++i) {
+        node.executive().run_realtime(100);
+        slaved |= node.latest().heading_mode == HeadingMode::kSlaved;
+        free |= node.latest().heading_mode == HeadingMode::kFree;
+      }
+    });
+    EXPECT_EQ(n, 0);
+    EXPECT_TRUE(slaved) << "the counted loop really ran the AHRS slaved";
+    EXPECT_TRUE(free) << "and free through the turn";
+    std::fclose(null);
+  }
+}
+
 TEST(OperationalLoopAllocation, ReplayChainWithCsvOutputAllocatesNothingAfterStartUp) {
   NodeConfig config;
   std::vector<SensorSample> samples;

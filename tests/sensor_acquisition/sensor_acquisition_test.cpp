@@ -170,3 +170,88 @@ TEST(SensorAcquisition, UpstreamStrapFaultMakesEveryMagneticOutputInvalid) {
   EXPECT_TRUE(s.flags & flag::kAttitudeInvalidating);  // no tilt either: the ADC gave nothing
   EXPECT_TRUE(s.flags & flag::kTempInvalid);
 }
+
+// ---- Rate gyro (issue 10): the same four checks, each its own flag -------------------------------
+
+namespace {
+struct GyroRig : Rig {
+  GyroRig() { config.gyro.present = true; }
+  double counts_per_dps = 1.0 / gyro_dps_per_count(NodeConfig{}.gyro);
+  NodeConfig gyro_config = with_gyro();
+  SensorAcquisition gyro_acq{gyro_config.mag, gyro_config.acc, gyro_config.temp, gyro_config.attitude, &raw, nullptr, out,
+                             nullptr, gyro_config.gyro};
+  static NodeConfig with_gyro() {
+    NodeConfig c;
+    c.gyro.present = true;
+    return c;
+  }
+  SensorSample feed_gyro(const Eigen::Vector3d& rate_dps, int wobble = 0) {
+    SetResetMeasurement m = measurement({0.2, 0.01 * (frame % 7), 0.4}, {0.001 * (frame % 5), 0, -1});
+    for (std::size_t a = 0; a < 3; ++a) {
+      m.set_frame.gyro_counts[a] = m.reset_frame.gyro_counts[a] =
+          static_cast<std::int32_t>(std::lround(rate_dps[static_cast<int>(a)] * counts_per_dps)) + wobble * (frame % 3);
+    }
+    raw.push(m);
+    gyro_acq.run({static_cast<std::uint64_t>(frame), frame * 10 * kNsPerMs, 0.01});
+    ++frame;
+    SensorSample s;
+    EXPECT_TRUE(out.pop(s));
+    return s;
+  }
+};
+}  // namespace
+
+TEST(SensorAcquisition, GyroCountsBecomeBodyRatesInDegreesPerSecond) {
+  GyroRig r;
+  const SensorSample s = r.feed_gyro({3.0, -1.5, 100.0}, 0);
+  EXPECT_TRUE(s.gyro_present);
+  EXPECT_NEAR(s.gyro_dps.x(), 3.0, 0.01);
+  EXPECT_NEAR(s.gyro_dps.y(), -1.5, 0.01);
+  EXPECT_NEAR(s.gyro_dps.z(), 100.0, 0.01);
+  EXPECT_EQ(s.flags & flag::kGyroFaults, 0u);
+}
+
+TEST(SensorAcquisition, WithoutAGyroFittedNoRateIsReported) {
+  Rig r;
+  const SensorSample s = r.feed(r.measurement({0.2, 0, 0.4}));
+  EXPECT_FALSE(s.gyro_present);
+  EXPECT_EQ(s.flags & flag::kGyroFaults, 0u);
+}
+
+TEST(SensorAcquisition, GyroAtTheRailIsSaturatedAndBeyondMaxDpsIsOutOfRange) {
+  GyroRig r;
+  EXPECT_TRUE(r.feed_gyro({0, 0, 250.0}, 1).flags & flag::kGyroSaturated);
+  const SensorSample fast = r.feed_gyro({0, 247.0, 0}, 1);
+  EXPECT_TRUE(fast.flags & flag::kGyroOutOfRange);
+  EXPECT_FALSE(fast.flags & flag::kGyroSaturated);
+  EXPECT_EQ(r.feed_gyro({0, 200.0, 0}, 1).flags & flag::kGyroFaults, 0u);
+}
+
+TEST(SensorAcquisition, GyroRepeatingOnEveryAxisIsStuckAfterTheLimit) {
+  GyroRig r;
+  SensorSample s;
+  for (int i = 0; i < r.config.gyro.stuck_count - 1; ++i) {
+    s = r.feed_gyro({1.0, 2.0, 3.0}, 0);
+    ASSERT_FALSE(s.flags & flag::kGyroStuck) << i;
+  }
+  EXPECT_TRUE(r.feed_gyro({1.0, 2.0, 3.0}, 0).flags & flag::kGyroStuck);
+  EXPECT_FALSE(r.feed_gyro({1.0, 2.0, 3.0}, 1).flags & flag::kGyroStuck);  // moving again
+}
+
+TEST(SensorAcquisition, RecordedGyroNanIsNotFiniteAndAbsentGyroColumnsMeanNoGyro) {
+  PhysicalRig r;
+  r.port.next.gyro_present = true;
+  SensorSample in{};
+  in.mag_G = {0.2, 0, 0.4};
+  in.acc_g = {0, 0, -1};
+  in.gyro_present = true;
+  in.gyro_dps = {0.0, NAN, 0.0};
+  r.port.next = in;
+  r.port.have = true;
+  r.acq.run({0, 0, 0.01});
+  SensorSample s;
+  ASSERT_TRUE(r.out.pop(s));
+  EXPECT_TRUE(s.flags & flag::kGyroNotFinite);
+  EXPECT_FALSE(s.flags & flag::kGyroOutOfRange);
+  EXPECT_FALSE(r.feed({0.2, 0, 0.4}).flags & flag::kGyroFaults);  // no gyro columns: no gyro
+}

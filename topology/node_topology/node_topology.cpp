@@ -48,7 +48,7 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
       gps_(make_gps(calibration_over_can_ && ports.can.gps_position, config_, *ports.schedule)),
       acquisition_(config_.mag, config_.acc, config_.temp, config_.attitude, ports.sensor != nullptr ? &measurement_queue_ : nullptr,
                    ports.sensor != nullptr ? nullptr : ports.recording, sample_queue_,
-                   calibration_over_can_ ? &raw_sample_tap_ : nullptr),
+                   calibration_over_can_ ? &raw_sample_tap_ : nullptr, config_.gyro),
       attitude_(config_.attitude, ports.calibration_store != nullptr ? *ports.calibration_store
                          : ports.calibration != nullptr ? *ports.calibration : identity_calibration_,
                 sample_queue_, attitude_queue_),
@@ -56,8 +56,9 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
                    gps_ ? &*gps_ : ports.position != nullptr ? ports.position : &configured_position_,
                    attitude_queue_, geomagnetic_queue_),
       monitor_(config_.monitor, geomagnetic_queue_, monitor_queue_),
+      ahrs_(config_.ahrs, config_.attitude, config_.monitor, monitor_queue_, ahrs_queue_),
       collector_(*this),
-      publisher_(monitor_queue_, status_, calibration_over_can_ ? &published_solution_tap_ : nullptr),
+      publisher_(ahrs_queue_, status_, calibration_over_can_ ? &published_solution_tap_ : nullptr),
       executive_(*ports.schedule, *ports.timer, config_.frame.rate_Hz) {
   const BudgetConfig& b = config_.budget;
   if (ports.calibration_store != nullptr) {
@@ -71,6 +72,7 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
   executive_.add_task("attitude_heading", attitude_, b.attitude_heading_us);
   executive_.add_task("geomagnetic_monitor", geomagnetic_, b.geomagnetic_monitor_us);
   executive_.add_task("accel_monitor", monitor_, b.accel_monitor_us);
+  executive_.add_task("ahrs", ahrs_, b.ahrs_us);
   executive_.add_task("status", collector_, b.status_us);
   executive_.add_task("output_publisher", publisher_, b.output_us);
   if (ports.service != nullptr) {
@@ -105,11 +107,12 @@ NodeCounters NodeTopology::counters() const {
   c.clock_jump_count = executive_.clock_jump_count();
   c.queue_overflow_count = measurement_queue_.overflow_count() + sample_queue_.overflow_count() +
                            attitude_queue_.overflow_count() + geomagnetic_queue_.overflow_count() +
-                           monitor_queue_.overflow_count() + raw_sample_tap_.overflow_count() +
+                           monitor_queue_.overflow_count() + ahrs_queue_.overflow_count() + raw_sample_tap_.overflow_count() +
                            published_solution_tap_.overflow_count();
   if (sequencer_) c.sequencer = sequencer_->counters();
   c.acquisition = acquisition_.counters();
   c.geomagnetic = geomagnetic_.counters();
+  c.ahrs = ahrs_.counters();
   if (calibration_store_ != nullptr) c.calibration_store = calibration_store_->counters();
   if (can_port_ != nullptr) c.can_port = can_port_->counters();
   if (can_publisher_) c.can_publisher = can_publisher_->counters();

@@ -5,7 +5,7 @@
 //
 //   sensor port -> set_reset_sequencer -> sensor_acquisition -> attitude_heading
 //                    (or a recorded sensors.csv -> sensor_acquisition)
-//   attitude_heading -> geomagnetic_monitor -> accel_monitor -> [status] -> output_publisher -> sinks
+//   attitude_heading -> geomagnetic_monitor -> accel_monitor -> ahrs -> [status] -> output_publisher -> sinks
 //                         (model + position port)                                  |
 //   with a CAN port: output_publisher -> can_publisher (-> CAN port), can_node_services (CAN port ->
 //   can_position_input, can_calibration_service <- taps of the raw sample and the published solution)
@@ -16,6 +16,7 @@
 #include <span>
 
 #include "components/accel_monitor/accel_monitor.hpp"
+#include "components/ahrs/ahrs.hpp"
 #include "components/attitude_heading/attitude_heading.hpp"
 #include "components/calibration_store/calibration_store.hpp"
 #include "components/can_calibration_service/can_calibration_service.hpp"
@@ -79,6 +80,7 @@ struct NodeCounters {
   SetResetSequencer::Counters sequencer{};
   SensorAcquisition::Counters acquisition{};
   GeomagneticMonitor::Counters geomagnetic{};
+  Ahrs::Counters ahrs{};
   CalibrationStore::Counters calibration_store{};
   CanPortCounters can_port{};
   CanPublisher::Counters can_publisher{};
@@ -107,6 +109,7 @@ class NodeTopology {
   const AttitudeSolution& latest() const { return publisher_.latest(); }
   const SetResetSequencer* sequencer() const { return sequencer_ ? &*sequencer_ : nullptr; }
   const GeomagneticMonitor& geomagnetic_monitor() const { return geomagnetic_; }
+  const Ahrs& ahrs() const { return ahrs_; }
   // The CAN side (null without a CAN port; calibration and GPS only with CANaerospace).
   CanPublisher* can_publisher() { return can_publisher_ ? &*can_publisher_ : nullptr; }
   const CanPublisher* can_publisher() const { return can_publisher_ ? &*can_publisher_ : nullptr; }
@@ -140,6 +143,7 @@ class NodeTopology {
   SolutionQueue attitude_queue_;
   SolutionQueue geomagnetic_queue_;
   SolutionQueue monitor_queue_;
+  SolutionQueue ahrs_queue_;
   RawSampleTapQueue raw_sample_tap_;
   PublishedSolutionTapQueue published_solution_tap_;
   FixedPositionPort configured_position_;
@@ -150,6 +154,7 @@ class NodeTopology {
   AttitudeHeading attitude_;
   GeomagneticMonitor geomagnetic_;
   AccelMonitor monitor_;
+  Ahrs ahrs_;
   StatusCollector collector_;
   OutputPublisher publisher_;
   std::optional<ServiceHeartbeat> heartbeat_;

@@ -14,7 +14,8 @@ class SensorChain {
  public:
   SensorChain(const NodeConfig& config, SensorPort& sensor, ClockPort& clock)
       : sequencer_(config.set_reset, config.mag, sensor, clock, measurements_),
-        acquisition_(config.mag, config.acc, config.temp, config.attitude, &measurements_, nullptr, samples_) {}
+        acquisition_(config.mag, config.acc, config.temp, config.attitude, &measurements_, nullptr, samples_, nullptr,
+                     config.gyro) {}
   SensorChain(const SensorChain&) = delete;
   SensorChain& operator=(const SensorChain&) = delete;
 

@@ -102,7 +102,7 @@ int run(const RunArgs& a) {
       std::fprintf(stderr, "strapdown run: unknown simulator profile '%s'\n", a.sensors.substr(4).c_str());
       return kExitBadInput;
     }
-    sim::ProfileOptions profile = a.sim.profile;
+    sim::ProfileOptions profile = a.sim.profile_options();
     profile.kind = *kind;
     profile.seed = config.sim.seed;
     trajectory.emplace(profile);

@@ -50,7 +50,7 @@ int simulate(const SimulateArgs& a) {
   config.frame.rate_Hz = a.rate_Hz;
   a.sim.apply(config);
   if (a.position.has_position() && !set_field_from_model(a, config)) return kExitBadInput;
-  sim::ProfileOptions profile = a.sim.profile;
+  sim::ProfileOptions profile = a.sim.profile_options();
   profile.kind = *kind;
   profile.seed = config.sim.seed;
 
@@ -105,7 +105,7 @@ int simulate(const SimulateArgs& a) {
 Command add_simulate(CLI::App& app) {
   auto args = std::make_shared<SimulateArgs>();
   CLI::App* sub = app.add_subcommand("simulate", "simulate a flight and write sensors.csv (physical units)");
-  sub->add_option("--profile", args->profile_name, "static | swing | tilt-sweep | turn | cruise | tumble | orientations24")->required();
+  sub->add_option("--profile", args->profile_name, "static | swing | tilt-sweep | turn | cruise | tumble | orientations24 | climb | takeoff")->required();
   sub->add_option("--duration", args->duration_s, "seconds")->check(CLI::Range(0.0, 1e7));
   sub->add_option("--rate", args->rate_Hz, "samples per second")->check(CLI::Range(1.0, 1000.0));
   sub->add_option("--output", args->output, "sensors.csv to write")->required();

@@ -1,0 +1,277 @@
+#include "components/ahrs/ahrs.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "interfaces/frames.hpp"
+#include "libraries/heading_math/heading_math.hpp"
+
+namespace strapdown {
+namespace {
+constexpr double kStandardGravity_m_s2 = 9.80665;
+constexpr double kMsPerKt = 0.514444;
+// |f| is low-passed before it weighs the accelerometer: engine vibration (40/80 Hz, aliased to
+// 20 Hz at 100 Hz sampling) averages out, a sustained pull-up or gust does not.
+constexpr double kAccNormTau_s = 0.5;
+// The rate about the vertical is low-passed before it says "turning": gust yaw oscillates about
+// zero within a second, a turn lasts.
+constexpr double kTurnRateTau_s = 1.0;
+// Mahony gains (1/s): fast while aligning, then slow enough that short accelerations the weights
+// miss move the attitude little (tau = 1 / kp = 5 s); bias integrators critically damped on tilt
+// (sqrt(ki) = 0.1 rad/s) and near it on heading (0.045 rad/s).
+constexpr ahrs::MahonyFilter::Gains kMahonyAligning{1.0, 0.05, 0.2, 0.005};
+constexpr ahrs::MahonyFilter::Gains kMahonyNormal{0.2, 0.01, 0.05, 0.002};
+// MEKF observation noise densities (rad sqrt(s)): at 100 Hz 0.005 rad sqrt(s) is 2.9 deg per
+// sample for the gravity direction (turbulence and residual accelerations, not the sensor noise),
+// 0.01 rad sqrt(s) is 5.7 deg per sample for the magnetic heading: slaving time constant of tens of
+// seconds, as an HSI's slaved gyro.
+constexpr double kGravityNoise_rad_rt_s = 0.005;
+constexpr double kHeadingNoise_rad_rt_s = 0.01;
+constexpr double kInitialTiltSigma_rad = 5.0 * kRadPerDeg;
+// Until the heading is snapped to the compass its error is not a small angle; carried as one
+// (sigma 180 deg) it leaks into the tilt through every correction. It is held modest instead:
+// the snap replaces the heading and its variance.
+constexpr double kUnalignedHeadingSigma_rad = 10.0 * kRadPerDeg;
+// The specific force is low-passed (as a vector) before it becomes a direction: normalising each
+// vibrating sample would rectify the vibration into a tilt.
+constexpr double kAccVectorTau_s = 0.1;
+// Innovation gate: a gravity direction further than this from the predicted one (plus three
+// sigma of the MEKF's tilt) is an acceleration the weights missed -- a take-off run reads as
+// atan(0.25) = 14 deg of nose-up -- and is not used. Rejected without a break for longer than the
+// recovery time while |a| ~ 1 g and no turn: the prediction is what is wrong, and it is used again.
+constexpr double kGravityGate_rad = 5.0 * kRadPerDeg;
+constexpr double kGateRecovery_s = 30.0;
+constexpr double kSnapHeadingSigma_rad = 2.0 * kRadPerDeg;
+// The MEKF says aligned when it can defend the attitude: tilt and horizontal bias known.
+constexpr double kAlignedTiltSigma_rad = 0.3 * kRadPerDeg;
+constexpr double kAlignedBiasSigma_rad_s = 0.05 * kRadPerDeg;
+
+double lowpass_alpha(double dt_s, double tau_s) { return dt_s / (tau_s + dt_s); }
+}  // namespace
+
+Ahrs::Ahrs(const AhrsConfig& ahrs, const AttitudeConfig& attitude, const MonitorConfig& monitor, SolutionQueue& in,
+           SolutionQueue& out)
+    : in_(in),
+      out_(out),
+      config_(ahrs),
+      pitch_limit_deg_(attitude.pitch_limit_deg),
+      hold_time_s_(monitor.hold_time_s) {
+  mekf_.set_noise({deg_to_rad(config_.gyro_noise_dps_rt_Hz), deg_to_rad(config_.gyro_bias_drift_dps_per_rt_s),
+                   kGravityNoise_rad_rt_s, kHeadingNoise_rad_rt_s});
+}
+
+void Ahrs::run(const FrameContext& /*frame*/) {
+  AttitudeSolution solution;
+  if (!in_.pop_latest(solution)) return;
+  process(solution);
+  out_.push(solution);
+}
+
+Eigen::Quaterniond Ahrs::attitude() const {
+  return config_.filter == AhrsFilterKind::kMekf ? mekf_.attitude() : mahony_.attitude();
+}
+Eigen::Vector3d Ahrs::bias_rad_s() const {
+  return config_.filter == AhrsFilterKind::kMekf ? mekf_.bias() : mahony_.bias();
+}
+
+void Ahrs::filter_update(const ahrs::FilterInput& in) {
+  if (config_.filter == AhrsFilterKind::kMekf) {
+    mekf_.update(in);
+  } else {
+    mahony_.set_gains(attitude_aligned_ ? kMahonyNormal : kMahonyAligning);
+    mahony_.update(in);
+  }
+}
+
+void Ahrs::snap_heading(double heading_rad) {
+  if (config_.filter == AhrsFilterKind::kMekf) {
+    mekf_.set_heading(heading_rad, kSnapHeadingSigma_rad);
+  } else {
+    mahony_.set_heading(heading_rad);
+  }
+}
+
+bool Ahrs::filter_converged() const {
+  if (config_.filter != AhrsFilterKind::kMekf) return true;  // no covariance: the time decides
+  return mekf_.tilt_sigma_rad() < kAlignedTiltSigma_rad && mekf_.bias_sigma_rad_s() < kAlignedBiasSigma_rad_s;
+}
+
+void Ahrs::restart(const AttitudeSolution& s) {
+  // Start from the accelerometer's tilt (the compass chain's pitch and roll) and any heading: the
+  // heading is snapped to the compass the first time the compass is trustworthy.
+  const bool tilt_usable = (s.flags & flag::kAccFaults) == 0 && std::isfinite(s.pitch_deg) && std::isfinite(s.roll_deg);
+  started_ = tilt_usable;
+  if (!tilt_usable) return;
+  ++counters_.alignments;
+  const double heading = std::isfinite(s.heading_mag_deg) ? deg_to_rad(s.heading_mag_deg) : 0.0;
+  const Eigen::Quaterniond q = ahrs::quaternion_from(heading, deg_to_rad(s.pitch_deg), deg_to_rad(s.roll_deg));
+  mahony_.reset(q, Eigen::Vector3d::Zero());
+  mekf_.reset(q, Eigen::Vector3d::Zero(), kInitialTiltSigma_rad, kUnalignedHeadingSigma_rad,
+              deg_to_rad(config_.gyro_bias_initial_dps));
+  last_time_ns_ = s.time_ns;
+  acc_lp_g_ = s.acc_g.allFinite() ? s.acc_g : Eigen::Vector3d(0, 0, -1);
+  acc_norm_lp_g_ = acc_lp_g_.norm();
+  turn_rate_lp_rad_s_ = 0.0;
+  aligned_s_ = 0.0;
+  attitude_aligned_ = false;
+  heading_aligned_ = false;
+  heading_free_s_ = 0.0;
+  attitude_free_s_ = 0.0;
+  gate_rejected_s_ = 0.0;
+  slaving_quiet_s_ = 0.0;
+  free_limit_reported_ = false;
+}
+
+void Ahrs::fallback(AttitudeSolution& s) const {
+  s.heading_mode = s.heading_valid ? HeadingMode::kMagnetic : HeadingMode::kNone;
+  s.flags |= flag::kAhrsAligning;
+}
+
+void Ahrs::process(AttitudeSolution& s) {
+  if (!s.gyro_present) {
+    s.heading_mode = s.heading_valid ? HeadingMode::kMagnetic : HeadingMode::kNone;
+    return;
+  }
+  if ((s.flags & flag::kGyroFaults) != 0 || !s.gyro_dps.allFinite()) {
+    // No rate to integrate: the compass-only solution stands, and the filter starts over.
+    ++counters_.gyro_fault_samples;
+    started_ = false;
+    fallback(s);
+    return;
+  }
+  if (s.flags & flag::kNoSample) {
+    // A stale sample is not integrated; a gap longer than max_gap_s loses the attitude.
+    if (started_ && to_seconds(s.time_ns - last_time_ns_) > config_.max_gap_s) {
+      ++counters_.gaps;
+      started_ = false;
+    }
+    fallback(s);
+    return;
+  }
+  const double dt_s = to_seconds(s.time_ns - last_time_ns_);
+  if (!started_ || dt_s <= 0.0 || dt_s > config_.max_gap_s) {
+    if (started_ && dt_s > config_.max_gap_s) ++counters_.gaps;
+    restart(s);
+    fallback(s);
+    return;
+  }
+  last_time_ns_ = s.time_ns;
+
+  // Gravity reference: the specific force, less the centripetal acceleration w x v when the
+  // airspeed is known, weighted by how close |f| stays to 1 g and (without airspeed) by how little
+  // the aircraft turns.
+  const Eigen::Vector3d gyro_rad_s = s.gyro_dps * kRadPerDeg;
+  const Eigen::Vector3d rate = gyro_rad_s - bias_rad_s();
+  const Eigen::Quaterniond q_before = attitude();
+  const Eigen::Vector3d predicted_down = ahrs::down_in_body(q_before);
+  const bool have_airspeed = config_.airspeed_kt > 0.0;
+  Eigen::Vector3d f_g = s.acc_g;
+  if (have_airspeed) {
+    const Eigen::Vector3d v_body(config_.airspeed_kt * kMsPerKt, 0.0, 0.0);
+    f_g -= rate.cross(v_body) / kStandardGravity_m_s2;
+  }
+  const bool acc_usable = (s.flags & flag::kAccFaults) == 0 && f_g.allFinite() && f_g.norm() > 0.1;
+  if (acc_usable) {
+    acc_norm_lp_g_ += lowpass_alpha(dt_s, kAccNormTau_s) * (f_g.norm() - acc_norm_lp_g_);
+    acc_lp_g_ += lowpass_alpha(dt_s, kAccVectorTau_s) * (f_g - acc_lp_g_);
+  }
+  turn_rate_lp_rad_s_ += lowpass_alpha(dt_s, kTurnRateTau_s) * (predicted_down.dot(rate) - turn_rate_lp_rad_s_);
+  const double w_norm = std::clamp(1.0 - std::abs(acc_norm_lp_g_ - 1.0) / config_.accel_tolerance_g, 0.0, 1.0);
+  // Turning: from the gyro's rate about the vertical. While aligning the bias is not known yet and
+  // would read as a turn, so the tolerance is widened by three sigma of the turn-on bias and the
+  // compass chain's turn gate must be quiet too.
+  double w_turn = 1.0;
+  if (!have_airspeed) {
+    const double tolerance_rad_s = deg_to_rad(config_.turn_rate_tolerance_deg_s) +
+                                   (attitude_aligned_ ? 0.0 : 3.0 * deg_to_rad(config_.gyro_bias_initial_dps));
+    w_turn = std::clamp(1.0 - std::abs(turn_rate_lp_rad_s_) / tolerance_rad_s, 0.0, 1.0);
+    if (!attitude_aligned_ && (s.flags & flag::kTurnGate) != 0) w_turn = 0.0;
+  }
+
+  ahrs::FilterInput in;
+  in.gyro_rad_s = gyro_rad_s;
+  in.dt_s = dt_s;
+  in.gravity_weight = acc_usable ? w_norm * w_turn : 0.0;
+  if (acc_usable) in.down_body = -acc_lp_g_.normalized();
+  bool gravity_rejected = false;
+  if (attitude_aligned_ && in.gravity_weight > 0.0) {
+    const double tilt_sigma = config_.filter == AhrsFilterKind::kMekf ? mekf_.tilt_sigma_rad() : 0.0;
+    const double angle = std::acos(std::clamp(in.down_body.dot(predicted_down), -1.0, 1.0));
+    if (angle > kGravityGate_rad + 3.0 * tilt_sigma) {
+      gravity_rejected = true;
+      gate_rejected_s_ += dt_s;
+      ++counters_.gravity_rejected_samples;
+      if (gate_rejected_s_ <= kGateRecovery_s || in.gravity_weight < 0.5) in.gravity_weight = 0.0;
+    } else {
+      gate_rejected_s_ = 0.0;
+    }
+  }
+
+  // Heading: slaved while the magnetometer is trustworthy -- no sensor fault, the compass chain's
+  // magnetic checks quiet (disturbance, blackout) -- and the tilt it is compensated with is the
+  // filter's, not the accelerometer's: so the compass chain's acceleration and turn gates (which
+  // guard the accelerometer's tilt) are replaced by the AHRS's own: not turning, the gravity
+  // reference good, both for the hold time. Free otherwise.
+  // Until the slaving has measured the bias about the vertical, a rate the bias could explain is
+  // not a turn (else an unknown bias would keep the heading from ever being slaved).
+  const double vertical_bias_sigma =
+      config_.filter == AhrsFilterKind::kMekf
+          ? std::sqrt(std::max(0.0, predicted_down.dot(mekf_.covariance().bottomRightCorner<3, 3>() * predicted_down)))
+          : (heading_aligned_ ? 0.0 : deg_to_rad(config_.gyro_bias_initial_dps));
+  const bool turning =
+      std::abs(turn_rate_lp_rad_s_) > deg_to_rad(config_.turn_rate_tolerance_deg_s) + 3.0 * vertical_bias_sigma;
+  const bool magnetometer_ok = (s.flags & (flag::kMagFaults | flag::kMagDisturbance | flag::kBlackout)) == 0 &&
+                               s.mag_cal_G.allFinite();
+  if (!magnetometer_ok || turning || !acc_usable || w_norm < 0.5 || gravity_rejected) {
+    slaving_quiet_s_ = 0.0;
+  } else {
+    slaving_quiet_s_ += dt_s;
+  }
+  const bool trusted = magnetometer_ok && slaving_quiet_s_ >= hold_time_s_;
+  double heading_meas_rad = 0.0;
+  if (trusted) {
+    const ahrs::Euler e = ahrs::euler_from(q_before);
+    const heading_math::Tilt tilt{e.pitch_rad, e.roll_rad};
+    heading_meas_rad = deg_to_rad(heading_math::heading_deg(heading_math::horizontal_field(s.mag_cal_G, tilt)));
+  }
+  const bool slaving = trusted && attitude_aligned_ && heading_aligned_;
+  in.have_heading = slaving;
+  in.heading_rad = heading_meas_rad;
+  filter_update(in);
+  if (trusted && attitude_aligned_ && !heading_aligned_) {
+    snap_heading(heading_meas_rad);
+    heading_aligned_ = true;
+  }
+
+  if (in.gravity_weight > 0.5) aligned_s_ += dt_s;
+  attitude_free_s_ = in.gravity_weight > 0.05 ? 0.0 : attitude_free_s_ + dt_s;
+  if (!attitude_aligned_ && aligned_s_ >= config_.align_time_s && filter_converged()) attitude_aligned_ = true;
+  if (heading_aligned_) heading_free_s_ = trusted ? 0.0 : heading_free_s_ + dt_s;
+
+  if (!attitude_aligned_) {
+    fallback(s);
+    return;
+  }
+  const ahrs::Euler e = ahrs::euler_from(attitude());
+  s.pitch_deg = rad_to_deg(e.pitch_rad);
+  s.roll_deg = rad_to_deg(e.roll_rad);
+  s.heading_mag_deg = wrap_360(rad_to_deg(e.heading_rad));
+  s.heading_true_deg = wrap_360(s.heading_mag_deg + s.declination_deg);
+  // Euler kinematics: psi' = (q sin(phi) + r cos(phi)) / cos(theta).
+  s.heading_rate_deg_s = rad_to_deg((rate.y() * std::sin(e.roll_rad) + rate.z() * std::cos(e.roll_rad)) / std::cos(e.pitch_rad));
+  s.gyro_bias_dps = bias_rad_s() * kDegPerRad;
+  s.heading_free_s = heading_free_s_;
+  s.attitude_valid = attitude_free_s_ <= config_.free_attitude_limit_s;
+  const bool free_too_long = heading_free_s_ > config_.free_heading_limit_s;
+  if (free_too_long && !free_limit_reported_) ++counters_.free_limit_events;
+  free_limit_reported_ = free_too_long;
+  s.heading_valid = s.attitude_valid && heading_aligned_ && !free_too_long && std::abs(s.pitch_deg) <= pitch_limit_deg_;
+  s.heading_true_valid = s.heading_valid && (s.flags & flag::kNoPosition) == 0;
+  s.flags |= flag::kAhrs;
+  if (heading_aligned_ && heading_free_s_ > 0.0) s.flags |= flag::kHeadingFree;
+  if (free_too_long) s.flags |= flag::kFreeLimit;
+  s.heading_mode = !s.heading_valid ? HeadingMode::kNone : heading_free_s_ > 0.0 ? HeadingMode::kFree : HeadingMode::kSlaved;
+}
+
+}  // namespace strapdown

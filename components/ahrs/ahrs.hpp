@@ -1,0 +1,76 @@
+// ahrs: attitude and heading reference when a rate gyro is present. Attitude from the integrated
+// gyro, corrected by the accelerometer only as far as it is a gravity reference; gyro bias
+// estimated; heading gyro-stabilised and slaved to the tilt-compensated magnetic heading while the
+// compass chain says the magnetometer is trustworthy (an HSI's slaved directional gyro), free on
+// the gyro while it is not, invalid after free_heading_limit_s. Without a gyro the compass-only
+// solution passes through untouched (heading_mode magnetic | none). README.md has the equations,
+// the two filters measured and the choice.
+#pragma once
+
+#include <cstdint>
+
+#include "interfaces/messages.hpp"
+#include "interfaces/queues.hpp"
+#include "interfaces/runnable.hpp"
+#include "libraries/attitude_filters/attitude_filters.hpp"
+#include "libraries/node_config/node_config.hpp"
+
+namespace strapdown {
+
+class Ahrs final : public Runnable {
+ public:
+  struct Counters {
+    std::uint32_t alignments = 0;         // (re)starts of the alignment: start-up, gyro fault, gap
+    std::uint32_t gyro_fault_samples = 0;  // samples with a gyro flag (fallback to compass-only)
+    std::uint32_t gaps = 0;               // gaps in the data longer than ahrs.max_gap_s
+    std::uint32_t free_limit_events = 0;  // times the heading ran free past its limit
+    std::uint32_t gravity_rejected_samples = 0;  // gravity directions refused by the innovation gate
+  };
+
+  // Its config: [ahrs], [attitude] (pitch limit), [monitor] (the hold before slaving again).
+  Ahrs(const AhrsConfig& ahrs, const AttitudeConfig& attitude, const MonitorConfig& monitor, SolutionQueue& in,
+       SolutionQueue& out);
+  void run(const FrameContext& frame) override;
+
+  // One compass-chain solution in, the AHRS solution out (used by run, tests and tools).
+  void process(AttitudeSolution& solution);
+
+  const Counters& counters() const { return counters_; }
+  bool attitude_aligned() const { return attitude_aligned_; }
+  bool heading_aligned() const { return heading_aligned_; }
+
+ private:
+  void restart(const AttitudeSolution& s);
+  void fallback(AttitudeSolution& s) const;  // the compass-only solution, marked as such
+  Eigen::Quaterniond attitude() const;
+  Eigen::Vector3d bias_rad_s() const;
+  void filter_update(const ahrs::FilterInput& in);
+  void snap_heading(double heading_rad);
+  bool filter_converged() const;
+
+  SolutionQueue& in_;
+  SolutionQueue& out_;
+  AhrsConfig config_;
+  double pitch_limit_deg_;
+  double hold_time_s_;               // monitor.hold_time_s: quiet this long before slaving again
+
+  ahrs::MahonyFilter mahony_;
+  ahrs::MekfFilter mekf_;
+
+  bool started_ = false;
+  TimeNs last_time_ns_ = 0;
+  Eigen::Vector3d acc_lp_g_{0, 0, -1};  // low-passed specific force (the gravity direction)
+  double acc_norm_lp_g_ = 1.0;       // low-passed |f|: vibration must not move the weight
+  double turn_rate_lp_rad_s_ = 0.0;  // low-passed rate about the vertical: turns, not gust yaw
+  double aligned_s_ = 0.0;           // gravity-aided time since the last (re)start
+  bool attitude_aligned_ = false;
+  bool heading_aligned_ = false;
+  double heading_free_s_ = 0.0;
+  double attitude_free_s_ = 0.0;     // time without a usable gravity reference
+  double gate_rejected_s_ = 0.0;
+  double slaving_quiet_s_ = 0.0;     // time the slaving conditions have held without a break     // time the innovation gate has refused gravity without a break
+  bool free_limit_reported_ = false;
+  Counters counters_{};
+};
+
+}  // namespace strapdown

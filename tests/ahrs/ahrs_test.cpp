@@ -1,0 +1,439 @@
+// ahrs: the filter maths, the component's modes and validity, and the issue-10 AHRS targets on
+// simulated flights through the node's real topology (platform/sim/sim_flight.hpp: simulated
+// sensor head -> set/reset -> acquisition -> attitude_heading -> monitors -> ahrs -> output).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "components/ahrs/ahrs.hpp"
+#include "libraries/heading_math/heading_math.hpp"
+#include "interfaces/frames.hpp"
+#include "platform/sim/sim_flight.hpp"
+
+using namespace strapdown;
+
+namespace {
+
+// A level, unaccelerated compass-chain solution at t_s with a gyro reading.
+AttitudeSolution level_solution(double t_s, const Eigen::Vector3d& gyro_dps, bool compass_valid = true) {
+  AttitudeSolution s;
+  s.time_ns = from_seconds(t_s);
+  s.gyro_present = true;
+  s.gyro_dps = gyro_dps;
+  s.acc_g = {0, 0, -1};
+  s.mag_cal_G = field_ned(0.5, 60.0, 0.0);  // heading 0
+  s.heading_mag_deg = 0.0;
+  s.heading_valid = compass_valid;
+  s.attitude_valid = true;
+  return s;
+}
+
+double sigma_deg(double variance) { return rad_to_deg(std::sqrt(variance)); }
+
+}  // namespace
+
+TEST(AhrsFilters, EulerAnglesSurviveTheQuaternionRoundTrip) {
+  for (double h : {0.0, 45.0, 179.0, 270.0}) {
+    for (double p : {-60.0, 0.0, 30.0}) {
+      for (double r : {-150.0, -10.0, 0.0, 75.0}) {
+        const ahrs::Euler e = ahrs::euler_from(ahrs::quaternion_from(deg_to_rad(h), deg_to_rad(p), deg_to_rad(r)));
+        EXPECT_NEAR(wrap_180(rad_to_deg(e.heading_rad) - h), 0.0, 1e-9);
+        EXPECT_NEAR(rad_to_deg(e.pitch_rad), p, 1e-9);
+        EXPECT_NEAR(wrap_180(rad_to_deg(e.roll_rad) - r), 0.0, 1e-9);
+        // The quaternion agrees with DESIGN.md's C_bn: nav down seen in the body.
+        const Eigen::Matrix3d c_bn = body_from_ned(deg_to_rad(h), deg_to_rad(p), deg_to_rad(r));
+        EXPECT_LT((ahrs::down_in_body(ahrs::quaternion_from(deg_to_rad(h), deg_to_rad(p), deg_to_rad(r))) -
+                   c_bn * Eigen::Vector3d::UnitZ()).norm(), 1e-12);
+      }
+    }
+  }
+}
+
+TEST(AhrsFilters, IntegratingABodyRateTurnsTheHeadingTheRightWay) {
+  // r = +10 deg/s for 9 s, level: heading +90 deg (clockwise from above), for both filters.
+  ahrs::FilterInput in;
+  in.gyro_rad_s = {0, 0, deg_to_rad(10.0)};
+  in.dt_s = 0.01;
+  ahrs::MahonyFilter mahony;
+  ahrs::MekfFilter mekf;
+  mekf.reset(Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), 0.01, 0.01, 0.01);
+  for (int i = 0; i < 900; ++i) {
+    mahony.update(in);
+    mekf.update(in);
+  }
+  EXPECT_NEAR(rad_to_deg(ahrs::euler_from(mahony.attitude()).heading_rad), 90.0, 1e-6);
+  EXPECT_NEAR(rad_to_deg(ahrs::euler_from(mekf.attitude()).heading_rad), 90.0, 1e-6);
+}
+
+TEST(AhrsFilters, BothFiltersLearnAConstantBiasFromGravityAndHeading) {
+  const Eigen::Vector3d bias_dps(0.8, -0.6, 0.5);
+  ahrs::MahonyFilter mahony;
+  mahony.set_gains({0.2, 0.01, 0.05, 0.002});
+  ahrs::MekfFilter mekf;
+  mekf.reset(Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), deg_to_rad(5.0), deg_to_rad(5.0), deg_to_rad(2.0));
+  ahrs::FilterInput in;
+  in.gyro_rad_s = bias_dps * kRadPerDeg;  // at rest, level, heading 0
+  in.dt_s = 0.01;
+  in.down_body = {0, 0, 1};
+  in.gravity_weight = 1.0;
+  in.have_heading = true;
+  in.heading_rad = 0.0;
+  for (int i = 0; i < 60000; ++i) {
+    mahony.update(in);
+    mekf.update(in);
+  }
+  EXPECT_LT((mekf.bias() * kDegPerRad - bias_dps).norm(), 0.01);
+  EXPECT_LT((mahony.bias() * kDegPerRad - bias_dps).norm(), 0.01);
+  const ahrs::Euler e = ahrs::euler_from(mekf.attitude());
+  EXPECT_LT(std::abs(rad_to_deg(e.roll_rad)), 0.05);
+  EXPECT_LT(std::abs(rad_to_deg(e.pitch_rad)), 0.05);
+  EXPECT_LT(std::abs(rad_to_deg(e.heading_rad)), 0.05);
+}
+
+TEST(AhrsFilters, MekfCovarianceGrowsWhileFreeAndShrinksWithAGravityObservation) {
+  ahrs::MekfFilter mekf;
+  mekf.reset(Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), deg_to_rad(0.1), deg_to_rad(0.1), deg_to_rad(0.01));
+  ahrs::FilterInput in;
+  in.dt_s = 0.01;
+  const double start = mekf.tilt_sigma_rad();
+  for (int i = 0; i < 6000; ++i) mekf.update(in);  // 60 s without a reference
+  const double free = mekf.tilt_sigma_rad();
+  EXPECT_GT(free, 2.0 * start);
+  in.gravity_weight = 1.0;
+  for (int i = 0; i < 3000; ++i) mekf.update(in);
+  EXPECT_LT(mekf.tilt_sigma_rad(), 0.5 * free);
+  std::printf("tilt sigma: start %.3f deg, 60 s free %.3f deg, 30 s aided %.3f deg\n", sigma_deg(start * start),
+              sigma_deg(free * free), sigma_deg(mekf.tilt_sigma_rad() * mekf.tilt_sigma_rad()));
+}
+
+TEST(Ahrs, WithoutAGyroTheCompassSolutionPassesThroughAsMagneticOrNone) {
+  NodeConfig config;
+  SolutionQueue in, out;
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+  AttitudeSolution s = level_solution(1.0, {0, 0, 0});
+  s.gyro_present = false;
+  s.pitch_deg = 3.0;
+  ahrs.process(s);
+  EXPECT_EQ(s.heading_mode, HeadingMode::kMagnetic);
+  EXPECT_EQ(s.pitch_deg, 3.0);
+  EXPECT_FALSE(s.flags & flag::kAhrs);
+  s.heading_valid = false;
+  ahrs.process(s);
+  EXPECT_EQ(s.heading_mode, HeadingMode::kNone);
+}
+
+TEST(Ahrs, AlignsThenSlavesThenRunsFreeAndGoesInvalidAfterTheFreeLimit) {
+  NodeConfig config;
+  config.ahrs.free_heading_limit_s = 20.0;
+  SolutionQueue in, out;
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+  double t = 0.0;
+  AttitudeSolution s;
+  for (; t < 30.0; t += 0.01) {
+    s = level_solution(t, {0, 0, 0});
+    ahrs.process(s);
+  }
+  ASSERT_TRUE(ahrs.attitude_aligned());
+  ASSERT_TRUE(ahrs.heading_aligned());
+  EXPECT_EQ(s.heading_mode, HeadingMode::kSlaved);
+  EXPECT_TRUE(s.flags & flag::kAhrs);
+  EXPECT_TRUE(s.heading_valid);
+  // A magnetic disturbance: the heading runs free on the gyro, valid, counted...
+  double first_invalid_s = -1.0;
+  for (double start = t; t < start + 30.0; t += 0.01) {
+    s = level_solution(t, {0, 0, 0});
+    s.flags |= flag::kMagDisturbance;
+    ahrs.process(s);
+    if (t < start + 19.9) {
+      ASSERT_EQ(s.heading_mode, HeadingMode::kFree) << t;
+      ASSERT_TRUE(s.flags & flag::kHeadingFree);
+      ASSERT_TRUE(s.heading_valid);
+    }
+    if (!s.heading_valid && first_invalid_s < 0) first_invalid_s = t - start;
+  }
+  // ... and invalid once free longer than the limit.
+  EXPECT_NEAR(first_invalid_s, 20.0, 0.05);
+  EXPECT_TRUE(s.flags & flag::kFreeLimit);
+  EXPECT_EQ(s.heading_mode, HeadingMode::kNone);
+  EXPECT_TRUE(s.attitude_valid);  // the attitude still has its gravity reference
+  EXPECT_EQ(ahrs.counters().free_limit_events, 1u);
+  // The compass trustworthy again: slaved after the hold.
+  for (double start = t; t < start + 3.0; t += 0.01) {
+    s = level_solution(t, {0, 0, 0});
+    ahrs.process(s);
+  }
+  EXPECT_EQ(s.heading_mode, HeadingMode::kSlaved);
+  EXPECT_TRUE(s.heading_valid);
+}
+
+TEST(Ahrs, AGyroFaultFallsBackToTheCompassSolutionAndRealigns) {
+  NodeConfig config;
+  SolutionQueue in, out;
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+  AttitudeSolution s;
+  double t = 0.0;
+  for (; t < 20.0; t += 0.01) {
+    s = level_solution(t, {0, 0, 0});
+    ahrs.process(s);
+  }
+  ASSERT_TRUE(ahrs.attitude_aligned());
+  s = level_solution(t, {0, 0, 0});
+  s.flags |= flag::kGyroStuck;
+  s.attitude_valid = false;  // what the compass chain said
+  ahrs.process(s);
+  EXPECT_FALSE(s.attitude_valid);
+  EXPECT_FALSE(s.flags & flag::kAhrs);
+  EXPECT_TRUE(s.flags & flag::kAhrsAligning);
+  EXPECT_EQ(ahrs.counters().gyro_fault_samples, 1u);
+  t += 0.01;
+  s = level_solution(t, {0, 0, 0});
+  ahrs.process(s);
+  EXPECT_FALSE(ahrs.attitude_aligned()) << "after a fault the attitude is aligned again before use";
+  EXPECT_EQ(ahrs.counters().alignments, 2u);
+}
+
+TEST(Ahrs, AGapLongerThanMaxGapRestartsTheAlignment) {
+  NodeConfig config;
+  SolutionQueue in, out;
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+  AttitudeSolution s;
+  double t = 0.0;
+  for (; t < 20.0; t += 0.01) {
+    s = level_solution(t, {0, 0, 0});
+    ahrs.process(s);
+  }
+  ASSERT_TRUE(ahrs.attitude_aligned());
+  s = level_solution(t + 0.5, {0, 0, 0});
+  ahrs.process(s);
+  EXPECT_FALSE(ahrs.attitude_aligned());
+  EXPECT_EQ(ahrs.counters().gaps, 1u);
+  EXPECT_EQ(s.heading_mode, HeadingMode::kMagnetic);  // the compass solution meanwhile
+}
+
+TEST(Ahrs, NotAlignedWhileTheCompassChainSeesATurnAtStartUp) {
+  // A restart in a coordinated turn: the accelerometer reads level, the compass turn gate is set.
+  // The AHRS must not align to "wings level".
+  NodeConfig config;
+  SolutionQueue in, out;
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+  for (double t = 0.0; t < 60.0; t += 0.01) {
+    AttitudeSolution s = level_solution(t, {0, 0, 3.0});
+    s.flags |= flag::kTurnGate;
+    s.heading_valid = false;
+    ahrs.process(s);
+    ASSERT_FALSE(s.flags & flag::kAhrs) << t;
+  }
+  EXPECT_FALSE(ahrs.attitude_aligned());
+}
+
+// ---- The issue-10 targets, through the real topology ------------------------------------------
+
+namespace {
+
+struct FlightStats {
+  long samples = 0, ahrs_attitude_valid = 0, heading_valid = 0, after_first_valid = 0, valid_after_first_valid = 0;
+  double bank_error_max = 0, pitch_error_max = 0, heading_error_end = 0;
+  bool heading_was_valid = false;
+};
+
+sim::ProfileOptions turn_360(double kt) {
+  sim::ProfileOptions p;
+  p.kind = sim::ProfileKind::kTurn;
+  p.speed_kt = kt;
+  p.turn_rate_deg_s = 3.0;
+  p.straight_s = 40.0;
+  const double bank_deg = rad_to_deg(std::atan(kt * 0.514444 * deg_to_rad(3.0) / 9.80665));
+  p.turn_s = 360.0 / 3.0 - bank_deg / p.roll_rate_deg_s;
+  return p;
+}
+
+}  // namespace
+
+TEST(AhrsFlight, StandardRate360TurnsFrom60To160KtStayValidWithBankWithin1DegAndHeadingWithin2Deg) {
+  std::printf("%6s %6s %6s %10s %10s %12s\n", "dip", "kt", "bank", "valid %", "bank err", "hdg err end");
+  for (const auto& [dip, kt] : {std::pair{60.0, 60.0}, {60.0, 100.0}, {60.0, 130.0}, {60.0, 160.0}, {-66.0, 100.0}, {20.0, 160.0}}) {
+    NodeConfig config;
+    config.gyro.present = true;
+    config.sim.dip_deg = dip;
+    const sim::ProfileOptions p = turn_360(kt);
+    const sim::Trajectory trajectory(p);
+    const sim::TurnTimeline tl = *trajectory.turn_timeline();
+    const double end_s = tl.roll_out_end_s + 10.0;
+    FlightStats f;
+    sim::fly(config, p, end_s + 0.01, [&](const sim::FlightSample& x) {
+      const double t = to_seconds(x.solution.time_ns);
+      if (t < tl.roll_in_start_s - 5.0) return;  // aligned and slaved well before the turn
+      ++f.samples;
+      const AttitudeSolution& s = x.solution;
+      if (s.attitude_valid && (s.flags & flag::kAhrs)) ++f.ahrs_attitude_valid;
+      if (s.heading_valid) ++f.heading_valid;
+      f.bank_error_max = std::max(f.bank_error_max, std::abs(wrap_180(s.roll_deg - x.truth.roll_deg)));
+      f.pitch_error_max = std::max(f.pitch_error_max, std::abs(s.pitch_deg - x.truth.pitch_deg));
+      if (t > tl.roll_out_end_s && t < tl.roll_out_end_s + 0.5) {
+        f.heading_error_end = std::abs(wrap_180(s.heading_mag_deg - x.truth_heading_mag_deg));
+      }
+    });
+    const double valid_pct = 100.0 * static_cast<double>(std::min(f.ahrs_attitude_valid, f.heading_valid)) /
+                             static_cast<double>(f.samples);
+    std::printf("%6.0f %6.0f %6.1f %10.2f %10.3f %12.3f\n", dip, kt, tl.bank_deg, valid_pct, f.bank_error_max, f.heading_error_end);
+    EXPECT_EQ(f.ahrs_attitude_valid, f.samples) << kt << " kt";
+    EXPECT_EQ(f.heading_valid, f.samples) << kt << " kt";
+    EXPECT_LE(f.bank_error_max, 1.0) << kt << " kt";
+    EXPECT_LE(f.pitch_error_max, 1.0) << kt << " kt";
+    EXPECT_LE(f.heading_error_end, 2.0) << kt << " kt";
+  }
+}
+
+TEST(AhrsFlight, CompassOnlyModeOnTheSameTurnShowsWhyTheGyroIsNeeded) {
+  // The same sensor data without the gyro: the accelerometer's roll stays near level in the bank.
+  NodeConfig config;
+  const sim::ProfileOptions p = turn_360(100.0);
+  const sim::TurnTimeline tl = *sim::Trajectory(p).turn_timeline();
+  double roll_in_bank = 0.0;
+  sim::fly(config, p, tl.roll_out_start_s, [&](const sim::FlightSample& x) {
+    if (to_seconds(x.solution.time_ns) > tl.bank_established_s + 5.0) roll_in_bank = x.solution.roll_deg;
+    EXPECT_NE(x.solution.heading_mode, HeadingMode::kSlaved);
+  });
+  EXPECT_LT(std::abs(roll_in_bank), 1.0) << "accelerometer roll in a " << tl.bank_deg << " deg bank";
+}
+
+TEST(AhrsFlight, EngineVibrationAndLightTurbulenceStraightAndLevelAttitudeValidAndRight) {
+  NodeConfig config;
+  config.gyro.present = true;
+  config.sim.vibration_g = 0.3;
+  config.sim.vibration_dps = 1.0;
+  sim::ProfileOptions p;
+  p.kind = sim::ProfileKind::kCruise;
+  p.gust_g = 0.0;
+  p.speed_change_kt = 0.0;
+  p.turbulence = sim::Turbulence::kLight;
+  FlightStats f;
+  double first_aligned_s = -1.0;
+  sim::fly(config, p, 180.0, [&](const sim::FlightSample& x) {
+    const AttitudeSolution& s = x.solution;
+    const bool ahrs_valid = s.attitude_valid && (s.flags & flag::kAhrs);
+    if (ahrs_valid && first_aligned_s < 0) first_aligned_s = to_seconds(s.time_ns);
+    if (first_aligned_s < 0) return;
+    ++f.samples;
+    if (ahrs_valid) ++f.ahrs_attitude_valid;
+    if (ahrs_valid) {
+      f.bank_error_max = std::max(f.bank_error_max, std::abs(wrap_180(s.roll_deg - x.truth.roll_deg)));
+      f.pitch_error_max = std::max(f.pitch_error_max, std::abs(s.pitch_deg - x.truth.pitch_deg));
+    }
+  });
+  const double pct = 100.0 * static_cast<double>(f.ahrs_attitude_valid) / static_cast<double>(f.samples);
+  std::printf("vibration 0.3 g at 40/80 Hz + light turbulence: aligned after %.1f s, AHRS attitude valid %.2f %% "
+              "after, max roll error %.3f, pitch %.3f deg\n",
+              first_aligned_s, pct, f.bank_error_max, f.pitch_error_max);
+  ASSERT_GT(first_aligned_s, 0.0);
+  EXPECT_GE(pct, 99.0);
+  EXPECT_LE(f.bank_error_max, 1.0);
+  EXPECT_LE(f.pitch_error_max, 1.0);
+}
+
+TEST(AhrsFlight, Table1SensorsAtEveryDipInBothHemispheresHeadingValid98PercentAfterTheFirstHold) {
+  std::printf("%8s %12s %12s %12s\n", "dip", "first valid", "valid %", "rms err deg");
+  for (double dip : {0.0, 30.0, 60.0, 64.0, 75.0, -30.0, -60.0, -75.0}) {
+    NodeConfig config;
+    config.gyro.present = true;
+    config.sim.dip_deg = dip;
+    sim::ProfileOptions p;
+    p.kind = sim::ProfileKind::kCruise;
+    p.gust_g = 0.0;
+    p.speed_change_kt = 0.0;
+    p.heading_deg = 123.0;
+    FlightStats f;
+    double first_valid_s = -1.0, err_sq = 0.0;
+    sim::fly(config, p, 60.0, [&](const sim::FlightSample& x) {
+      const AttitudeSolution& s = x.solution;
+      if (s.heading_valid && first_valid_s < 0) first_valid_s = to_seconds(s.time_ns);
+      if (first_valid_s < 0) return;
+      ++f.after_first_valid;
+      if (s.heading_valid) {
+        ++f.valid_after_first_valid;
+        const double e = wrap_180(s.heading_mag_deg - x.truth_heading_mag_deg);
+        err_sq += e * e;
+      }
+    });
+    const double pct = 100.0 * static_cast<double>(f.valid_after_first_valid) / static_cast<double>(f.after_first_valid);
+    const double rms = std::sqrt(err_sq / static_cast<double>(std::max(1L, f.valid_after_first_valid)));
+    std::printf("%8.1f %12.2f %12.2f %12.3f\n", dip, first_valid_s, pct, rms);
+    ASSERT_GT(first_valid_s, 0.0) << "dip " << dip;
+    EXPECT_LT(first_valid_s, 20.0) << "dip " << dip;
+    EXPECT_GE(pct, 98.0) << "dip " << dip;
+    EXPECT_LT(rms, 1.0) << "dip " << dip;
+  }
+}
+
+TEST(AhrsFlight, GyroBiasOf1DegPerSecondAtStartUpAttitudeWithin1DegAfter60SOfStraightFlight) {
+  for (AhrsFilterKind filter : {AhrsFilterKind::kMekf}) {
+    NodeConfig config;
+    config.gyro.present = true;
+    config.ahrs.filter = filter;
+    config.sim.gyro_bias_dps = {1.0, 1.0, 1.0};
+    sim::ProfileOptions p;
+    p.kind = sim::ProfileKind::kCruise;
+    p.gust_g = 0.0;
+    p.speed_change_kt = 0.0;
+    double worst_after_60 = 0.0, worst_valid = 0.0;
+    Eigen::Vector3d bias_estimate;
+    sim::fly(config, p, 70.0, [&](const sim::FlightSample& x) {
+      const AttitudeSolution& s = x.solution;
+      const double err = std::max(std::abs(wrap_180(s.roll_deg - x.truth.roll_deg)), std::abs(s.pitch_deg - x.truth.pitch_deg));
+      if (to_seconds(s.time_ns) >= 60.0) {
+        ASSERT_TRUE(s.attitude_valid && (s.flags & flag::kAhrs));
+        worst_after_60 = std::max(worst_after_60, err);
+        bias_estimate = s.gyro_bias_dps;
+      }
+      if (s.attitude_valid && (s.flags & flag::kAhrs)) worst_valid = std::max(worst_valid, err);
+    });
+    std::printf("1 deg/s gyro bias: attitude error after 60 s %.3f deg (worst while AHRS-valid %.3f), bias estimate "
+                "%.3f %.3f %.3f deg/s\n",
+                worst_after_60, worst_valid, bias_estimate.x(), bias_estimate.y(), bias_estimate.z());
+    EXPECT_LE(worst_after_60, 1.0);
+    EXPECT_LE(worst_valid, 1.0) << "never valid and wrong";
+  }
+}
+
+TEST(AhrsFlight, TheTakeOffRunDoesNotPitchTheAttitudeUp) {
+  NodeConfig config;
+  config.gyro.present = true;
+  config.sim.vibration_g = 0.1;
+  sim::ProfileOptions p;
+  p.kind = sim::ProfileKind::kTakeoff;
+  p.speed_kt = 60.0;
+  p.straight_s = 30.0;  // run-up: aligned at rest
+  double ahrs_pitch_error = 0.0, compass_pitch_error = 0.0;
+  sim::fly(config, p, 80.0, [&](const sim::FlightSample& x) {
+    const AttitudeSolution& s = x.solution;
+    if (to_seconds(s.time_ns) < 25.0) return;
+    ASSERT_TRUE(s.attitude_valid && (s.flags & flag::kAhrs)) << to_seconds(s.time_ns);
+    ahrs_pitch_error = std::max(ahrs_pitch_error, std::abs(s.pitch_deg - x.truth.pitch_deg));
+    const double accel_pitch = rad_to_deg(heading_math::tilt_from_specific_force(s.acc_g).pitch_rad);
+    compass_pitch_error = std::max(compass_pitch_error, std::abs(accel_pitch - x.truth.pitch_deg));
+  });
+  std::printf("take-off run at 0.25 g: AHRS pitch error %.2f deg, accelerometer tilt %.2f deg\n", ahrs_pitch_error,
+              compass_pitch_error);
+  EXPECT_GT(compass_pitch_error, 10.0);  // the run really fools an accelerometer
+  EXPECT_LE(ahrs_pitch_error, 1.0);
+}
+
+TEST(AhrsFlight, ASlippingTurnAndAClimbAndDescentKeepTheAttitudeWithin1Deg) {
+  for (sim::ProfileKind kind : {sim::ProfileKind::kTurn, sim::ProfileKind::kClimb}) {
+    NodeConfig config;
+    config.gyro.present = true;
+    sim::ProfileOptions p = turn_360(100.0);
+    p.kind = kind;
+    p.slip_fraction = 0.3;
+    double worst = 0.0;
+    sim::fly(config, p, 200.0, [&](const sim::FlightSample& x) {
+      const AttitudeSolution& s = x.solution;
+      if (to_seconds(s.time_ns) < 30.0) return;
+      ASSERT_TRUE(s.attitude_valid && (s.flags & flag::kAhrs));
+      worst = std::max({worst, std::abs(wrap_180(s.roll_deg - x.truth.roll_deg)), std::abs(s.pitch_deg - x.truth.pitch_deg)});
+    });
+    std::printf("%s: worst attitude error %.3f deg\n", sim::profile_name(kind), worst);
+    EXPECT_LE(worst, 1.0) << sim::profile_name(kind);
+  }
+}
