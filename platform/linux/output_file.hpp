@@ -24,6 +24,7 @@ class OutputFile {
   std::string path_;
   std::string tmp_path_;
   std::FILE* file_ = nullptr;
+  bool to_stdout_ = false;
   std::unique_ptr<char[]> buffer_;
 };
 

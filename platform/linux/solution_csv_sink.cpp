@@ -1,5 +1,7 @@
 #include "platform/linux/solution_csv_sink.hpp"
 
+#include "platform/linux/text_line.hpp"
+
 namespace strapdown {
 
 SolutionCsvSink::SolutionCsvSink(std::FILE* out) : out_(out) {
@@ -8,12 +10,41 @@ SolutionCsvSink::SolutionCsvSink(std::FILE* out) : out_(out) {
              out_);
 }
 
+// The digits of printf("%.9f,%.9f,%.9f,%.9f,%.6f,%d,%d,%u,%.4f,%.6f,%.9f,%.6f,%d,%s,%.3f"), the format
+// this file has always had (the test holds the two equal), at about a tenth of its cost: 1e-9 deg
+// is far below any angle's accuracy but keeps replays comparable digit for digit.
 void SolutionCsvSink::publish(const AttitudeSolution& s, const NodeStatus& /*status*/) {
-  std::fprintf(out_, "%.9f,%.9f,%.9f,%.9f,%.6f,%d,%d,%u,%.4f,%.6f,%.9f,%.6f,%d,%s,%.3f\n", to_seconds(s.time_ns),
-               s.heading_mag_deg, s.pitch_deg, s.roll_deg, s.heading_rate_deg_s, s.heading_valid ? 1 : 0,
-               s.attitude_valid ? 1 : 0, static_cast<unsigned>(s.flags), s.field_strength_G * 1e3, s.dip_deg,
-               s.heading_true_deg, s.declination_deg, s.heading_true_valid ? 1 : 0, heading_mode_name(s.heading_mode),
-               s.heading_free_s);
+  TextLine& l = line_;
+  l.seconds_ns(s.time_ns);
+  l.character(',');
+  l.fixed(s.heading_mag_deg, 9);
+  l.character(',');
+  l.fixed(s.pitch_deg, 9);
+  l.character(',');
+  l.fixed(s.roll_deg, 9);
+  l.character(',');
+  l.fixed(s.heading_rate_deg_s, 6);
+  l.character(',');
+  l.boolean(s.heading_valid);
+  l.character(',');
+  l.boolean(s.attitude_valid);
+  l.character(',');
+  l.integer(s.flags);
+  l.character(',');
+  l.fixed(s.field_strength_G * 1e3, 4);
+  l.character(',');
+  l.fixed(s.dip_deg, 6);
+  l.character(',');
+  l.fixed(s.heading_true_deg, 9);
+  l.character(',');
+  l.fixed(s.declination_deg, 6);
+  l.character(',');
+  l.boolean(s.heading_true_valid);
+  l.character(',');
+  l.text(heading_mode_name(s.heading_mode));
+  l.character(',');
+  l.fixed(s.heading_free_s, 3);
+  l.write_line(out_);
 }
 
 }  // namespace strapdown

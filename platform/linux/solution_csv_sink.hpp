@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "interfaces/solution_sink_port.hpp"
+#include "platform/linux/text_line.hpp"
 
 namespace strapdown {
 
@@ -17,6 +18,7 @@ class SolutionCsvSink final : public SolutionSinkPort {
 
  private:
   std::FILE* out_;
+  TextLine line_;  // one line at a time, in place: publishing allocates nothing
 };
 
 }  // namespace strapdown

@@ -104,3 +104,40 @@ TEST(CommandLine, CalibrateOverCanAndFromAFileAreExclusiveAndBadCombinationsAreB
   EXPECT_EQ(run_strapdown("calibrate --can no-such-can0 --node 1", &out), 2) << out;
   EXPECT_EQ(run_strapdown("calibrate --can vcan0 --node 0", &out), 2) << "node 0 is the broadcast address";
 }
+
+// Issue 13 item 1, issue 14 item 11: '-' is standard input / output, never a file named '-'.
+TEST(CommandLine, DashIsStandardInputAndOutputForSimulateAndReplay) {
+  TempDir dir;
+  const std::string in_dir = "cd " + dir.file("") + " && " + strapdown_binary();
+  ASSERT_EQ(std::system((in_dir + " simulate --profile static --duration 2 --rate 50 --output - > s.csv").c_str()), 0);
+  ASSERT_EQ(std::system((in_dir + " replay --input - --output - < s.csv > o.csv").c_str()), 0);
+  EXPECT_FALSE(std::filesystem::exists(dir.file("-")));
+  EXPECT_EQ(read_csv(dir.file("s.csv")).size(), 100u);
+  const auto rows = read_csv(dir.file("o.csv"));
+  ASSERT_EQ(rows.size(), 100u);
+  EXPECT_TRUE(rows[0].contains("heading_mag_deg"));
+}
+
+TEST(CommandLine, HeaderOnlySensorsCsvExitsTwoAndWritesNothing) {
+  TempDir dir;
+  write(dir.file("h.csv"), "time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C\n");
+  std::string out;
+  EXPECT_EQ(run_strapdown("replay --input " + dir.file("h.csv") + " --output " + dir.file("sol.csv"), &out), 2);
+  EXPECT_THAT(out, HasSubstr("line 1: a header and no data rows"));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("sol.csv")));
+  EXPECT_EQ(run_strapdown("calibrate --input " + dir.file("h.csv") + " --output " + dir.file("cal.bin"), &out), 2);
+  EXPECT_THAT(out, HasSubstr("line 1: a header and no data rows"));
+}
+
+TEST(CommandLine, ErrorAfterManyRowsStillLeavesNoPartialOutput) {
+  TempDir dir;
+  ASSERT_EQ(run_strapdown("simulate --profile static --duration 20 --rate 100 --output " + dir.file("s.csv")), 0);
+  std::ofstream(dir.file("s.csv"), std::ios::app) << "99,0.2,0,0.4,0,0,oops,20,0,0,0\n";
+  std::string out;
+  EXPECT_EQ(run_strapdown("replay --input " + dir.file("s.csv") + " --output " + dir.file("sol.csv"), &out), 2);
+  EXPECT_THAT(out, HasSubstr("line 2002, column 'acc_z_g': not a number: 'oops'"));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("sol.csv")));
+  for (const auto& entry : std::filesystem::directory_iterator(dir.file(""))) {
+    EXPECT_EQ(entry.path().filename(), "s.csv") << "left behind: " << entry.path();
+  }
+}

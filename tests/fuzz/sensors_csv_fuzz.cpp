@@ -1,5 +1,6 @@
 // sensors_csv: arbitrary text through parse_sensors_csv. The first byte picks the tilt sensor
-// (bit 0: two-axis), the rest is the file. Either the file is read completely and the samples'
+// (bit 0: two-axis) and the reader's buffer (bits 1-7 set: 16 + 4 x those bytes, so that lines
+// straddle refills; clear: the default 256 KiB), the rest is the file. Either the file is read completely and the samples'
 // time stamps strictly increase, or the error names a line of the file (and what was read up to
 // that line still strictly increases).
 #include <algorithm>
@@ -17,7 +18,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size == 0) return 0;
   const TiltSensorKind kind = (data[0] & 1) != 0 ? TiltSensorKind::kTwoAxis : TiltSensorKind::kAccelerometer;
   const std::string text(reinterpret_cast<const char*>(data + 1), size - 1);
-  const SensorsCsv csv = parse_sensors_csv(text, kind);
+  const std::size_t buffer_bytes =
+      (data[0] >> 1) != 0 ? 16 + 4 * static_cast<std::size_t>(data[0] >> 1) : SensorsCsvReader::kDefaultBufferBytes;
+  const SensorsCsv csv = parse_sensors_csv(text, kind, buffer_bytes);
 
   for (std::size_t i = 1; i < csv.samples.size(); ++i) {
     FUZZ_CHECK(csv.samples[i].time_ns > csv.samples[i - 1].time_ns, "sample %zu at %lld ns after %lld ns", i,

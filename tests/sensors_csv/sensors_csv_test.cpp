@@ -1,5 +1,7 @@
 #include "platform/linux/sensors_csv.hpp"
 
+#include <cmath>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -80,4 +82,120 @@ TEST(SensorsCsv, WriterOutputReadsBackBitExact) {
   EXPECT_EQ(r.samples[0].mag_G, s.mag_G);
   EXPECT_EQ(r.samples[0].acc_g, s.acc_g);
   EXPECT_EQ(r.samples[0].temp_C, s.temp_C);
+}
+
+// Issue 14 item 9: what spreadsheets write is accepted, the ambiguous is refused, every error says
+// where and what.
+TEST(SensorsCsv, ByteOrderMarkQuotedHeaderAndCrlfAreAccepted) {
+  const SensorsCsv r = parse("\xEF\xBB\xBF\"time_s\",\"mag_x_G\",\"mag_y_G\",\"mag_z_G\",\"acc_x_g\",\"acc_y_g\","
+                             "\"acc_z_g\",\"temp_C\"\r\n0,0.2,0,\"0.4\",0,0,-1,20\r\n0.01,0.2,0,0.4,0,0,-1,20\r\n");
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  ASSERT_EQ(r.samples.size(), 2u);
+  EXPECT_EQ(r.samples[0].mag_G, Eigen::Vector3d(0.2, 0, 0.4));
+  EXPECT_EQ(r.samples[1].time_ns, 10 * kNsPerMs);
+}
+
+TEST(SensorsCsv, DuplicatedColumnIsRefusedNamingBothPlaces) {
+  const SensorsCsv r = parse("time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,mag_x_G\n0,0.2,0,0.4,0,0,-1,20,0.3\n");
+  EXPECT_THAT(r.error, HasSubstr("line 1, column 9: duplicated column 'mag_x_G' (also column 2)"));
+  EXPECT_TRUE(r.samples.empty());
+}
+
+TEST(SensorsCsv, RowLongerThanTheHeaderIsRefused) {
+  const SensorsCsv r = parse(std::string(kHeader) + "0,0.2,0,0.4,0,0,-1,20\n0.01,0.2,0,0.4,0,0,-1,20,7,8\n");
+  EXPECT_THAT(r.error, HasSubstr("line 3: long row: 10 cells, the header (line 1) has 8"));
+}
+
+TEST(SensorsCsv, HeaderWithoutRowsIsAnErrorNotAnEmptyRecording) {
+  EXPECT_THAT(parse(kHeader).error, HasSubstr("line 1: a header and no data rows"));
+  EXPECT_THAT(parse(std::string(kHeader) + "\n\n").error, HasSubstr("line 1: a header and no data rows"));
+}
+
+TEST(SensorsCsv, UnderflowReadsAsZeroOfItsSignAndSubnormalsAsThemselves) {
+  const SensorsCsv r = parse(std::string(kHeader) + "0,1e-400,-1e-400,1e-310,0,0,-1,20\n");
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_EQ(r.samples[0].mag_G.x(), 0.0);
+  EXPECT_FALSE(std::signbit(r.samples[0].mag_G.x()));
+  EXPECT_EQ(r.samples[0].mag_G.y(), 0.0);
+  EXPECT_TRUE(std::signbit(r.samples[0].mag_G.y()));
+  EXPECT_EQ(r.samples[0].mag_G.z(), 1e-310);
+}
+
+TEST(SensorsCsv, OverflowIsAnErrorThatSaysSo) {
+  const SensorsCsv r = parse(std::string(kHeader) + "0,1e400,0,0.4,0,0,-1,20\n");
+  EXPECT_THAT(r.error, HasSubstr("line 2, column 'mag_x_G': number beyond the largest double"));
+}
+
+TEST(SensorsCsv, NulBytesAreBinaryDataAtTheFirstLine) {
+  EXPECT_THAT(parse(std::string(1000, '\0')).error, HasSubstr("line 1, column 1: a NUL byte"));
+  EXPECT_THAT(parse(std::string(kHeader) + "0,0.2,0," + std::string(3, '\0') + "\n").error,
+              HasSubstr("line 2, column 'mag_z_G': a NUL byte"));
+}
+
+TEST(SensorsCsv, ALineLongerThanTheBufferIsAnErrorAtThatLine) {
+  SensorsCsvReader reader(TiltSensorKind::kAccelerometer, 64);
+  const std::string text = std::string(kHeader) + "0," + std::string(100, '7') + "\n";
+  reader.open_text(text);
+  SensorSample s;
+  EXPECT_EQ(reader.next(s), SensorsCsvReader::Status::kError);
+  EXPECT_THAT(reader.error(), HasSubstr("line 2: no end of line within 64 bytes"));
+}
+
+TEST(SensorsCsv, AStreamOfGarbageIsAnErrorAtItsFirstLine) {
+  std::string garbage;
+  for (int i = 0; i < 100000; ++i) garbage += static_cast<char>('A' + (i * 7919) % 50);
+  EXPECT_THAT(parse(garbage).error, HasSubstr("line 1"));
+  EXPECT_THAT(parse("hello,world\n1,2\n").error, HasSubstr("line 1: missing required column 'time_s'"));
+}
+
+TEST(SensorsCsv, PlusMinusIsNotANumber) {
+  EXPECT_THAT(parse(std::string(kHeader) + "0,+-0.2,0,0.4,0,0,-1,20\n").error,
+              HasSubstr("line 2, column 'mag_x_G': not a number: '+-0.2'"));
+}
+
+TEST(SensorsCsv, ATinyBufferReadsTheSameSamplesAsALargeOne) {
+  std::string text = std::string(kHeader);
+  for (int i = 0; i < 500; ++i) {
+    text += std::to_string(i * 0.01) + "," + std::to_string(0.2 + i * 1e-4) + ",0.01,0.4,0,0,-1,20\n";
+  }
+  const SensorsCsv large = parse(text);
+  ASSERT_TRUE(large.error.empty()) << large.error;
+  SensorsCsvReader reader(TiltSensorKind::kAccelerometer, 70);  // just longer than a row: refills everywhere
+  reader.open_text(text);
+  SensorSample s;
+  std::size_t n = 0;
+  while (reader.next(s) == SensorsCsvReader::Status::kSample) {
+    ASSERT_LT(n, large.samples.size());
+    EXPECT_EQ(s.time_ns, large.samples[n].time_ns);
+    EXPECT_EQ(s.mag_G, large.samples[n].mag_G);
+    ++n;
+  }
+  EXPECT_TRUE(reader.error().empty()) << reader.error();
+  EXPECT_EQ(n, 500u);
+}
+
+TEST(SensorsCsv, WriterUsesTheShortestDigitsThatReadBackAndExactNanoseconds) {
+  char* buffer = nullptr;
+  std::size_t size = 0;
+  std::FILE* f = open_memstream(&buffer, &size);
+  SensorsCsvWriter w(f);
+  SensorSample s;
+  s.time_ns = 8'000'000'000'000'000'123;  // beyond what a double holds to the nanosecond
+  s.mag_G = {0.25, -0.1, 0.45};
+  w.write(s);
+  std::fclose(f);
+  const std::string text(buffer, size);
+  std::free(buffer);
+  EXPECT_THAT(text, HasSubstr("\n8000000000.000000123,0.25,-0.1,0.45,0,0,-1,20,0,0,0\n"));
+}
+
+TEST(SensorsCsv, TheReaderSaysWhichKnownColumnsTheHeaderHas) {
+  SensorsCsvReader reader(TiltSensorKind::kAccelerometer);
+  const std::string text = std::string(kHeader) + "0,0.2,0,0.4,0,0,-1,20\n";
+  reader.open_text(text);
+  SensorSample s;
+  ASSERT_EQ(reader.next(s), SensorsCsvReader::Status::kSample);
+  EXPECT_TRUE(reader.has_column("mag_x_G"));
+  EXPECT_FALSE(reader.has_column("tilt_pitch_deg"));
+  EXPECT_FALSE(reader.has_column("no_such_column"));
 }

@@ -126,12 +126,14 @@ void print_quality(const FitQuality& q, CalibrationMethod method) {
   if (method == CalibrationMethod::kEllipsoid) std::printf("  LM iterations          %d\n", q.iterations);
 }
 
-void progress(const Calibrator& c, std::size_t done, std::size_t total) {
+void progress(const Calibrator& c, const SensorsCsvReader& reader) {
+  const double done = static_cast<double>(reader.bytes_consumed());
+  const double total = static_cast<double>(reader.size_bytes().value_or(0));
   const int width = 30;
   const int filled = static_cast<int>(width * std::min(1.0, c.coverage_pct() / 100.0));
   std::fprintf(stderr, "\r[%.*s%*s] coverage %3.0f %%, %zu samples held, %3.0f %% of the file", filled,
                "##############################", width - filled, "", c.coverage_pct(), c.sample_count(),
-               100.0 * static_cast<double>(done) / static_cast<double>(total));
+               total > 0 ? 100.0 * done / total : 0.0);
   std::fflush(stderr);
 }
 
@@ -144,26 +146,29 @@ int calibrate(const CalibrateArgs& a) {
   options.timeout_s = a.timeout_s;
   options.max_rms_residual_mG = a.max_rms_mG;
   options.two_axis_tilt = config->attitude.tilt_sensor == TiltSensorKind::kTwoAxis;
-  const SensorsCsv csv = read_sensors_csv(a.input, config->attitude.tilt_sensor);
-  if (!csv.error.empty()) {
-    std::fprintf(stderr, "strapdown calibrate: %s\n", csv.error.c_str());
-    return kExitBadInput;
-  }
-  if (csv.samples.empty()) {
-    std::fprintf(stderr, "strapdown calibrate: %s: no samples\n", a.input.c_str());
+  SensorsCsvReader reader(config->attitude.tilt_sensor);
+  if (!reader.open(a.input)) {
+    std::fprintf(stderr, "strapdown calibrate: %s\n", reader.error().c_str());
     return kExitBadInput;
   }
   auto calibrator = std::make_unique<Calibrator>(options);  // ~60 kB: not on the stack
   const bool tty = ::isatty(::fileno(stderr)) != 0;
   std::size_t done = 0;
-  for (const SensorSample& s : csv.samples) {
+  SensorSample s;
+  SensorsCsvReader::Status status;
+  while ((status = reader.next(s)) == SensorsCsvReader::Status::kSample) {
     ++done;
     const CollectionState state = calibrator->add(s);
-    if (tty && done % 200 == 0) progress(*calibrator, done, csv.samples.size());
+    if (tty && done % 200 == 0) progress(*calibrator, reader);
     if (state != CollectionState::kCollecting) break;
   }
+  if (status == SensorsCsvReader::Status::kError) {
+    if (tty) std::fputc('\n', stderr);
+    std::fprintf(stderr, "strapdown calibrate: %s: %s\n", a.input.c_str(), reader.error().c_str());
+    return kExitBadInput;
+  }
   if (tty) {
-    progress(*calibrator, done, csv.samples.size());
+    progress(*calibrator, reader);
     std::fputc('\n', stderr);
   }
   std::printf("collected %zu samples from %zu rows; coverage %.0f %%; %s\n", calibrator->sample_count(), done,

@@ -38,29 +38,42 @@ class OffsetClock final : public ClockPort {
   TimeNs start_ns_;
 };
 
-// Plays a recording at its own time stamps against the node's clock.
+// Plays a recording at its own time stamps against the node's clock, streamed row by row (one
+// row of look-ahead). A bad row stops the node: what follows it cannot be trusted.
 class RealTimeRecordingPort final : public PhysicalSamplePort {
  public:
-  RealTimeRecordingPort(const std::vector<SensorSample>& samples, ClockPort& clock)
-      : samples_(samples), clock_(clock), start_ns_(clock.now_ns()),
-        first_ns_(samples.empty() ? 0 : samples.front().time_ns) {}
+  RealTimeRecordingPort(SensorsCsvReader& reader, ClockPort& clock, std::atomic<bool>& stop)
+      : reader_(reader), clock_(clock), stop_(stop), start_ns_(clock.now_ns()) {
+    advance();
+    first_ns_ = have_next_ ? next_.time_ns : 0;
+  }
   bool read(SensorSample& out) override {
     const TimeNs now_ns = clock_.now_ns() - start_ns_ + first_ns_;
     bool have = false;
-    while (next_ < samples_.size() && samples_[next_].time_ns <= now_ns) {
-      out = samples_[next_++];
+    while (have_next_ && next_.time_ns <= now_ns) {
+      out = next_;
       have = true;
+      advance();
     }
     return have;
   }
-  bool finished() const { return next_ >= samples_.size(); }
+  bool failed() const { return status_ == SensorsCsvReader::Status::kError; }
 
  private:
-  const std::vector<SensorSample>& samples_;
+  void advance() {
+    status_ = reader_.next(next_);
+    have_next_ = status_ == SensorsCsvReader::Status::kSample;
+    if (failed()) stop_.store(true);
+  }
+
+  SensorsCsvReader& reader_;
   ClockPort& clock_;
+  std::atomic<bool>& stop_;
   TimeNs start_ns_;
-  TimeNs first_ns_;
-  std::size_t next_ = 0;
+  TimeNs first_ns_ = 0;
+  SensorSample next_;
+  bool have_next_ = false;
+  SensorsCsvReader::Status status_ = SensorsCsvReader::Status::kEnd;
 };
 
 struct RunArgs {
@@ -94,7 +107,7 @@ int run(const RunArgs& a) {
 
   std::optional<sim::Trajectory> trajectory;
   std::optional<sim::SimSensorPort> sim_sensor;
-  SensorsCsv recording;
+  std::optional<SensorsCsvReader> recording;
   std::optional<RealTimeRecordingPort> replay_port;
   if (a.sensors.rfind("sim:", 0) == 0) {
     const auto kind = sim::profile_from_name(a.sensors.substr(4));
@@ -109,12 +122,16 @@ int run(const RunArgs& a) {
     sim_sensor.emplace(config, *trajectory, clock);
     ports.sensor = &*sim_sensor;
   } else if (a.sensors.rfind("replay:", 0) == 0) {
-    recording = read_sensors_csv(a.sensors.substr(7), config.attitude.tilt_sensor);
-    if (!recording.error.empty()) {
-      std::fprintf(stderr, "strapdown run: %s\n", recording.error.c_str());
+    recording.emplace(config.attitude.tilt_sensor);
+    if (!recording->open(a.sensors.substr(7))) {
+      std::fprintf(stderr, "strapdown run: %s\n", recording->error().c_str());
       return kExitBadInput;
     }
-    replay_port.emplace(recording.samples, clock);
+    replay_port.emplace(*recording, clock, g_stop);
+    if (replay_port->failed()) {
+      std::fprintf(stderr, "strapdown run: %s: %s\n", a.sensors.substr(7).c_str(), recording->error().c_str());
+      return kExitBadInput;
+    }
     ports.recording = &*replay_port;
   } else {
     std::fprintf(stderr, "strapdown run: --sensors must be sim:PROFILE or replay:FILE\n");
@@ -215,6 +232,11 @@ int run(const RunArgs& a) {
   std::printf("  resources: CPU %.3f s in %.1f s wall (%.2f %% of one core), resident %ld kB now, %ld kB peak\n",
               cpu_s, wall_s, wall_s > 0 ? 100.0 * cpu_s / wall_s : 0.0, rss_pages * (sysconf(_SC_PAGESIZE) / 1024),
               usage.ru_maxrss);
+  if (replay_port && replay_port->failed()) {
+    std::fprintf(stderr, "strapdown run: %s: %s (the node stopped there)\n", a.sensors.substr(7).c_str(),
+                 recording->error().c_str());
+    return kExitBadInput;
+  }
   return kExitOk;
 }
 

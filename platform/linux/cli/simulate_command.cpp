@@ -8,6 +8,7 @@
 #include "platform/linux/cli/sim_options.hpp"
 #include "platform/linux/output_file.hpp"
 #include "platform/linux/sensors_csv.hpp"
+#include "platform/linux/text_line.hpp"
 #include "platform/sim/sim_clock.hpp"
 #include "platform/sim/sim_sensor_port.hpp"
 #include "topology/sensor_chain/sensor_chain.hpp"
@@ -67,6 +68,7 @@ int simulate(const SimulateArgs& a) {
     return kExitBadInput;
   }
   SensorsCsvWriter writer(out.get());
+  TextLine truth_line;
   if (truth.get() != nullptr) {
     std::fputs("time_s,heading_deg,pitch_deg,roll_deg,turn_rate_deg_s,acc_norm_g,heading_mag_deg,heading_true_deg,"
                "declination_deg\n",
@@ -88,9 +90,21 @@ int simulate(const SimulateArgs& a) {
     if (truth.get() != nullptr) {
       const sim::VehicleState s = trajectory.at(to_seconds(sample.time_ns));
       // The trajectory's heading is the true heading of the body.
-      std::fprintf(truth.get(), "%.9f,%.12f,%.12f,%.12f,%.9f,%.9f,%.12f,%.12f,%.9f\n", to_seconds(sample.time_ns),
-                   s.heading_deg, s.pitch_deg, s.roll_deg, s.turn_rate_deg_s, s.specific_force_body_g.norm(),
-                   wrap_360(s.heading_deg - declination_deg), s.heading_deg, declination_deg);
+      // The digits of "%.9f,%.12f,%.12f,%.12f,%.9f,%.9f,%.12f,%.12f,%.9f", through to_chars.
+      truth_line.seconds_ns(sample.time_ns);
+      const std::pair<double, int> fields[] = {{s.heading_deg, 12},
+                                               {s.pitch_deg, 12},
+                                               {s.roll_deg, 12},
+                                               {s.turn_rate_deg_s, 9},
+                                               {s.specific_force_body_g.norm(), 9},
+                                               {wrap_360(s.heading_deg - declination_deg), 12},
+                                               {s.heading_deg, 12},
+                                               {declination_deg, 9}};
+      for (const auto& [value, decimals] : fields) {
+        truth_line.character(',');
+        truth_line.fixed(value, decimals);
+      }
+      truth_line.write_line(truth.get());
     }
   }
   if (!out.commit(error) || (truth.get() != nullptr && !truth.commit(error))) {
