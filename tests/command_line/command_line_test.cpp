@@ -2,8 +2,16 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <csignal>
+#include <cstring>
+#include <fcntl.h>
 #include <filesystem>
 #include <fstream>
+#include <poll.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "tests/support/csv_table.hpp"
 
@@ -140,4 +148,279 @@ TEST(CommandLine, ErrorAfterManyRowsStillLeavesNoPartialOutput) {
   for (const auto& entry : std::filesystem::directory_iterator(dir.file(""))) {
     EXPECT_EQ(entry.path().filename(), "s.csv") << "left behind: " << entry.path();
   }
+}
+
+// Issue 14 item 3: an output that is one of the inputs is refused before anything is written.
+TEST(CommandLine, OutputThatIsTheInputIsRefusedAndTheRecordingKept) {
+  TempDir dir;
+  ASSERT_EQ(run_strapdown("simulate --profile static --duration 1 --rate 50 --output " + dir.file("s.csv")), 0);
+  const auto before = read_csv(dir.file("s.csv"));
+  std::filesystem::create_symlink("s.csv", dir.file("link.csv"));
+  std::filesystem::create_hard_link(dir.file("s.csv"), dir.file("hard.csv"));
+  for (const char* output : {"s.csv", "link.csv", "hard.csv"}) {
+    std::string out;
+    EXPECT_EQ(run_strapdown("replay --input " + dir.file("s.csv") + " --output " + dir.file(output), &out), 2) << output;
+    EXPECT_THAT(out, HasSubstr("is the input file")) << output;
+  }
+  std::string out;
+  EXPECT_EQ(std::system(("cd " + dir.file("") + " && " + strapdown_binary() +
+                         " replay --input - --output s.csv < s.csv 2>err.txt").c_str()) >> 8, 2);
+  EXPECT_EQ(read_csv(dir.file("s.csv")).size(), before.size());
+  EXPECT_EQ(read_csv(dir.file("s.csv")).back().at("mag_x_G"), before.back().at("mag_x_G"));
+  EXPECT_EQ(run_strapdown("calibrate --input " + dir.file("s.csv") + " --output " + dir.file("s.csv"), &out), 2);
+  EXPECT_THAT(out, HasSubstr("is the input file"));
+  EXPECT_EQ(read_csv(dir.file("s.csv")).size(), before.size());
+}
+
+TEST(CommandLine, SimulateRefusesTruthAndOutputInTheSameFile) {
+  TempDir dir;
+  std::string out;
+  EXPECT_EQ(run_strapdown("simulate --profile static --duration 1 --output " + dir.file("x.csv") + " --truth " +
+                              dir.file("./x.csv"), &out), 2);
+  EXPECT_THAT(out, HasSubstr("are the same file"));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("x.csv")));
+  EXPECT_EQ(run_strapdown("simulate --profile static --duration 1 --output - --truth -", &out), 2);
+}
+
+// Issue 14 item 11: a failed --truth keeps no --output (both are complete before either appears).
+TEST(CommandLine, AFailedTruthKeepsNoOutput) {
+  TempDir dir;
+  ASSERT_EQ(mknod(dir.file("full").c_str(), S_IFCHR | 0666, makedev(1, 7)), 0) << "needs root, as tools/test.sh runs";
+  std::string out;
+  EXPECT_EQ(run_strapdown("simulate --profile static --duration 30 --output " + dir.file("s.csv") + " --truth " +
+                              dir.file("full"), &out), 2);
+  EXPECT_THAT(out, HasSubstr("No space left on device"));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("s.csv")));
+  struct stat st {};
+  ASSERT_EQ(lstat(dir.file("full").c_str(), &st), 0);
+  EXPECT_TRUE(S_ISCHR(st.st_mode)) << "the device was replaced by a file";
+}
+
+TEST(CommandLine, ReplayToADeviceWritesInPlace) {
+  TempDir dir;
+  ASSERT_EQ(run_strapdown("simulate --profile static --duration 1 --rate 50 --output " + dir.file("s.csv")), 0);
+  ASSERT_EQ(mknod(dir.file("null").c_str(), S_IFCHR | 0666, makedev(1, 3)), 0) << "needs root, as tools/test.sh runs";
+  ASSERT_EQ(mknod(dir.file("full").c_str(), S_IFCHR | 0666, makedev(1, 7)), 0);
+  EXPECT_EQ(run_strapdown("replay --input " + dir.file("s.csv") + " --output " + dir.file("null")), 0);
+  std::string out;
+  EXPECT_EQ(run_strapdown("replay --input " + dir.file("s.csv") + " --output " + dir.file("full"), &out), 2);
+  EXPECT_THAT(out, HasSubstr("No space left on device"));
+  for (const char* device : {"null", "full"}) {
+    struct stat st {};
+    ASSERT_EQ(lstat(dir.file(device).c_str(), &st), 0);
+    EXPECT_TRUE(S_ISCHR(st.st_mode)) << device << " was replaced by a file";
+  }
+}
+
+TEST(CommandLine, UnknownSubcommandSaysSo) {
+  std::string out;
+  EXPECT_EQ(run_strapdown("frobnicate --input x", &out), 2);
+  EXPECT_THAT(out, HasSubstr("unknown subcommand 'frobnicate'"));
+  EXPECT_THAT(out, HasSubstr("replay"));
+}
+
+namespace {
+
+// Starts `strapdown ARGS` in dir with a pipe as its standard input; returns its pid and the pipe.
+struct Running {
+  pid_t pid;
+  int input;
+};
+Running start_strapdown(const TempDir& dir, const std::vector<std::string>& args) {
+  int in[2];
+  EXPECT_EQ(pipe(in), 0);
+  const std::string binary = strapdown_binary();
+  const std::string errors = dir.file("stderr.txt");
+  const std::string folder = dir.file("");
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(in[0], STDIN_FILENO);
+    close(in[0]);
+    close(in[1]);
+    const int err = open(errors.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(err, STDERR_FILENO);
+    if (chdir(folder.c_str()) != 0) _exit(126);
+    std::vector<char*> argv{const_cast<char*>(binary.c_str())};
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(binary.c_str(), argv.data());
+    _exit(127);
+  }
+  close(in[0]);
+  return {pid, in[1]};
+}
+
+// Waits (at most 30 s) until the process has a file open in dir other than its stderr: its output.
+bool wait_until_writing(pid_t pid, const TempDir& dir) {
+  const std::string folder = std::filesystem::canonical(dir.file("")).string();
+  for (int i = 0; i < 3000; ++i) {
+    std::error_code ec;
+    for (const auto& fd : std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec)) {
+      const std::string target = std::filesystem::read_symlink(fd.path(), ec).string();
+      if (target.rfind(folder, 0) == 0 && target.find("stderr.txt") == std::string::npos) return true;
+    }
+    usleep(10000);
+  }
+  return false;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+}  // namespace
+
+// Issue 14 item 6: a terminating signal mid-run leaves no temporary and no output, says where it
+// stopped, and the process ends by that signal.
+TEST(CommandLine, SignalsDuringReplayLeaveNoTemporaryAndSayWhereItStopped) {
+  for (const int signal : {SIGTERM, SIGINT, SIGHUP}) {
+    TempDir dir;
+    Running r = start_strapdown(dir, {"replay", "--input", "-", "--output", "sol.csv"});
+    const std::string rows = "time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C\n"
+                             "0,0.2,0,0.4,0,0,-1,20\n0.01,0.2,0,0.4,0,0,-1,20\n";
+    ASSERT_EQ(write(r.input, rows.data(), rows.size()), static_cast<ssize_t>(rows.size()));
+    ASSERT_TRUE(wait_until_writing(r.pid, dir));
+    usleep(200000);  // replay is now blocked reading the pipe, its output open
+    kill(r.pid, signal);
+    int status = 0;
+    waitpid(r.pid, &status, 0);
+    close(r.input);
+    EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == signal) << "status " << status;
+    const std::string errors = read_text(dir.file("stderr.txt"));
+    const char* name = signal == SIGTERM ? "SIGTERM" : signal == SIGINT ? "SIGINT" : "SIGHUP";
+    EXPECT_THAT(errors, HasSubstr(std::string("stopped by ") + name));
+    EXPECT_THAT(errors, HasSubstr(" rows (standard input line "));
+    EXPECT_THAT(errors, HasSubstr("no output written"));
+    for (const auto& e : std::filesystem::directory_iterator(dir.file(""))) {
+      EXPECT_EQ(e.path().filename(), "stderr.txt") << "left behind: " << e.path();
+    }
+  }
+}
+
+TEST(CommandLine, SignalsDuringSimulateLeaveNoTemporary) {
+  for (const int signal : {SIGTERM, SIGINT, SIGHUP}) {
+    TempDir dir;
+    Running r = start_strapdown(dir, {"simulate", "--profile", "cruise", "--duration", "1000000", "--rate", "100",
+                                      "--output", "s.csv", "--truth", "t.csv"});
+    ASSERT_TRUE(wait_until_writing(r.pid, dir));
+    kill(r.pid, signal);
+    int status = 0;
+    waitpid(r.pid, &status, 0);
+    close(r.input);
+    EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == signal) << "status " << status;
+    EXPECT_THAT(read_text(dir.file("stderr.txt")), HasSubstr("no output written"));
+    for (const auto& e : std::filesystem::directory_iterator(dir.file(""))) {
+      EXPECT_EQ(e.path().filename(), "stderr.txt") << "left behind: " << e.path();
+    }
+  }
+}
+
+// Issue 14 item 4: every numeric option finite and in range, exit code 2 naming it. Each of
+// these once ran forever, wrote nonsense or printed nan.
+TEST(CommandLine, EveryNumericOptionMustBeFiniteAndInRange) {
+  TempDir dir;
+  const std::string sim = "simulate --profile turn --output " + dir.file("s.csv") + " ";
+  const std::vector<std::pair<std::string, std::string>> attacks = {
+      {sim + "--duration nan", "not a finite number"},
+      {sim + "--duration inf", "not a finite number"},
+      {sim + "--duration 0", "outside (0, 1e+07]"},
+      {sim + "--duration 1e400", "not a finite number"},
+      {sim + "--rate nan", "not a finite number"},
+      {sim + "--heading-deg nan", "not a finite number"},
+      {sim + "--speed-kt 0", "outside (0, 1000]"},
+      {sim + "--speed-kt -5", "outside (0, 1000]"},
+      {sim + "--roll-rate-deg-s 0", "outside (0, 360]"},
+      {sim + "--tilt-limit-deg 90", "outside [0, 90)"},
+      {sim + "--field-G 0", "outside (0, 10]"},
+      {sim + "--hard-iron-mG 1,nan,3", "not a finite number"},
+      {sim + "--gyro --gyro-bias-dps nan,0,0", "not a finite number"},
+      {sim + "--vibration-g inf", "not a finite number"},
+      {sim + "--slip-fraction 2", "outside [-1, 1]"},
+      {sim + "--duration 0.001 --rate 100", "no sample at all"},
+      {"run --duration nan", "not a finite number"},
+      {"run --duration -1", "outside [0, 1e+09]"},
+      {"declination --lat nan --lon 0", "not a finite number"},
+      {"declination --lat 0 --lon inf", "not a finite number"},
+      {"errbudget --dips-deg 90", "outside (-90, 90)"},
+      {"errbudget --dips-deg 40 nan", "not a finite number"},
+      {"errbudget --max-tilt-deg nan", "not a finite number"},
+      {"errbudget --horizontal-field-mG x", "'x' is not a number"},
+      {"replay --input a.csv --output b.csv --lat nan --lon 0", "not a finite number"},
+      {"calibrate --input a.csv --output c.bin --timeout-s nan", "not a finite number"},
+      {"monitor - --duration nan", "not a finite number"},
+  };
+  for (const auto& [args, message] : attacks) {
+    std::string out;
+    EXPECT_EQ(run_strapdown(args, &out), 2) << args << "\n" << out;
+    EXPECT_THAT(out, HasSubstr(message)) << args;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir.file("s.csv")));
+  // ... and the ranges' ends that are allowed still are.
+  std::string out;
+  EXPECT_EQ(run_strapdown("errbudget --trials 100 --dips-deg 89.9 -89.9", &out), 0) << out;
+  EXPECT_EQ(run_strapdown(sim + "--duration 0.01 --rate 100 --heading-deg -360 --speed-kt 1000", &out), 0) << out;
+}
+
+namespace {
+// Runs `strapdown ARGS` with its standard error on a pseudo-terminal; returns what it drew there.
+std::string stderr_on_a_terminal(const std::vector<std::string>& args) {
+  const int master = posix_openpt(O_RDWR | O_NOCTTY);
+  EXPECT_GE(master, 0);
+  EXPECT_EQ(grantpt(master), 0);
+  EXPECT_EQ(unlockpt(master), 0);
+  const std::string slave_name = ptsname(master);
+  const std::string binary = strapdown_binary();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int slave = open(slave_name.c_str(), O_RDWR);
+    dup2(slave, STDERR_FILENO);
+    const int null = open("/dev/null", O_WRONLY);
+    dup2(null, STDOUT_FILENO);
+    std::vector<char*> argv{const_cast<char*>(binary.c_str())};
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(binary.c_str(), argv.data());
+    _exit(127);
+  }
+  std::string text;
+  int status = 0;
+  char buffer[4096];
+  for (;;) {
+    pollfd p{master, POLLIN, 0};
+    if (poll(&p, 1, 100) > 0) {
+      const ssize_t n = read(master, buffer, sizeof buffer);
+      if (n > 0) {
+        text.append(buffer, static_cast<std::size_t>(n));
+        continue;
+      }
+      // n <= 0: the last slave closed (EIO, and POLLHUP for ever after): the child is ending.
+      waitpid(pid, &status, 0);
+      break;
+    }
+    if (waitpid(pid, &status, WNOHANG) == pid) break;
+  }
+  close(master);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << text;
+  return text;
+}
+}  // namespace
+
+// Issue 13 item 6: progress with rate and time left on a terminal, never into a pipe or a file.
+TEST(CommandLine, ProgressBarOnATerminalOnlyAndNotWithQuiet) {
+  TempDir dir;
+  const std::string sensors = dir.file("s.csv"), solution = dir.file("o.csv");
+  const std::string on_tty = stderr_on_a_terminal({"simulate", "--profile", "static", "--duration", "30", "--output", sensors});
+  EXPECT_THAT(on_tty, HasSubstr("100 %"));
+  EXPECT_THAT(on_tty, HasSubstr("frames/s"));
+  EXPECT_THAT(on_tty, HasSubstr("ETA"));
+  const std::string replay_tty = stderr_on_a_terminal({"replay", "--input", sensors, "--output", solution});
+  EXPECT_THAT(replay_tty, HasSubstr("3000 rows"));
+  EXPECT_THAT(replay_tty, HasSubstr("rows/s"));
+  EXPECT_THAT(replay_tty, HasSubstr("ETA"));
+  EXPECT_THAT(stderr_on_a_terminal({"replay", "--quiet", "--input", sensors, "--output", solution}),
+              ::testing::Not(HasSubstr("rows/s")));
+  std::string piped;
+  ASSERT_EQ(run_strapdown("replay --input " + sensors + " --output " + solution, &piped), 0);
+  EXPECT_THAT(piped, ::testing::Not(HasSubstr("rows/s")));
 }

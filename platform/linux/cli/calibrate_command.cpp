@@ -11,6 +11,9 @@
 #include "libraries/calibrator/calibrator.hpp"
 #include "platform/linux/cli/calibrate_can_client.hpp"
 #include "platform/linux/cli/commands.hpp"
+#include "platform/linux/cli/number_checks.hpp"
+#include "platform/linux/cli/stop_signals.hpp"
+#include "platform/linux/output_file.hpp"
 #include "platform/linux/file_storage.hpp"
 #include "platform/linux/sensors_csv.hpp"
 
@@ -25,6 +28,7 @@ struct CalibrateArgs {
   double expected_field_G = 0.0;
   double timeout_s = 30.0;
   double max_rms_mG = 0.0;  // 0: relative to the measured noise and the field
+  bool quiet = false;
   // Over CAN instead of a file (the two modes are exclusive):
   std::string can;
   std::optional<int> node;
@@ -126,18 +130,27 @@ void print_quality(const FitQuality& q, CalibrationMethod method) {
   if (method == CalibrationMethod::kEllipsoid) std::printf("  LM iterations          %d\n", q.iterations);
 }
 
-void progress(const Calibrator& c, const SensorsCsvReader& reader) {
+// The calibrator's own progress (coverage, samples held) with the rate and the time left in the
+// file; on a terminal only, off with --quiet.
+void progress(const Calibrator& c, const SensorsCsvReader& reader, const std::timespec& started) {
   const double done = static_cast<double>(reader.bytes_consumed());
   const double total = static_cast<double>(reader.size_bytes().value_or(0));
+  std::timespec now{};
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  const double elapsed_s = static_cast<double>(now.tv_sec - started.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec - started.tv_nsec);
+  const double rate = elapsed_s > 0 ? static_cast<double>(reader.rows()) / elapsed_s : 0.0;
+  const double fraction = total > 0 ? done / total : 0.0;
+  const long left_s = fraction > 0 ? static_cast<long>(elapsed_s * (1 - fraction) / fraction + 0.5) : 0;
   const int width = 30;
   const int filled = static_cast<int>(width * std::min(1.0, c.coverage_pct() / 100.0));
-  std::fprintf(stderr, "\r[%.*s%*s] coverage %3.0f %%, %zu samples held, %3.0f %% of the file", filled,
-               "##############################", width - filled, "", c.coverage_pct(), c.sample_count(),
-               total > 0 ? 100.0 * done / total : 0.0);
+  std::fprintf(stderr, "\r[%.*s%*s] coverage %3.0f %%, %zu samples held, %3.0f %% of the file, %.0f rows/s, ETA %ld:%02ld:%02ld ",
+               filled, "##############################", width - filled, "", c.coverage_pct(), c.sample_count(),
+               100.0 * fraction, rate, left_s / 3600, left_s / 60 % 60, left_s % 60);
   std::fflush(stderr);
 }
 
 int calibrate(const CalibrateArgs& a) {
+  const StopSignals stop;
   std::optional<NodeConfig> config = load_config_or_report(a.config);
   if (!config) return kExitBadInput;
   CalibratorOptions options;
@@ -146,21 +159,34 @@ int calibrate(const CalibrateArgs& a) {
   options.timeout_s = a.timeout_s;
   options.max_rms_residual_mG = a.max_rms_mG;
   options.two_axis_tilt = config->attitude.tilt_sensor == TiltSensorKind::kTwoAxis;
+  if (same_regular_file(a.input, a.output)) {
+    std::fprintf(stderr, "strapdown calibrate: --output '%s' is the input file: refused (it would be destroyed)\n",
+                 a.output.c_str());
+    return kExitBadInput;
+  }
   SensorsCsvReader reader(config->attitude.tilt_sensor);
   if (!reader.open(a.input)) {
     std::fprintf(stderr, "strapdown calibrate: %s\n", reader.error().c_str());
     return kExitBadInput;
   }
   auto calibrator = std::make_unique<Calibrator>(options);  // ~60 kB: not on the stack
-  const bool tty = ::isatty(::fileno(stderr)) != 0;
+  const bool tty = !a.quiet && ::isatty(::fileno(stderr)) != 0;
+  std::timespec started{};
+  clock_gettime(CLOCK_MONOTONIC, &started);
   std::size_t done = 0;
   SensorSample s;
   SensorsCsvReader::Status status;
-  while ((status = reader.next(s)) == SensorsCsvReader::Status::kSample) {
+  while (StopSignals::received() == 0 && (status = reader.next(s)) == SensorsCsvReader::Status::kSample) {
     ++done;
     const CollectionState state = calibrator->add(s);
-    if (tty && done % 200 == 0) progress(*calibrator, reader);
+    if (tty && done % 200 == 0) progress(*calibrator, reader, started);
     if (state != CollectionState::kCollecting) break;
+  }
+  if (StopSignals::received() != 0) {
+    if (tty) std::fputc('\n', stderr);
+    std::fprintf(stderr, "strapdown calibrate: stopped by %s after %zu rows; nothing fitted, %s unchanged\n",
+                 StopSignals::name(StopSignals::received()), done, a.output.c_str());
+    return kExitBadInput;
   }
   if (status == SensorsCsvReader::Status::kError) {
     if (tty) std::fputc('\n', stderr);
@@ -168,7 +194,7 @@ int calibrate(const CalibrateArgs& a) {
     return kExitBadInput;
   }
   if (tty) {
-    progress(*calibrator, reader);
+    progress(*calibrator, reader, started);
     std::fputc('\n', stderr);
   }
   std::printf("collected %zu samples from %zu rows; coverage %.0f %%; %s\n", calibrator->sample_count(), done,
@@ -264,20 +290,21 @@ Command add_calibrate(CLI::App& app) {
       sub->add_option("--config", args->config, "configuration file (TOML): sensor identity, tilt sensor"));
   args->file_only.push_back(sub->add_option("--expected-field-G", args->expected_field_G,
                                             "Earth field strength here, gauss (ellipsoid radius held to it); 0 = unknown")
-                                ->check(CLI::Range(0.0, 2.0)));
+                                ->check(finite_in(0.0, 2.0)));
   args->file_only.push_back(
       sub->add_option("--timeout-s", args->timeout_s, "no new orientation for this long ends the collection")
-          ->check(CLI::Range(0.1, 1e6)));
+          ->check(finite_in(0.1, 1e6)));
   args->file_only.push_back(
       sub->add_option("--max-rms-mG", args->max_rms_mG, "reject a fit whose rms residual exceeds this (default: 3 x the measured noise + 1 % of the field)")
-          ->check(CLI::Range(0.01, 1000.0)));
+          ->check(finite_in(0.01, 1000.0)));
+  args->file_only.push_back(sub->add_flag("--quiet", args->quiet, "no progress bar on a terminal"));
   sub->add_option("--can", args->can, "calibrate the node on this SocketCAN interface (e.g. can0, vcan0)");
   sub->add_option("--node", args->node, "with --can: the node ID to calibrate")->check(CLI::Range(1, 255));
   sub->add_option("--duration", args->duration_s, "with --can: seconds to collect before the fit (default 60)")
-      ->check(CLI::Range(0.5, 3600.0));
+      ->check(finite_in(0.5, 3600.0));
   sub->add_option("--answer-timeout-s", args->answer_timeout_s,
                   "with --can: how long to wait for each answer of the node (default 1)")
-      ->check(CLI::Range(0.01, 60.0));
+      ->check(finite_in(0.01, 60.0));
   return [args] { return calibrate_dispatch(*args, calibrate); };
 }
 

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "platform/linux/cli/commands.hpp"
+#include "platform/linux/cli/number_checks.hpp"
 #include "platform/linux/geomagnetic_files.hpp"
 
 namespace strapdown::cli {
@@ -87,11 +88,11 @@ int declination(const DeclinationArgs& a) {
 Command add_declination(CLI::App& app) {
   auto args = std::make_shared<DeclinationArgs>();
   CLI::App* sub = app.add_subcommand("declination", "the geomagnetic model at a place and date: D, I, H, F, X, Y, Z");
-  sub->add_option("--lat", args->lat_deg, "latitude, deg, north +")->required()->check(CLI::Range(-90.0, 90.0));
-  sub->add_option("--lon", args->lon_deg, "longitude, deg, east +")->required()->check(CLI::Range(-360.0, 360.0));
-  sub->add_option("--alt-km", args->alt_km, "height above the WGS84 ellipsoid, km (default 0)")->check(CLI::Range(-10.0, 10000.0));
+  sub->add_option("--lat", args->lat_deg, "latitude, deg, north +")->required()->check(finite_in(-90.0, 90.0));
+  sub->add_option("--lon", args->lon_deg, "longitude, deg, east +")->required()->check(finite_in(-360.0, 360.0));
+  sub->add_option("--alt-km", args->alt_km, "height above the WGS84 ellipsoid, km (default 0)")->check(finite_in(-10.0, 10000.0));
   sub->add_option("--year", args->decimal_year, "date as a decimal year, e.g. 2027.5 (default: today)")
-      ->check(CLI::Range(1900.0, 2200.0));
+      ->check(finite_in(1900.0, 2200.0));
   sub->add_flag("--json", args->json, "one JSON object instead of text");
   sub->add_option("--config", args->config, "configuration file (TOML): [geomagnetic] model_name, model_path");
   sub->add_option("--model", args->model_name, "model name (overrides geomagnetic.model_name), e.g. igrf13, wmmhr");

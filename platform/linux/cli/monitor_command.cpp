@@ -13,6 +13,7 @@
 #include "platform/linux/candump_log_port.hpp"
 #include "platform/linux/cli/commands.hpp"
 #include "libraries/dbc_reader/dbc_reader.hpp"
+#include "platform/linux/cli/number_checks.hpp"
 #include "platform/linux/socketcan_port.hpp"
 
 #ifndef STRAPDOWN_DBC_DIR
@@ -162,7 +163,7 @@ Command add_monitor(CLI::App& app) {
   sub->add_option("--dbc", args->dbc, "DBC file to decode by (default: the CANaerospace profile's)");
   sub->add_option("--can", args->can, "SocketCAN interface to listen on (default vcan0), or - for stdin");
   sub->add_option("source", args->source, "- : read candump log lines (candump -L) from standard input");
-  sub->add_option("--duration", args->duration_s, "seconds to listen (0: until EOF or SIGINT)")->check(CLI::Range(0.0, 1e9));
+  sub->add_option("--duration", args->duration_s, "seconds to listen (0: until EOF or SIGINT)")->check(finite_in(0.0, 1e9));
   sub->add_flag("--table", args->table, "draw the table even when not on a terminal");
   return [args] { return monitor(*args); };
 }

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "libraries/node_config/node_config.hpp"
+#include "platform/linux/cli/number_checks.hpp"
 
 namespace strapdown::cli {
 
@@ -17,13 +18,13 @@ struct PositionOptions {
 
   void add_to(CLI::App& app, const char* what) {
     const std::string suffix = std::string(" (") + what + ")";
-    CLI::Option* lat = app.add_option("--lat", lat_deg, "latitude, deg, north +" + suffix)->check(CLI::Range(-90.0, 90.0));
-    CLI::Option* lon = app.add_option("--lon", lon_deg, "longitude, deg, east +" + suffix)->check(CLI::Range(-360.0, 360.0));
+    CLI::Option* lat = app.add_option("--lat", lat_deg, "latitude, deg, north +" + suffix)->check(finite_in(-90.0, 90.0));
+    CLI::Option* lon = app.add_option("--lon", lon_deg, "longitude, deg, east +" + suffix)->check(finite_in(-360.0, 360.0));
     lat->needs(lon);
     lon->needs(lat);
-    app.add_option("--alt-km", alt_km, "height above the WGS84 ellipsoid, km" + suffix)->check(CLI::Range(-1.0, 1000.0));
+    app.add_option("--alt-km", alt_km, "height above the WGS84 ellipsoid, km" + suffix)->check(finite_in(-1.0, 1000.0));
     app.add_option("--year", decimal_year, "date as a decimal year, e.g. 2027.5 (default: today)" + suffix)
-        ->check(CLI::Range(1900.0, 2200.0));
+        ->check(finite_in(1900.0, 2200.0));
   }
   bool has_position() const { return lat_deg.has_value(); }
 

@@ -6,6 +6,8 @@
 #include "platform/linux/file_storage.hpp"
 #include "platform/linux/cli/commands.hpp"
 #include "platform/linux/cli/position_options.hpp"
+#include "platform/linux/cli/progress_bar.hpp"
+#include "platform/linux/cli/stop_signals.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/output_file.hpp"
 #include "platform/linux/sensors_csv.hpp"
@@ -21,9 +23,13 @@ struct ReplayArgs {
   std::string config;
   std::string calibration;  // calibration store file; empty: identity (uncalibrated)
   PositionOptions position;
+  bool quiet = false;
 };
 
+const char* input_name(const std::string& path) { return path == "-" ? "standard input" : path.c_str(); }
+
 int replay(const ReplayArgs& a) {
+  const StopSignals stop;
   std::optional<NodeConfig> config = load_config_or_report(a.config);
   if (!config) return kExitBadInput;
   a.position.apply(*config);
@@ -35,6 +41,20 @@ int replay(const ReplayArgs& a) {
     std::fprintf(stderr, "strapdown replay: %s\n", reader.error().c_str());
     return kExitBadInput;
   }
+  // Writing the output must not destroy an input: the recording, the configuration, the store.
+  for (const std::string* input : {&a.input, &a.config, &a.calibration}) {
+    if (!input->empty() && same_regular_file(*input, a.output)) {
+      std::fprintf(stderr, "strapdown replay: --output '%s' is the input file '%s': refused (it would be destroyed)\n",
+                   a.output.c_str(), input_name(*input));
+      return kExitBadInput;
+    }
+  }
+  std::string error;
+  OutputFile out;
+  if (!out.open(a.output, error)) {
+    std::fprintf(stderr, "strapdown replay: %s\n", error.c_str());
+    return kExitBadInput;
+  }
   // Every window, filter and hold is in seconds, but the input's own rate decides whether the
   // configuration can be honoured (a window must hold enough samples): the rate from the time
   // stamps, not frame.rate_Hz, which describes the live node. The replay streams, so the rate is
@@ -44,10 +64,10 @@ int replay(const ReplayArgs& a) {
   head.reserve(kLookahead);
   SensorSample sample;
   SensorsCsvReader::Status status = SensorsCsvReader::Status::kSample;
-  while (head.size() < kLookahead && (status = reader.next(sample)) == SensorsCsvReader::Status::kSample) {
+  while (head.size() < kLookahead && StopSignals::received() == 0 && (status = reader.next(sample)) == SensorsCsvReader::Status::kSample) {
     head.push_back(sample);
   }
-  if (status != SensorsCsvReader::Status::kError && head.size() >= 2) {
+  if (StopSignals::received() == 0 && status != SensorsCsvReader::Status::kError && head.size() >= 2) {
     std::vector<std::int64_t> stamps;
     stamps.reserve(head.size());
     for (const SensorSample& s : head) stamps.push_back(s.time_ns);
@@ -55,15 +75,9 @@ int replay(const ReplayArgs& a) {
     const std::vector<std::string> problems = rate_errors(*config, input_rate_Hz);
     for (const std::string& p : problems) {
       std::fprintf(stderr, "strapdown replay: config: %s (the input '%s' is sampled at %.6g Hz)\n", p.c_str(),
-                   a.input.c_str(), input_rate_Hz);
+                   input_name(a.input), input_rate_Hz);
     }
     if (!problems.empty()) return kExitBadInput;
-  }
-  std::string error;
-  OutputFile out;
-  if (!out.open(a.output, error)) {
-    std::fprintf(stderr, "strapdown replay: %s\n", error.c_str());
-    return kExitBadInput;
   }
   StreamedSamplePort recording;
   SimClock schedule;
@@ -91,19 +105,37 @@ int replay(const ReplayArgs& a) {
   node.add_sink(sink, 1);
   // Row by row: read one sample, run its frame, write its solution. Memory stays that of one row
   // whatever the length of the recording.
+  ProgressBar progress("rows", a.quiet);
+  const auto fraction = [&]() -> std::optional<double> {
+    if (!reader.size_bytes() || *reader.size_bytes() == 0) return std::nullopt;  // a pipe: no total
+    return static_cast<double>(reader.bytes_consumed()) / static_cast<double>(*reader.size_bytes());
+  };
   auto run_one = [&](const SensorSample& s) {
     recording.offer(s);
     schedule.set_ns(s.time_ns);
     node.executive().run_frame(s.time_ns);
+    progress.update(reader.rows(), fraction());
   };
-  for (const SensorSample& s : head) run_one(s);
+  for (const SensorSample& s : head) {
+    if (StopSignals::received() != 0) break;
+    run_one(s);
+  }
   if (status == SensorsCsvReader::Status::kSample) {
-    while ((status = reader.next(sample)) == SensorsCsvReader::Status::kSample) run_one(sample);
+    while (StopSignals::received() == 0 && (status = reader.next(sample)) == SensorsCsvReader::Status::kSample) {
+      run_one(sample);
+    }
+  }
+  progress.finish(reader.rows(), fraction());
+  // Stopped or failed, the output is abandoned: its temporary goes, nothing is left looking complete.
+  if (StopSignals::received() != 0) {
+    std::fprintf(stderr, "strapdown replay: stopped by %s after %llu rows (%s line %llu); %s\n",
+                 StopSignals::name(StopSignals::received()), static_cast<unsigned long long>(reader.rows()),
+                 input_name(a.input), static_cast<unsigned long long>(reader.line()),
+                 out.writes_in_place() ? "the rows solved so far were written" : "no output written");
+    return kExitBadInput;
   }
   if (status == SensorsCsvReader::Status::kError) {
-    // The output is abandoned: its temporary file goes, nothing is left looking complete.
-    std::fprintf(stderr, "strapdown replay: %s: %s\n", a.input == "-" ? "standard input" : a.input.c_str(),
-                 reader.error().c_str());
+    std::fprintf(stderr, "strapdown replay: %s: %s\n", input_name(a.input), reader.error().c_str());
     return kExitBadInput;
   }
   if (!out.commit(error)) {
@@ -123,6 +155,7 @@ Command add_replay(CLI::App& app) {
   sub->add_option("--config", args->config, "configuration file (TOML)");
   sub->add_option("--calibration", args->calibration, "calibration store file to apply (strapdown calibrate)");
   args->position.add_to(*sub, "overrides [position]");
+  sub->add_flag("--quiet", args->quiet, "no progress bar on a terminal");
   return [args] { return replay(*args); };
 }
 

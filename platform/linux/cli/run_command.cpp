@@ -9,6 +9,7 @@
 #include "topology/node_topology/node_topology.hpp"
 #include "platform/linux/cli/can_options.hpp"
 #include "platform/linux/cli/commands.hpp"
+#include "platform/linux/cli/number_checks.hpp"
 #include "platform/linux/cli/position_options.hpp"
 #include "platform/linux/cli/sim_options.hpp"
 #include "platform/linux/console_sink.hpp"
@@ -185,7 +186,7 @@ int run(const RunArgs& a) {
   // too (a closed terminal or a service manager's reload must not lose the summary).
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  std::signal(SIGHUP, on_signal);
+  std::signal(SIGHUP, on_signal);  // a closed terminal or a service reload: stop and summarise too
   // Real time last: everything that allocates or opens files is done, so the locked, pinned,
   // high-priority process is the loop alone.
   RealtimeSettings realtime;
@@ -247,7 +248,7 @@ Command add_run(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("run", "run the node (default: the built-in simulated flight)");
   sub->add_option("--config", args->config, "configuration file (TOML)");
   sub->add_option("--sensors", args->sensors, "sim:PROFILE (static, swing, tilt-sweep, turn, cruise, tumble) or replay:FILE");
-  sub->add_option("--duration", args->duration_s, "seconds to run (0: until SIGINT/SIGTERM)")->check(CLI::Range(0.0, 1e9));
+  sub->add_option("--duration", args->duration_s, "seconds to run (0: until SIGINT/SIGTERM)")->check(finite_in(0.0, 1e9));
   args->sim.add_to(*sub);
   args->position.add_to(*sub, "overrides [position]; sim sensors get the model's field there");
   args->can.add_to(*sub);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "libraries/node_config/node_config.hpp"
+#include "platform/linux/cli/number_checks.hpp"
 #include "platform/sim/trajectory.hpp"
 
 namespace strapdown::cli {
@@ -26,48 +27,55 @@ struct SimOptions {
   std::optional<double> vibration_rpm;
 
   void add_to(CLI::App& app) {
-    app.add_option("--heading-deg", profile.heading_deg, "initial heading (static: the heading)");
-    app.add_option("--pitch-deg", profile.pitch_deg, "static pitch");
-    app.add_option("--roll-deg", profile.roll_deg, "static roll");
-    app.add_option("--swing-rate-deg-s", profile.swing_rate_deg_s, "swing: rate of the ground swing");
-    app.add_option("--tilt-limit-deg", profile.tilt_limit_deg, "tilt-sweep: pitch and roll amplitude");
-    app.add_option("--speed-kt", profile.speed_kt, "turn/cruise: true airspeed");
-    app.add_option("--turn-rate-deg-s", profile.turn_rate_deg_s, "turn: rate (3 = standard rate; negative: left)");
-    app.add_option("--roll-rate-deg-s", profile.roll_rate_deg_s, "turn: roll-in/roll-out rate");
-    app.add_option("--straight-s", profile.straight_s, "turn: straight and level before the turn");
-    app.add_option("--turn-s", profile.turn_s, "turn: time at the established bank");
+    app.add_option("--heading-deg", profile.heading_deg, "initial heading (static: the heading)")
+        ->check(finite_in(-360.0, 360.0));
+    app.add_option("--pitch-deg", profile.pitch_deg, "static pitch")->check(finite_in(-90.0, 90.0));
+    app.add_option("--roll-deg", profile.roll_deg, "static roll")->check(finite_in(-180.0, 180.0));
+    app.add_option("--swing-rate-deg-s", profile.swing_rate_deg_s, "swing: rate of the ground swing")
+        ->check(finite_in(-360.0, 360.0));
+    app.add_option("--tilt-limit-deg", profile.tilt_limit_deg, "tilt-sweep: pitch and roll amplitude")
+        ->check(finite_in(0.0, 90.0, Ends::kOpenAbove));
+    app.add_option("--speed-kt", profile.speed_kt, "turn/cruise: true airspeed")->check(positive_up_to(1000.0));
+    app.add_option("--turn-rate-deg-s", profile.turn_rate_deg_s, "turn: rate (3 = standard rate; negative: left)")
+        ->check(finite_in(-60.0, 60.0));
+    app.add_option("--roll-rate-deg-s", profile.roll_rate_deg_s, "turn: roll-in/roll-out rate")
+        ->check(positive_up_to(360.0));
+    app.add_option("--straight-s", profile.straight_s, "turn: straight and level before the turn")
+        ->check(finite_in(0.0, 1e7));
+    app.add_option("--turn-s", profile.turn_s, "turn: time at the established bank")->check(finite_in(0.0, 1e7));
     app.add_option("--rest-s", profile.rest_s, "tumble: held still and level this long before tumbling")
-        ->check(CLI::Range(0.0, 1e6));
-    app.add_option("--gust-g", profile.gust_g, "cruise: turbulence amplitude");
-    app.add_option("--speed-change-kt", profile.speed_change_kt, "cruise: amplitude of the slow speed changes");
+        ->check(finite_in(0.0, 1e6));
+    app.add_option("--gust-g", profile.gust_g, "cruise: turbulence amplitude")->check(finite_in(0.0, 10.0));
+    app.add_option("--speed-change-kt", profile.speed_change_kt, "cruise: amplitude of the slow speed changes")
+        ->check(finite_in(0.0, 1000.0));
     app.add_option("--slip-fraction", profile.slip_fraction,
                    "turn: uncoordinated, bank = (1 - f) x the coordinated bank (> 0 slip, < 0 skid)")
-        ->check(CLI::Range(-1.0, 1.0));
+        ->check(finite_in(-1.0, 1.0));
     app.add_option("--climb-deg", profile.climb_deg, "climb/takeoff: flight path angle of the climb (and descent)")
-        ->check(CLI::Range(0.0, 30.0));
-    app.add_option("--climb-s", profile.climb_s, "climb: time climbing and time descending")->check(CLI::Range(0.0, 1e6));
+        ->check(finite_in(0.0, 30.0));
+    app.add_option("--climb-s", profile.climb_s, "climb: time climbing and time descending")->check(finite_in(0.0, 1e6));
     app.add_option("--transition-s", profile.transition_s, "climb/takeoff: duration of each pull-up, push-over, rotation")
-        ->check(CLI::Range(0.1, 100.0));
+        ->check(finite_in(0.1, 100.0));
     app.add_option("--takeoff-accel-g", profile.takeoff_accel_g, "takeoff: acceleration of the run, g (rotation at --speed-kt)")
-        ->check(CLI::Range(0.01, 1.0));
+        ->check(finite_in(0.01, 1.0));
     app.add_option("--turbulence", turbulence, "none | light | moderate: attitude upsets and vertical gusts over the profile")
         ->check(CLI::IsMember({"none", "light", "moderate"}));
     app.add_option("--vibration-g", vibration_g, "engine vibration (shaft rpm/60 and 2-blade pass 2*rpm/60): peak in the specific force on body z, half on x and y, g")
-        ->check(CLI::Range(0.0, 10.0));
+        ->check(finite_in(0.0, 10.0));
     app.add_option("--vibration-dps", vibration_dps, "engine vibration: peak in the angular rate on body z, half on x and y, deg/s")
-        ->check(CLI::Range(0.0, 100.0));
+        ->check(finite_in(0.0, 100.0));
     app.add_option("--vibration-rpm", vibration_rpm, "engine vibration: propeller speed, rpm (2 blades; default 2400: 40 and 80 Hz)")
-        ->check(CLI::Range(0.0, 20000.0));
+        ->check(finite_in(0.0, 20000.0));
     app.add_flag("--gyro", gyro, "fit the simulated rate gyro (gyro.present): gyro_x/y/z_dps columns, AHRS mode");
     app.add_option("--gyro-bias-dps", gyro_bias_dps, "gyro turn-on bias X,Y,Z, deg/s (overrides sim.gyro_bias_dps)")
-        ->delimiter(',')->expected(3);
-    app.add_option("--dip-deg", dip_deg, "Earth field inclination (overrides sim.dip_deg)");
-    app.add_option("--field-G", field_G, "Earth field strength (overrides sim.field_total_G)");
+        ->delimiter(',')->expected(3)->check(finite_in(-100.0, 100.0));
+    app.add_option("--dip-deg", dip_deg, "Earth field inclination (overrides sim.dip_deg)")->check(finite_in(-90.0, 90.0));
+    app.add_option("--field-G", field_G, "Earth field strength (overrides sim.field_total_G)")->check(positive_up_to(10.0));
     app.add_option("--seed", seed, "noise seed (overrides sim.seed)");
     app.add_option("--hard-iron-mG", hard_iron_mG, "hard iron X,Y,Z in mG, body FRD (overrides sim.hard_iron_G)")
-        ->delimiter(',')->expected(3);
+        ->delimiter(',')->expected(3)->check(finite_in(-1e5, 1e5));
     app.add_option("--soft-iron", soft_iron, "soft-iron matrix, 9 values row-major (overrides sim.soft_iron)")
-        ->delimiter(',')->expected(9);
+        ->delimiter(',')->expected(9)->check(finite_in(-100.0, 100.0));
     app.add_option("--sensor-errors", sensor_errors,
                    "table1: the note's Table 1 sensor errors, noise and a 12-bit ADC; mems: MEMS-grade "
                    "sensors (7 mG field noise per axis, 3 mg accelerometer noise, a 0.015 deg/s/rtHz gyro "

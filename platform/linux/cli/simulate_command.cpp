@@ -4,8 +4,11 @@
 
 #include "interfaces/frames.hpp"
 #include "platform/linux/cli/commands.hpp"
+#include "platform/linux/cli/number_checks.hpp"
 #include "platform/linux/cli/position_options.hpp"
 #include "platform/linux/cli/sim_options.hpp"
+#include "platform/linux/cli/progress_bar.hpp"
+#include "platform/linux/cli/stop_signals.hpp"
 #include "platform/linux/output_file.hpp"
 #include "platform/linux/sensors_csv.hpp"
 #include "platform/linux/text_line.hpp"
@@ -27,6 +30,7 @@ struct SimulateArgs {
   PositionOptions position;            // given: the Earth field comes from the geomagnetic model
   std::vector<double> disturbance_mG;  // a ferrous object / a current: added field, body FRD
   double disturbance_from_s = 0.0;     // ... from this time on
+  bool quiet = false;
 };
 
 // The simulated Earth field from the same model the node uses, at the flight's place and date.
@@ -40,6 +44,7 @@ bool set_field_from_model(const SimulateArgs& a, NodeConfig& config) {
 }
 
 int simulate(const SimulateArgs& a) {
+  const StopSignals stop;
   const auto kind = sim::profile_from_name(a.profile_name);
   if (!kind) {
     std::fprintf(stderr, "strapdown simulate: unknown profile '%s'\n", a.profile_name.c_str());
@@ -60,6 +65,18 @@ int simulate(const SimulateArgs& a) {
   sim::SimSensorPort sensor(config, trajectory, clock);
   SensorChain chain(config, sensor, clock);
 
+  if (!a.truth.empty() && same_output(a.output, a.truth)) {
+    std::fprintf(stderr, "strapdown simulate: --output '%s' and --truth '%s' are the same file: refused\n",
+                 a.output.c_str(), a.truth.c_str());
+    return kExitBadInput;
+  }
+  for (const std::string* written : {&a.output, &a.truth}) {
+    if (!written->empty() && !a.config.empty() && same_regular_file(a.config, *written)) {
+      std::fprintf(stderr, "strapdown simulate: '%s' is the configuration file: refused (it would be destroyed)\n",
+                   written->c_str());
+      return kExitBadInput;
+    }
+  }
   std::string error;
   OutputFile out;
   OutputFile truth;
@@ -77,7 +94,15 @@ int simulate(const SimulateArgs& a) {
   const Eigen::Vector3d field = sensor.field_ned_G();
   const double declination_deg = rad_to_deg(std::atan2(field.y(), field.x()));
   const auto frames = static_cast<std::uint64_t>(std::llround(a.duration_s * a.rate_Hz));
-  for (std::uint64_t i = 0; i < frames; ++i) {
+  if (frames == 0) {
+    std::fprintf(stderr, "strapdown simulate: --duration %g s at --rate %g Hz is no sample at all\n", a.duration_s,
+                 a.rate_Hz);
+    return kExitBadInput;
+  }
+  ProgressBar progress("frames", a.quiet);
+  std::uint64_t i = 0;
+  for (; i < frames && StopSignals::received() == 0; ++i) {
+    progress.update(i, static_cast<double>(i) / static_cast<double>(frames));
     const TimeNs frame_ns = static_cast<TimeNs>(std::llround(static_cast<double>(i) * 1e9 / a.rate_Hz));
     clock.set_ns(frame_ns);
     if (!a.disturbance_mG.empty() && to_seconds(frame_ns) >= a.disturbance_from_s) {
@@ -107,7 +132,20 @@ int simulate(const SimulateArgs& a) {
       truth_line.write_line(truth.get());
     }
   }
-  if (!out.commit(error) || (truth.get() != nullptr && !truth.commit(error))) {
+  progress.finish(i, static_cast<double>(i) / static_cast<double>(frames));
+  if (StopSignals::received() != 0) {
+    std::fprintf(stderr, "strapdown simulate: stopped by %s after %llu of %llu frames (%.3f s); %s\n",
+                 StopSignals::name(StopSignals::received()), static_cast<unsigned long long>(i),
+                 static_cast<unsigned long long>(frames), static_cast<double>(i) / a.rate_Hz,
+                 out.writes_in_place() || truth.writes_in_place()
+                     ? "the rows sent to standard output or a device stay there, no file written"
+                     : "no output written");
+    return kExitBadInput;
+  }
+  // Both files complete before either appears: a failed --truth keeps no --output.
+  const bool has_truth = truth.get() != nullptr;
+  if (!out.finish(error) || (has_truth && !truth.finish(error)) || (has_truth && !truth.publish(error)) ||
+      !out.publish(error)) {
     std::fprintf(stderr, "strapdown simulate: %s\n", error.c_str());
     return kExitBadInput;
   }
@@ -120,10 +158,10 @@ Command add_simulate(CLI::App& app) {
   auto args = std::make_shared<SimulateArgs>();
   CLI::App* sub = app.add_subcommand("simulate", "simulate a flight and write sensors.csv (physical units)");
   sub->add_option("--profile", args->profile_name, "static | swing | tilt-sweep | turn | cruise | tumble | orientations24 | climb | takeoff")->required();
-  sub->add_option("--duration", args->duration_s, "seconds")->check(CLI::Range(0.0, 1e7));
-  sub->add_option("--rate", args->rate_Hz, "samples per second")->check(CLI::Range(1.0, 1000.0));
-  sub->add_option("--output", args->output, "sensors.csv to write")->required();
-  sub->add_option("--truth", args->truth, "truth.csv to write (true attitude)");
+  sub->add_option("--duration", args->duration_s, "seconds")->check(positive_up_to(1e7));
+  sub->add_option("--rate", args->rate_Hz, "samples per second")->check(finite_in(1.0, 1000.0));
+  sub->add_option("--output", args->output, "sensors.csv to write ('-': standard output)")->required();
+  sub->add_option("--truth", args->truth, "truth.csv to write (true attitude; '-': standard output)");
   sub->add_option("--config", args->config, "configuration file (TOML)");
   args->sim.add_to(*sub);
   args->position.add_to(*sub, "the Earth field from the geomagnetic model; overrides --dip-deg, --field-G");
@@ -131,7 +169,8 @@ Command add_simulate(CLI::App& app) {
       ->expected(3)
       ->delimiter(',');
   sub->add_option("--disturbance-from-s", args->disturbance_from_s, "time the disturbance appears, s (default 0)")
-      ->check(CLI::Range(0.0, 1e7));
+      ->check(finite_in(0.0, 1e7));
+  sub->add_flag("--quiet", args->quiet, "no progress bar on a terminal");
   return [args] { return simulate(*args); };
 }
 

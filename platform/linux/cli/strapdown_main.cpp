@@ -4,6 +4,7 @@
 #include <map>
 
 #include "platform/linux/cli/commands.hpp"
+#include "platform/linux/cli/stop_signals.hpp"
 
 int main(int argc, char** argv) {
   using namespace strapdown::cli;
@@ -23,6 +24,19 @@ int main(int argc, char** argv) {
   add(add_calibration);
   add(add_declination);
   add(add_monitor);
+  // CLI11 would answer an unknown word in the subcommand's place with "A subcommand is required".
+  if (argc > 1 && argv[1][0] != '-') {
+    std::string known;
+    bool found = false;
+    for (const CLI::App* sub : app.get_subcommands({})) {
+      found = found || sub->get_name() == argv[1];
+      known += (known.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!found) {
+      std::fprintf(stderr, "strapdown: unknown subcommand '%s' (one of: %s; --help for more)\n", argv[1], known.c_str());
+      return kExitBadInput;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -30,7 +44,12 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : kExitBadInput;
   }
   for (auto& [sub, command] : commands) {
-    if (sub->parsed()) return command();
+    if (!sub->parsed()) continue;
+    const int code = command();
+    // A command stopped by SIGINT/SIGTERM/SIGHUP has cleaned up and said so: now end as the
+    // signal would have ended it.
+    StopSignals::terminate_if_signalled();
+    return code;
   }
   return kExitBadInput;
 }
