@@ -28,15 +28,21 @@ class NodeServiceExtension {
 
 // What the node services need of the frame publisher (components/can_publisher), so neither
 // includes the other: who the node is on the bus, TIS (service 5: one published ID's interval),
-// and the count of malformed received frames that the status frame reports.
+// CAN-FIX parameter enable/disable and node report, and the count of malformed received frames
+// that the status frame reports.
 class CanTransmitControl {
  public:
   virtual ~CanTransmitControl() = default;
   virtual std::uint8_t node_id() const = 0;
-  // CANaerospace has node services on channel 0; CAN-FIX has none (requests are ignored).
-  virtual bool offers_node_services() const = 0;
-  // False (nothing changed) for an ID not published or an interval it cannot honour.
+  // Which node services answer: CANaerospace's (channel 0) or CAN-FIX's (node-specific messages).
+  virtual bool canfix() const = 0;
+  // CANaerospace TIS: false (nothing changed) for an ID not published or an interval it cannot
+  // honour.
   virtual bool set_interval_ms(std::uint32_t can_id, std::int32_t interval_ms) = 0;
+  // CAN-FIX disable / enable parameter: false for an ID that is not one of our parameters.
+  virtual bool set_parameter_enabled(std::uint32_t parameter_id, bool enabled) = 0;
+  // CAN-FIX node report: every enabled parameter goes out at the next publish.
+  virtual void report_all() = 0;
   virtual void count_rx_malformed() = 0;
 };
 

@@ -1,28 +1,41 @@
-// can_node_services: the CANaerospace node services on channel 0 (request ID 128, response 129).
+// can_node_services: the node services of both profiles, answered within one minor frame of the
+// request (<= 10 ms at 100 Hz; CANaerospace allows 100 ms). Layouts: dbc/*.dbc, by generated name.
 //
+// CANaerospace V1.7, channel 0 (request ID 128, response 129):
 //   IDS (service 0, identification): answered for requests addressed to our node ID or to 0
-//       (all nodes), in the frame after the request arrives (<= one 10 ms frame at 100 Hz, well
-//       inside the 100 ms the spec allows). Response: UCHAR4 [hardware rev, software rev,
-//       ID distribution 0, header type 0], message code = the request's.
+//       (all nodes). Response: UCHAR4 [hardware rev, software rev, ID distribution 0, header
+//       type 0], message code = the request's.
 //   TIS (service 5, transmission interval): SHORT2 [CAN-ID, interval ms] changes one published
-//       ID's interval. Response NODATA, message code 0 = applied, 255 = rejected (an ID we do
-//       not publish, or an interval outside [frame period, 32767 ms]); rejected changes nothing.
+//       ID's interval. Response NODATA, message code 0 = OK, -6 (0xFA) = CAN identifier or
+//       transmission rate out of range (an ID we do not publish, or an interval outside
+//       [frame period, 32767 ms]); a refused change changes nothing.
+//   Anything else changes no state: a frame shorter than the 4-byte header, an IDS request whose
+//   data type is not NODATA, a TIS request that is not DLC 8 SHORT2, or an unknown service
+//   addressed to us is counted as malformed (and reaches the status frame's RX error count);
+//   requests for other nodes are ignored. Unknown service codes go to the extensions first
+//   (can_calibration_service, 100-104), which answer even bad requests with their own code.
 //
-// Anything else changes no state: a frame shorter than the 4-byte header, an IDS request whose
-// data type is not NODATA, a TIS request that is not DLC 8 SHORT2, or an unknown service
-// addressed to us is counted as malformed (and reaches the status frame's RX error count);
-// requests for other nodes are ignored; frames on IDs we do not consume are counted apart.
-// At most kMaxFramesPerRun frames are handled per minor frame, so a flood cannot starve the
-// loop: the rest waits in the socket queue, whose overflow the port counts.
-//
-// Frames on IDs other than 128 go to the data consumers (can_position_input); unknown service
-// codes to the extensions (can_calibration_service), which answer even bad requests with an
-// error code (counted as malformed too). The CAN-FIX profile has no CANaerospace node services:
-// there service requests are counted as ignored.
+// CAN-FIX (node-specific messages, received on 1760 + the sender's node ID, answered on 1760 +
+// ours; byte 1 of a response = the requesting node). The mandatory ones:
+//   0 node identification (DLC 2; broadcast too): [0, requester, 1 (spec), device type 0x31
+//       AHRS, firmware revision, model number 24 bits LE], DLC 8.
+//   1 bit rate set (broadcast too): refused (the bit rate is the interface's, set by the
+//       system), answered [1, requester, 0xFF] as the spec says for a failure.
+//   2 node ID set (addressed only): refused; the spec's failure answer is no answer.
+//   3 disable / 4 enable parameter (4: addressed only): [cc, requester, 0 = done | 1 = unknown
+//       parameter]; a disabled parameter is not sent until enabled (not kept over a restart).
+//   5 node report (broadcast too): every enabled parameter goes out at the next publish; no
+//       answer.
+//   Frames that are responses of other nodes (by DLC and content), other control codes and
+//   requests for other nodes are ignored.
+// Frames on other IDs go to the data consumers (can_position_input). At most kMaxFramesPerRun
+// frames are handled per minor frame, so a flood cannot starve the loop: the rest waits in the
+// socket queue, whose overflow the port counts.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <span>
 
 #include "libraries/can_frames/can_frames.hpp"
 #include "interfaces/can_consumers.hpp"
@@ -33,7 +46,9 @@ namespace strapdown {
 
 struct NodeIdentity {
   std::uint8_t hardware_revision = 1;
-  std::uint8_t software_revision = 1;
+  std::uint8_t software_revision = 1;    // CAN-FIX: the firmware revision
+  std::uint8_t canfix_device_type = 0x31;  // CAN-FIX suggested device type: AHRS
+  std::uint32_t model_number = 1;        // CAN-FIX identification, 24 bits
 };
 
 class CanNodeServices final : public Runnable {
@@ -41,7 +56,7 @@ class CanNodeServices final : public Runnable {
   static constexpr int kMaxFramesPerRun = 64;
   static constexpr std::uint8_t kServiceIds = can::cas::NodeServiceRequest::ServiceCodeValues::kIdsIdentification;
   static constexpr std::uint8_t kServiceTis = can::cas::NodeServiceRequest::ServiceCodeValues::kTisTransmissionInterval;
-  static constexpr std::uint8_t kTisRejected = 255;
+  static constexpr std::uint8_t kTisOutOfRange = 0xFA;  // -6: the spec's "out of range"
 
   static constexpr std::size_t kMaxConsumers = 4;
 
@@ -54,6 +69,10 @@ class CanNodeServices final : public Runnable {
   // One received frame (run() calls this for each; tests call it directly).
   void handle(const CanFrame& frame);
 
+  // The CAN IDs the node services take from the bus for a profile: CANaerospace channel 0's
+  // request ID; CAN-FIX every other node's node-specific channel (1761-2015).
+  static std::span<const std::uint32_t> requests_consumed(can::Profile profile);
+
   struct Counters {
     std::uint32_t ids_answered = 0;
     std::uint32_t tis_applied = 0;
@@ -62,11 +81,18 @@ class CanNodeServices final : public Runnable {
     std::uint32_t other_node = 0;      // requests for another node
     std::uint32_t ignored = 0;         // frames on IDs nobody consumes
     std::uint32_t response_drops = 0;  // answers the port could not send
+    // CAN-FIX node-specific requests addressed to us: answered (identification, disable/enable),
+    // refused (bit rate, node ID set, unknown parameter), node reports.
+    std::uint32_t canfix_answered = 0;
+    std::uint32_t canfix_refused = 0;
+    std::uint32_t canfix_reports = 0;
   };
   const Counters& counters() const { return counters_; }
 
  private:
   void respond(const CanFrame& response);
+  void handle_canaerospace(const CanFrame& frame);
+  void handle_canfix(const CanFrame& frame);
   void reject_malformed();
 
   CanPort& port_;

@@ -1,5 +1,6 @@
 #include "components/can_position_input/can_position_input.hpp"
 
+#include <bit>
 #include <cmath>
 
 #include "libraries/can_frames/can_frames.hpp"
@@ -29,20 +30,49 @@ CanPositionInput::CanPositionInput(const PositionFix& configured, double date_de
       hold_ns_(from_seconds(hold_s)),
       alt_m_(configured.alt_m) {}
 
-// By the data type (the DBC multiplexes the value on it): FLOAT degrees (the IEEE-754 bits, never
-// a numeric cast) or LONG degrees x 1e-7, each as the DBC scales it.
-bool CanPositionInput::decode_angle(const CanFrame& f, double& deg) {
+CanPositionInput::Decoded CanPositionInput::take_half(DoubleHalves& h, bool high, std::uint32_t bits,
+                                                      int message_code, double& value) {
+  (high ? h.high : h.low) = bits;
+  (high ? h.high_code : h.low_code) = message_code;
+  if (h.high_code < 0 || h.low_code < 0) return Decoded::kPending;
+  const int apart = (h.high_code - h.low_code + 256) % 256;
+  if (apart != 1 && apart != 255) return Decoded::kPending;  // not one frame apart: wait for a partner
+  value = std::bit_cast<double>((static_cast<std::uint64_t>(h.high) << 32) | h.low);
+  h = DoubleHalves{};
+  return Decoded::kValue;
+}
+
+// By the data type (the DBC multiplexes the value on it), each as the DBC lays it out: FLOAT (the
+// IEEE-754 bits, never a numeric cast), DOUBLEH/DOUBLEL halves, SHORT2 [value, scale] (latitude),
+// SHORT at 180/32767 deg (longitude), LONG degrees x 1e-7.
+CanPositionInput::Decoded CanPositionInput::decode_angle(const CanFrame& f, double& deg) {
   const bool latitude = f.id == kLatitudeId;
   const int type = get_int(latitude ? Latitude::kDataType : Longitude::kDataType, f);
+  const int message_code = get_int(latitude ? Latitude::kMessageCode : Longitude::kMessageCode, f);
   if (type == can::data_type::kFloat) {
     deg = get(latitude ? Latitude::kLatitudeFloat : Longitude::kLongitudeFloat, f);
   } else if (type == can::data_type::kLong) {
     deg = get(latitude ? Latitude::kLatitudeLong : Longitude::kLongitudeLong, f);
+  } else if (type == can::data_type::kDoubleH || type == can::data_type::kDoubleL) {
+    const bool high = type == can::data_type::kDoubleH;
+    const can::SignalSpec& half = latitude ? (high ? Latitude::kLatitudeDoubleHigh : Latitude::kLatitudeDoubleLow)
+                                           : (high ? Longitude::kLongitudeDoubleHigh : Longitude::kLongitudeDoubleLow);
+    return take_half(latitude ? lat_halves_ : lon_halves_, high, static_cast<std::uint32_t>(get(half, f)),
+                     message_code, deg);
+  } else if (latitude && type == can::data_type::kShort2) {
+    const double scale = get(Latitude::kLatitudeShort2Scale, f);
+    if (scale <= 0) {
+      ++counters_.out_of_range;
+      return Decoded::kRejected;
+    }
+    deg = get(Latitude::kLatitudeShort2Value, f) * scale / 32767.0;
+  } else if (!latitude && type == can::data_type::kShort) {
+    deg = get(Longitude::kLongitudeShort, f);
   } else {
     ++counters_.wrong_type;
-    return false;
+    return Decoded::kRejected;
   }
-  return true;
+  return Decoded::kValue;
 }
 
 bool CanPositionInput::consume(const CanFrame& f) {
@@ -66,12 +96,16 @@ bool CanPositionInput::consume(const CanFrame& f) {
   }
   const TimeNs now_ns = clock_.now_ns();
   if (f.id == kUtcId) {
-    if (get_int(Utc::kDataType, f) != can::data_type::kUchar4) {
+    const int type = get_int(Utc::kDataType, f);
+    if (type != can::data_type::kUchar4 && type != can::data_type::kChar4) {
       ++counters_.wrong_type;
       return true;
     }
-    const int h = get_int(Utc::kUtcHours, f), m = get_int(Utc::kUtcMinutes, f), s = get_int(Utc::kUtcSeconds, f);
-    if (h > 23 || m > 59 || s > 60) {
+    const bool signed_chars = type == can::data_type::kChar4;
+    const int h = get_int(signed_chars ? Utc::kUtcHoursChar4 : Utc::kUtcHours, f);
+    const int m = get_int(signed_chars ? Utc::kUtcMinutesChar4 : Utc::kUtcMinutes, f);
+    const int s = get_int(signed_chars ? Utc::kUtcSecondsChar4 : Utc::kUtcSeconds, f);
+    if (h < 0 || m < 0 || s < 0 || h > 23 || m > 59 || s > 60) {
       ++counters_.out_of_range;
       return true;
     }
@@ -92,6 +126,9 @@ bool CanPositionInput::consume(const CanFrame& f) {
       alt_m = get(Height::kHeightFloat, f);
     } else if (type == can::data_type::kLong) {
       alt_m = get(Height::kHeightLong, f);  // millimetres
+    } else if (type == can::data_type::kShort2) {
+      const double scale = get(Height::kHeightShort2Scale, f);
+      alt_m = scale > 0 ? get(Height::kHeightShort2Value, f) * scale / 32767.0 : std::nan("");  // no scale: out of range
     } else {
       ++counters_.wrong_type;
       return true;
@@ -105,7 +142,7 @@ bool CanPositionInput::consume(const CanFrame& f) {
     return true;
   }
   double deg = 0.0;
-  if (!decode_angle(f, deg)) return true;
+  if (decode_angle(f, deg) != Decoded::kValue) return true;
   if (f.id == kLatitudeId) {
     if (!std::isfinite(deg) || deg < -90.0 || deg > 90.0) {
       ++counters_.out_of_range;

@@ -2,10 +2,14 @@
 // is dbc/strapdown-canaerospace.dbc's: GpsAircraftLatitude, GpsAircraftLongitude,
 // GpsHeightAboveEllipsoid, Utc).
 //
-//   1036 GPS aircraft latitude   FLOAT deg  | LONG deg x 1e-7 (north +)
-//   1037 GPS aircraft longitude  FLOAT deg  | LONG deg x 1e-7 (east +)
-//   1038 GPS height above ellipsoid  FLOAT m | LONG mm (our choice, see README.md)
-//   1200 UTC                     UCHAR4 [hours, minutes, seconds, 0]: time of day only
+//   1036 GPS aircraft latitude   DOUBLEH+DOUBLEL | FLOAT | SHORT2 deg (the spec's types), LONG deg x 1e-7
+//   1037 GPS aircraft longitude  DOUBLEH+DOUBLEL | FLOAT | SHORT deg (the spec's types), LONG deg x 1e-7
+//   1038 GPS height above ellipsoid  FLOAT | SHORT2 m (the spec's), LONG mm (our choice, see README.md)
+//   1200 UTC                     CHAR4 (the spec's) | UCHAR4 [hours, minutes, seconds, 0]: time of day only
+// SHORT2 is the spec's analog form [value, scale]: value x scale / 32767. SHORT longitude has no
+// scale in the frame: full scale 32767 = 180 deg. A DOUBLE is its two 32-bit halves in two frames
+// with adjacent message codes, either order; a half whose partner never comes is replaced by the
+// next one.
 //
 // Decoded by the data-type byte; any other type, a DLC other than 8 (every accepted frame
 // carries 4 data bytes), a non-zero service code (the sender says the data is not good), a
@@ -34,7 +38,7 @@ struct CanPositionCounters {
   std::uint32_t wrong_length = 0;
   std::uint32_t wrong_type = 0;
   std::uint32_t not_good = 0;      // service code != 0
-  std::uint32_t out_of_range = 0;  // non-finite or outside the physical range
+  std::uint32_t out_of_range = 0;  // non-finite or outside the physical range (or a SHORT2 scale <= 0)
   std::uint32_t day_rollovers = 0;
   std::uint32_t losses = 0;        // times the GPS fix was dropped after hold_s
 };
@@ -66,7 +70,15 @@ class CanPositionInput final : public PositionPort, public CanDataConsumer {
   }
 
  private:
-  bool decode_angle(const CanFrame& f, double& deg);
+  enum class Decoded { kValue, kPending, kRejected };
+  Decoded decode_angle(const CanFrame& f, double& deg);
+  // DOUBLEH / DOUBLEL: the two halves of a double arrive in two frames; a value exists once both
+  // have, with adjacent message codes (one frame apart: not halves of different values).
+  struct DoubleHalves {
+    std::uint32_t high = 0, low = 0;
+    int high_code = -1, low_code = -1;  // message code of the frame, -1: none held
+  };
+  Decoded take_half(DoubleHalves& halves, bool high, std::uint32_t bits, int message_code, double& value);
   void check_age(TimeNs now_ns);
 
   PositionFix configured_;
@@ -79,6 +91,7 @@ class CanPositionInput final : public PositionPort, public CanDataConsumer {
   bool lost_ = false;
   bool stale_ = false;
   int last_utc_s_ = -1;
+  DoubleHalves lat_halves_, lon_halves_;
   CanPositionCounters counters_{};
 };
 

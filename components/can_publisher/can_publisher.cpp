@@ -104,6 +104,11 @@ constexpr PublishedFrame fix_frame(Quantity quantity, const can::SignalSpec* val
   return {&M::kFrame, quantity, value, &M::kNodeId, nullptr, nullptr, nullptr, &M::kIndex, &M::kQuality, &M::kFailure};
 }
 
+// Each pipeline flag and the status signal that carries it (both profiles name them alike).
+struct FlagSignal {
+  const can::SignalSpec* signal;
+  FlagWord bit;
+};
 constexpr std::array kCanaerospaceFrames{
     cas_frame<cas::BodyLongitudinalAcceleration>(Quantity::kAccLongitudinal_g,
                                                  &cas::BodyLongitudinalAcceleration::kBodyLongitudinalAcceleration),
@@ -129,15 +134,35 @@ constexpr std::array kCanfixFrames{
     fix_frame<fix::LongitudinalAcceleration>(Quantity::kAccLongitudinal_g,
                                              &fix::LongitudinalAcceleration::kLongitudinalAcceleration),
     fix_frame<fix::TurnRate>(Quantity::kHeadingRate_deg_s, &fix::TurnRate::kTurnRate),
-    PublishedFrame{&fix::NodeStatus::kFrame, Quantity::kStatusFlags},
+    // Node status, one parameter per message (the spec's layout: type in bytes 1-2).
+    PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusFlags},
+    PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusTxErrors},
+    PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusRxErrors},
+    PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusRxOverruns},
 };
 
-// Each pipeline flag and the status signal that carries it (both profiles name them alike).
-struct FlagSignal {
-  const can::SignalSpec* signal;
-  FlagWord bit;
-};
-// Flags 0-22: every status frame carries them.
+// The CAN-FIX status word (type 0, WORD: 0 = good, one error per bit). Bits 0-12 are the
+// sensor and acquisition flags at their flags.hpp positions; 13 uncalibrated; 14 a timing fault
+// (overrun or queue overflow); 15 the heading held invalid by a flight condition. Not in the
+// word: caution (advisory), model expired / no position (true heading and declination, which
+// this profile does not send).
+using NodeSpecific = fix::NodeSpecific;
+constexpr std::array<FlagSignal, 13> kFixStatusWordFlags{{
+    {&NodeSpecific::kStatusMagSaturated, flag::kMagSaturated},   {&NodeSpecific::kStatusMagNotFinite, flag::kMagNotFinite},
+    {&NodeSpecific::kStatusMagStuck, flag::kMagStuck},           {&NodeSpecific::kStatusMagOutOfRange, flag::kMagOutOfRange},
+    {&NodeSpecific::kStatusAccSaturated, flag::kAccSaturated},   {&NodeSpecific::kStatusAccNotFinite, flag::kAccNotFinite},
+    {&NodeSpecific::kStatusAccStuck, flag::kAccStuck},           {&NodeSpecific::kStatusAccOutOfRange, flag::kAccOutOfRange},
+    {&NodeSpecific::kStatusTempInvalid, flag::kTempInvalid},     {&NodeSpecific::kStatusStrapFault, flag::kStrapFault},
+    {&NodeSpecific::kStatusAdcFault, flag::kAdcFault},           {&NodeSpecific::kStatusOffsetDrift, flag::kOffsetDrift},
+    {&NodeSpecific::kStatusNoSample, flag::kNoSample}}};
+constexpr FlagWord kHeadingConditions = flag::kPitchLimit | flag::kAccelGate | flag::kTurnGate | flag::kHoldOff |
+                                        flag::kMagDisturbance | flag::kBlackout;
+constexpr std::uint8_t kControlCodeNodeStatus = 6;
+// The node status types of the spec's table (statusparameters) this node sends.
+constexpr std::uint16_t kStatusTypeWord = 0, kStatusTypeTxErrors = 5, kStatusTypeRxErrors = 6,
+                        kStatusTypeRxOverruns = 7;
+
+// Flags 0-22: the compass pipeline's.
 template <class M>
 constexpr std::array<FlagSignal, 23> compass_flag_signals() {
   return {{{&M::kMagSaturated, flag::kMagSaturated},     {&M::kMagNotFinite, flag::kMagNotFinite},
@@ -177,9 +202,6 @@ constexpr auto kCasFlagSignals =
                                              {&cas::StrapdownStatusFlags::kGyroOutOfRange, flag::kGyroOutOfRange}}}),
            ahrs_flag_signals<cas::StrapdownStatusFlags>());
 static_assert(kCasFlagSignals.size() == kFlagNames.size(), "every flag has a CANaerospace status bit");
-// CAN-FIX's 8-byte node status has room for flags 0-22 and the four AHRS flags in its spare bits;
-// the gyro's fault flags (23-26) reach CAN-FIX only through the parameters' quality bits.
-constexpr auto kFixFlagSignals = joined(compass_flag_signals<fix::NodeStatus>(), ahrs_flag_signals<fix::NodeStatus>());
 
 // The counters and condition bits of the status frames.
 struct CounterSignals {
@@ -192,7 +214,6 @@ constexpr CounterSignals counter_signals() {
           &M::kQueueOverflowActive, &M::kHeadingValid, &M::kAttitudeValid, &M::kTrueHeadingValid};
 }
 constexpr CounterSignals kCasCounterSignals = counter_signals<cas::StrapdownStatusCounters>();
-constexpr CounterSignals kFixCounterSignals = counter_signals<fix::NodeStatus>();
 
 double value_of(Quantity q, const AttitudeSolution& s, can::Profile profile) {
   switch (q) {
@@ -236,7 +257,7 @@ CanPublisher::CanPublisher(can::Profile profile, std::uint8_t node_id, CanPort& 
     Slot& slot = slots_[count_++];
     slot.frame = &f;
     slot.id = f.message->id;
-    if (profile == can::Profile::kCanfix && f.quantity == Quantity::kStatusFlags) {
+    if (profile == can::Profile::kCanfix && f.message == &fix::NodeSpecific::kFrame) {
       slot.id = can::kCanfixNodeSpecificBase + node_id;  // node-specific: 1760 + our node ID
     }
     slot.interval_ns = static_cast<TimeNs>(f.message->cycle_ms) * kNsPerMs;
@@ -254,6 +275,32 @@ bool CanPublisher::set_interval_ms(std::uint32_t can_id, std::int32_t interval_m
     return true;
   }
   return false;
+}
+
+bool CanPublisher::set_parameter_enabled(std::uint32_t parameter_id, bool enabled) {
+  for (std::size_t i = 0; i < count_; ++i) {
+    Slot& slot = slots_[i];
+    if (slot.id != parameter_id || slot.frame->value == nullptr) continue;  // parameters only, not status
+    slot.enabled = enabled;
+    return true;
+  }
+  return false;
+}
+
+bool CanPublisher::parameter_enabled(std::uint32_t parameter_id) const {
+  for (std::size_t i = 0; i < count_; ++i) {
+    if (slots_[i].id == parameter_id && slots_[i].frame->value != nullptr) return slots_[i].enabled;
+  }
+  return false;
+}
+
+void CanPublisher::report_all() {
+  if (!started_) return;  // the first publish() sends everything anyway
+  const TimeNs now_ns = clock_.now_ns();
+  for (std::size_t i = 0; i < count_; ++i) {
+    Slot& slot = slots_[i];
+    if (slot.frame->value != nullptr && slot.enabled) slot.next_due_ns = now_ns;
+  }
 }
 
 std::optional<std::uint32_t> CanPublisher::interval_ms(std::uint32_t can_id) const {
@@ -276,6 +323,11 @@ void CanPublisher::publish(const AttitudeSolution& solution, const NodeStatus& s
   for (std::size_t i = 0; i < count_; ++i) {
     Slot& slot = slots_[i];
     if (slot.next_due_ns > horizon_ns) continue;
+    if (!slot.enabled) {  // disabled (CAN-FIX): keeps its schedule, sends nothing
+      slot.next_due_ns += slot.interval_ns;
+      if (slot.next_due_ns <= now_ns) slot.next_due_ns = now_ns + slot.interval_ns;
+      continue;
+    }
     CanFrame frame;
     frame.id = slot.id;
     build(slot, solution, status, frame);
@@ -332,11 +384,27 @@ void CanPublisher::build(const Slot& slot, const AttitudeSolution& s, const Node
     return;
   }
 
-  // CAN-FIX
-  if (f.quantity == Quantity::kStatusFlags) {
-    put(&fix::NodeStatus::kControlCode, 6, frame);  // control code 6: node status
-    put_flags(kFixFlagSignals, s.flags, frame);
-    put_counters(kFixCounterSignals);
+  // CAN-FIX node status: one parameter per message, its type in bytes 1-2.
+  if (f.message == &NodeSpecific::kFrame) {
+    put(&NodeSpecific::kControlCode, kControlCodeNodeStatus, frame);
+    if (f.quantity == Quantity::kStatusFlags) {
+      frame.dlc = 5;  // WORD
+      put(&NodeSpecific::kStatusType, kStatusTypeWord, frame);
+      put_flags(kFixStatusWordFlags, s.flags, frame);
+      put(&NodeSpecific::kStatusUncalibrated, (s.flags & flag::kUncalibrated) != 0 ? 1 : 0, frame);
+      put(&NodeSpecific::kStatusTimingFault, status.overrun || status.queue_overflow ? 1 : 0, frame);
+      put(&NodeSpecific::kStatusHeadingCondition, (s.flags & kHeadingConditions) != 0 ? 1 : 0, frame);
+      return;
+    }
+    frame.dlc = 7;  // UDINT
+    const std::uint16_t type = f.quantity == Quantity::kStatusTxErrors   ? kStatusTypeTxErrors
+                               : f.quantity == Quantity::kStatusRxErrors ? kStatusTypeRxErrors
+                                                                         : kStatusTypeRxOverruns;
+    const std::uint32_t count = f.quantity == Quantity::kStatusTxErrors   ? tx_drops
+                                : f.quantity == Quantity::kStatusRxErrors ? port.rx_error_frames + counters_.rx_malformed_count
+                                                                          : port.rx_overflow_drops;
+    put(&NodeSpecific::kStatusType, type, frame);
+    put(&NodeSpecific::kStatusCounter, count, frame);
     return;
   }
   const double value = value_of(f.quantity, s, profile_);

@@ -30,7 +30,8 @@ enum class Quantity : std::uint8_t {
   kAccLongitudinal_g, kAccLateral_g, kAccNormal_g,
   kPitch_deg, kRoll_deg,
   kHeading180_deg, kHeadingRate_deg_s, kHeadingMag_deg, kDeclination_deg, kHeadingTrue180_deg,
-  kStatusFlags, kStatusCounters,
+  kStatusFlags, kStatusCounters,  // CANaerospace 1800 / 1801; CAN-FIX node status type 0 (the word)
+  kStatusTxErrors, kStatusRxErrors, kStatusRxOverruns,  // CAN-FIX node status types 5, 6, 7
 };
 
 // One periodic frame of a profile: its DBC message, what it carries, and the signals the
@@ -93,6 +94,13 @@ class CanPublisher final : public SolutionSinkPort, public CanTransmitControl {
   // [tick, 32767 ms].
   bool set_interval_ms(std::uint32_t can_id, std::int32_t interval_ms) override;
   std::optional<std::uint32_t> interval_ms(std::uint32_t can_id) const;
+  // CAN-FIX disable / enable parameter (control codes 3, 4): false for an ID that is not one of
+  // our parameters (the spec's "unknown parameter"). A disabled parameter is not sent, not even
+  // by a node report.
+  bool set_parameter_enabled(std::uint32_t parameter_id, bool enabled) override;
+  bool parameter_enabled(std::uint32_t parameter_id) const;
+  // CAN-FIX node report (control code 5): every enabled parameter goes out at the next publish().
+  void report_all() override;
   // The periodic IDs this node publishes, in table order.
   std::size_t message_count() const { return count_; }
   std::uint32_t message_id(std::size_t i) const { return slots_[i].id; }
@@ -108,7 +116,7 @@ class CanPublisher final : public SolutionSinkPort, public CanTransmitControl {
 
   can::Profile profile() const { return profile_; }
   std::uint8_t node_id() const override { return node_id_; }
-  bool offers_node_services() const override { return profile_ == can::Profile::kCanaerospace; }
+  bool canfix() const override { return profile_ == can::Profile::kCanfix; }
 
  private:
   struct Slot {
@@ -119,6 +127,7 @@ class CanPublisher final : public SolutionSinkPort, public CanTransmitControl {
     TimeNs last_sent_ns = 0;
     std::uint8_t message_code = 0;
     bool sent_once = false;
+    bool enabled = true;
   };
   void build(const Slot& slot, const AttitudeSolution& s, const NodeStatus& status, CanFrame& frame) const;
 

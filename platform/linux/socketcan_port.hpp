@@ -24,7 +24,7 @@ namespace strapdown {
 
 class SocketCanPort final : public CanPort {
  public:
-  static constexpr std::size_t kMaxFilters = 32;
+  static constexpr std::size_t kMaxFilters = 264;  // CAN-FIX: 255 node-specific channels (CAN_RAW_FILTER_MAX is 512)
 
   SocketCanPort() = default;
   ~SocketCanPort() override;

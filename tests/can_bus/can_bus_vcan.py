@@ -201,6 +201,15 @@ def main():
     time.sleep(3.0)
     mon = subprocess.run([a.strapdown, "monitor", "--dbc", f"{a.dbc_dir}/strapdown-canfix.dbc", "--can", "vcan0",
                           "--duration", "1.5"], capture_output=True, text=True, timeout=60)
+    # CAN-FIX node-specific requests from node 145 (its channel 1760 + 145 = 0x771) to node 1:
+    # identification, bit rate set (refused: 0xFF), node ID set (refused: no answer), disable and
+    # enable parameter 389 (heading), an unknown parameter 387 (answered 1).
+    fix_requests = {}
+    for name, frame in (("ids", "771#0001"), ("bitrate", "771#010102"), ("nodeid", "771#020107"),
+                        ("disable", "771#03018501"), ("enable", "771#04018501"), ("unknown", "771#03018301")):
+        fix_requests[name] = time.time()
+        cansend(frame)
+        time.sleep(0.12)
     rc_b = node_b.wait(timeout=120)
     rc_c = node_c.wait(timeout=120)
     time.sleep(0.3)
@@ -275,7 +284,7 @@ def main():
     t_req, resp = answer_to("010C0500046D00C8", 5)
     check(resp is not None and resp[1][3] == 0, "A: TIS 1133 -> 200 ms acknowledged (message code 0)")
     t_req, resp = answer_to("010C050003E700C8", 5)
-    check(resp is not None and resp[1][3] == 255, "A: TIS for an unknown ID rejected (message code 255)")
+    check(resp is not None and resp[1][3] == 0xFA, "A: TIS for an unknown ID refused with the spec's -6 (0xFA), out of range")
     # Status counters: malformed requests (and random frames) counted; the injected bus-off counted.
     counters = [(t, decode(cas_db, 1801, d)) for (t, d) in own(frames, 1801, 1, 8)]
     late = [c for (t, c) in counters if t > events["random_end"] + 0.6]
@@ -298,9 +307,57 @@ def main():
     # ---- checks B (CAN-FIX) -------------------------------------------------------------------
     check(rc_b == 0, f"B: CAN-FIX node exited {rc_b}")
     for m in fix_db.frames:
-        status = m.arbitration_id.id >= 1760  # node status: byte 0 is control code 6, not the node ID
-        rate_check("B", frames, m.arbitration_id.id, int(m.cycle_time), t0b + 1.0, t0b + 5.5, tol, 6 if status else 1,
-                   m.size)
+        if int(m.cycle_time or 0) == 0 or m.arbitration_id.id >= 1760:
+            continue  # received requests; node status is checked per status type below
+        rate_check("B", frames, m.arbitration_id.id, int(m.cycle_time), t0b + 1.0, t0b + 5.5, tol, 1, m.size)
+    # Node status (spec: control code 6, parameter type in bytes 1-2, value from byte 3): the
+    # status word (type 0, WORD, DLC 5) and the CAN error counters (types 5-7, UDINT, DLC 7), each
+    # once per status cycle.
+    status_cycle_ms = int(fix_db.frame_by_id(canmatrix.ArbitrationId(1761)).cycle_time)
+    for status_type, dlc in ((0, 5), (5, 7), (6, 7), (7, 7)):
+        sel = [t for (t, i, d) in frames if i == 1761 and len(d) == dlc and d[0] == 6 and d[1] | (d[2] << 8) == status_type
+               and t0b + 1.0 <= t <= t0b + 5.5]
+        expected = 4500.0 / status_cycle_ms
+        check(abs(len(sel) - expected) <= 1.5,
+              f"B: node status type {status_type} (DLC {dlc}) sent {len(sel)} times in 4.5 s, expected {expected:.1f}")
+    bad_status = [d.hex() for (t, i, d) in frames if t >= t0b and i == 1761 and d[:1] == b"\x06" and len(d) not in (5, 7)]
+    check(not bad_status, f"B: every node status message has the spec's length ({bad_status[:3]})")
+    # Node-specific responses, on node 1's channel 1761, addressed back to node 145 (byte 1).
+    def fix_response(name, code):
+        after = [(t, d) for (t, i, d) in frames if i == 1761 and len(d) >= 2 and d[0] == code and d[1] == 145
+                 and t >= fix_requests[name]]
+        return after[0] if after else None
+    ids = fix_response("ids", 0)
+    # Response time on the bus: from the request frame as candump saw it to the answer.
+    ids_request = [t for (t, i, d) in frames if i == 0x771 and d == bytes([0, 1]) and t >= fix_requests["ids"]]
+    ids_ms = (ids[0] - ids_request[0]) * 1000.0 if ids and ids_request else float("nan")
+    results["canfix_ids_response_ms"] = round(ids_ms, 2)
+    check(ids is not None and len(ids[1]) == 8 and ids[1][2] == 1 and ids[1][3] == 0x31,
+          f"B: CAN-FIX node identification answered: spec 1, device type 0x31 ({ids[1].hex() if ids else None})")
+    check(ids_ms < 100.0, f"B: CAN-FIX identification response time {ids_ms:.1f} ms < 100 ms")
+    rate = fix_response("bitrate", 1)
+    check(rate is not None and rate[1][:3] == bytes([1, 145, 0xFF]), f"B: bit rate set refused with 0xFF ({rate})")
+    nodeid = fix_response("nodeid", 2)
+    check(nodeid is None, "B: node ID set refused: no answer (the spec's failure)")
+    for name, code, result in (("disable", 3, 0), ("enable", 4, 0), ("unknown", 3, 1)):
+        r = fix_response(name, code)
+        check(r is not None and len(r[1]) == 3 and r[1][2] == result,
+              f"B: {name} parameter answered with result {result} ({r[1].hex() if r else None})")
+    # From the disable's answer to the enable's answer (the request times include cansend's
+    # start-up in the guest), less one minor frame for a frame published before the answer.
+    disabled, enabled = fix_response("disable", 3), fix_response("enable", 4)
+    heading_during = [t for (t, d) in own(frames, 389, 1, 5)
+                      if disabled and enabled and disabled[0] + 0.015 <= t < enabled[0]]
+    check(not heading_during, f"B: a disabled parameter (389) is not sent ({len(heading_during)} frames)")
+    # Consumer timeouts: FIX-Gateway marks a key old after 300 ms; every parameter must go out at
+    # least three times within that, i.e. no gap above 100 ms, while node C and the monitor share
+    # the guest's CPU.
+    for m in fix_db.frames:
+        if int(m.cycle_time or 0) == 0 or m.arbitration_id.id >= 1760:
+            continue
+        sel = [t for (t, d) in own(frames, m.arbitration_id.id, 1, m.size) if t0b + 1.0 <= t <= fix_requests["ids"]]
+        gap_ms = max((b - a for a, b in zip(sel, sel[1:])), default=float("inf")) * 1000.0
+        check(gap_ms <= 100.0, f"B: CAN-FIX {m.name} ({m.arbitration_id.id}) worst gap {gap_ms:.0f} ms <= 100 ms")
     worst_b = {"pitch": 0.0, "roll": 0.0, "heading": 0.0}
     flags_b = 0
     for ident, sig, key in ((384, "PitchAngle", "pitch"), (385, "RollAngle", "roll"), (389, "Heading", "heading")):

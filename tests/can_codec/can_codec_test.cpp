@@ -136,43 +136,38 @@ TEST(CanCodec, DecodingChecksTheLengthFirst) {
   EXPECT_EQ(out, (std::array<std::uint8_t, 8>{}));
 }
 
-TEST(CanCodec, BothStatusFramesCarryEveryPipelineFlagAtItsBit) {
-  for (Profile p : {Profile::kCanaerospace, Profile::kCanfix}) {
-    const MessageSpec* status = find_message(p, p == Profile::kCanaerospace ? cas::StrapdownStatusFlags::kFrameId
-                                                                            : fix::NodeStatus::kFrameId);
-    ASSERT_NE(status, nullptr);
-    for (const FlagName& f : kFlagNames) {
-      // CAN-FIX's 8-byte frame holds flags 0-22 in its word and the AHRS flags in spare bits;
-      // the gyro fault flags do not fit (they reach CAN-FIX through the quality bits).
-      if (p == Profile::kCanfix && (f.bit & flag::kGyroFaults)) {
-        EXPECT_EQ(status->find(camel(f.name)), nullptr) << f.name;
-        continue;
-      }
-      const SignalSpec* s = status->find(camel(f.name));
-      ASSERT_NE(s, nullptr) << f.name;
-      std::array<std::uint8_t, 8> d{};
-      // Setting the bit's signal alone must put exactly that flag bit into the word.
-      ASSERT_TRUE(encode_signal(s->layout, 1, d.data(), status->dlc));
-      if (p == Profile::kCanaerospace) {
-        const std::uint32_t word = (std::uint32_t{d[4]} << 24) | (std::uint32_t{d[5]} << 16) | (std::uint32_t{d[6]} << 8) | d[7];
-        EXPECT_EQ(word, f.bit) << f.name;
-      } else if (f.bit <= flag::kNoPosition) {
-        const std::uint32_t word = std::uint32_t{d[1]} | (std::uint32_t{d[2]} << 8) | (std::uint32_t{d[3]} << 16);
-        EXPECT_EQ(word, f.bit) << f.name;
-      } else {
-        // ahrs -> bit 31, heading_free -> 61, free_limit -> 62, ahrs_aligning -> 63
-        const std::uint64_t frame = [&] {
-          std::uint64_t v = 0;
-          for (int i = 7; i >= 0; --i) v = (v << 8) | d[static_cast<std::size_t>(i)];
-          return v;
-        }();
-        const int expected = f.bit == flag::kAhrs ? 31 : f.bit == flag::kHeadingFree ? 61 : f.bit == flag::kFreeLimit ? 62 : 63;
-        EXPECT_EQ(frame, std::uint64_t{1} << expected) << f.name;
-      }
-    }
-    for (const char* counter : {"CanTxDropCount", "CanRxErrorCount", "CanBusOffCount", "OverrunActive", "QueueOverflowActive"}) {
-      EXPECT_NE(status->find(counter) ? status->find(counter) : find_message(p, status->id + 1)->find(counter), nullptr);
-    }
+// Issue 11 changed the CAN-FIX half of this test deliberately: CAN-FIX node status follows the
+// spec's layout (one parameter per message, its type in bytes 1-2), so the whole flag word is in
+// the CANaerospace status frame and the CAN-FIX status word carries the 16 bits the spec allows
+// (tests/can_publisher: CanfixNodeStatus...).
+TEST(CanCodec, TheCanaerospaceStatusFrameCarriesEveryPipelineFlagAtItsBit) {
+  const Profile p = Profile::kCanaerospace;
+  const MessageSpec* status = find_message(p, cas::StrapdownStatusFlags::kFrameId);
+  ASSERT_NE(status, nullptr);
+  for (const FlagName& f : kFlagNames) {
+    const SignalSpec* s = status->find(camel(f.name));
+    ASSERT_NE(s, nullptr) << f.name;
+    std::array<std::uint8_t, 8> d{};
+    // Setting the bit's signal alone must put exactly that flag bit into the word.
+    ASSERT_TRUE(encode_signal(s->layout, 1, d.data(), status->dlc));
+    const std::uint32_t word =
+        (std::uint32_t{d[4]} << 24) | (std::uint32_t{d[5]} << 16) | (std::uint32_t{d[6]} << 8) | d[7];
+    EXPECT_EQ(word, f.bit) << f.name;
+  }
+  for (const char* counter : {"CanTxDropCount", "CanRxErrorCount", "CanBusOffCount", "OverrunActive", "QueueOverflowActive"}) {
+    EXPECT_NE(status->find(counter) ? status->find(counter) : find_message(p, status->id + 1)->find(counter), nullptr);
+  }
+}
+
+TEST(CanCodec, TheCanfixStatusWordHoldsTheSensorFlagsAtTheirBits) {
+  const MessageSpec& status = fix::NodeSpecific::kFrame;
+  for (const FlagName& f : kFlagNames) {
+    if (f.bit > flag::kNoSample) continue;  // bits 0-12: the sensor and acquisition faults
+    const SignalSpec* s = status.find("Status" + camel(f.name));
+    ASSERT_NE(s, nullptr) << f.name;
+    std::array<std::uint8_t, 8> d{};
+    ASSERT_TRUE(encode_signal(s->layout, 1, d.data(), 5));  // the WORD message: DLC 5
+    EXPECT_EQ(std::uint32_t{d[3]} | (std::uint32_t{d[4]} << 8), f.bit) << f.name;
   }
 }
 

@@ -49,11 +49,15 @@ int main() {
       std::uint8_t data[8] = {};
       int salt = static_cast<int>(m.id);
       bool first_signal = true;
+      // Encoded first, decoded after from the whole frame (signals of one multiplexor value may
+      // share bits: the CAN-FIX node status word and counters).
       for (const SignalSpec& s : m.signals) {
         const bool present = s.mux == kNotMultiplexed || s.mux == kMultiplexor || s.mux == mux_value;
-        double value = s.mux == kMultiplexor ? mux_value : sample_value(s, ++salt);
-        if (present) encode_signal(s.layout, value, data, m.dlc);
-        if (present) value = *decode_signal(s.layout, data, m.dlc);
+        if (present) encode_signal(s.layout, s.mux == kMultiplexor ? mux_value : sample_value(s, ++salt), data, m.dlc);
+      }
+      for (const SignalSpec& s : m.signals) {
+        const bool present = s.mux == kNotMultiplexed || s.mux == kMultiplexor || s.mux == mux_value;
+        const double value = present ? *decode_signal(s.layout, data, m.dlc) : 0.0;
         std::printf("%s    {\"name\": \"%.*s\", \"start_bit\": %u, \"length\": %u, \"order\": \"%s\", \"type\": \"%s\", "
                     "\"factor\": %.17g, \"offset\": %.17g, \"min\": %.17g, \"max\": %.17g, \"unit\": \"%.*s\", "
                     "\"mux\": %d, \"present\": %s, \"value\": %.17g}",

@@ -198,3 +198,102 @@ TEST(CanPositionInput, AGpsMoveRecomputesTheDeclination) {
   EXPECT_GT(std::abs(s.declination_deg - before), 5.0);
   EXPECT_EQ(monitor.counters().evaluation_count, 2);
 }
+
+// ---- issue 11: every type CANaerospace V1.7 lists for 1036/1037, and UTC as CHAR4 -------------
+
+namespace {
+CanFrame coded(CanFrame f, std::uint8_t message_code) {
+  f.data[3] = message_code;
+  return f;
+}
+std::pair<CanFrame, CanFrame> double_halves(std::uint32_t id, double deg, std::uint8_t code) {
+  const auto bits = std::bit_cast<std::uint64_t>(deg);
+  return {coded(word_frame(id, can::data_type::kDoubleH, static_cast<std::uint32_t>(bits >> 32)), code),
+          coded(word_frame(id, can::data_type::kDoubleL, static_cast<std::uint32_t>(bits)),
+                static_cast<std::uint8_t>(code + 1))};
+}
+CanFrame short2_frame(std::uint32_t id, std::int16_t value, std::int16_t scale) {
+  return word_frame(id, can::data_type::kShort2,
+                    (static_cast<std::uint32_t>(static_cast<std::uint16_t>(value)) << 16) | static_cast<std::uint16_t>(scale));
+}
+}  // namespace
+
+TEST(CanPositionInput, ADoubleFromItsTwoHalvesInEitherOrderIsTheFullPrecisionPosition) {
+  SimClock clock;
+  CanPositionInput in(PositionFix{}, 2026.5, clock);
+  const auto [lat_high, lat_low] = double_halves(1036, 47.397742123456, 10);
+  const auto [lon_high, lon_low] = double_halves(1037, 8.545594987654, 200);
+  EXPECT_TRUE(in.consume(lat_high));
+  EXPECT_TRUE(in.consume(lat_low));
+  EXPECT_TRUE(in.consume(lon_low));  // low half first
+  EXPECT_TRUE(in.consume(lon_high));
+  PositionFix fix;
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_EQ(fix.lat_deg, 47.397742123456);
+  EXPECT_EQ(fix.lon_deg, 8.545594987654);
+}
+
+TEST(CanPositionInput, HalvesOfDifferentDoublesAreNeverJoined) {
+  SimClock clock;
+  CanPositionInput in(PositionFix{}, 2026.5, clock);
+  const auto [high_a, low_a] = double_halves(1036, 10.0, 10);
+  const auto [high_b, low_b] = double_halves(1036, 80.0, 20);
+  in.consume(high_a);
+  in.consume(low_b);  // message codes 10 and 21: not one frame apart
+  EXPECT_EQ(in.counters().latitude, 0u);
+  in.consume(high_b);  // 20 and 21: the pair of 80 deg
+  EXPECT_EQ(in.counters().latitude, 1u);
+  in.consume(float_frame(1037, 5.0f));
+  PositionFix fix;
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_EQ(fix.lat_deg, 80.0);
+}
+
+TEST(CanPositionInput, Short2LatitudeIsItsValueScaledToTheMaximumItCarries) {
+  SimClock clock;
+  CanPositionInput in(PositionFix{}, 2026.5, clock);
+  EXPECT_TRUE(in.consume(short2_frame(1036, 16384, 90)));  // 16384 of 32767 at a 90 deg scale
+  EXPECT_TRUE(in.consume(float_frame(1037, 5.0f)));
+  PositionFix fix;
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_NEAR(fix.lat_deg, 16384.0 * 90.0 / 32767.0, 1e-12);
+  EXPECT_TRUE(in.consume(short2_frame(1036, 100, 0)));  // no scale: out of range, not 0 deg
+  EXPECT_EQ(in.counters().out_of_range, 1u);
+}
+
+TEST(CanPositionInput, ShortLongitudeSpansPlusMinus180Degrees) {
+  SimClock clock;
+  CanPositionInput in(PositionFix{}, 2026.5, clock);
+  CanFrame lon = word_frame(1037, can::data_type::kShort, static_cast<std::uint32_t>(static_cast<std::uint16_t>(-16384)) << 16);
+  EXPECT_TRUE(in.consume(float_frame(1036, 5.0f)));
+  EXPECT_TRUE(in.consume(lon));
+  PositionFix fix;
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_NEAR(fix.lon_deg, -16384.0 * 180.0 / 32767.0, 1e-9);
+  // SHORT is the spec's type for longitude only; SHORT2 for latitude only.
+  EXPECT_TRUE(in.consume(word_frame(1036, can::data_type::kShort, 0x40000000)));
+  EXPECT_TRUE(in.consume(short2_frame(1037, 100, 180)));
+  EXPECT_EQ(in.counters().wrong_type, 2u);
+}
+
+TEST(CanPositionInput, UtcIsAcceptedAsTheSpecsChar4AsWellAsUchar4) {
+  SimClock clock;
+  CanPositionInput in(PositionFix{}, 2026.5, clock);
+  CanFrame utc = utc_frame(13, 43, 22);
+  utc.data[1] = can::data_type::kChar4;  // 13h43min22s as the spec's example: 13 43 22 00
+  EXPECT_TRUE(in.consume(utc));
+  EXPECT_EQ(in.counters().utc, 1u);
+  utc.data[4] = 0xF3;  // -13 as CHAR: out of range, not 243
+  EXPECT_TRUE(in.consume(utc));
+  EXPECT_EQ(in.counters().out_of_range, 1u);
+}
+
+TEST(CanPositionInput, Short2HeightIsScaledLikeTheOtherAnalogValues) {
+  SimClock clock;
+  CanPositionInput in(configured_fix(), 2026.5, clock);
+  EXPECT_TRUE(in.consume(short2_frame(1038, 3276, 10000)));  // 3276/32767 of 10 km
+  EXPECT_EQ(in.counters().height, 1u);
+  PositionFix fix;
+  ASSERT_TRUE(in.latest(fix));
+  EXPECT_NEAR(fix.alt_m, 3276.0 * 10000.0 / 32767.0, 1e-9);
+}

@@ -2,8 +2,10 @@
 // wrapping, data status from the flags, TIS interval changes, drops counted, values placed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <map>
+#include <vector>
 
 #include "components/can_publisher/can_publisher.hpp"
 #include "platform/sim/sim_clock.hpp"
@@ -58,12 +60,21 @@ TEST(CanPublisher, SendsEveryPeriodicDbcFrameAtItsCycleTime) {
     b.run_for(10.0);
     for (const can::MessageSpec& m : can::profile_messages(p)) {
       if (m.cycle_ms == 0) continue;
-      const auto frames = b.port.sent_with_id(m.id);
-      EXPECT_NEAR(static_cast<double>(frames.size()), 10000.0 / m.cycle_ms, 1.0) << m.name;
-      for (std::size_t i = 1; i < frames.size(); ++i) {
-        EXPECT_EQ(frames[i].timestamp_ns - frames[i - 1].timestamp_ns, static_cast<TimeNs>(m.cycle_ms) * kNsPerMs) << m.name;
+      // CAN-FIX node status (issue 11): one parameter per message, so each status type is a
+      // stream of its own on the node-specific ID, at the message's cycle, DLC 3 + its size.
+      const bool canfix_status = p == can::Profile::kCanfix && m.id == can::fix::NodeSpecific::kFrameId;
+      for (int type : canfix_status ? std::vector<int>{0, 5, 6, 7} : std::vector<int>{-1}) {
+        std::vector<CanFrame> frames;
+        for (const CanFrame& f : b.port.sent_with_id(m.id)) {
+          if (type < 0 || (f.data[1] | (f.data[2] << 8)) == type) frames.push_back(f);
+        }
+        EXPECT_NEAR(static_cast<double>(frames.size()), 10000.0 / m.cycle_ms, 1.0) << m.name << " " << type;
+        for (std::size_t i = 1; i < frames.size(); ++i) {
+          EXPECT_EQ(frames[i].timestamp_ns - frames[i - 1].timestamp_ns, static_cast<TimeNs>(m.cycle_ms) * kNsPerMs) << m.name;
+        }
+        const int dlc = type < 0 ? m.dlc : type == 0 ? 5 : 7;
+        for (const CanFrame& f : frames) EXPECT_EQ(f.dlc, dlc) << m.name << " " << type;
       }
-      for (const CanFrame& f : frames) EXPECT_EQ(f.dlc, m.dlc) << m.name;
     }
   }
 }
@@ -258,4 +269,97 @@ TEST(CanPublisher, CompassOnlyAttitudeInATurnIsSentDoubtfulAndTheAccelerationsSt
   canfix.run_for(0.5, s);
   EXPECT_EQ(canfix.port.sent_with_id(384).back().data[2], 0x02);  // PITCH: quality, may be bad
   EXPECT_EQ(canfix.port.sent_with_id(385).back().data[2], 0x02);  // ROLL
+}
+
+// ---- issue 11: CAN-FIX conformance ------------------------------------------------------------
+
+namespace {
+std::vector<CanFrame> status_of_type(const MemoryCanPort& port, int type) {
+  std::vector<CanFrame> out;
+  for (const CanFrame& f : port.sent_with_id(1761)) {
+    if (f.data[0] == 6 && (f.data[1] | (f.data[2] << 8)) == type) out.push_back(f);
+  }
+  return out;
+}
+}  // namespace
+
+TEST(CanPublisher, CanfixNodeStatusIsOneParameterPerMessageWithItsTypeInBytesOneAndTwo) {
+  AttitudeSolution s = good_solution();
+  s.flags = flag::kMagStuck | flag::kNoSample | flag::kUncalibrated | flag::kTurnGate | flag::kCaution;
+  Bench b(can::Profile::kCanfix);
+  b.status.overrun = true;
+  b.port.fail_next(2, CanSendResult::kDroppedFull);
+  b.run_for(1.5, s);
+  const auto word = status_of_type(b.port, 0);
+  ASSERT_FALSE(word.empty());
+  EXPECT_EQ(word.back().dlc, 5);  // 3 + WORD: what python-canfix's NodeStatus expects
+  // Bits 0-12 as flags.hpp (stuck 2, no sample 12), 13 uncalibrated, 14 timing, 15 heading
+  // condition (turn); caution is advisory and not an error bit.
+  EXPECT_EQ(word.back().data[3] | (word.back().data[4] << 8), (1 << 2) | (1 << 12) | (1 << 13) | (1 << 14) | (1 << 15));
+  const auto tx = status_of_type(b.port, 5);
+  ASSERT_FALSE(tx.empty());
+  EXPECT_EQ(tx.back().dlc, 7);  // 3 + UDINT
+  EXPECT_EQ(tx.back().data[3] | (tx.back().data[4] << 8) | (tx.back().data[5] << 16) | (tx.back().data[6] << 24), 2);
+  EXPECT_FALSE(status_of_type(b.port, 6).empty());
+  EXPECT_FALSE(status_of_type(b.port, 7).empty());
+}
+
+TEST(CanPublisher, ACanfixStatusWordOfZeroMeansGood) {
+  Bench b(can::Profile::kCanfix);
+  b.run_for(1.5);
+  const auto word = status_of_type(b.port, 0);
+  ASSERT_FALSE(word.empty());
+  EXPECT_EQ(word.back().data[3], 0);
+  EXPECT_EQ(word.back().data[4], 0);
+}
+
+TEST(CanPublisher, EveryCanfixParameterGoesOutThreeTimesWithinTheShortestConsumerTimeout) {
+  // FIX-Gateway's database marks PITCH, ROLL, ROT, ANORM, ALAT, ALONG old after 300 ms (tol).
+  constexpr TimeNs kShortestTimeoutNs = 300 * kNsPerMs;
+  Bench b(can::Profile::kCanfix);
+  b.run_for(10.0);
+  for (const PublishedFrame& f : published_frames(can::Profile::kCanfix)) {
+    if (f.value == nullptr) continue;  // node status: not a parameter
+    EXPECT_LE(3 * static_cast<TimeNs>(f.message->cycle_ms) * kNsPerMs, kShortestTimeoutNs) << f.message->name;
+    const auto frames = b.port.sent_with_id(f.message->id);
+    ASSERT_GT(frames.size(), 100u) << f.message->name;
+    TimeNs worst_ns = 0;
+    for (std::size_t i = 1; i < frames.size(); ++i) {
+      worst_ns = std::max(worst_ns, frames[i].timestamp_ns - frames[i - 1].timestamp_ns);
+    }
+    EXPECT_LE(3 * worst_ns, kShortestTimeoutNs) << f.message->name;
+  }
+}
+
+TEST(CanPublisher, ADisabledCanfixParameterIsNotSentUntilEnabledAgain) {
+  Bench b(can::Profile::kCanfix);
+  EXPECT_TRUE(b.publisher.set_parameter_enabled(389, false));
+  b.run_for(1.0);
+  EXPECT_TRUE(b.port.sent_with_id(389).empty());
+  EXPECT_FALSE(b.port.sent_with_id(384).empty());
+  EXPECT_TRUE(b.publisher.set_parameter_enabled(389, true));
+  b.run_for(1.0);
+  EXPECT_NEAR(static_cast<double>(b.port.sent_with_id(389).size()), 20.0, 1.0);
+}
+
+TEST(CanPublisher, OnlyOurOwnParametersCanBeDisabled) {
+  Bench b(can::Profile::kCanfix);
+  EXPECT_FALSE(b.publisher.set_parameter_enabled(387, false));   // indicated airspeed: not ours
+  EXPECT_FALSE(b.publisher.set_parameter_enabled(1761, false));  // node status is no parameter
+  EXPECT_TRUE(b.publisher.parameter_enabled(384));
+}
+
+TEST(CanPublisher, ANodeReportSendsEveryEnabledParameterAtTheNextPublish) {
+  Bench b(can::Profile::kCanfix);
+  b.publisher.set_parameter_enabled(396, false);
+  b.run_for(1.0);
+  const std::size_t before = b.port.sent.size();
+  b.publisher.report_all();
+  b.publisher.publish(good_solution(), b.status);
+  std::vector<std::uint32_t> ids;
+  for (std::size_t i = before; i < b.port.sent.size(); ++i) ids.push_back(b.port.sent[i].id);
+  for (std::uint32_t id : {384u, 385u, 389u, 394u, 395u, 1027u}) {
+    EXPECT_NE(std::find(ids.begin(), ids.end(), id), ids.end()) << id;
+  }
+  EXPECT_EQ(std::find(ids.begin(), ids.end(), 396u), ids.end()) << "disabled: not even in a report";
 }

@@ -34,6 +34,10 @@ std::span<const std::uint32_t> NodeTopology::can_receive_ids(const NodeConfig& c
   static constexpr std::array<std::uint32_t, 5> kWithGps{can::kServiceRequestId, CanPositionInput::kLatitudeId,
                                                          CanPositionInput::kLongitudeId, CanPositionInput::kHeightId,
                                                          CanPositionInput::kUtcId};
+  // CAN-FIX: the node-specific requests of every other node (1761-2015); no GPS input there.
+  if (can::profile_from_name(config.can.profile) == can::Profile::kCanfix) {
+    return CanNodeServices::requests_consumed(can::Profile::kCanfix);
+  }
   if (can::profile_from_name(config.can.profile) != can::Profile::kCanaerospace) return {};
   return can.gps_position ? std::span<const std::uint32_t>(kWithGps) : std::span<const std::uint32_t>(kServicesOnly);
 }
