@@ -15,7 +15,7 @@
 
 namespace strapdown {
 
-// The known columns. Adding an optional column (e.g. a rate gyro axis) is one line here.
+// The known columns. Adding an optional column is one line here.
 const SensorsCsvColumn kSensorsCsvColumns[] = {
     {"time_s", ColumnNeed::kAlways, nullptr},  // time is checked and converted by the reader itself
     {"mag_x_G", ColumnNeed::kAlways, [](SensorSample& s, double v) { s.mag_G.x() = v; }},
@@ -27,6 +27,11 @@ const SensorsCsvColumn kSensorsCsvColumns[] = {
     {"acc_z_g", ColumnNeed::kAccelerometer, [](SensorSample& s, double v) { s.acc_g.z() = v; }},
     {"tilt_pitch_deg", ColumnNeed::kTwoAxis, [](SensorSample& s, double v) { s.tilt_pitch_deg = v; }},
     {"tilt_roll_deg", ColumnNeed::kTwoAxis, [](SensorSample& s, double v) { s.tilt_roll_deg = v; }},
+    // A gyro cell marks its sample as carrying a gyro: acquisition then checks the rate (a `nan`
+    // is flagged gyro_not_finite, like any other channel) and the AHRS runs on it.
+    {"gyro_x_dps", ColumnNeed::kGyro, [](SensorSample& s, double v) { s.gyro_present = true; s.gyro_dps.x() = v; }},
+    {"gyro_y_dps", ColumnNeed::kGyro, [](SensorSample& s, double v) { s.gyro_present = true; s.gyro_dps.y() = v; }},
+    {"gyro_z_dps", ColumnNeed::kGyro, [](SensorSample& s, double v) { s.gyro_present = true; s.gyro_dps.z() = v; }},
 };
 const std::size_t kSensorsCsvColumnCount = std::size(kSensorsCsvColumns);
 
@@ -66,11 +71,14 @@ bool needed(ColumnNeed need, TiltSensorKind tilt) {
     case ColumnNeed::kAlways: return true;
     case ColumnNeed::kAccelerometer: return tilt == TiltSensorKind::kAccelerometer;
     case ColumnNeed::kTwoAxis: return tilt == TiltSensorKind::kTwoAxis;
-    case ColumnNeed::kOptional: return false;
+    case ColumnNeed::kOptional:
+    case ColumnNeed::kGyro: return false;
   }
   return false;
 }
-bool read_in(ColumnNeed need, TiltSensorKind tilt) { return need == ColumnNeed::kOptional || needed(need, tilt); }
+bool read_in(ColumnNeed need, TiltSensorKind tilt) {
+  return need == ColumnNeed::kOptional || need == ColumnNeed::kGyro || needed(need, tilt);
+}
 
 enum class NumberResult { kOk, kNotANumber, kTooLarge };
 
@@ -233,6 +241,22 @@ bool SensorsCsvReader::parse_header(std::string_view line) {
                   std::string(kSensorsCsvColumns[k].name) + "'");
     }
   }
+  // Some gyro axes without the others: which are missing, and what the rule is.
+  std::string gyro_missing;
+  std::size_t gyro_columns = 0, gyro_found = 0;
+  for (std::size_t k = 0; k < kSensorsCsvColumnCount; ++k) {
+    if (kSensorsCsvColumns[k].need != ColumnNeed::kGyro) continue;
+    ++gyro_columns;
+    if (cell_of_column_[k] != kNone) {
+      ++gyro_found;
+    } else {
+      gyro_missing.append(gyro_missing.empty() ? "'" : ", '").append(kSensorsCsvColumns[k].name).append(1, '\'');
+    }
+  }
+  if (gyro_found > 0 && gyro_found < gyro_columns) {
+    return fail("line " + std::to_string(line_number_) + ": missing gyro column" + (gyro_columns - gyro_found > 1 ? "s " : " ") +
+                gyro_missing + ": a rate gyro needs gyro_x_dps, gyro_y_dps and gyro_z_dps (none of them: no gyro)");
+  }
   have_header_ = true;
   return true;
 }
@@ -362,8 +386,11 @@ SensorsCsv read_sensors_csv(const std::string& path, TiltSensorKind tilt_sensor)
   return result;
 }
 
-SensorsCsvWriter::SensorsCsvWriter(std::FILE* out) : out_(out) {
-  std::fputs("time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,tilt_pitch_deg,tilt_roll_deg,flags\n", out_);
+SensorsCsvWriter::SensorsCsvWriter(std::FILE* out, bool with_gyro) : out_(out), with_gyro_(with_gyro) {
+  std::fputs(with_gyro_ ? "time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,tilt_pitch_deg,tilt_roll_deg,flags,"
+                          "gyro_x_dps,gyro_y_dps,gyro_z_dps\n"
+                        : "time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,tilt_pitch_deg,tilt_roll_deg,flags\n",
+             out_);
 }
 
 void SensorsCsvWriter::write(const SensorSample& s) {
@@ -376,6 +403,12 @@ void SensorsCsvWriter::write(const SensorSample& s) {
   }
   line.character(',');
   line.integer(s.flags);
+  if (with_gyro_) {
+    for (double v : {s.gyro_dps.x(), s.gyro_dps.y(), s.gyro_dps.z()}) {
+      line.character(',');
+      line.shortest(v);
+    }
+  }
   line.write_line(out_);
 }
 

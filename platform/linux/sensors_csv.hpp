@@ -2,6 +2,8 @@
 //   Comma-separated; a header row of named columns in any order; extra columns ignored.
 //   Required: time_s, mag_x_G, mag_y_G, mag_z_G, acc_x_g, acc_y_g, acc_z_g, temp_C
 //   (with a 2-axis tilt sensor: tilt_pitch_deg, tilt_roll_deg instead of acc_*).
+//   Optional: gyro_x_dps, gyro_y_dps, gyro_z_dps, a rate gyro (body FRD, right-handed, deg/s), all
+//   three or none: with them every sample carries a gyro (replay runs the AHRS), without them none.
 //   Body FRD; field in gauss after set/reset; specific force in g (level at rest: 0, 0, -1).
 //   Cells are decimal numbers; `nan` and `inf` are read as such and flagged by acquisition.
 //   What spreadsheets write is accepted: a UTF-8 byte-order mark, cells in double quotes, CRLF.
@@ -9,7 +11,7 @@
 //   (what strtod returns: the nearest double); subnormals are kept as they are. A number too large
 //   for a double (1e400) is an error: write `inf` if infinity is meant.
 // Errors, each naming the line (and the column where there is one): an empty file, a header
-// without data rows, a missing or duplicated column, a NUL byte, a line longer than the reader's
+// without data rows, a missing or duplicated column, some but not all gyro columns, a NUL byte, a line longer than the reader's
 // buffer, a non-numeric or out-of-range cell, a row shorter or longer than the header, a time stamp
 // that does not increase (in whole nanoseconds) or lies beyond +/-9e9 s (the int64 ns range).
 //
@@ -32,8 +34,9 @@
 namespace strapdown {
 
 // The columns the reader knows: one line each. `need` says when a column must be present;
-// kOptional columns are read when present and otherwise leave the sample's default.
-enum class ColumnNeed { kAlways, kAccelerometer, kTwoAxis, kOptional };
+// kOptional columns are read when present and otherwise leave the sample's default. kGyro columns
+// are optional as a set: half a gyro is a broken recording, not a compass-only one.
+enum class ColumnNeed { kAlways, kAccelerometer, kTwoAxis, kOptional, kGyro };
 struct SensorsCsvColumn {
   std::string_view name;
   ColumnNeed need;
@@ -115,13 +118,16 @@ SensorsCsv read_sensors_csv(const std::string& path, TiltSensorKind tilt_sensor)
 
 // Writes samples in the contract's column order: time as exact nanoseconds, every value as the
 // shortest decimal that reads back as the very same double (replay must be bit-exact).
+// with_gyro: the three gyro columns follow the others (after flags, so that every column of a
+// file without a gyro keeps its place); without, the file is what it was before gyros existed.
 class SensorsCsvWriter {
  public:
-  explicit SensorsCsvWriter(std::FILE* out);
+  explicit SensorsCsvWriter(std::FILE* out, bool with_gyro = false);
   void write(const SensorSample& sample);
 
  private:
   std::FILE* out_;
+  bool with_gyro_;
 };
 
 // Plays loaded samples back, one per frame, in order.

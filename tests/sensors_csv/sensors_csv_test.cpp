@@ -199,3 +199,99 @@ TEST(SensorsCsv, TheReaderSaysWhichKnownColumnsTheHeaderHas) {
   EXPECT_FALSE(reader.has_column("tilt_pitch_deg"));
   EXPECT_FALSE(reader.has_column("no_such_column"));
 }
+
+// Issue 10 deliverable 1: the rate gyro in the recording, gyro_x_dps, gyro_y_dps, gyro_z_dps.
+namespace {
+const std::string kGyroHeader = "time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,gyro_x_dps,gyro_y_dps,gyro_z_dps\n";
+}  // namespace
+
+TEST(SensorsCsv, TheThreeGyroColumnsAreReadAsBodyRatesAndMarkTheSampleAsCarryingAGyro) {
+  SensorsCsvReader reader(TiltSensorKind::kAccelerometer);
+  const std::string text = "gyro_z_dps,time_s,mag_x_G,mag_y_G,mag_z_G,gyro_x_dps,acc_x_g,acc_y_g,acc_z_g,temp_C,gyro_y_dps\n"
+                           "3.25,0,0.2,0,0.4,-1.5,0,0,-1,20,0.125\n";
+  reader.open_text(text);
+  SensorSample s;
+  ASSERT_EQ(reader.next(s), SensorsCsvReader::Status::kSample) << reader.error();
+  EXPECT_TRUE(s.gyro_present);
+  EXPECT_EQ(s.gyro_dps, Eigen::Vector3d(-1.5, 0.125, 3.25));
+  EXPECT_TRUE(reader.has_column("gyro_x_dps"));
+  EXPECT_TRUE(reader.has_column("gyro_z_dps"));
+}
+
+TEST(SensorsCsv, AFileWithoutGyroColumnsHasNoGyro) {
+  const SensorsCsv r = parse(std::string(kHeader) + "0,0.2,0,0.4,0,0,-1,20\n");
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_FALSE(r.samples[0].gyro_present);
+  EXPECT_EQ(r.samples[0].gyro_dps, Eigen::Vector3d::Zero());
+}
+
+TEST(SensorsCsv, SomeButNotAllGyroColumnsIsAnErrorNamingTheMissingOnes) {
+  const SensorsCsv one = parse("time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,gyro_x_dps\n0,0.2,0,0.4,0,0,-1,20,1\n");
+  EXPECT_THAT(one.error, HasSubstr("line 1: missing gyro columns 'gyro_y_dps', 'gyro_z_dps'"));
+  EXPECT_TRUE(one.samples.empty());
+  const SensorsCsv two = parse("time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,gyro_z_dps,gyro_x_dps\n"
+                               "0,0.2,0,0.4,0,0,-1,20,1,2\n");
+  EXPECT_THAT(two.error, HasSubstr("line 1: missing gyro column 'gyro_y_dps':"));
+  EXPECT_THAT(two.error, HasSubstr("none of them: no gyro"));
+}
+
+TEST(SensorsCsv, AMalformedGyroCellNamesLineAndColumn) {
+  EXPECT_THAT(parse(kGyroHeader + "0,0.2,0,0.4,0,0,-1,20,0,0,0\n0.01,0.2,0,0.4,0,0,-1,20,0,1..5,0\n").error,
+              HasSubstr("line 3, column 'gyro_y_dps': not a number: '1..5'"));
+  EXPECT_THAT(parse(kGyroHeader + "0,0.2,0,0.4,0,0,-1,20,0,0,\n").error, HasSubstr("line 2, column 'gyro_z_dps': not a number"));
+  EXPECT_THAT(parse(kGyroHeader + "0,0.2,0,0.4,0,0,-1,20,1e400,0,0\n").error,
+              HasSubstr("line 2, column 'gyro_x_dps': number beyond the largest double"));
+}
+
+// Like every other channel: a non-finite rate is data for acquisition to flag (gyro_not_finite),
+// so one bad sample costs the AHRS that sample, not the whole replay.
+TEST(SensorsCsv, NanGyroCellIsReadAsNanForAcquisitionToFlag) {
+  const SensorsCsv r = parse(kGyroHeader + "0,0.2,0,0.4,0,0,-1,20,nan,0,-inf\n");
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_TRUE(r.samples[0].gyro_present);
+  EXPECT_TRUE(std::isnan(r.samples[0].gyro_dps.x()));
+  EXPECT_TRUE(std::isinf(r.samples[0].gyro_dps.z()));
+}
+
+TEST(SensorsCsv, WriterWithoutAGyroWritesTheColumnsItAlwaysWrote) {
+  char* buffer = nullptr;
+  std::size_t size = 0;
+  std::FILE* f = open_memstream(&buffer, &size);
+  {
+    SensorsCsvWriter w(f);
+    SensorSample s;
+    s.gyro_dps = {1, 2, 3};  // not fitted: never written
+    w.write(s);
+  }
+  std::fclose(f);
+  const std::string text(buffer, size);
+  std::free(buffer);
+  EXPECT_EQ(text, "time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,tilt_pitch_deg,tilt_roll_deg,flags\n"
+                  "0.000000000,0,0,0,0,0,-1,20,0,0,0\n");
+}
+
+TEST(SensorsCsv, WriterWithAGyroAppendsTheThreeRatesThatReadBackBitExact) {
+  char* buffer = nullptr;
+  std::size_t size = 0;
+  std::FILE* f = open_memstream(&buffer, &size);
+  SensorSample s;
+  s.time_ns = 10 * kNsPerMs;
+  s.mag_G = {0.2, 0.0, 0.4};
+  s.gyro_present = true;
+  s.gyro_dps = {0.1 / 3, -3.0 / 7, 1e-7 / 3};
+  {
+    SensorsCsvWriter w(f, true);
+    w.write(s);
+  }
+  std::fclose(f);
+  const std::string text(buffer, size);
+  std::free(buffer);
+  EXPECT_THAT(text, ::testing::StartsWith("time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,tilt_pitch_deg,"
+                                          "tilt_roll_deg,flags,gyro_x_dps,gyro_y_dps,gyro_z_dps\n"));
+  const SensorsCsv r = parse(text);
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  ASSERT_EQ(r.samples.size(), 1u);
+  EXPECT_TRUE(r.samples[0].gyro_present);
+  EXPECT_EQ(r.samples[0].gyro_dps, s.gyro_dps);
+  EXPECT_EQ(r.samples[0].mag_G, s.mag_G);
+}
