@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "interfaces/flags.hpp"
 #include "tests/support/csv_table.hpp"
 
 using namespace strapdown::testing;
@@ -423,4 +424,87 @@ TEST(CommandLine, ProgressBarOnATerminalOnlyAndNotWithQuiet) {
   std::string piped;
   ASSERT_EQ(run_strapdown("replay --input " + sensors + " --output " + solution, &piped), 0);
   EXPECT_THAT(piped, ::testing::Not(HasSubstr("rows/s")));
+}
+
+// Issue 10 deliverable 1: the rate gyro in sensors.csv, written by simulate when its gyro is
+// fitted, and replayed as an AHRS.
+namespace {
+constexpr const char* kSensorsHeader =
+    "time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,tilt_pitch_deg,tilt_roll_deg,flags";
+constexpr std::uint32_t kAhrsFlag = strapdown::flag::kAhrs;
+
+std::string first_line(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+}  // namespace
+
+TEST(CommandLine, SimulateWritesTheGyroColumnsExactlyWhenItsGyroIsFitted) {
+  TempDir dir;
+  const std::string sim = "simulate --profile swing --swing-rate-deg-s 10 --duration 2 --rate 50 --output ";
+  ASSERT_EQ(run_strapdown(sim + dir.file("plain.csv")), 0);
+  EXPECT_EQ(first_line(dir.file("plain.csv")), kSensorsHeader);
+  const std::string with_gyro = std::string(kSensorsHeader) + ",gyro_x_dps,gyro_y_dps,gyro_z_dps";
+  ASSERT_EQ(run_strapdown(sim + dir.file("flag.csv") + " --gyro"), 0);
+  EXPECT_EQ(first_line(dir.file("flag.csv")), with_gyro);
+  write(dir.file("gyro.toml"), "[gyro]\npresent = true\n");
+  ASSERT_EQ(run_strapdown(sim + dir.file("config.csv") + " --config " + dir.file("gyro.toml")), 0);
+  EXPECT_EQ(first_line(dir.file("config.csv")), with_gyro);
+  // A level swing clockwise at 10 deg/s is a yaw rate r of +10 deg/s about body z (down).
+  const auto rows = read_csv(dir.file("flag.csv"));
+  ASSERT_EQ(rows.size(), 100u);
+  double sum_r = 0;
+  for (const auto& row : rows) sum_r += row.at("gyro_z_dps");
+  EXPECT_NEAR(sum_r / static_cast<double>(rows.size()), 10.0, 1.0);
+}
+
+TEST(CommandLine, AGyroRecordingReplaysAsAnAhrsAndWithoutItsColumnsAsACompass) {
+  TempDir dir;
+  ASSERT_EQ(run_strapdown("simulate --profile static --heading-deg 45 --gyro --duration 20 --rate 100 --output " +
+                          dir.file("gyro.csv")), 0);
+  std::string out;
+  ASSERT_EQ(run_strapdown("replay --input " + dir.file("gyro.csv") + " --output " + dir.file("ahrs.csv"), &out), 0) << out;
+  const std::vector<std::string> modes = read_text_column(dir.file("ahrs.csv"), "heading_mode");
+  ASSERT_EQ(modes.size(), 2000u);
+  EXPECT_EQ(modes.back(), "slaved");
+  EXPECT_TRUE(static_cast<std::uint32_t>(read_csv(dir.file("ahrs.csv")).back().at("flags")) & kAhrsFlag);
+
+  // The same samples without the gyro columns: compass-only, even when the config says a gyro is fitted.
+  copy_without_last_columns(dir.file("gyro.csv"), dir.file("compass.csv"), 3);
+  ASSERT_EQ(first_line(dir.file("compass.csv")), kSensorsHeader);
+  write(dir.file("gyro.toml"), "[gyro]\npresent = true\n");
+  for (const std::string& config : std::vector<std::string>{"", " --config " + dir.file("gyro.toml")}) {
+    ASSERT_EQ(run_strapdown("replay --input " + dir.file("compass.csv") + " --output " + dir.file("c.csv") + config, &out), 0)
+        << out;
+    if (config.empty()) {
+      EXPECT_THAT(out, ::testing::Not(HasSubstr("gyro")));
+    } else {
+      EXPECT_THAT(out, HasSubstr("config gyro.present = true, but"));
+      EXPECT_THAT(out, HasSubstr("replayed compass-only"));
+    }
+    const auto rows = read_csv(dir.file("c.csv"));
+    ASSERT_EQ(rows.size(), 2000u);
+    for (const std::string& mode : read_text_column(dir.file("c.csv"), "heading_mode")) {
+      ASSERT_TRUE(mode == "magnetic" || mode == "none") << mode;
+    }
+    for (const auto& row : rows) ASSERT_FALSE(static_cast<std::uint32_t>(row.at("flags")) & kAhrsFlag);
+    EXPECT_NEAR(rows.back().at("heading_mag_deg"), 45.0, 0.5);
+  }
+}
+
+TEST(CommandLine, APartialSetOfGyroColumnsOrABadRateExitsTwoNamingTheColumn) {
+  TempDir dir;
+  write(dir.file("partial.csv"), "time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,gyro_x_dps,gyro_y_dps\n"
+                                 "0,0.2,0,0.4,0,0,-1,20,0,0\n0.01,0.2,0,0.4,0,0,-1,20,0,0\n");
+  std::string out;
+  EXPECT_EQ(run_strapdown("replay --input " + dir.file("partial.csv") + " --output " + dir.file("sol.csv"), &out), 2);
+  EXPECT_THAT(out, HasSubstr("line 1: missing gyro column 'gyro_z_dps'"));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("sol.csv")));
+  write(dir.file("bad.csv"), "time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,gyro_x_dps,gyro_y_dps,gyro_z_dps\n"
+                             "0,0.2,0,0.4,0,0,-1,20,0,0,0\n0.01,0.2,0,0.4,0,0,-1,20,0,fast,0\n");
+  EXPECT_EQ(run_strapdown("replay --input " + dir.file("bad.csv") + " --output " + dir.file("sol.csv"), &out), 2);
+  EXPECT_THAT(out, HasSubstr("line 3, column 'gyro_y_dps': not a number: 'fast'"));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("sol.csv")));
 }

@@ -34,6 +34,35 @@ inline std::vector<Row> read_csv(const std::string& path) {
   return rows;
 }
 
+// One text column of a CSV, row by row (heading_mode: read_csv holds numbers only).
+inline std::vector<std::string> read_text_column(const std::string& path, const std::string& name) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::stringstream header(line);
+  std::size_t index = 0;
+  for (std::string cell; std::getline(header, cell, ',') && cell != name;) ++index;
+  std::vector<std::string> values;
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::string cell;
+    for (std::size_t i = 0; i <= index && std::getline(row, cell, ','); ++i) {}
+    values.push_back(cell);
+  }
+  return values;
+}
+
+// A copy of a CSV without its last `columns` columns (simulate writes the gyro columns last: the
+// same recording as a compass-only one).
+inline void copy_without_last_columns(const std::string& from, const std::string& to, int columns) {
+  std::ifstream in(from);
+  std::ofstream out(to);
+  for (std::string line; std::getline(in, line);) {
+    for (int i = 0; i < columns && line.rfind(',') != std::string::npos; ++i) line.erase(line.rfind(','));
+    out << line << '\n';
+  }
+}
+
 inline std::string strapdown_binary() { return std::string(STRAPDOWN_BINARY_DIR) + "/bin/strapdown"; }
 
 // Runs `strapdown ARGS`, returns its exit code; stdout+stderr into *output when given.

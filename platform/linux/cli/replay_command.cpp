@@ -79,6 +79,15 @@ int replay(const ReplayArgs& a) {
     }
     if (!problems.empty()) return kExitBadInput;
   }
+  // The recording decides whether there is a gyro (its gyro_*_dps columns), not gyro.present:
+  // a config written for the live node must not turn a compass-only recording into an AHRS one
+  // that has no rates, nor hide the rates a recording has. Said once, when the two disagree.
+  if (status != SensorsCsvReader::Status::kError && config->gyro.present && !reader.has_column("gyro_x_dps")) {
+    std::fprintf(stderr,
+                 "strapdown replay: note: config gyro.present = true, but '%s' has no gyro_x_dps, gyro_y_dps, "
+                 "gyro_z_dps columns: replayed compass-only\n",
+                 input_name(a.input));
+  }
   StreamedSamplePort recording;
   SimClock schedule;
   MonotonicClock timer;
@@ -150,6 +159,10 @@ int replay(const ReplayArgs& a) {
 Command add_replay(CLI::App& app) {
   auto args = std::make_shared<ReplayArgs>();
   CLI::App* sub = app.add_subcommand("replay", "run a recorded sensors.csv through the node, write solution.csv");
+  sub->footer(
+      "A recording with the columns gyro_x_dps, gyro_y_dps, gyro_z_dps (body FRD, deg/s) carries a rate gyro:\n"
+      "it is replayed as an AHRS (heading_mode slaved/free) whatever gyro.present says; one without them\n"
+      "is replayed compass-only. Some but not all three columns is an error (exit code 2).");
   sub->add_option("--input", args->input, "sensors.csv ('-': standard input)")->required();
   sub->add_option("--output", args->output, "solution.csv to write ('-': standard output)")->required();
   sub->add_option("--config", args->config, "configuration file (TOML)");

@@ -84,7 +84,8 @@ int simulate(const SimulateArgs& a) {
     std::fprintf(stderr, "strapdown simulate: %s\n", error.c_str());
     return kExitBadInput;
   }
-  SensorsCsvWriter writer(out.get());
+  // The gyro columns only when a gyro is fitted: a file without them replays compass-only.
+  SensorsCsvWriter writer(out.get(), config.gyro.present);
   TextLine truth_line;
   if (truth.get() != nullptr) {
     std::fputs("time_s,heading_deg,pitch_deg,roll_deg,turn_rate_deg_s,acc_norm_g,heading_mag_deg,heading_true_deg,"
