@@ -24,6 +24,7 @@ strapdown_test(sensor_acquisition DEPENDS sensor_acquisition strapdown_sim)
 strapdown_test(attitude_heading DEPENDS attitude_heading heading_math)
 strapdown_test(accel_monitor DEPENDS accel_monitor)
 strapdown_test(ahrs DEPENDS ahrs heading_math node_topology strapdown_sim)
+add_dependencies(ahrs_test strapdown)  # AhrsReplay: simulate --gyro -> replay through the binary
 strapdown_test(cyclic_executive DEPENDS cyclic_executive strapdown_sim)
 strapdown_test(sensors_csv DEPENDS strapdown_linux)
 strapdown_test(solution_csv_sink DEPENDS strapdown_linux)

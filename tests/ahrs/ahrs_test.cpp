@@ -10,6 +10,7 @@
 #include "libraries/heading_math/heading_math.hpp"
 #include "interfaces/frames.hpp"
 #include "platform/sim/sim_flight.hpp"
+#include "tests/support/csv_table.hpp"
 
 using namespace strapdown;
 
@@ -436,4 +437,76 @@ TEST(AhrsFlight, ASlippingTurnAndAClimbAndDescentKeepTheAttitudeWithin1Deg) {
     std::printf("%s: worst attitude error %.3f deg\n", sim::profile_name(kind), worst);
     EXPECT_LE(worst, 1.0) << sim::profile_name(kind);
   }
+}
+
+// ---- Issue 10 deliverable 1: the gyro recorded in sensors.csv, through the real binary ---------
+
+// simulate --gyro writes the rates; replay feeds them to the AHRS. In a standard-rate turn, where
+// the compass-only attitude is invalid (the accelerometer reads level in the bank), the replayed
+// AHRS must agree with the node flying the same flight live and keep pitch and roll on the truth.
+TEST(AhrsReplay, AGyroRecordingReplaysTheLiveNodesAhrsThroughAStandardRateTurn) {
+  using strapdown::testing::FlightRecord;
+  using strapdown::testing::Row;
+  using strapdown::testing::TempDir;
+  const sim::ProfileOptions p = turn_360(100.0);
+  const sim::TurnTimeline tl = *sim::Trajectory(p).turn_timeline();
+  const double duration_s = tl.roll_out_end_s + 10.0;
+
+  // Live: the node on the simulated sensor head, as `strapdown run --sensors sim:turn --gyro` flies it.
+  NodeConfig config;
+  config.gyro.present = true;
+  std::vector<AttitudeSolution> live;
+  sim::fly(config, p, duration_s, [&](const sim::FlightSample& x) { live.push_back(x.solution); });
+
+  TempDir dir;
+  char args[320];
+  std::snprintf(args, sizeof args,
+                "--profile turn --gyro --speed-kt %.17g --turn-rate-deg-s %.17g --roll-rate-deg-s %.17g "
+                "--straight-s %.17g --turn-s %.17g --duration %.17g --rate 100 --quiet",
+                p.speed_kt, p.turn_rate_deg_s, p.roll_rate_deg_s, p.straight_s, p.turn_s, duration_s);
+  const FlightRecord r = strapdown::testing::simulate_and_replay(dir, args, "--quiet");
+  const std::vector<std::string> modes = strapdown::testing::read_text_column(dir.file("solution.csv"), "heading_mode");
+  ASSERT_EQ(r.solution.size(), live.size());
+  ASSERT_EQ(modes.size(), live.size());
+
+  // The same recording without its gyro columns: compass-only, as before the columns existed.
+  strapdown::testing::copy_without_last_columns(dir.file("sensors.csv"), dir.file("compass.csv"), 3);
+  ASSERT_EQ(strapdown::testing::run_strapdown("replay --quiet --input " + dir.file("compass.csv") + " --output " +
+                                              dir.file("compass-solution.csv")), 0);
+  const std::vector<Row> compass = strapdown::testing::read_csv(dir.file("compass-solution.csv"));
+  ASSERT_EQ(compass.size(), live.size());
+
+  long in_turn = 0, ahrs_valid = 0, compass_attitude_valid = 0, bad_mode = 0;
+  double truth_error_max = 0.0, live_difference_max = 0.0;
+  for (std::size_t i = 0; i < live.size(); ++i) {
+    const Row& s = r.solution[i];
+    const Row& t = r.truth[i];
+    const double time_s = s.at("time_s");
+    ASSERT_EQ(from_seconds(time_s), live[i].time_ns) << i;
+    if (time_s < tl.roll_in_start_s - 5.0) continue;  // aligned and slaved well before the turn
+    if (modes[i] != "slaved" && modes[i] != "free") ++bad_mode;
+    live_difference_max = std::max({live_difference_max, std::abs(wrap_180(s.at("roll_deg") - live[i].roll_deg)),
+                                    std::abs(s.at("pitch_deg") - live[i].pitch_deg),
+                                    std::abs(wrap_180(s.at("heading_mag_deg") - live[i].heading_mag_deg))});
+    if (time_s < tl.roll_in_start_s || time_s > tl.roll_out_end_s) continue;
+    ++in_turn;
+    if (s.at("attitude_valid") != 0 && (static_cast<FlagWord>(s.at("flags")) & flag::kAhrs)) ++ahrs_valid;
+    if (compass[i].at("attitude_valid") != 0) ++compass_attitude_valid;
+    truth_error_max = std::max({truth_error_max, std::abs(wrap_180(s.at("roll_deg") - t.at("roll_deg"))),
+                                std::abs(s.at("pitch_deg") - t.at("pitch_deg"))});
+  }
+  std::printf("replayed gyro recording, 100 kt standard-rate turn (bank %.1f deg): %ld samples in the turn, AHRS "
+              "valid %ld, compass-only attitude valid %ld; worst pitch/roll error %.3f deg; worst difference from "
+              "the live node %.2e deg\n",
+              tl.bank_deg, in_turn, ahrs_valid, compass_attitude_valid, truth_error_max, live_difference_max);
+  ASSERT_GT(in_turn, 10000);
+  EXPECT_LT(compass_attitude_valid, in_turn / 10) << "a turn in which the compass alone would do proves nothing";
+  EXPECT_EQ(bad_mode, 0) << "heading_mode other than slaved/free";
+  EXPECT_EQ(ahrs_valid, in_turn);
+  // The recording loses nothing: replayed, the node computes what it computed live (the digits of
+  // solution.csv aside). How close that is to the truth is the AHRS's own figure, the issue-10
+  // target of AhrsFlight above (1 deg; this turn with Table 1 sensors: 0.91 deg, mid-turn, while
+  // the heading runs free).
+  EXPECT_LE(live_difference_max, 1e-6);
+  EXPECT_LE(truth_error_max, 1.0);
 }
