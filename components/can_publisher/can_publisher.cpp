@@ -139,6 +139,7 @@ constexpr std::array kCanfixFrames{
     PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusTxErrors},
     PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusRxErrors},
     PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusRxOverruns},
+    PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusFlagWord},
 };
 
 // The CAN-FIX status word (type 0, WORD: 0 = good, one error per bit). Bits 0-12 are the
@@ -158,9 +159,10 @@ constexpr std::array<FlagSignal, 13> kFixStatusWordFlags{{
 constexpr FlagWord kHeadingConditions = flag::kPitchLimit | flag::kAccelGate | flag::kTurnGate | flag::kHoldOff |
                                         flag::kMagDisturbance | flag::kBlackout;
 constexpr std::uint8_t kControlCodeNodeStatus = 6;
-// The node status types of the spec's table (statusparameters) this node sends.
+// The node status types of the spec's table (statusparameters) this node sends; 256 and up are
+// device defined: 256 is the whole flag word (interfaces/flags.hpp), as CANaerospace 1800 has it.
 constexpr std::uint16_t kStatusTypeWord = 0, kStatusTypeTxErrors = 5, kStatusTypeRxErrors = 6,
-                        kStatusTypeRxOverruns = 7;
+                        kStatusTypeRxOverruns = 7, kStatusTypeFlagWord = 256;
 
 // Flags 0-22: the compass pipeline's.
 template <class M>
@@ -399,9 +401,11 @@ void CanPublisher::build(const Slot& slot, const AttitudeSolution& s, const Node
     frame.dlc = 7;  // UDINT
     const std::uint16_t type = f.quantity == Quantity::kStatusTxErrors   ? kStatusTypeTxErrors
                                : f.quantity == Quantity::kStatusRxErrors ? kStatusTypeRxErrors
+                               : f.quantity == Quantity::kStatusFlagWord ? kStatusTypeFlagWord
                                                                          : kStatusTypeRxOverruns;
     const std::uint32_t count = f.quantity == Quantity::kStatusTxErrors   ? tx_drops
                                 : f.quantity == Quantity::kStatusRxErrors ? port.rx_error_frames + counters_.rx_malformed_count
+                                : f.quantity == Quantity::kStatusFlagWord ? static_cast<std::uint32_t>(s.flags)
                                                                           : port.rx_overflow_drops;
     put(&NodeSpecific::kStatusType, type, frame);
     put(&NodeSpecific::kStatusCounter, count, frame);

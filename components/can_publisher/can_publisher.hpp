@@ -32,6 +32,7 @@ enum class Quantity : std::uint8_t {
   kHeading180_deg, kHeadingRate_deg_s, kHeadingMag_deg, kDeclination_deg, kHeadingTrue180_deg,
   kStatusFlags, kStatusCounters,  // CANaerospace 1800 / 1801; CAN-FIX node status type 0 (the word)
   kStatusTxErrors, kStatusRxErrors, kStatusRxOverruns,  // CAN-FIX node status types 5, 6, 7
+  kStatusFlagWord,  // CAN-FIX node status type 256 (device defined): every pipeline flag, UDINT
 };
 
 // One periodic frame of a profile: its DBC message, what it carries, and the signals the

@@ -314,7 +314,7 @@ def main():
     # status word (type 0, WORD, DLC 5) and the CAN error counters (types 5-7, UDINT, DLC 7), each
     # once per status cycle.
     status_cycle_ms = int(fix_db.frame_by_id(canmatrix.ArbitrationId(1761)).cycle_time)
-    for status_type, dlc in ((0, 5), (5, 7), (6, 7), (7, 7)):
+    for status_type, dlc in ((0, 5), (5, 7), (6, 7), (7, 7), (256, 7)):
         sel = [t for (t, i, d) in frames if i == 1761 and len(d) == dlc and d[0] == 6 and d[1] | (d[2] << 8) == status_type
                and t0b + 1.0 <= t <= t0b + 5.5]
         expected = 4500.0 / status_cycle_ms

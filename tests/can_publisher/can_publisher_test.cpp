@@ -302,6 +302,13 @@ TEST(CanPublisher, CanfixNodeStatusIsOneParameterPerMessageWithItsTypeInBytesOne
   EXPECT_EQ(tx.back().data[3] | (tx.back().data[4] << 8) | (tx.back().data[5] << 16) | (tx.back().data[6] << 24), 2);
   EXPECT_FALSE(status_of_type(b.port, 6).empty());
   EXPECT_FALSE(status_of_type(b.port, 7).empty());
+  // Type 256 (device defined): the whole flag word, caution included.
+  const auto flags = status_of_type(b.port, 256);
+  ASSERT_FALSE(flags.empty());
+  EXPECT_EQ(flags.back().dlc, 7);
+  const std::uint32_t flag_word = flags.back().data[3] | (flags.back().data[4] << 8) | (flags.back().data[5] << 16) |
+                             (static_cast<std::uint32_t>(flags.back().data[6]) << 24);
+  EXPECT_EQ(flag_word, s.flags);
 }
 
 TEST(CanPublisher, ACanfixStatusWordOfZeroMeansGood) {
