@@ -50,8 +50,24 @@ DataStatus true_heading_status(const AttitudeSolution& s) {
   return v == DataStatus::kGood ? DataStatus::kInvalid : v;
 }
 
+// Body rates are the gyro's own measurement (less the AHRS's bias estimate): good whenever the
+// gyro is, in turns too.
+DataStatus body_rate_status(const AttitudeSolution& s) {
+  if (!s.gyro_present || (s.flags & flag::kGyroFaults)) return DataStatus::kSensorFault;
+  if (s.flags & flag::kNoSample) return DataStatus::kNoSample;
+  return DataStatus::kGood;
+}
+
+bool needs_gyro(Quantity q) {
+  return q == Quantity::kPitchRate_deg_s || q == Quantity::kRollRate_deg_s || q == Quantity::kYawRate_deg_s;
+}
+
 DataStatus status_for(Quantity q, const AttitudeSolution& s) {
   switch (q) {
+    case Quantity::kPitchRate_deg_s:
+    case Quantity::kRollRate_deg_s:
+    case Quantity::kYawRate_deg_s:
+      return body_rate_status(s);
     case Quantity::kAccLongitudinal_g:
     case Quantity::kAccLateral_g:
     case Quantity::kAccNormal_g:
@@ -114,6 +130,9 @@ constexpr std::array kCanaerospaceFrames{
                                                  &cas::BodyLongitudinalAcceleration::kBodyLongitudinalAcceleration),
     cas_frame<cas::BodyLateralAcceleration>(Quantity::kAccLateral_g, &cas::BodyLateralAcceleration::kBodyLateralAcceleration),
     cas_frame<cas::BodyNormalAcceleration>(Quantity::kAccNormal_g, &cas::BodyNormalAcceleration::kBodyNormalAcceleration),
+    cas_frame<cas::BodyPitchRate>(Quantity::kPitchRate_deg_s, &cas::BodyPitchRate::kBodyPitchRate),
+    cas_frame<cas::BodyRollRate>(Quantity::kRollRate_deg_s, &cas::BodyRollRate::kBodyRollRate),
+    cas_frame<cas::BodyYawRate>(Quantity::kYawRate_deg_s, &cas::BodyYawRate::kBodyYawRate),
     cas_frame<cas::BodyPitchAngle>(Quantity::kPitch_deg, &cas::BodyPitchAngle::kBodyPitchAngle),
     cas_frame<cas::BodyRollAngle>(Quantity::kRoll_deg, &cas::BodyRollAngle::kBodyRollAngle),
     cas_frame<cas::HeadingAngle>(Quantity::kHeading180_deg, &cas::HeadingAngle::kHeadingAngle),
@@ -133,6 +152,9 @@ constexpr std::array kCanfixFrames{
     fix_frame<fix::LateralAcceleration>(Quantity::kAccLateral_g, &fix::LateralAcceleration::kLateralAcceleration),
     fix_frame<fix::LongitudinalAcceleration>(Quantity::kAccLongitudinal_g,
                                              &fix::LongitudinalAcceleration::kLongitudinalAcceleration),
+    fix_frame<fix::PitchRate>(Quantity::kPitchRate_deg_s, &fix::PitchRate::kPitchRate),
+    fix_frame<fix::RollRate>(Quantity::kRollRate_deg_s, &fix::RollRate::kRollRate),
+    fix_frame<fix::YawRate>(Quantity::kYawRate_deg_s, &fix::YawRate::kYawRate),
     fix_frame<fix::TurnRate>(Quantity::kHeadingRate_deg_s, &fix::TurnRate::kTurnRate),
     // Node status, one parameter per message (the spec's layout: type in bytes 1-2).
     PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusFlags},
@@ -226,6 +248,10 @@ double value_of(Quantity q, const AttitudeSolution& s, can::Profile profile) {
     case Quantity::kRoll_deg: return wrap_180(s.roll_deg);
     case Quantity::kHeading180_deg: return wrap_180(s.heading_mag_deg);
     case Quantity::kHeadingRate_deg_s: return s.heading_rate_deg_s;
+    // Body FRD: p about x (right wing down +), q about y (nose up +), r about z (nose right +).
+    case Quantity::kRollRate_deg_s: return s.gyro_dps.x() - s.gyro_bias_dps.x();
+    case Quantity::kPitchRate_deg_s: return s.gyro_dps.y() - s.gyro_bias_dps.y();
+    case Quantity::kYawRate_deg_s: return s.gyro_dps.z() - s.gyro_bias_dps.z();
     case Quantity::kHeadingMag_deg: {
       // CAN-FIX carries 0.1 deg up to 359.9: 359.97 is 0.0 on that grid, not a clamped 359.9.
       const double h = wrap_360(s.heading_mag_deg);
@@ -252,10 +278,12 @@ std::span<const PublishedFrame> published_frames(can::Profile profile) {
   return kCanaerospaceFrames;
 }
 
-CanPublisher::CanPublisher(can::Profile profile, std::uint8_t node_id, CanPort& port, ClockPort& clock, TimeNs tick_ns)
+CanPublisher::CanPublisher(can::Profile profile, std::uint8_t node_id, CanPort& port, ClockPort& clock, TimeNs tick_ns,
+                           bool gyro_fitted)
     : profile_(profile), node_id_(node_id), port_(port), clock_(clock), tick_ns_(tick_ns > 0 ? tick_ns : 1) {
   for (const PublishedFrame& f : published_frames(profile)) {
     if (f.message->cycle_ms == 0 || count_ == kMaxMessages) continue;
+    if (needs_gyro(f.quantity) && !gyro_fitted) continue;  // no gyro: no body-rate frames at all
     Slot& slot = slots_[count_++];
     slot.frame = &f;
     slot.id = f.message->id;

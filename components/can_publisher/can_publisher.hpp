@@ -30,6 +30,7 @@ enum class Quantity : std::uint8_t {
   kAccLongitudinal_g, kAccLateral_g, kAccNormal_g,
   kPitch_deg, kRoll_deg,
   kHeading180_deg, kHeadingRate_deg_s, kHeadingMag_deg, kDeclination_deg, kHeadingTrue180_deg,
+  kPitchRate_deg_s, kRollRate_deg_s, kYawRate_deg_s,  // body rates (gyro fitted only)
   kStatusFlags, kStatusCounters,  // CANaerospace 1800 / 1801; CAN-FIX node status type 0 (the word)
   kStatusTxErrors, kStatusRxErrors, kStatusRxOverruns,  // CAN-FIX node status types 5, 6, 7
   kStatusFlagWord,  // CAN-FIX node status type 256 (device defined): every pipeline flag, UDINT
@@ -74,7 +75,10 @@ DataStatus acceleration_status(const AttitudeSolution& s);
 DataStatus heading_status(const AttitudeSolution& s);
 DataStatus true_heading_status(const AttitudeSolution& s);
 DataStatus variation_status(const AttitudeSolution& s);
+DataStatus body_rate_status(const AttitudeSolution& s);
 DataStatus status_for(Quantity quantity, const AttitudeSolution& s);
+// The body-rate frames exist only on a node with a rate gyro.
+bool needs_gyro(Quantity quantity);
 // CAN-FIX function byte bits: quality (bit 1, data may be bad) or failure (bit 2, known bad).
 struct CanfixStatusBits {
   bool quality = false;
@@ -87,7 +91,9 @@ class CanPublisher final : public SolutionSinkPort, public CanTransmitControl {
   static constexpr std::size_t kMaxMessages = 16;
 
   // tick_ns: how often publish() is called (frame period x output divisor).
-  CanPublisher(can::Profile profile, std::uint8_t node_id, CanPort& port, ClockPort& clock, TimeNs tick_ns);
+  // gyro_fitted: the body-rate frames (CANaerospace 303-305, CAN-FIX 1024-1026) are published.
+  CanPublisher(can::Profile profile, std::uint8_t node_id, CanPort& port, ClockPort& clock, TimeNs tick_ns,
+               bool gyro_fitted = false);
 
   void publish(const AttitudeSolution& solution, const NodeStatus& status) override;
 

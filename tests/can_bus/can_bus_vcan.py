@@ -194,7 +194,8 @@ def main():
     # ---- B (CAN-FIX) and C (allocation twin of A) together ------------------------------------
     env_c = dict(env, LD_PRELOAD=a.alloc_lib, STRAPDOWN_ALLOC_COUNT_FILE="/tmp/alloc-c")
     t0b = time.time()
-    node_b = subprocess.Popen([a.strapdown] + common + ["--profile", "canfix", "--duration", "6"],
+    # B has the simulated rate gyro (AHRS mode): its body rates go out on 1024-1026.
+    node_b = subprocess.Popen([a.strapdown] + common + ["--profile", "canfix", "--gyro", "--duration", "6"],
                               stdout=open("/tmp/node-b.out", "w"), stderr=subprocess.STDOUT)
     node_c = subprocess.Popen([a.strapdown] + common + ["--node-id", "2", "--duration", "06"], env=env_c,
                               stdout=open("/tmp/node-c.out", "w"), stderr=subprocess.STDOUT)
@@ -223,7 +224,11 @@ def main():
 
     # ---- checks A ---------------------------------------------------------------------------
     check(rc_a == 0, f"A: node exited {rc_a} after IDS/TIS/random/flood/bus-off/down-up")
-    periodic = [m for m in cas_db.frames if int(m.cycle_time or 0) > 0]
+    # Node A has no gyro: the body-rate frames (303-305) are not sent at all.
+    gyro_only = {303, 304, 305}
+    periodic = [m for m in cas_db.frames if int(m.cycle_time or 0) > 0 and m.arbitration_id.id not in gyro_only]
+    rates_without_gyro = [i for (t, i, d) in frames if i in gyro_only and len(d) == 8 and d[0] == 1]
+    check(not rates_without_gyro, f"A: no body-rate frame from a node without a gyro ({len(rates_without_gyro)})")
     for m in periodic:
         rate_check("A", frames, m.arbitration_id.id, int(m.cycle_time), t0 + 1.0, events["ids"] - 0.1, tol, 1, 8)
     # 1133 after the TIS change, until the interface goes down.
@@ -369,6 +374,20 @@ def main():
     check(worst_b["pitch"] < 0.5 and worst_b["roll"] < 0.5 and worst_b["heading"] < 1.5,
           f"B: CAN-FIX pitch/roll/heading match the truth (worst {worst_b})")
     check(flags_b == 0, "B: quality and failure bits clear while the solution is valid")
+    # Body rates (gyro): at rest each is the gyro noise less the AHRS's bias estimate, near 0:
+    # the simulated turn-on bias (up to 0.2 deg/s, only partly estimated 4 s after start) + 4 sigma
+    # of noise (0.07 deg/s rms at 100 Hz) + the 0.1 deg/s resolution bound it by 0.6 deg/s. Signs
+    # and scale are tests/can_publisher's (BodyRatesGoOutBiasCorrectedOnlyWhenAGyroIsFitted).
+    worst_rate, rate_flags, rate_frames = 0.0, 0, 0
+    for ident, sig in ((1024, "PitchRate"), (1025, "RollRate"), (1026, "YawRate")):
+        for (t, d) in [x for x in own(frames, ident, 1, 5) if t0b + 4.0 <= x[0] <= t0b + 5.5]:
+            v = decode(fix_db, ident, d)
+            worst_rate = max(worst_rate, abs(v[sig]))
+            rate_flags += v["Quality"] + v["Failure"]
+            rate_frames += 1
+    results["B_worst_body_rate_dps"] = round(worst_rate, 2)
+    check(rate_frames >= 3 * 25 and worst_rate <= 0.6 and rate_flags == 0,
+          f"B: body rates 1024-1026 at rest within 0.6 deg/s of 0, good ({rate_frames} frames, worst {worst_rate:.2f})")
     check("PitchAngle NodeId=1" in mon.stdout and "Heading=" in mon.stdout,
           "B: strapdown monitor --can vcan0 decodes the live CAN-FIX frames per the DBC")
 

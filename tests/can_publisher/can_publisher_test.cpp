@@ -27,13 +27,16 @@ AttitudeSolution good_solution() {
   s.roll_deg = -10.25;
   s.heading_rate_deg_s = 1.0;
   s.acc_g = {0.1, -0.2, -0.97};
+  s.gyro_present = true;
+  s.gyro_dps = {2.5, -1.25, 3.0};
+  s.gyro_bias_dps = {0.5, 0.25, -0.5};
   s.attitude_valid = s.heading_valid = s.heading_true_valid = true;
   return s;
 }
 
 struct Bench {
-  explicit Bench(can::Profile p = can::Profile::kCanaerospace, std::uint8_t node = 1)
-      : port(&clock), publisher(p, node, port, clock, kTick) {}
+  explicit Bench(can::Profile p = can::Profile::kCanaerospace, std::uint8_t node = 1, bool gyro = true)
+      : port(&clock), publisher(p, node, port, clock, kTick, gyro) {}
   void run_for(double seconds, const AttitudeSolution& s = good_solution()) {
     const auto ticks = static_cast<int>(seconds * 1e9 / static_cast<double>(kTick));
     for (int i = 0; i < ticks; ++i) {
@@ -63,7 +66,7 @@ TEST(CanPublisher, SendsEveryPeriodicDbcFrameAtItsCycleTime) {
       // CAN-FIX node status (issue 11): one parameter per message, so each status type is a
       // stream of its own on the node-specific ID, at the message's cycle, DLC 3 + its size.
       const bool canfix_status = p == can::Profile::kCanfix && m.id == can::fix::NodeSpecific::kFrameId;
-      for (int type : canfix_status ? std::vector<int>{0, 5, 6, 7} : std::vector<int>{-1}) {
+      for (int type : canfix_status ? std::vector<int>{0, 5, 6, 7, 256} : std::vector<int>{-1}) {
         std::vector<CanFrame> frames;
         for (const CanFrame& f : b.port.sent_with_id(m.id)) {
           if (type < 0 || (f.data[1] | (f.data[2] << 8)) == type) frames.push_back(f);
@@ -369,4 +372,49 @@ TEST(CanPublisher, ANodeReportSendsEveryEnabledParameterAtTheNextPublish) {
     EXPECT_NE(std::find(ids.begin(), ids.end(), id), ids.end()) << id;
   }
   EXPECT_EQ(std::find(ids.begin(), ids.end(), 396u), ids.end()) << "disabled: not even in a report";
+}
+
+// Issue 11 items 5 and 9: with a gyro the body rates go out, bias-corrected, FRD signs (p right
+// wing down +, q nose up +, r nose right +), good in turns; without one, no rate frame at all.
+TEST(CanPublisher, BodyRatesGoOutBiasCorrectedOnlyWhenAGyroIsFitted) {
+  AttitudeSolution s = good_solution();
+  s.flags = flag::kTurnGate;  // a turn: heading and compass attitude doubtful, rates still good
+  Bench cas(can::Profile::kCanaerospace);
+  cas.run_for(1.0, s);
+  const std::array<std::pair<std::uint32_t, double>, 3> cas_rates{{{303, -1.5}, {304, 2.0}, {305, 3.5}}};
+  for (const auto& [id, rate_dps] : cas_rates) {
+    const auto frames = cas.port.sent_with_id(id);
+    ASSERT_NEAR(static_cast<double>(frames.size()), 50.0, 1.0) << id;  // 20 ms
+    EXPECT_FLOAT_EQ(be_float(frames.back()), static_cast<float>(rate_dps)) << id;
+    EXPECT_EQ(frames.back().data[2], static_cast<std::uint8_t>(DataStatus::kGood)) << id;
+  }
+  Bench fix(can::Profile::kCanfix);
+  fix.run_for(1.0, s);
+  const std::array<std::pair<std::uint32_t, int>, 3> fix_rates{{{1024, -15}, {1025, 20}, {1026, 35}}};
+  for (const auto& [id, tenths] : fix_rates) {
+    const auto frames = fix.port.sent_with_id(id);
+    ASSERT_NEAR(static_cast<double>(frames.size()), 20.0, 1.0) << id;  // 50 ms
+    EXPECT_EQ(le16(frames.back()), tenths) << id;
+    EXPECT_EQ(frames.back().data[2], 0) << id;  // no quality or failure bit
+  }
+  for (can::Profile p : {can::Profile::kCanaerospace, can::Profile::kCanfix}) {
+    Bench none(p, 1, false);
+    none.run_for(1.0);
+    for (std::uint32_t id : {303u, 304u, 305u, 1024u, 1025u, 1026u}) EXPECT_TRUE(none.port.sent_with_id(id).empty()) << id;
+    EXPECT_FALSE(none.port.sent_with_id(p == can::Profile::kCanfix ? 384u : 311u).empty());
+  }
+}
+
+TEST(CanPublisher, AFaultyGyroSendsItsRatesAsSensorFault) {
+  AttitudeSolution s = good_solution();
+  s.flags = flag::kGyroStuck;
+  Bench cas(can::Profile::kCanaerospace);
+  cas.run_for(0.5, s);
+  EXPECT_EQ(cas.port.sent_with_id(305).back().data[2], static_cast<std::uint8_t>(DataStatus::kSensorFault));
+  Bench fix(can::Profile::kCanfix);
+  fix.run_for(0.5, s);
+  EXPECT_EQ(fix.port.sent_with_id(1026).back().data[2], 0x04);  // failure: do not display
+  s.flags = 0;
+  s.gyro_present = false;  // a sample without the gyro (e.g. the gyro missing from a recording)
+  EXPECT_EQ(body_rate_status(s), DataStatus::kSensorFault);
 }

@@ -90,7 +90,8 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
   // calibration service (its worker thread starts now, at start-up).
   const int divisor = std::max(1, ports.can.output_divisor);
   const auto node_id = static_cast<std::uint8_t>(config_.can.node_id);
-  can_publisher_.emplace(*can_profile_, node_id, *ports.can.port, *ports.schedule, executive_.period_ns() * divisor);
+  can_publisher_.emplace(*can_profile_, node_id, *ports.can.port, *ports.schedule, executive_.period_ns() * divisor,
+                         config_.gyro.present);
   SolutionSinkPort* can_sink = &*can_publisher_;
   if (ports.can.measure_latency) can_sink = &latency_probe_.emplace(*can_publisher_, *ports.schedule);
   publisher_.add_sink(*can_sink, divisor);
