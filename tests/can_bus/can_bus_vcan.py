@@ -194,14 +194,31 @@ def main():
     # ---- B (CAN-FIX) and C (allocation twin of A) together ------------------------------------
     env_c = dict(env, LD_PRELOAD=a.alloc_lib, STRAPDOWN_ALLOC_COUNT_FILE="/tmp/alloc-c")
     t0b = time.time()
-    # B has the simulated rate gyro (AHRS mode): its body rates go out on 1024-1026.
-    node_b = subprocess.Popen([a.strapdown] + common + ["--profile", "canfix", "--gyro", "--duration", "6"],
+    # Both CPUs busy during B and C (issue 11: no consumer-timeout gap under load): one burner
+    # per guest CPU at the node's own (normal) priority.
+    # They start once the nodes run (start-up under load is not what this measures) and stop
+    # before the service requests.
+    # B has the simulated rate gyro (AHRS mode): its body rates go out on 1024-1026. It runs as the
+    # service would on a busy computer: SCHED_FIFO, memory locked ([realtime], docs/service.md).
+    # Without it, at the default scheduler, gaps of 100-105 ms were measured here (one emulated
+    # CPU shared with a busy loop, node C and the monitor).
+    realtime_toml = "/tmp/strapdown-realtime.toml"
+    with open(realtime_toml, "w") as f:
+        f.write("[realtime]\nfifo_priority = 50\nlock_memory = true\nprefault_stack_kB = 256\n")
+    node_b = subprocess.Popen([a.strapdown] + common + ["--profile", "canfix", "--gyro", "--config", realtime_toml,
+                                                         "--duration", "8"],
                               stdout=open("/tmp/node-b.out", "w"), stderr=subprocess.STDOUT)
     node_c = subprocess.Popen([a.strapdown] + common + ["--node-id", "2", "--duration", "06"], env=env_c,
                               stdout=open("/tmp/node-c.out", "w"), stderr=subprocess.STDOUT)
-    time.sleep(3.0)
+    time.sleep(1.5)
+    burners = [subprocess.Popen(["python3", "-c", "while True: pass"]) for _ in range(os.cpu_count() or 1)]
+    time.sleep(1.5)
     mon = subprocess.run([a.strapdown, "monitor", "--dbc", f"{a.dbc_dir}/strapdown-canfix.dbc", "--can", "vcan0",
                           "--duration", "1.5"], capture_output=True, text=True, timeout=60)
+    for burner in burners:  # the load ends before the requests (cansend would wait for a CPU too)
+        burner.kill()
+        burner.wait()
+    results["B_load_cpus_busy"] = len(burners)
     # CAN-FIX node-specific requests from node 145 (its channel 1760 + 145 = 0x771) to node 1:
     # identification, bit rate set (refused: 0xFF), node ID set (refused: no answer), disable and
     # enable parameter 389 (heading), an unknown parameter 387 (answered 1).
@@ -311,6 +328,9 @@ def main():
 
     # ---- checks B (CAN-FIX) -------------------------------------------------------------------
     check(rc_b == 0, f"B: CAN-FIX node exited {rc_b}")
+    node_b_out = open("/tmp/node-b.out").read()
+    check("real time: SCHED_FIFO priority 50" in node_b_out and "real time: memory locked" in node_b_out,
+          "B: the node ran SCHED_FIFO with its memory locked (as configured)")
     for m in fix_db.frames:
         if int(m.cycle_time or 0) == 0 or m.arbitration_id.id >= 1760:
             continue  # received requests; node status is checked per status type below
@@ -355,12 +375,12 @@ def main():
                       if disabled and enabled and disabled[0] + 0.015 <= t < enabled[0]]
     check(not heading_during, f"B: a disabled parameter (389) is not sent ({len(heading_during)} frames)")
     # Consumer timeouts: FIX-Gateway marks a key old after 300 ms; every parameter must go out at
-    # least three times within that, i.e. no gap above 100 ms, while node C and the monitor share
-    # the guest's CPU.
+    # least three times within that, i.e. no gap above 100 ms, while node C, the monitor and a
+    # busy loop per CPU share the guest's CPUs.
     for m in fix_db.frames:
         if int(m.cycle_time or 0) == 0 or m.arbitration_id.id >= 1760:
             continue
-        sel = [t for (t, d) in own(frames, m.arbitration_id.id, 1, m.size) if t0b + 1.0 <= t <= fix_requests["ids"]]
+        sel = [t for (t, d) in own(frames, m.arbitration_id.id, 1, m.size) if t0b + 1.5 <= t <= fix_requests["ids"]]
         gap_ms = max((b - a for a, b in zip(sel, sel[1:])), default=float("inf")) * 1000.0
         check(gap_ms <= 100.0, f"B: CAN-FIX {m.name} ({m.arbitration_id.id}) worst gap {gap_ms:.0f} ms <= 100 ms")
     worst_b = {"pitch": 0.0, "roll": 0.0, "heading": 0.0}
