@@ -113,9 +113,17 @@ CandumpLogPort::CandumpLogPort(ClockPort* clock) : clock_(clock) {}
 
 CandumpLogPort::~CandumpLogPort() {
   if (out_ != nullptr) {
-    std::fflush(out_);
+    flush();
     if (owns_out_) std::fclose(out_);
   }
+}
+
+void CandumpLogPort::count_write_error(int error_number) {
+  ++write_errors_;
+  if (first_write_errno_ == 0) first_write_errno_ = error_number != 0 ? error_number : EIO;
+  // stdio keeps the error flag set; clearing it lets the next line be judged on its own (a disk
+  // that frees space again takes the following lines).
+  std::clearerr(out_);
 }
 
 TimeNs CandumpLogPort::now_ns() {
@@ -169,7 +177,16 @@ CanSendResult CandumpLogPort::send(const CanFrame& frame) {
   }
   char line[96];
   const std::size_t n = format_candump_line(frame, now_ns(), interface_, line, sizeof line);
-  if (n == 0 || std::fwrite(line, 1, n, out_) != n) {
+  if (n == 0) {
+    ++counters_.tx_error;
+    return CanSendResult::kError;
+  }
+  // Line-buffered: the newline makes stdio write the line now. glibc's fwrite still returns n when
+  // that write fails (the line was taken into the buffer, then discarded), so the error flag is
+  // what tells a lost line.
+  errno = 0;
+  if (std::fwrite(line, 1, n, out_) != n || std::ferror(out_) != 0) {
+    count_write_error(errno);
     ++counters_.tx_error;
     return CanSendResult::kError;
   }
@@ -192,8 +209,14 @@ bool CandumpLogPort::receive(CanFrame& out) {
   return true;
 }
 
-void CandumpLogPort::flush() {
-  if (out_ != nullptr) std::fflush(out_);
+bool CandumpLogPort::flush() {
+  if (out_ == nullptr) return true;
+  errno = 0;
+  if (std::fflush(out_) != 0 || std::ferror(out_) != 0) {
+    count_write_error(errno);
+    return false;
+  }
+  return true;
 }
 
 }  // namespace strapdown

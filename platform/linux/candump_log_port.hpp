@@ -7,7 +7,9 @@
 // or a given clock. Received frames come from another such file, each delivered once its time
 // offset from the file's first line has elapsed since the first receive() call.
 // The output goes through a stdio buffer set up at open, line-buffered so a reader following
-// the file sees whole lines; sending allocates nothing.
+// the file sees whole lines; sending allocates nothing. A line the file system refuses (a full
+// disk, an I/O error) is a lost frame: counted as a send error (tx_error), and the first errno
+// kept, so the run can say the log is incomplete and why.
 #pragma once
 
 #include <cstdio>
@@ -41,10 +43,15 @@ class CandumpLogPort final : public CanPort {
   CanSendResult send(const CanFrame& frame) override;
   bool receive(CanFrame& out) override;
   CanPortCounters counters() const override { return counters_; }
-  void flush();
+  // Writes out what is buffered; false (and counted in write_errors()) if the file refuses it.
+  bool flush();
+  // Lines of the output log that were not written (each also a tx_error), and the first reason.
+  std::uint32_t write_errors() const { return write_errors_; }
+  int first_write_errno() const { return first_write_errno_; }
 
  private:
   TimeNs now_ns();
+  void count_write_error(int error_number);
   ClockPort* clock_;
   std::FILE* out_ = nullptr;
   bool owns_out_ = false;
@@ -55,6 +62,8 @@ class CandumpLogPort final : public CanPort {
   bool input_started_ = false;
   TimeNs input_start_ns_ = 0;
   CanPortCounters counters_{};
+  std::uint32_t write_errors_ = 0;
+  int first_write_errno_ = 0;
 };
 
 }  // namespace strapdown

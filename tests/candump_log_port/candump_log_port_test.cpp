@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <fstream>
 #include <sstream>
 
@@ -96,6 +97,37 @@ TEST(CandumpLogPort, WritesSentFramesWithTheClocksTimeAndReadsThemBack) {
   ASSERT_TRUE(in.receive(got));
   EXPECT_EQ(got.id, 311u);
   EXPECT_FALSE(in.receive(got));
+}
+
+TEST(CandumpLogPort, EveryLineAFullDiskRefusesIsASendErrorWithItsReason) {
+  SimClock clock(1000 * kNsPerSecond);
+  CandumpLogPort port(&clock);
+  std::string error;
+  ASSERT_TRUE(port.open_output("/dev/full", "vcan0", error)) << error;
+  CanFrame f;
+  f.id = 0x137;
+  f.dlc = 2;
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(port.send(f), CanSendResult::kError) << "line " << i;
+  EXPECT_EQ(port.counters().tx_frames, 0u);
+  EXPECT_EQ(port.counters().tx_error, 5u);
+  EXPECT_EQ(port.write_errors(), 5u);
+  EXPECT_EQ(port.first_write_errno(), ENOSPC);
+  EXPECT_TRUE(port.flush()) << "nothing is left buffered to fail again";
+  EXPECT_EQ(port.write_errors(), 5u);
+}
+
+TEST(CandumpLogPort, AWritableLogCountsNoWriteErrors) {
+  TempDir dir;
+  CandumpLogPort port;
+  std::string error;
+  ASSERT_TRUE(port.open_output(dir.file("out.log"), "vcan0", error)) << error;
+  CanFrame f;
+  f.id = 0x137;
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(port.send(f), CanSendResult::kOk);
+  EXPECT_TRUE(port.flush());
+  EXPECT_EQ(port.write_errors(), 0u);
+  EXPECT_EQ(port.counters().tx_error, 0u);
+  EXPECT_EQ(port.first_write_errno(), 0);
 }
 
 TEST(CandumpLogPort, AnUnreadableInputLineIsAnErrorNamingTheLine) {

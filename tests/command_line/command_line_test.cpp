@@ -100,6 +100,19 @@ TEST(CommandLine, RunExecutesTheSimulatedFlightForTheGivenDuration) {
   EXPECT_THAT(first, ::testing::MatchesRegex(R"(\([0-9]+\.[0-9]{6}\) vcan0 [0-9A-F]{3}#[0-9A-F]+)")) << first;
 }
 
+TEST(CommandLine, RunOnAFullDiskCountsTheLostCanLogFramesAndExitsThree) {
+  TempDir dir;
+  std::string out;
+  EXPECT_EQ(run_strapdown("run --duration 1 --sensors sim:static --can-log /dev/full --calibration " +
+                              dir.file("cal.bin"),
+                          &out),
+            3)
+      << out;
+  EXPECT_THAT(out, ::testing::ContainsRegex("CAN .*: 0 frames sent, [1-9][0-9]* dropped \\(0 queue full, [1-9][0-9]* errors\\)"));
+  EXPECT_THAT(out, ::testing::ContainsRegex("CAN log: [1-9][0-9]* frames not written \\(No space left on device\\)"));
+  EXPECT_THAT(out, HasSubstr("the CAN log lost"));
+}
+
 TEST(CommandLine, CalibrateOverCanAndFromAFileAreExclusiveAndBadCombinationsAreBadInput) {
   TempDir dir;
   std::string out;

@@ -1,5 +1,7 @@
 #include "platform/linux/cli/can_options.hpp"
 
+#include <cstring>
+
 namespace strapdown::cli {
 
 void CanOptions::add_to(CLI::App& app) {
@@ -52,6 +54,17 @@ bool CanNode::open(const CanOptions& o, const NodeConfig& config, std::span<cons
   }
   where_ = std::string(can::profile_name(*profile)) + " node " + std::to_string(config.can.node_id) + " " + where_;
   return true;
+}
+
+std::uint32_t CanNode::finish_log() {
+  if (!log_) return 0;
+  log_->flush();
+  return log_->write_errors();
+}
+
+std::string CanNode::log_error() const {
+  if (!log_ || log_->write_errors() == 0) return "";
+  return std::strerror(log_->first_write_errno());
 }
 
 void CanNode::report(std::FILE* out, const NodeTopology& node) const {

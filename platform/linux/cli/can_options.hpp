@@ -40,6 +40,11 @@ class CanNode {
   // The run summary's CAN lines, from the node's own counters.
   void report(std::FILE* out, const NodeTopology& node) const;
   const char* where() const { return where_.c_str(); }
+  // After the loop: flushes a candump log and returns how many of its lines were not written
+  // (0 on a socket). Each lost line is also in the summary's "errors".
+  std::uint32_t finish_log();
+  // The first reason a log line was not written (strerror), or "" when none was lost.
+  std::string log_error() const;
 
  private:
   std::optional<SocketCanPort> socket_;

@@ -1,5 +1,7 @@
 // The command line: one file per subcommand. Exit codes: 0 success, 1 a result the user must act
-// on (e.g. a rejected calibration), 2 bad input (arguments, config, files).
+// on (e.g. a rejected calibration), 2 bad input (arguments, config, files), 3 `run` ran to its
+// end but an output lost data (CAN log lines not written): distinct from 2 so a script or a
+// service manager can tell "the node was never started" from "its record is incomplete".
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -13,6 +15,7 @@ namespace strapdown::cli {
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitRejected = 1;
 inline constexpr int kExitBadInput = 2;
+inline constexpr int kExitOutputLost = 3;
 
 // Each add_* registers a subcommand and returns a function that runs it after parsing.
 using Command = std::function<int()>;

@@ -210,7 +210,13 @@ int run(const RunArgs& a) {
     std::printf("  %-20s budget %8.1f us  max %8.1f us  overruns %u\n", std::string(t.name).c_str(), t.budget_us,
                 t.max_us, t.overruns);
   }
+  // Flushed before the summary so the last buffered lines' fate is in it too.
+  const std::uint32_t log_lines_lost = can_node.finish_log();
   can_node.report(stdout, node);
+  if (log_lines_lost > 0) {
+    std::printf("  CAN log: %u frames not written (%s): the log is incomplete\n", log_lines_lost,
+                can_node.log_error().c_str());
+  }
   if (const ServiceHeartbeat* h = node.heartbeat()) {
     std::printf("  systemd: READY sent %u, keep-alives %u, send errors %u\n", h->counters().ready_sent,
                 h->counters().keep_alives_sent, notifier.send_errors());
@@ -237,6 +243,11 @@ int run(const RunArgs& a) {
     std::fprintf(stderr, "strapdown run: %s: %s (the node stopped there)\n", a.sensors.substr(7).c_str(),
                  recording->error().c_str());
     return kExitBadInput;
+  }
+  if (log_lines_lost > 0) {
+    std::fprintf(stderr, "strapdown run: the CAN log lost %u frames (%s); exit code %d\n", log_lines_lost,
+                 can_node.log_error().c_str(), kExitOutputLost);
+    return kExitOutputLost;
   }
   return kExitOk;
 }
