@@ -1,6 +1,8 @@
 # Libraries: code the components (and the command line) call, but nothing the executive runs.
 # One static library per folder: folder = library = file.
-strapdown_library(node_config DEPENDS tomlplusplus::tomlplusplus)
+# Whole-file reads with a size limit (the config, DBCs): no path can make the node read forever.
+strapdown_library(bounded_file)
+strapdown_library(node_config DEPENDS tomlplusplus::tomlplusplus bounded_file)
 strapdown_library(heading_math)
 # The two attitude filters the AHRS was chosen between (components/ahrs).
 strapdown_library(attitude_filters)

@@ -19,6 +19,7 @@ endfunction()
 
 strapdown_test(spsc_queue DEPENDS strapdown_interfaces)
 strapdown_test(node_config DEPENDS node_config)
+strapdown_test(bounded_file DEPENDS bounded_file)
 strapdown_test(set_reset_sequencer DEPENDS set_reset_sequencer sensor_acquisition strapdown_sim)
 strapdown_test(sensor_acquisition DEPENDS sensor_acquisition strapdown_sim)
 strapdown_test(attitude_heading DEPENDS attitude_heading heading_math)

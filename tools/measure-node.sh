@@ -9,7 +9,9 @@ tools/install-deps.sh build
 tools/build.sh build
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-printf '[frame]\nrate_Hz = 1000.0\n' > "$work/rate10x.toml"
+# A 1 ms frame cannot hold the default budgets (5470 us together; the config refuses it): these
+# add up to 945 us.
+printf '[frame]\nrate_Hz = 1000.0\n[budget]\nset_reset_sequencer_us = 300\nsensor_acquisition_us = 50\nattitude_heading_us = 50\naccel_monitor_us = 25\nahrs_us = 25\noutput_us = 150\ngeomagnetic_monitor_us = 100\ncalibration_store_us = 20\nstatus_us = 25\ncan_node_services_us = 100\ncan_calibration_us = 50\nservice_heartbeat_us = 50\n' > "$work/rate10x.toml"
 echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores; load: $(cut -d' ' -f1-3 /proc/loadavg)"
 for run in "default 100 Hz:" "10x, 1000 Hz:--config $work/rate10x.toml"; do
   label=${run%%:*}

@@ -3,10 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
+
+#include "libraries/bounded_file/bounded_file.hpp"
 
 namespace strapdown {
 namespace {
@@ -60,6 +61,12 @@ class Section {
     auto s = node->as_string();
     if (!s) {
       error(key, "must be a string");
+      return;
+    }
+    // TOML allows "\u0000"; every text here ends up as a C string (a path, the sensor identity
+    // in the calibration store), which would silently stop at the NUL and mean something else.
+    if (s->get().find('\0') != std::string::npos) {
+      error(key, "must not contain a NUL byte (\\u0000)");
       return;
     }
     out = s->get();
@@ -390,6 +397,13 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
   }
   // Cross-key rules: each names the keys involved.
   if (c.temp.min_C >= c.temp.max_C) errors.push_back("key 'temp.min_C' must be below 'temp.max_C'");
+  // The field gate passes |H| in [min, max]: an empty band means a heading that is never valid.
+  if (c.mag.min_field_G >= c.mag.max_field_G) {
+    std::ostringstream m;
+    m << "key 'mag.min_field_G' = " << c.mag.min_field_G << " must be below 'mag.max_field_G' = " << c.mag.max_field_G
+      << " (no field would ever be accepted)";
+    errors.push_back(m.str());
+  }
   if (c.ahrs.max_gap_s * c.frame.rate_Hz < 1.0) {
     errors.push_back("key 'ahrs.max_gap_s' must hold at least one frame at 'frame.rate_Hz'");
   }
@@ -419,6 +433,15 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
   if ((c.set_reset.set_settle_us + c.set_reset.reset_settle_us) * 1e-3 >= frame_period_ms) {
     errors.push_back("keys 'set_reset.set_settle_us' + 'set_reset.reset_settle_us' must fit in one frame");
   }
+  // Every task can run in the same minor frame (`run` with CAN under systemd has all of them), so
+  // the budgets together must fit in one period, or a frame on budget is still a late frame.
+  const double budget_sum_us = budget_total_us(c.budget);
+  if (budget_sum_us > frame_period_ms * 1e3) {
+    std::ostringstream m;
+    m << "keys 'budget.*_us' add up to " << budget_sum_us << " us, more than one frame (" << frame_period_ms * 1e3
+      << " us at 'frame.rate_Hz' = " << c.frame.rate_Hz << "): lower the rate or the budgets";
+    errors.push_back(m.str());
+  }
 }
 
 }  // namespace
@@ -441,16 +464,21 @@ ConfigResult parse_config(const std::string& toml_text, const std::string& sourc
   return result;
 }
 
+double budget_total_us(const BudgetConfig& b) {
+  return b.set_reset_sequencer_us + b.sensor_acquisition_us + b.attitude_heading_us + b.accel_monitor_us + b.ahrs_us +
+         b.output_us + b.geomagnetic_monitor_us + b.calibration_store_us + b.status_us + b.can_node_services_us +
+         b.can_calibration_us + b.service_heartbeat_us;
+}
+
 ConfigResult load_config_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  std::string error;
+  const std::optional<std::string> text = read_bounded_file(path, kMaxConfigBytes, "config file", error);
+  if (!text) {
     ConfigResult result;
-    result.errors.push_back("cannot read config file '" + path + "'");
+    result.errors.push_back(error);
     return result;
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_config(text.str(), path);
+  return parse_config(*text, path);
 }
 
 std::vector<std::string> rate_errors(const NodeConfig& c, double rate_Hz) {

@@ -3,6 +3,7 @@
 // config/strapdown.toml; a test keeps the two equal.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -253,7 +254,12 @@ struct ConfigResult {
 // Parses TOML text over the defaults. An unknown key, a wrong type or an out-of-range value is an
 // error naming the key; nothing is silently defaulted.
 ConfigResult parse_config(const std::string& toml_text, const std::string& source_name);
+// The shipped file is 13 kB; anything past this limit is not a config (/dev/zero, a log given by
+// mistake) and is refused after reading at most this much. A folder is refused by name.
+inline constexpr std::size_t kMaxConfigBytes = 1 << 20;
 ConfigResult load_config_file(const std::string& path);
+// All the [budget] keys together: what one minor frame must hold when every task runs in it.
+double budget_total_us(const BudgetConfig& budget);
 
 // The rules a configuration must meet at a given sample rate (every window, filter and hold is
 // in seconds, but a window must still hold enough samples): each error names the key. Checked

@@ -2,6 +2,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <csignal>
 #include <cstring>
 #include <fcntl.h>
@@ -111,6 +112,36 @@ TEST(CommandLine, RunOnAFullDiskCountsTheLostCanLogFramesAndExitsThree) {
   EXPECT_THAT(out, ::testing::ContainsRegex("CAN .*: 0 frames sent, [1-9][0-9]* dropped \\(0 queue full, [1-9][0-9]* errors\\)"));
   EXPECT_THAT(out, ::testing::ContainsRegex("CAN log: [1-9][0-9]* frames not written \\(No space left on device\\)"));
   EXPECT_THAT(out, HasSubstr("the CAN log lost"));
+}
+
+TEST(CommandLine, AConfigThatIsAFolderOrAnEndlessDeviceExitsTwoAtOnceNamingIt) {
+  TempDir dir;
+  std::string out;
+  const std::string sim = "simulate --profile static --duration 1 --output " + dir.file("s.csv") + " --config ";
+  std::filesystem::create_directory(dir.file("conf.d"));
+  EXPECT_EQ(run_strapdown(sim + dir.file("conf.d"), &out), 2) << out;
+  EXPECT_THAT(out, HasSubstr("config file '" + dir.file("conf.d") + "' is a folder, not a file"));
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(run_strapdown("run --duration 1 --config /dev/zero", &out), 2) << out;
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+  EXPECT_THAT(out, HasSubstr("config file '/dev/zero' is larger than 1048576 bytes: not a config file"));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("s.csv")));
+}
+
+TEST(CommandLine, CrossKeyConfigErrorsExitTwoNamingTheKeys) {
+  TempDir dir;
+  const std::string sim = "simulate --profile static --duration 1 --output " + dir.file("s.csv") + " --config ";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"[mag]\nmin_field_G = 0.9\nmax_field_G = 0.6\n", "key 'mag.min_field_G' = 0.9 must be below 'mag.max_field_G' = 0.6"},
+      {"[frame]\nrate_Hz = 1000\n", "keys 'budget.*_us' add up to 5470 us, more than one frame (1000 us"},
+      {"[calibration]\nsensor_id = \"mmc\\u0000other\"\n", "key 'calibration.sensor_id' must not contain a NUL byte"},
+  };
+  for (const auto& [toml, message] : cases) {
+    write(dir.file("c.toml"), toml);
+    std::string out;
+    EXPECT_EQ(run_strapdown(sim + dir.file("c.toml"), &out), 2) << toml;
+    EXPECT_THAT(out, HasSubstr(message)) << toml;
+  }
 }
 
 TEST(CommandLine, CalibrateOverCanAndFromAFileAreExclusiveAndBadCombinationsAreBadInput) {

@@ -72,6 +72,10 @@ void check_ranges(const NodeConfig& c) {
   IN_RANGE(c.set_reset.offset_drift_limit_mG, 0.01, 10000.0);
   FUZZ_CHECK((c.set_reset.set_settle_us + c.set_reset.reset_settle_us) * 1e-3 < 1000.0 / c.frame.rate_Hz,
              "settle times do not fit in a frame");
+  FUZZ_CHECK(budget_total_us(c.budget) <= 1e6 / c.frame.rate_Hz, "budgets %g us exceed the %g us frame",
+             budget_total_us(c.budget), 1e6 / c.frame.rate_Hz);
+  FUZZ_CHECK(c.mag.min_field_G < c.mag.max_field_G, "mag.min_field_G %g >= mag.max_field_G %g", c.mag.min_field_G,
+             c.mag.max_field_G);
   FUZZ_CHECK(c.attitude.tilt_sensor == TiltSensorKind::kAccelerometer || c.attitude.tilt_sensor == TiltSensorKind::kTwoAxis,
              "tilt_sensor %d", static_cast<int>(c.attitude.tilt_sensor));
   IN_RANGE(c.attitude.pitch_limit_deg, 10.0, 89.9);
@@ -103,6 +107,7 @@ void check_ranges(const NodeConfig& c) {
   for (double v : c.sim.soft_iron) IN_RANGE(v, -1e9, 1e9);
   FUZZ_CHECK(!c.calibration.sensor_id.empty() && c.calibration.sensor_id.size() <= 31, "sensor_id length %zu",
              c.calibration.sensor_id.size());
+  FUZZ_CHECK(c.calibration.sensor_id.find('\0') == std::string::npos, "sensor_id holds a NUL");
   FUZZ_CHECK(c.position.source == PositionSource::kNone || c.position.source == PositionSource::kConfig, "source");
   IN_RANGE(c.position.lat_deg, -90.0, 90.0);
   IN_RANGE(c.position.lon_deg, -360.0, 360.0);

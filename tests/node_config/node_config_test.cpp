@@ -3,6 +3,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
 using namespace strapdown;
 using ::testing::HasSubstr;
 
@@ -12,6 +17,12 @@ std::string all_errors(const ConfigResult& r) {
   for (const auto& e : r.errors) s += e + "\n";
   return s;
 }
+// Budgets that add up to 945 us: what a 1 kHz node (1000 us frames) can be given.
+constexpr const char* kBudgetsFor1kHz =
+    "[budget]\nset_reset_sequencer_us = 300\nsensor_acquisition_us = 50\nattitude_heading_us = 50\n"
+    "accel_monitor_us = 25\nahrs_us = 25\noutput_us = 150\ngeomagnetic_monitor_us = 100\n"
+    "calibration_store_us = 20\nstatus_us = 25\ncan_node_services_us = 100\ncan_calibration_us = 50\n"
+    "service_heartbeat_us = 50\n";
 }  // namespace
 
 TEST(NodeConfig, ShippedFileStatesExactlyTheBuiltInDefaults) {
@@ -85,7 +96,8 @@ TEST(NodeConfig, SettleTimesThatDoNotFitInAFrameAreRejected) {
 
 TEST(NodeConfig, AnyRateWindowFitsAtAThousandHertzBecauseNothingIsBufferedBySamples) {
   // The old 1024-entry history refused (or silently shortened) a 2 s window at 1 kHz.
-  const ConfigResult r = parse_config("[frame]\nrate_Hz = 1000\n[attitude]\nheading_rate_window_s = 30\n", "t");
+  const ConfigResult r =
+      parse_config(std::string("[frame]\nrate_Hz = 1000\n[attitude]\nheading_rate_window_s = 30\n") + kBudgetsFor1kHz, "t");
   EXPECT_TRUE(r.config.has_value()) << all_errors(r);
 }
 
@@ -141,4 +153,63 @@ TEST(NodeConfig, DefaultMagneticScaleIsTheNotesTwelveBitsOver1600mG) {
   const NodeConfig c;
   // 1.6 G / 4096 counts = 0.39 mG per count
   EXPECT_NEAR(1e3 / mag_counts_per_gauss(c.mag), 0.390625, 1e-9);
+}
+
+TEST(NodeConfig, AFolderAsTheConfigIsRefusedByName) {
+  const ConfigResult r = load_config_file(STRAPDOWN_SOURCE_DIR "/config");
+  EXPECT_FALSE(r.config.has_value());
+  EXPECT_THAT(all_errors(r), HasSubstr("config file '" STRAPDOWN_SOURCE_DIR "/config' is a folder, not a file"));
+}
+
+TEST(NodeConfig, AnEndlessFileIsRefusedAfterTheSizeLimitNotReadForever) {
+  const auto start = std::chrono::steady_clock::now();
+  const ConfigResult r = load_config_file("/dev/zero");
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+  EXPECT_FALSE(r.config.has_value());
+  EXPECT_THAT(all_errors(r), HasSubstr("config file '/dev/zero' is larger than 1048576 bytes: not a config file"));
+}
+
+TEST(NodeConfig, AFileJustUnderTheSizeLimitIsStillRead) {
+  const std::string path = std::filesystem::temp_directory_path() / ("strapdown-big-" + std::to_string(getpid()) + ".toml");
+  {
+    std::ofstream out(path);
+    out << "[frame]\nrate_Hz = 50\n";
+    out << std::string(kMaxConfigBytes - 64, '#') << "\n";  // one long comment
+  }
+  const ConfigResult r = load_config_file(path);
+  std::filesystem::remove(path);
+  ASSERT_TRUE(r.config.has_value()) << all_errors(r);
+  EXPECT_EQ(r.config->frame.rate_Hz, 50.0);
+}
+
+TEST(NodeConfig, MinimumFieldAboveTheMaximumIsRefusedNamingBothKeys) {
+  const ConfigResult r = parse_config("[mag]\nmin_field_G = 0.8\nmax_field_G = 0.5\n", "t");
+  EXPECT_FALSE(r.config.has_value());
+  EXPECT_THAT(all_errors(r), HasSubstr("key 'mag.min_field_G' = 0.8 must be below 'mag.max_field_G' = 0.5"));
+  EXPECT_FALSE(parse_config("[mag]\nmin_field_G = 0.5\nmax_field_G = 0.5\n", "t").config.has_value())
+      << "an empty band accepts no field either";
+  EXPECT_TRUE(parse_config("[mag]\nmin_field_G = 0.4\nmax_field_G = 0.5\n", "t").config.has_value());
+}
+
+TEST(NodeConfig, ARateWhoseFrameCannotHoldTheBudgetsIsRefusedWithBothFigures) {
+  // The defaults add up to 5470 us: 100 Hz (10 ms) holds them, 1000 Hz (1 ms) does not.
+  EXPECT_EQ(budget_total_us(BudgetConfig{}), 5470.0);
+  const ConfigResult r = parse_config("[frame]\nrate_Hz = 1000\n", "t");
+  EXPECT_FALSE(r.config.has_value());
+  EXPECT_THAT(all_errors(r), HasSubstr("keys 'budget.*_us' add up to 5470 us, more than one frame (1000 us at "
+                                       "'frame.rate_Hz' = 1000)"));
+  EXPECT_TRUE(parse_config("[frame]\nrate_Hz = 182\n", "t").config.has_value()) << "5470 us fits in 5495 us";
+  EXPECT_FALSE(parse_config("[frame]\nrate_Hz = 183\n", "t").config.has_value()) << "5470 us exceeds 5464 us";
+  const ConfigResult fitted = parse_config(std::string("[frame]\nrate_Hz = 1000\n") + kBudgetsFor1kHz, "t");
+  EXPECT_TRUE(fitted.config.has_value()) << all_errors(fitted);
+}
+
+TEST(NodeConfig, ASensorIdWithAnEmbeddedNulIsRefused) {
+  // "mmc-01\0x" would be stored and compared as "mmc-01": another sensor's calibration.
+  const ConfigResult r = parse_config("[calibration]\nsensor_id = \"mmc-01\\u0000x\"\n", "t");
+  EXPECT_FALSE(r.config.has_value());
+  EXPECT_THAT(all_errors(r), HasSubstr("key 'calibration.sensor_id' must not contain a NUL byte"));
+  EXPECT_FALSE(parse_config("[paths]\ncalibration_file = \"/tmp/a\\u0000b\"\n", "t").config.has_value())
+      << "a path would name another file";
+  EXPECT_TRUE(parse_config("[calibration]\nsensor_id = \"mmc-01x\"\n", "t").config.has_value());
 }
