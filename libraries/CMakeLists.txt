@@ -19,7 +19,7 @@ strapdown_library(calibrator DEPENDS heading_math)
 # tables with it, `monitor` decodes by it), and the node's CAN profiles: tables generated from
 # dbc/*.dbc into the build tree (issue 9).
 strapdown_library(can_codec)
-strapdown_library(dbc_reader DEPENDS can_codec)
+strapdown_library(dbc_reader DEPENDS can_codec bounded_file)
 set(STRAPDOWN_GENERATED_DIR ${CMAKE_BINARY_DIR}/generated)
 set(_can_frame_headers)
 strapdown_dbc_header(_can_frame_headers ${STRAPDOWN_GENERATED_DIR} ${PROJECT_SOURCE_DIR}/dbc/strapdown-canaerospace.dbc canaerospace)

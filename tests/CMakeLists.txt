@@ -92,6 +92,7 @@ set_tests_properties(calibration_benchmark_runs PROPERTIES LABELS "benchmark")
 # log files; the DBC files against python3-canmatrix; the real bus (label vcan) through
 # tools/vcan-vm.sh, which boots a small VM with vcan0 where the host kernel has no CAN.
 strapdown_test(can_codec DEPENDS can_codec strapdown_linux)
+strapdown_test(dbc_reader DEPENDS dbc_reader)
 strapdown_test(can_publisher DEPENDS can_publisher strapdown_sim)
 strapdown_test(can_node_services DEPENDS can_node_services can_publisher strapdown_sim)
 strapdown_test(socketcan_port DEPENDS strapdown_linux)

@@ -1,8 +1,9 @@
 #include "libraries/dbc_reader/dbc_reader.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <sstream>
+
+#include "libraries/bounded_file/bounded_file.hpp"
 
 namespace strapdown {
 namespace {
@@ -210,6 +211,12 @@ std::optional<DbcFile> parse_dbc(const std::string& text, std::string& error) {
       }
     }
   }
+  // Every line of another kind of text is skipped as "not ours" above, so without this a candump
+  // log or random bytes would read as a DBC that decodes nothing.
+  if (file.messages.empty()) {
+    error = "DBC: no messages (no BO_ line in " + std::to_string(number) + " lines): not a DBC file";
+    return std::nullopt;
+  }
   for (const DbcMessage& m : file.messages) {
     for (const DbcSignal& s : m.signals) {
       if (!can::signal_fits(s.layout, m.dlc)) {
@@ -222,14 +229,9 @@ std::optional<DbcFile> parse_dbc(const std::string& text, std::string& error) {
 }
 
 std::optional<DbcFile> read_dbc_file(const std::string& path, std::string& error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    error = "cannot read DBC file '" + path + "'";
-    return std::nullopt;
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  std::optional<DbcFile> file = parse_dbc(text.str(), error);
+  const std::optional<std::string> text = read_bounded_file(path, kMaxDbcBytes, "DBC file", error);
+  if (!text) return std::nullopt;
+  std::optional<DbcFile> file = parse_dbc(*text, error);
   if (!file) error = path + ": " + error;
   return file;
 }

@@ -4,6 +4,7 @@
 // `strapdown monitor` decodes a bus by whatever DBC it is given at run time.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -45,8 +46,11 @@ struct DecodedValue {
   double value = 0.0;
 };
 
-// Parse errors name the line.
+// Parse errors name the line. A text with no message (no BO_ line) is not a DBC: an error.
 std::optional<DbcFile> parse_dbc(const std::string& text, std::string& error);
+// Ours are 10-24 kB and a vehicle's whole bus a few MB; past this a file is refused unread
+// (/dev/urandom, a log given by mistake), as is a folder.
+inline constexpr std::size_t kMaxDbcBytes = 16u << 20;
 std::optional<DbcFile> read_dbc_file(const std::string& path, std::string& error);
 // The signals present in this frame (multiplexed ones only under their multiplexor value; a
 // signal that does not fit in the frame's DLC is left out).

@@ -2,13 +2,16 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <poll.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
 #include <sys/wait.h>
@@ -142,6 +145,71 @@ TEST(CommandLine, CrossKeyConfigErrorsExitTwoNamingTheKeys) {
     EXPECT_EQ(run_strapdown(sim + dir.file("c.toml"), &out), 2) << toml;
     EXPECT_THAT(out, HasSubstr(message)) << toml;
   }
+}
+
+TEST(CommandLine, MonitorDecodesTheGoodLinesAndCountsTheMalformedOnes) {
+  TempDir dir;
+  {
+    std::ofstream log(dir.file("mixed.log"), std::ios::binary);
+    log << "(1436509052.249713) vcan0 137#0102000740B00000\n"
+        << "not a candump line\n"
+        << "\n"  // a blank line is no line at all
+        << "(1436509052.259713) vcan0 13" << '\0' << "#0102000740B00000\n"  // binary inside a line
+        << std::string(100'000, 'x') << "\n"                                // one endless line counts once
+        << "(1436509052.269713) vcan0 137#0102000740B00000\n";
+  }
+  std::string out;
+  EXPECT_EQ(run_strapdown("monitor - < " + dir.file("mixed.log"), &out), 0) << out;
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n') - 1, 2) << "two decoded lines and the summary:\n" << out;
+  EXPECT_THAT(out, HasSubstr("137 BodyPitchAngle"));
+  EXPECT_THAT(out, HasSubstr("strapdown monitor: 2 frames, 3 malformed lines (not candump -L lines; the first is line 2)"));
+}
+
+TEST(CommandLine, MonitorOfNothingButBinaryDataExitsTwoInBoundedMemory) {
+  std::string out;
+  EXPECT_EQ(run_strapdown("monitor - < /dev/null", &out), 0) << "an empty bus is not an error: " << out;
+  EXPECT_THAT(out, HasSubstr("0 frames, no malformed lines"));
+  // 64 MB of NULs without a newline (a sparse file): one line, read in pieces, never held whole.
+  TempDir dir;
+  {
+    const int fd = open(dir.file("zeros").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ASSERT_EQ(ftruncate(fd, 64 << 20), 0);
+    close(fd);
+  }
+  const std::string binary = strapdown_binary();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int in = open(dir.file("zeros").c_str(), O_RDONLY);
+    const int capture = open(dir.file("out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(in, STDIN_FILENO);
+    dup2(capture, STDOUT_FILENO);
+    dup2(capture, STDERR_FILENO);
+    execl(binary.c_str(), binary.c_str(), "monitor", "-", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  ASSERT_EQ(wait4(pid, &status, 0, &usage), pid);
+  std::ifstream captured(dir.file("out"));
+  const std::string text((std::istreambuf_iterator<char>(captured)), std::istreambuf_iterator<char>());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << text;
+  EXPECT_THAT(text, HasSubstr("0 frames, 1 malformed lines"));
+  EXPECT_THAT(text, HasSubstr("no line of the input was a candump log line: not a CAN log"));
+  EXPECT_LT(usage.ru_maxrss, 32'000L) << "kB: the 64 MB line was held in memory";
+  EXPECT_EQ(run_strapdown("monitor - < /dev/urandom --duration 1", &out), 2) << "random bytes, for a second: " << out;
+  EXPECT_THAT(out, HasSubstr("no line of the input was a candump log line"));
+}
+
+TEST(CommandLine, MonitorRefusesADbcThatIsACandumpLogOrEndless) {
+  TempDir dir;
+  write(dir.file("can.log"), "(1436509052.249713) vcan0 137#0102000740B00000\n");
+  std::string out;
+  EXPECT_EQ(run_strapdown("monitor --dbc " + dir.file("can.log") + " - < " + dir.file("can.log"), &out), 2) << out;
+  EXPECT_THAT(out, HasSubstr("no messages (no BO_ line in 1 lines): not a DBC file"));
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(run_strapdown("monitor --dbc /dev/urandom - < /dev/null", &out), 2) << out;
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+  EXPECT_THAT(out, HasSubstr("DBC file '/dev/urandom' is larger than 16777216 bytes: not a DBC file"));
 }
 
 TEST(CommandLine, CalibrateOverCanAndFromAFileAreExclusiveAndBadCombinationsAreBadInput) {

@@ -1,12 +1,13 @@
 // strapdown monitor: decodes CAN frames per a DBC file, from a SocketCAN interface or from
 // candump log lines on standard input (`candump -L vcan0 | strapdown monitor -`). On a terminal
 // it keeps a table (one row per ID: count, rate, newest values) redrawn five times a second;
-// otherwise it prints one line per frame.
+// otherwise it prints one line per frame. A line from standard input that is not a candump log
+// line is counted (and the first one named) in a summary on standard error at the end; a stream
+// of nothing but such lines (binary data, the wrong file) is exit code 2.
 #include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <ctime>
-#include <iostream>
 #include <map>
 #include <unistd.h>
 
@@ -66,6 +67,46 @@ std::string format_values(const DbcMessage* m, const CanFrame& f) {
   return out;
 }
 
+// Lines of standard input in a fixed buffer. A line longer than the buffer comes back in pieces,
+// the first marked bad and the rest `continued` (so it counts once): nothing accumulates and the
+// caller keeps checking --duration and SIGINT even on /dev/zero, which has no end of line. A NUL
+// byte (binary data) makes a line bad too.
+class BoundedLineReader {
+ public:
+  explicit BoundedLineReader(std::FILE* in) : in_(in) {}
+  bool next(char (&line)[512], bool& bad, bool& continued) {
+    bad = false;
+    continued = in_long_line_;
+    std::size_t n = 0;
+    int c = std::getc(in_);
+    if (c == EOF) return false;
+    for (; c != EOF && c != '\n'; c = std::getc(in_)) {
+      if (c == '\0') bad = true;
+      line[n++] = static_cast<char>(c);
+      if (n + 1 == sizeof line) {
+        line[n] = '\0';
+        in_long_line_ = true;
+        bad = true;
+        return true;
+      }
+    }
+    line[n] = '\0';
+    in_long_line_ = false;
+    return true;
+  }
+
+ private:
+  std::FILE* in_;
+  bool in_long_line_ = false;
+};
+
+bool blank(const char* line) {
+  for (; *line != '\0'; ++line) {
+    if (*line != ' ' && *line != '\t' && *line != '\r') return false;
+  }
+  return true;
+}
+
 struct Row {
   std::uint64_t count = 0;
   double first_s = 0, last_s = 0;
@@ -98,7 +139,7 @@ int monitor(const MonitorArgs& a) {
   std::map<std::uint32_t, Row> rows;
   const double start_s = mono_s();
   double next_draw_s = start_s;
-  std::uint64_t frames = 0, unparsed = 0;
+  std::uint64_t frames = 0, unparsed = 0, line_number = 0, first_unparsed_line = 0;
 
   auto draw = [&] {
     std::printf("\033[H\033[J%-5s %-8s %7s  %s\n", "ID", "frames", "rate Hz", "decoded (per the DBC)");
@@ -107,7 +148,7 @@ int monitor(const MonitorArgs& a) {
       const double rate = (row.count > 1 && span > 0) ? static_cast<double>(row.count - 1) / span : 0.0;
       std::printf("%-5X %-8llu %7.1f  %s\n", id, static_cast<unsigned long long>(row.count), rate, row.text.c_str());
     }
-    std::printf("%llu frames, %llu unreadable lines\n", static_cast<unsigned long long>(frames),
+    std::printf("%llu frames, %llu malformed lines\n", static_cast<unsigned long long>(frames),
                 static_cast<unsigned long long>(unparsed));
     std::fflush(stdout);
   };
@@ -125,14 +166,19 @@ int monitor(const MonitorArgs& a) {
     }
   };
 
-  std::string line;
+  char line[512];
+  BoundedLineReader reader(stdin);
   while (!g_stop.load()) {
     if (a.duration_s > 0 && mono_s() - start_s >= a.duration_s) break;
     if (from_stdin) {
-      if (!std::getline(std::cin, line)) break;
+      bool bad = false, continued = false;
+      if (!reader.next(line, bad, continued)) break;
+      if (continued) continue;
+      ++line_number;
+      if (!bad && blank(line)) continue;
       CanFrame f;
-      if (!parse_candump_line(line, f)) {
-        ++unparsed;
+      if (bad || !parse_candump_line(line, f)) {
+        if (unparsed++ == 0) first_unparsed_line = line_number;
         continue;
       }
       take(f, to_seconds(f.timestamp_ns));
@@ -152,6 +198,19 @@ int monitor(const MonitorArgs& a) {
   }
   if (table) draw();
   std::fflush(stdout);
+  if (from_stdin) {
+    if (unparsed == 0) {
+      std::fprintf(stderr, "strapdown monitor: %llu frames, no malformed lines\n", static_cast<unsigned long long>(frames));
+    } else {
+      std::fprintf(stderr, "strapdown monitor: %llu frames, %llu malformed lines (not candump -L lines; the first is line %llu)\n",
+                   static_cast<unsigned long long>(frames), static_cast<unsigned long long>(unparsed),
+                   static_cast<unsigned long long>(first_unparsed_line));
+    }
+    if (frames == 0 && unparsed > 0) {
+      std::fprintf(stderr, "strapdown monitor: no line of the input was a candump log line: not a CAN log\n");
+      return kExitBadInput;
+    }
+  }
   return kExitOk;
 }
 
