@@ -52,6 +52,11 @@ void CyclicExecutive::run_realtime(std::uint64_t frames, const std::atomic<bool>
     }
     schedule_.sleep_until_ns(next_ns);
     const TimeNs now_ns = schedule_.now_ns();
+    const TimeNs gap_ns = now_ns - previous_start_ns;
+    if (frame_index_ > 0 && gap_ns > 2 * period_ns_) {
+      ++outage_count_;
+      if (gap_ns > longest_outage_ns_) longest_outage_ns_ = gap_ns;
+    }
     if (now_ns < previous_start_ns || now_ns - next_ns > kNsPerSecond) {
       ++clock_jump_count_;
       next_ns = now_ns;

@@ -39,7 +39,10 @@ class CyclicExecutive {
   // A frame that starts more than one period late is counted and the schedule re-anchors on
   // now (missed frames are skipped, not run in a burst); a clock that jumps backward or more
   // than a second forward is counted and re-anchored the same way, whether the jump happens
-  // during a sleep or between frames.
+  // during a sleep or between frames. Either way forward (a late frame, a forward jump: the
+  // process stopped, starved or suspended) is also an outage: no frame started for longer than
+  // two periods. Outages are what a bus consumer sees as silence, so they are counted with the
+  // longest gap, however they are classified above.
   void run_realtime(std::uint64_t frames, const std::atomic<bool>* stop = nullptr);
 
   std::size_t task_count() const { return task_count_; }
@@ -48,6 +51,9 @@ class CyclicExecutive {
   std::uint32_t overrun_count() const { return overrun_count_; }
   std::uint32_t frame_late_count() const { return frame_late_count_; }
   std::uint32_t clock_jump_count() const { return clock_jump_count_; }
+  std::uint32_t outage_count() const { return outage_count_; }
+  // The longest time between two frame starts that was an outage (0 when there was none).
+  TimeNs longest_outage_ns() const { return longest_outage_ns_; }
   TimeNs period_ns() const { return period_ns_; }
   double period_s() const { return to_seconds(period_ns_); }
 
@@ -69,6 +75,8 @@ class CyclicExecutive {
   std::uint32_t overrun_count_ = 0;
   std::uint32_t frame_late_count_ = 0;
   std::uint32_t clock_jump_count_ = 0;
+  std::uint32_t outage_count_ = 0;
+  TimeNs longest_outage_ns_ = 0;
 };
 
 }  // namespace strapdown

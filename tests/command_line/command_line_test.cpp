@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 #include <poll.h>
+#include <regex>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
@@ -210,6 +211,39 @@ TEST(CommandLine, MonitorRefusesADbcThatIsACandumpLogOrEndless) {
   EXPECT_EQ(run_strapdown("monitor --dbc /dev/urandom - < /dev/null", &out), 2) << out;
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
   EXPECT_THAT(out, HasSubstr("DBC file '/dev/urandom' is larger than 16777216 bytes: not a DBC file"));
+}
+
+TEST(CommandLine, RunReportsAStallAsOneOutageWithItsLengthAndTheClockJump) {
+  TempDir dir;
+  const std::string binary = strapdown_binary(), log = dir.file("can.log"), cal = dir.file("cal.bin");
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int capture = open(dir.file("out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(capture, STDOUT_FILENO);
+    dup2(capture, STDERR_FILENO);
+    execl(binary.c_str(), binary.c_str(), "run", "--sensors", "sim:static", "--duration", "4", "--can-log",
+          log.c_str(), "--calibration", cal.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Stop it only once the loop runs (frames in the log), or the stall would be start-up time.
+  for (int i = 0; i < 200 && !(std::filesystem::exists(log) && std::filesystem::file_size(log) > 0); ++i) usleep(25'000);
+  usleep(300'000);
+  ASSERT_EQ(kill(pid, SIGSTOP), 0);
+  usleep(1'500'000);
+  ASSERT_EQ(kill(pid, SIGCONT), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  std::ifstream captured(dir.file("out"));
+  const std::string out((std::istreambuf_iterator<char>(captured)), std::istreambuf_iterator<char>());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex(R"(outages: ([0-9]+), longest ([0-9.]+) ms .*; clock jumps: ([0-9]+))")))
+      << out;
+  // Frames late by a period on a loaded machine are outages too; the stall is the one >= 1.4 s.
+  EXPECT_GE(std::stoi(m[1]), 1) << out;
+  EXPECT_GE(std::stod(m[2]), 1400.0) << out;
+  EXPECT_LT(std::stod(m[2]), 3000.0) << out;
+  EXPECT_GE(std::stoi(m[3]), 1) << "a 1.5 s leap of the monotonic clock is more than a second forward: " << out;
 }
 
 TEST(CommandLine, CalibrateOverCanAndFromAFileAreExclusiveAndBadCombinationsAreBadInput) {

@@ -76,6 +76,8 @@ TEST(CyclicExecutive, FramesFollowTheAbsoluteScheduleWithoutDrift) {
   // 100 frames of 10 ms: the last starts at 990 ms and ends 3 ms later, whatever the work took.
   EXPECT_EQ(clock.now_ns(), 993 * kNsPerMs);
   EXPECT_EQ(e.frame_late_count(), 0u);
+  EXPECT_EQ(e.outage_count(), 0u);
+  EXPECT_EQ(e.longest_outage_ns(), 0);
 }
 
 TEST(CyclicExecutive, ComponentOverItsBudgetIsCountedAsAnOverrun) {
@@ -112,6 +114,8 @@ TEST(CyclicExecutive, LateFrameIsCountedAndTheScheduleReanchorsWithoutABurst) {
   e.run_realtime(8);
   EXPECT_EQ(e.frame_late_count(), 1u);
   EXPECT_EQ(e.overrun_count(), 1u);
+  EXPECT_EQ(e.outage_count(), 1u) << "no frame started from 30 ms to 65 ms";
+  EXPECT_EQ(e.longest_outage_ns(), 35 * kNsPerMs);
   ASSERT_EQ(slow.starts.size(), 8u);
   EXPECT_EQ(slow.starts[4], 65 * kNsPerMs);  // started at once, late
   // After re-anchoring, frames are again one period apart (no catch-up burst).
@@ -130,6 +134,7 @@ TEST(CyclicExecutive, ClockJumpingBackwardIsCountedAndTheScheduleRecovers) {
   clock.now_ = 10 * kNsPerSecond;
   e.run_realtime(20);
   EXPECT_EQ(e.clock_jump_count(), 1u);
+  EXPECT_EQ(e.outage_count(), 0u) << "the frames went on, only the clock stepped back";
   EXPECT_EQ(e.frame_count(), 20u);
   EXPECT_EQ(log.size(), 20u);
 }
@@ -147,6 +152,43 @@ TEST(CyclicExecutive, ClockJumpingFarForwardIsCountedNotRunAsABurst) {
   EXPECT_EQ(e.clock_jump_count(), 1u);
   EXPECT_EQ(e.frame_late_count(), 0u);
   EXPECT_EQ(log.size(), 10u);
+}
+
+TEST(CyclicExecutive, AStallIsOneOutageAsLongAsTheGapBetweenFrameStarts) {
+  // A process stopped (SIGSTOP) for 60 s reads as the monotonic clock leaping forward during a
+  // sleep: a clock jump by its class, and an outage of 60 s to anyone listening to the bus.
+  JumpyClock clock;
+  SimClock timer;
+  std::vector<std::string> log;
+  Probe a("a", log);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("a", a, 1e9);
+  clock.jump_at = 3;  // the third sleep, before frame 2 (frame 1 started at 10 ms)
+  clock.jump_by = 60 * kNsPerSecond;
+  e.run_realtime(10);
+  EXPECT_EQ(e.outage_count(), 1u);
+  EXPECT_EQ(e.longest_outage_ns(), 60 * kNsPerSecond + 10 * kNsPerMs);
+}
+
+TEST(CyclicExecutive, TheLongestOfSeveralOutagesIsKept) {
+  SimClock clock, timer;
+  class Stalls final : public Runnable {
+   public:
+    explicit Stalls(SimClock& c) : clock_(c) {}
+    void run(const FrameContext& f) override {
+      if (f.frame_index == 2) clock_.advance_ns(50 * kNsPerMs);
+      if (f.frame_index == 6) clock_.advance_ns(25 * kNsPerMs);
+      if (f.frame_index == 9) clock_.advance_ns(15 * kNsPerMs);  // 15 ms between starts: not two periods
+    }
+
+   private:
+    SimClock& clock_;
+  } stalls(clock);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("stalls", stalls, 1e9);
+  e.run_realtime(12);
+  EXPECT_EQ(e.outage_count(), 2u);
+  EXPECT_EQ(e.longest_outage_ns(), 50 * kNsPerMs);
 }
 
 TEST(CyclicExecutive, RefusesMoreTasksThanItsTable) {

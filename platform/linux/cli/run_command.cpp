@@ -205,6 +205,10 @@ int run(const RunArgs& a) {
   const CyclicExecutive& e = node.executive();
   std::printf("strapdown run: %llu frames, %u overruns, %u late frames\n",
               static_cast<unsigned long long>(e.frame_count()), e.overrun_count(), e.frame_late_count());
+  // Stalls (stopped, starved, suspended) are invisible in the frame count; this is the silence a
+  // CAN consumer saw.
+  std::printf("  outages: %u, longest %.1f ms (no frame for more than two periods); clock jumps: %u\n",
+              e.outage_count(), 1e-6 * static_cast<double>(e.longest_outage_ns()), e.clock_jump_count());
   for (std::size_t i = 0; i < e.task_count(); ++i) {
     const TaskStats& t = e.stats(i);
     std::printf("  %-20s budget %8.1f us  max %8.1f us  overruns %u\n", std::string(t.name).c_str(), t.budget_us,
