@@ -19,6 +19,7 @@ endfunction()
 
 strapdown_test(spsc_queue DEPENDS strapdown_interfaces)
 strapdown_test(node_config DEPENDS node_config)
+strapdown_test(bounded_file DEPENDS bounded_file)
 strapdown_test(set_reset_sequencer DEPENDS set_reset_sequencer sensor_acquisition strapdown_sim)
 strapdown_test(sensor_acquisition DEPENDS sensor_acquisition strapdown_sim)
 strapdown_test(attitude_heading DEPENDS attitude_heading heading_math)
@@ -91,6 +92,7 @@ set_tests_properties(calibration_benchmark_runs PROPERTIES LABELS "benchmark")
 # log files; the DBC files against python3-canmatrix; the real bus (label vcan) through
 # tools/vcan-vm.sh, which boots a small VM with vcan0 where the host kernel has no CAN.
 strapdown_test(can_codec DEPENDS can_codec strapdown_linux)
+strapdown_test(dbc_reader DEPENDS dbc_reader)
 strapdown_test(can_publisher DEPENDS can_publisher strapdown_sim)
 strapdown_test(can_node_services DEPENDS can_node_services can_publisher strapdown_sim)
 strapdown_test(socketcan_port DEPENDS strapdown_linux)

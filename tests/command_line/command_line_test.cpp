@@ -2,12 +2,17 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <csignal>
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <poll.h>
+#include <regex>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
 #include <sys/wait.h>
@@ -98,6 +103,147 @@ TEST(CommandLine, RunExecutesTheSimulatedFlightForTheGivenDuration) {
   std::string first;
   std::getline(log, first);
   EXPECT_THAT(first, ::testing::MatchesRegex(R"(\([0-9]+\.[0-9]{6}\) vcan0 [0-9A-F]{3}#[0-9A-F]+)")) << first;
+}
+
+TEST(CommandLine, RunOnAFullDiskCountsTheLostCanLogFramesAndExitsThree) {
+  TempDir dir;
+  std::string out;
+  EXPECT_EQ(run_strapdown("run --duration 1 --sensors sim:static --can-log /dev/full --calibration " +
+                              dir.file("cal.bin"),
+                          &out),
+            3)
+      << out;
+  EXPECT_THAT(out, ::testing::ContainsRegex("CAN .*: 0 frames sent, [1-9][0-9]* dropped \\(0 queue full, [1-9][0-9]* errors\\)"));
+  EXPECT_THAT(out, ::testing::ContainsRegex("CAN log: [1-9][0-9]* frames not written \\(No space left on device\\)"));
+  EXPECT_THAT(out, HasSubstr("the CAN log lost"));
+}
+
+TEST(CommandLine, AConfigThatIsAFolderOrAnEndlessDeviceExitsTwoAtOnceNamingIt) {
+  TempDir dir;
+  std::string out;
+  const std::string sim = "simulate --profile static --duration 1 --output " + dir.file("s.csv") + " --config ";
+  std::filesystem::create_directory(dir.file("conf.d"));
+  EXPECT_EQ(run_strapdown(sim + dir.file("conf.d"), &out), 2) << out;
+  EXPECT_THAT(out, HasSubstr("config file '" + dir.file("conf.d") + "' is a folder, not a file"));
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(run_strapdown("run --duration 1 --config /dev/zero", &out), 2) << out;
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+  EXPECT_THAT(out, HasSubstr("config file '/dev/zero' is larger than 1048576 bytes: not a config file"));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("s.csv")));
+}
+
+TEST(CommandLine, CrossKeyConfigErrorsExitTwoNamingTheKeys) {
+  TempDir dir;
+  const std::string sim = "simulate --profile static --duration 1 --output " + dir.file("s.csv") + " --config ";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"[mag]\nmin_field_G = 0.9\nmax_field_G = 0.6\n", "key 'mag.min_field_G' = 0.9 must be below 'mag.max_field_G' = 0.6"},
+      {"[frame]\nrate_Hz = 1000\n", "keys 'budget.*_us' add up to 5470 us, more than one frame (1000 us"},
+      {"[calibration]\nsensor_id = \"mmc\\u0000other\"\n", "key 'calibration.sensor_id' must not contain a NUL byte"},
+  };
+  for (const auto& [toml, message] : cases) {
+    write(dir.file("c.toml"), toml);
+    std::string out;
+    EXPECT_EQ(run_strapdown(sim + dir.file("c.toml"), &out), 2) << toml;
+    EXPECT_THAT(out, HasSubstr(message)) << toml;
+  }
+}
+
+TEST(CommandLine, MonitorDecodesTheGoodLinesAndCountsTheMalformedOnes) {
+  TempDir dir;
+  {
+    std::ofstream log(dir.file("mixed.log"), std::ios::binary);
+    log << "(1436509052.249713) vcan0 137#0102000740B00000\n"
+        << "not a candump line\n"
+        << "\n"  // a blank line is no line at all
+        << "(1436509052.259713) vcan0 13" << '\0' << "#0102000740B00000\n"  // binary inside a line
+        << std::string(100'000, 'x') << "\n"                                // one endless line counts once
+        << "(1436509052.269713) vcan0 137#0102000740B00000\n";
+  }
+  std::string out;
+  EXPECT_EQ(run_strapdown("monitor - < " + dir.file("mixed.log"), &out), 0) << out;
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n') - 1, 2) << "two decoded lines and the summary:\n" << out;
+  EXPECT_THAT(out, HasSubstr("137 BodyPitchAngle"));
+  EXPECT_THAT(out, HasSubstr("strapdown monitor: 2 frames, 3 malformed lines (not candump -L lines; the first is line 2)"));
+}
+
+TEST(CommandLine, MonitorOfNothingButBinaryDataExitsTwoInBoundedMemory) {
+  std::string out;
+  EXPECT_EQ(run_strapdown("monitor - < /dev/null", &out), 0) << "an empty bus is not an error: " << out;
+  EXPECT_THAT(out, HasSubstr("0 frames, no malformed lines"));
+  // 64 MB of NULs without a newline (a sparse file): one line, read in pieces, never held whole.
+  TempDir dir;
+  {
+    const int fd = open(dir.file("zeros").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ASSERT_EQ(ftruncate(fd, 64 << 20), 0);
+    close(fd);
+  }
+  const std::string binary = strapdown_binary();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int in = open(dir.file("zeros").c_str(), O_RDONLY);
+    const int capture = open(dir.file("out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(in, STDIN_FILENO);
+    dup2(capture, STDOUT_FILENO);
+    dup2(capture, STDERR_FILENO);
+    execl(binary.c_str(), binary.c_str(), "monitor", "-", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  ASSERT_EQ(wait4(pid, &status, 0, &usage), pid);
+  std::ifstream captured(dir.file("out"));
+  const std::string text((std::istreambuf_iterator<char>(captured)), std::istreambuf_iterator<char>());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << text;
+  EXPECT_THAT(text, HasSubstr("0 frames, 1 malformed lines"));
+  EXPECT_THAT(text, HasSubstr("no line of the input was a candump log line: not a CAN log"));
+  EXPECT_LT(usage.ru_maxrss, 32'000L) << "kB: the 64 MB line was held in memory";
+  EXPECT_EQ(run_strapdown("monitor - < /dev/urandom --duration 1", &out), 2) << "random bytes, for a second: " << out;
+  EXPECT_THAT(out, HasSubstr("no line of the input was a candump log line"));
+}
+
+TEST(CommandLine, MonitorRefusesADbcThatIsACandumpLogOrEndless) {
+  TempDir dir;
+  write(dir.file("can.log"), "(1436509052.249713) vcan0 137#0102000740B00000\n");
+  std::string out;
+  EXPECT_EQ(run_strapdown("monitor --dbc " + dir.file("can.log") + " - < " + dir.file("can.log"), &out), 2) << out;
+  EXPECT_THAT(out, HasSubstr("no messages (no BO_ line in 1 lines): not a DBC file"));
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(run_strapdown("monitor --dbc /dev/urandom - < /dev/null", &out), 2) << out;
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+  EXPECT_THAT(out, HasSubstr("DBC file '/dev/urandom' is larger than 16777216 bytes: not a DBC file"));
+}
+
+TEST(CommandLine, RunReportsAStallAsOneOutageWithItsLengthAndTheClockJump) {
+  TempDir dir;
+  const std::string binary = strapdown_binary(), log = dir.file("can.log"), cal = dir.file("cal.bin");
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int capture = open(dir.file("out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(capture, STDOUT_FILENO);
+    dup2(capture, STDERR_FILENO);
+    execl(binary.c_str(), binary.c_str(), "run", "--sensors", "sim:static", "--duration", "4", "--can-log",
+          log.c_str(), "--calibration", cal.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Stop it only once the loop runs (frames in the log), or the stall would be start-up time.
+  for (int i = 0; i < 200 && !(std::filesystem::exists(log) && std::filesystem::file_size(log) > 0); ++i) usleep(25'000);
+  usleep(300'000);
+  ASSERT_EQ(kill(pid, SIGSTOP), 0);
+  usleep(1'500'000);
+  ASSERT_EQ(kill(pid, SIGCONT), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  std::ifstream captured(dir.file("out"));
+  const std::string out((std::istreambuf_iterator<char>(captured)), std::istreambuf_iterator<char>());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex(R"(outages: ([0-9]+), longest ([0-9.]+) ms .*; clock jumps: ([0-9]+))")))
+      << out;
+  // Frames late by a period on a loaded machine are outages too; the stall is the one >= 1.4 s.
+  EXPECT_GE(std::stoi(m[1]), 1) << out;
+  EXPECT_GE(std::stod(m[2]), 1400.0) << out;
+  EXPECT_LT(std::stod(m[2]), 3000.0) << out;
+  EXPECT_GE(std::stoi(m[3]), 1) << "a 1.5 s leap of the monotonic clock is more than a second forward: " << out;
 }
 
 TEST(CommandLine, CalibrateOverCanAndFromAFileAreExclusiveAndBadCombinationsAreBadInput) {

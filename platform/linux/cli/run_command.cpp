@@ -205,12 +205,22 @@ int run(const RunArgs& a) {
   const CyclicExecutive& e = node.executive();
   std::printf("strapdown run: %llu frames, %u overruns, %u late frames\n",
               static_cast<unsigned long long>(e.frame_count()), e.overrun_count(), e.frame_late_count());
+  // Stalls (stopped, starved, suspended) are invisible in the frame count; this is the silence a
+  // CAN consumer saw.
+  std::printf("  outages: %u, longest %.1f ms (no frame for more than two periods); clock jumps: %u\n",
+              e.outage_count(), 1e-6 * static_cast<double>(e.longest_outage_ns()), e.clock_jump_count());
   for (std::size_t i = 0; i < e.task_count(); ++i) {
     const TaskStats& t = e.stats(i);
     std::printf("  %-20s budget %8.1f us  max %8.1f us  overruns %u\n", std::string(t.name).c_str(), t.budget_us,
                 t.max_us, t.overruns);
   }
+  // Flushed before the summary so the last buffered lines' fate is in it too.
+  const std::uint32_t log_lines_lost = can_node.finish_log();
   can_node.report(stdout, node);
+  if (log_lines_lost > 0) {
+    std::printf("  CAN log: %u frames not written (%s): the log is incomplete\n", log_lines_lost,
+                can_node.log_error().c_str());
+  }
   if (const ServiceHeartbeat* h = node.heartbeat()) {
     std::printf("  systemd: READY sent %u, keep-alives %u, send errors %u\n", h->counters().ready_sent,
                 h->counters().keep_alives_sent, notifier.send_errors());
@@ -237,6 +247,11 @@ int run(const RunArgs& a) {
     std::fprintf(stderr, "strapdown run: %s: %s (the node stopped there)\n", a.sensors.substr(7).c_str(),
                  recording->error().c_str());
     return kExitBadInput;
+  }
+  if (log_lines_lost > 0) {
+    std::fprintf(stderr, "strapdown run: the CAN log lost %u frames (%s); exit code %d\n", log_lines_lost,
+                 can_node.log_error().c_str(), kExitOutputLost);
+    return kExitOutputLost;
   }
   return kExitOk;
 }
