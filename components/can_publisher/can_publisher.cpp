@@ -1,5 +1,6 @@
 #include "components/can_publisher/can_publisher.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "interfaces/frames.hpp"
@@ -252,6 +253,24 @@ std::span<const PublishedFrame> published_frames(can::Profile profile) {
   return kCanaerospaceFrames;
 }
 
+std::uint8_t wire_dlc(const PublishedFrame& frame) {
+  if (frame.message != &fix::NodeSpecific::kFrame) return frame.message->dlc;
+  return frame.quantity == Quantity::kStatusFlags ? 5 : 7;
+}
+
+can::BusLoad published_bus_load(can::Profile profile, TimeNs tick_ns) {
+  can::BusLoad load;
+  const double tick_Hz = 1e9 / static_cast<double>(tick_ns > 0 ? tick_ns : 1);
+  for (const PublishedFrame& f : published_frames(profile)) {
+    if (f.message->cycle_ms == 0) continue;
+    const double rate = std::min(1000.0 / f.message->cycle_ms, tick_Hz);
+    load.frames_per_s += rate;
+    load.bits_per_s_nominal += rate * can::frame_bits_nominal(wire_dlc(f));
+    load.bits_per_s_worst += rate * can::frame_bits_worst(wire_dlc(f));
+  }
+  return load;
+}
+
 CanPublisher::CanPublisher(can::Profile profile, std::uint8_t node_id, CanPort& port, ClockPort& clock, TimeNs tick_ns)
     : profile_(profile), node_id_(node_id), port_(port), clock_(clock), tick_ns_(tick_ns > 0 ? tick_ns : 1) {
   for (const PublishedFrame& f : published_frames(profile)) {
@@ -350,7 +369,7 @@ void CanPublisher::publish(const AttitudeSolution& solution, const NodeStatus& s
 
 void CanPublisher::build(const Slot& slot, const AttitudeSolution& s, const NodeStatus& status, CanFrame& frame) const {
   const PublishedFrame& f = *slot.frame;
-  frame.dlc = f.message->dlc;
+  frame.dlc = wire_dlc(f);
   const CanPortCounters port = port_.counters();
   const std::uint32_t tx_drops = port.tx_drop_full + port.tx_error;
   const std::uint32_t rx_errors = port.rx_error_frames + port.rx_overflow_drops + counters_.rx_malformed_count;
@@ -389,8 +408,7 @@ void CanPublisher::build(const Slot& slot, const AttitudeSolution& s, const Node
   // CAN-FIX node status: one parameter per message, its type in bytes 1-2.
   if (f.message == &NodeSpecific::kFrame) {
     put(&NodeSpecific::kControlCode, kControlCodeNodeStatus, frame);
-    if (f.quantity == Quantity::kStatusFlags) {
-      frame.dlc = 5;  // WORD
+    if (f.quantity == Quantity::kStatusFlags) {  // WORD
       put(&NodeSpecific::kStatusType, kStatusTypeWord, frame);
       put_flags(kFixStatusWordFlags, s.flags, frame);
       put(&NodeSpecific::kStatusUncalibrated, (s.flags & flag::kUncalibrated) != 0 ? 1 : 0, frame);
@@ -398,7 +416,6 @@ void CanPublisher::build(const Slot& slot, const AttitudeSolution& s, const Node
       put(&NodeSpecific::kStatusHeadingCondition, (s.flags & kHeadingConditions) != 0 ? 1 : 0, frame);
       return;
     }
-    frame.dlc = 7;  // UDINT
     const std::uint16_t type = f.quantity == Quantity::kStatusTxErrors   ? kStatusTypeTxErrors
                                : f.quantity == Quantity::kStatusRxErrors ? kStatusTypeRxErrors
                                : f.quantity == Quantity::kStatusFlagWord ? kStatusTypeFlagWord

@@ -54,6 +54,13 @@ struct PublishedFrame {
 // The periodic frames of a profile, in DBC order (tests/can_publisher checks that every periodic
 // message the DBC says the node sends is here).
 std::span<const PublishedFrame> published_frames(can::Profile profile);
+// The DLC a published frame has on the wire: its message's, except CAN-FIX node status (code and
+// type, then the parameter: WORD for the status word, DLC 5; UDINT for the others, DLC 7).
+std::uint8_t wire_dlc(const PublishedFrame& frame);
+// The load of a node's own periodic frames at their default intervals (GenMsgCycleTime), with
+// publish() called every tick_ns: an interval shorter than the tick goes out once a tick. The
+// figure `strapdown run` holds against can.max_bus_share_pct at can.bitrate_bps.
+can::BusLoad published_bus_load(can::Profile profile, TimeNs tick_ns);
 
 // CANaerospace service code of a data frame (dbc VAL_ tables): why the value is not good.
 enum class DataStatus : std::uint8_t {

@@ -373,6 +373,8 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     Section s = section("can");
     s.integer("node_id", c.can.node_id, 1, 255);
     s.choice<std::string>("profile", c.can.profile, {{"canaerospace", "canaerospace"}, {"canfix", "canfix"}});
+    s.integer("bitrate_bps", c.can.bitrate_bps, 10000, 1000000);
+    s.number("max_bus_share_pct", c.can.max_bus_share_pct, 0.1, 100.0);
     s.finish();
   }
   {

@@ -213,6 +213,11 @@ struct PathsConfig {
 struct CanConfig {                 // the CAN bus (strapdown run --can IFACE | --can-log FILE)
   int node_id = 1;                 // node ID in byte 0 of every frame (1-255), overridden by --node-id
   std::string profile = "canaerospace";  // "canaerospace" (V1.7, default) or "canfix" (MakerPlane)
+  // The bus's bit rate (the interface's, set with ip link: the node cannot read it from vcan or a
+  // log) and the share of it this node's periodic frames may take: above it (worst-case bit
+  // stuffing, default intervals) `run` warns at start-up and runs anyway.
+  int bitrate_bps = 250000;        // 10 000 - 1 000 000 (classic CAN); CAN-FIX's 250 kbit/s
+  double max_bus_share_pct = 25.0;  // percent of bitrate_bps, 0.1-100
   bool operator==(const CanConfig&) const = default;
 };
 

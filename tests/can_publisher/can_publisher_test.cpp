@@ -32,15 +32,16 @@ AttitudeSolution good_solution() {
 }
 
 struct Bench {
-  explicit Bench(can::Profile p = can::Profile::kCanaerospace, std::uint8_t node = 1)
-      : port(&clock), publisher(p, node, port, clock, kTick) {}
+  explicit Bench(can::Profile p = can::Profile::kCanaerospace, std::uint8_t node = 1, TimeNs tick_ns = kTick)
+      : tick(tick_ns), port(&clock), publisher(p, node, port, clock, tick_ns) {}
   void run_for(double seconds, const AttitudeSolution& s = good_solution()) {
-    const auto ticks = static_cast<int>(seconds * 1e9 / static_cast<double>(kTick));
+    const auto ticks = static_cast<int>(seconds * 1e9 / static_cast<double>(tick));
     for (int i = 0; i < ticks; ++i) {
       publisher.publish(s, status);
-      clock.advance_ns(kTick);
+      clock.advance_ns(tick);
     }
   }
+  TimeNs tick;
   SimClock clock;
   MemoryCanPort port;
   CanPublisher publisher;
@@ -77,6 +78,41 @@ TEST(CanPublisher, SendsEveryPeriodicDbcFrameAtItsCycleTime) {
       }
     }
   }
+}
+
+// The start-up bus-load check of `strapdown run` (can.max_bus_share_pct) rests on this figure:
+// it must be what the publisher really sends, frame by frame, DLC by DLC.
+TEST(CanPublisher, ItsBusLoadFigureIsTheBitsItReallySendsAtEveryFrameRate) {
+  for (can::Profile p : {can::Profile::kCanaerospace, can::Profile::kCanfix}) {
+    for (double rate_Hz : {100.0, 1000.0, 40.0, 10.0}) {  // 40 and 10 Hz: slower than the 20 ms IDs
+      const auto tick = static_cast<TimeNs>(1e9 / rate_Hz);
+      Bench b(p, 7, tick);
+      b.run_for(20.0);
+      double nominal = 0.0, worst = 0.0;
+      for (const CanFrame& f : b.port.sent) {
+        nominal += can::frame_bits_nominal(f.dlc);
+        worst += can::frame_bits_worst(f.dlc);
+      }
+      const can::BusLoad load = published_bus_load(p, tick);
+      const std::string where = std::string(can::profile_name(p)) + " at " + std::to_string(rate_Hz) + " Hz";
+      // Within the one frame per ID that a 20 s window may gain or miss at its ends.
+      EXPECT_NEAR(static_cast<double>(b.port.sent.size()) / 20.0, load.frames_per_s, 12.0 / 20.0) << where;
+      EXPECT_NEAR(nominal / 20.0, load.bits_per_s_nominal, 12.0 * 111 / 20.0) << where;
+      EXPECT_NEAR(worst / 20.0, load.bits_per_s_worst, 12.0 * 135 / 20.0) << where;
+    }
+  }
+  // The default sets (docs/can.md): CANaerospace 5 IDs at 50 Hz, 3 at 20, 1133 at 10, 1121 at 1,
+  // two status IDs at 2, all DLC 8; CAN-FIX 7 parameters at 20 Hz (DLC 5) and 5 status types at
+  // 1 Hz (one DLC 5, four DLC 7).
+  const can::BusLoad cas = published_bus_load(can::Profile::kCanaerospace, kTick);
+  EXPECT_DOUBLE_EQ(cas.frames_per_s, 325.0);
+  EXPECT_DOUBLE_EQ(cas.bits_per_s_nominal, 325.0 * 111);
+  EXPECT_DOUBLE_EQ(cas.bits_per_s_worst, 325.0 * 135);
+  const can::BusLoad fix = published_bus_load(can::Profile::kCanfix, kTick);
+  EXPECT_DOUBLE_EQ(fix.frames_per_s, 145.0);
+  EXPECT_DOUBLE_EQ(fix.bits_per_s_nominal, 141.0 * 87 + 4.0 * 103);
+  // At 10 Hz every 20 and 50 ms ID goes out once a frame.
+  EXPECT_DOUBLE_EQ(published_bus_load(can::Profile::kCanaerospace, 100 * kNsPerMs).frames_per_s, 8 * 10 + 10 + 1 + 2 * 2);
 }
 
 TEST(CanPublisher, AnIntervalThatIsNoMultipleOfTheFramePeriodAveragesRight) {

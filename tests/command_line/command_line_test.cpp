@@ -18,6 +18,7 @@
 
 using namespace strapdown::testing;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 namespace {
 void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
@@ -98,6 +99,42 @@ TEST(CommandLine, RunExecutesTheSimulatedFlightForTheGivenDuration) {
   std::string first;
   std::getline(log, first);
   EXPECT_THAT(first, ::testing::MatchesRegex(R"(\([0-9]+\.[0-9]{6}\) vcan0 [0-9A-F]{3}#[0-9A-F]+)")) << first;
+}
+
+// can.bitrate_bps / can.max_bus_share_pct: the CANaerospace set is 325 frames/s, 35.1 % of
+// 125 kbit/s with worst-case stuffing (28.9 % nominal); CAN-FIX 145 frames/s, 12.2 %.
+TEST(CommandLine, RunWarnsOnStderrWhenItsFramesExceedTheConfiguredShareOfTheBusAndRunsAnyway) {
+  TempDir dir;
+  auto run_with = [&](const std::string& can_section, const std::string& extra, std::string& err) {
+    write(dir.file("c.toml"), "[can]\n" + can_section);
+    const std::string command = strapdown_binary() + " run --sensors sim:static --duration 0.1 --config " +
+                                dir.file("c.toml") + " --can-log " + dir.file("x.log") + " --calibration " +
+                                dir.file("cal.bin") + extra + " >" + dir.file("out") + " 2>" + dir.file("err");
+    const int status = std::system(command.c_str());
+    std::ifstream in(dir.file("err"));
+    err.assign(std::istreambuf_iterator<char>(in), {});
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  std::string err;
+  EXPECT_EQ(run_with("bitrate_bps = 125000\nmax_bus_share_pct = 1\n", "", err), 0) << err;
+  EXPECT_THAT(err, HasSubstr("strapdown run: warning: this node's 325 frames/s take 35.1 % of a 125 kbit/s bus with "
+                             "worst-case bit stuffing (28.9 % nominal), more than can.max_bus_share_pct = 1 %"));
+  EXPECT_TRUE(std::filesystem::file_size(dir.file("x.log")) > 0);  // and it ran
+  std::ifstream out(dir.file("out"));
+  const std::string stdout_text(std::istreambuf_iterator<char>(out), {});
+  EXPECT_THAT(stdout_text, Not(HasSubstr("warning")));
+  // Just above and just below the worst case; the default (250 kbit/s, 25 %) is quiet.
+  EXPECT_EQ(run_with("bitrate_bps = 125000\nmax_bus_share_pct = 35.0\n", "", err), 0);
+  EXPECT_THAT(err, HasSubstr("warning: this node's 325 frames/s take 35.1 %"));
+  EXPECT_EQ(run_with("bitrate_bps = 125000\nmax_bus_share_pct = 35.2\n", "", err), 0);
+  EXPECT_THAT(err, Not(HasSubstr("warning")));
+  EXPECT_EQ(run_with("", "", err), 0);
+  EXPECT_THAT(err, Not(HasSubstr("warning")));
+  // The profile's own set: CAN-FIX at 125k is under 25 %, over 10 %.
+  EXPECT_EQ(run_with("bitrate_bps = 125000\n", " --profile canfix", err), 0);
+  EXPECT_THAT(err, Not(HasSubstr("warning")));
+  EXPECT_EQ(run_with("bitrate_bps = 125000\nmax_bus_share_pct = 10\n", " --profile canfix", err), 0);
+  EXPECT_THAT(err, HasSubstr("warning: this node's 145 frames/s take 12."));
 }
 
 TEST(CommandLine, CalibrateOverCanAndFromAFileAreExclusiveAndBadCombinationsAreBadInput) {

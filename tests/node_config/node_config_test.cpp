@@ -62,6 +62,21 @@ TEST(NodeConfig, OutOfRangeIsAnErrorNamingTheKeyAndTheRange) {
   EXPECT_THAT(all_errors(r), HasSubstr("key 'monitor.accel_threshold_g' = -0.1 is out of range"));
 }
 
+TEST(NodeConfig, TheBusBitRateAndShareAreClassicCanRatesAndAPercentage) {
+  const ConfigResult ok = parse_config("[can]\nbitrate_bps = 125000\nmax_bus_share_pct = 0.5\n", "t");
+  ASSERT_TRUE(ok.config.has_value()) << all_errors(ok);
+  EXPECT_EQ(ok.config->can.bitrate_bps, 125000);
+  EXPECT_DOUBLE_EQ(ok.config->can.max_bus_share_pct, 0.5);
+  EXPECT_THAT(all_errors(parse_config("[can]\nbitrate_bps = 2000000\n", "t")),
+              HasSubstr("key 'can.bitrate_bps' = 2e+06 is out of range"));
+  EXPECT_THAT(all_errors(parse_config("[can]\nbitrate_bps = 500000.0\n", "t")),
+              HasSubstr("key 'can.bitrate_bps' must be an integer"));
+  EXPECT_THAT(all_errors(parse_config("[can]\nmax_bus_share_pct = 0\n", "t")),
+              HasSubstr("key 'can.max_bus_share_pct' = 0 is out of range"));
+  EXPECT_THAT(all_errors(parse_config("[can]\nmax_bus_share_pct = 101\n", "t")),
+              HasSubstr("key 'can.max_bus_share_pct' = 101 is out of range"));
+}
+
 TEST(NodeConfig, BadChoiceListsTheAllowedValues) {
   const ConfigResult r = parse_config("[attitude]\ntilt_sensor = \"gyro\"\n", "t");
   EXPECT_THAT(all_errors(r), HasSubstr("key 'attitude.tilt_sensor' must be one of \"accelerometer\", \"two_axis\""));

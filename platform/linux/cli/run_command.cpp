@@ -181,6 +181,20 @@ int run(const RunArgs& a) {
   const int console_divisor = std::max(1, static_cast<int>(config.frame.rate_Hz / (tty ? 5.0 : 1.0)));
   node.add_sink(console, console_divisor);
   std::fprintf(stderr, "strapdown run: CAN %s\n", can_node.where());
+  // This node's share of the bus at the configured bit rate: a warning, not a refusal (the
+  // other nodes, and what the bus can take, are the installer's to know).
+  if (const CanPublisher* publisher = node.can_publisher(); publisher != nullptr) {
+    const can::BusLoad load =
+        published_bus_load(publisher->profile(), node.executive().period_ns() * ports.can.output_divisor);
+    const double bitrate = config.can.bitrate_bps;
+    if (load.percent_worst(bitrate) > config.can.max_bus_share_pct) {
+      std::fprintf(stderr,
+                   "strapdown run: warning: this node's %.0f frames/s take %.1f %% of a %.0f kbit/s bus with "
+                   "worst-case bit stuffing (%.1f %% nominal), more than can.max_bus_share_pct = %g %%\n",
+                   load.frames_per_s, load.percent_worst(bitrate), bitrate / 1000.0, load.percent_nominal(bitrate),
+                   config.can.max_bus_share_pct);
+    }
+  }
 
   // Every terminating signal ends the loop at a frame boundary and the summary is written; SIGHUP
   // too (a closed terminal or a service manager's reload must not lose the summary).
