@@ -27,6 +27,9 @@ that log, and decode values with python3-canmatrix per dbc/*.dbc:
      gapless message codes; GPS frames sent with cansend (60 N 150 W) move 1121 magnetic
      variation. A start sent while the node tumbles is refused (not at rest).
   E  node 4 restarted on the same store file: Uncalibrated clear from the first status frame.
+  F  eight nodes on one bus (1-5 CANaerospace, 6-8 CAN-FIX) for 30 s at their default rates: no
+     frame lost, every identification answered, the bus load of the real frame mix with bit
+     stuffing (tests/can_bus/many_nodes_vcan.py, which also runs alone).
 Writes RESULTS (JSON) into --out and prints a summary; exit status 0 only if every check passed.
 """
 import argparse
@@ -486,6 +489,10 @@ def main():
     check(bool(flags_e) and all(f["Uncalibrated"] == 0 for f in flags_e),
           f"E: the restarted node loads the new calibration (Uncalibrated clear in {len(flags_e)} status frames)")
 
+    # ---- F: eight nodes on one bus -------------------------------------------------------------
+    import many_nodes_vcan  # beside this script; sharing its canmatrix import saves the guest ~15 s
+    many_nodes_vcan.phase(a, check, results.setdefault("F_many_nodes", {}), read_log, cas_db, fix_db, vm)
+
     results["failures"] = failures
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, "can_bus_vcan.json"), "w") as f:
@@ -493,6 +500,8 @@ def main():
     print(json.dumps({k: results.get(k) for k in ("under_vm", "ids_response_ms", "allocations", "A_worst_error_deg",
                                                    "B_worst_error_deg", "flood_frames_seen", "D_fit",
                                                    "D_declination_before_after")}))
+    print(json.dumps({"F_bus_load": results["F_many_nodes"].get("bus_load", {}).get("percent"),
+                      "F_ids_response_ms": results["F_many_nodes"].get("ids_response_ms")}))
     print(f"{len(failures)} failed checks" if failures else "all vcan checks passed")
     return 1 if failures else 0
 
