@@ -180,9 +180,10 @@ def periodic_messages(db):
 def phase(a, check, results, read_log, cas_db, fix_db, vm):
     """Eight nodes, one bus. `results` is filled with the figures (JSON-able)."""
     self_test(check)
-    # In the guest eight nodes share one emulated CPU (each ~11 % of it): 150-220 of each node's
-    # 3000 frames come late, publish ticks are missed and a stream falls up to 8 % short of its
-    # node's time on the bus (measured 2026-12-16). Natively frames are not late. The loss checks
+    # In the guest eight nodes share one emulated CPU (each ~11 % of it): with the host busy
+    # 150-220 of each node's 3000 frames came late, publish ticks were missed and a stream fell
+    # 8 % short of its node's time on the bus (on a quiet host: 12-24 late, within a frame;
+    # measured 2026-12-16). Natively frames are not late. The loss checks
     # (frames sent = frames on the bus, gapless message codes) are exact either way.
     tol = 0.15 if vm else 0.02
     cas_periodic = periodic_messages(cas_db)
