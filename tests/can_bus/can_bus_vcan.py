@@ -27,6 +27,9 @@ that log, and decode values with python3-canmatrix per dbc/*.dbc:
      gapless message codes; GPS frames sent with cansend (60 N 150 W) move 1121 magnetic
      variation. A start sent while the node tumbles is refused (not at rest).
   E  node 4 restarted on the same store file: Uncalibrated clear from the first status frame.
+  F  eight nodes on one bus (1-5 CANaerospace, 6-8 CAN-FIX) for 30 s at their default rates: no
+     frame lost, every identification answered, the bus load of the real frame mix with bit
+     stuffing (tests/can_bus/many_nodes_vcan.py, which also runs alone).
 Writes RESULTS (JSON) into --out and prints a summary; exit status 0 only if every check passed.
 """
 import argparse
@@ -206,7 +209,7 @@ def main():
     with open(realtime_toml, "w") as f:
         f.write("[realtime]\nfifo_priority = 50\nlock_memory = true\nprefault_stack_kB = 256\n")
     node_b = subprocess.Popen([a.strapdown] + common + ["--profile", "canfix", "--gyro", "--config", realtime_toml,
-                                                         "--duration", "8"],
+                                                         "--duration", "12"],
                               stdout=open("/tmp/node-b.out", "w"), stderr=subprocess.STDOUT)
     node_c = subprocess.Popen([a.strapdown] + common + ["--node-id", "2", "--duration", "06"], env=env_c,
                               stdout=open("/tmp/node-c.out", "w"), stderr=subprocess.STDOUT)
@@ -219,6 +222,8 @@ def main():
         burner.kill()
         burner.wait()
     results["B_load_cpus_busy"] = len(burners)
+    # (B runs 12 s: the six requests below take a few seconds when the host is busy, since each
+    # cansend is a process start in the emulated guest, and every one must reach a running node.)
     # CAN-FIX node-specific requests from node 145 (its channel 1760 + 145 = 0x771) to node 1:
     # identification, bit rate set (refused: 0xFF), node ID set (refused: no answer), disable and
     # enable parameter 389 (heading), an unknown parameter 387 (answered 1).
@@ -525,6 +530,10 @@ def main():
     check(bool(flags_e) and all(f["Uncalibrated"] == 0 for f in flags_e),
           f"E: the restarted node loads the new calibration (Uncalibrated clear in {len(flags_e)} status frames)")
 
+    # ---- F: eight nodes on one bus -------------------------------------------------------------
+    import many_nodes_vcan  # beside this script; sharing its canmatrix import saves the guest ~15 s
+    many_nodes_vcan.phase(a, check, results.setdefault("F_many_nodes", {}), read_log, cas_db, fix_db, vm)
+
     results["failures"] = failures
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, "can_bus_vcan.json"), "w") as f:
@@ -532,6 +541,8 @@ def main():
     print(json.dumps({k: results.get(k) for k in ("under_vm", "ids_response_ms", "allocations", "A_worst_error_deg",
                                                    "B_worst_error_deg", "flood_frames_seen", "D_fit",
                                                    "D_declination_before_after")}))
+    print(json.dumps({"F_bus_load": results["F_many_nodes"].get("bus_load", {}).get("percent"),
+                      "F_ids_response_ms": results["F_many_nodes"].get("ids_response_ms")}))
     print(f"{len(failures)} failed checks" if failures else "all vcan checks passed")
     return 1 if failures else 0
 

@@ -35,15 +35,17 @@ AttitudeSolution good_solution() {
 }
 
 struct Bench {
-  explicit Bench(can::Profile p = can::Profile::kCanaerospace, std::uint8_t node = 1, bool gyro = true)
-      : port(&clock), publisher(p, node, port, clock, kTick, gyro) {}
+  explicit Bench(can::Profile p = can::Profile::kCanaerospace, std::uint8_t node = 1, TimeNs tick_ns = kTick,
+                 bool gyro = true)
+      : tick(tick_ns), port(&clock), publisher(p, node, port, clock, tick_ns, gyro) {}
   void run_for(double seconds, const AttitudeSolution& s = good_solution()) {
-    const auto ticks = static_cast<int>(seconds * 1e9 / static_cast<double>(kTick));
+    const auto ticks = static_cast<int>(seconds * 1e9 / static_cast<double>(tick));
     for (int i = 0; i < ticks; ++i) {
       publisher.publish(s, status);
-      clock.advance_ns(kTick);
+      clock.advance_ns(tick);
     }
   }
+  TimeNs tick;
   SimClock clock;
   MemoryCanPort port;
   CanPublisher publisher;
@@ -80,6 +82,46 @@ TEST(CanPublisher, SendsEveryPeriodicDbcFrameAtItsCycleTime) {
       }
     }
   }
+}
+
+// The start-up bus-load check of `strapdown run` (can.max_bus_share_pct) rests on this figure:
+// it must be what the publisher really sends, frame by frame, DLC by DLC.
+TEST(CanPublisher, ItsBusLoadFigureIsTheBitsItReallySendsAtEveryFrameRate) {
+  for (bool gyro : {false, true})
+  for (can::Profile p : {can::Profile::kCanaerospace, can::Profile::kCanfix}) {
+    for (double rate_Hz : {100.0, 1000.0, 40.0, 10.0}) {  // 40 and 10 Hz: slower than the 20 ms IDs
+      const auto tick = static_cast<TimeNs>(1e9 / rate_Hz);
+      Bench b(p, 7, tick, gyro);
+      b.run_for(20.0);
+      double nominal = 0.0, worst = 0.0;
+      for (const CanFrame& f : b.port.sent) {
+        nominal += can::frame_bits_nominal(f.dlc);
+        worst += can::frame_bits_worst(f.dlc);
+      }
+      const can::BusLoad load = published_bus_load(p, tick, gyro);
+      const std::string where = std::string(can::profile_name(p)) + " at " + std::to_string(rate_Hz) + " Hz" +
+                                (gyro ? " with a gyro" : "");
+      // Within the one frame per ID that a 20 s window may gain or miss at its ends.
+      EXPECT_NEAR(static_cast<double>(b.port.sent.size()) / 20.0, load.frames_per_s, 12.0 / 20.0) << where;
+      EXPECT_NEAR(nominal / 20.0, load.bits_per_s_nominal, 12.0 * 111 / 20.0) << where;
+      EXPECT_NEAR(worst / 20.0, load.bits_per_s_worst, 12.0 * 135 / 20.0) << where;
+    }
+  }
+  // The default sets (docs/can.md): CANaerospace 5 IDs at 50 Hz, 3 at 20, 1133 at 10, 1121 at 1,
+  // two status IDs at 2, all DLC 8; CAN-FIX 7 parameters at 20 Hz (DLC 5) and 5 status types at
+  // 1 Hz (one DLC 5, four DLC 7).
+  const can::BusLoad cas = published_bus_load(can::Profile::kCanaerospace, kTick);
+  EXPECT_DOUBLE_EQ(cas.frames_per_s, 325.0);
+  EXPECT_DOUBLE_EQ(cas.bits_per_s_nominal, 325.0 * 111);
+  EXPECT_DOUBLE_EQ(cas.bits_per_s_worst, 325.0 * 135);
+  const can::BusLoad fix = published_bus_load(can::Profile::kCanfix, kTick);
+  EXPECT_DOUBLE_EQ(fix.frames_per_s, 145.0);
+  EXPECT_DOUBLE_EQ(fix.bits_per_s_nominal, 141.0 * 87 + 4.0 * 103);
+  // A gyro adds the body rates: CANaerospace 303-305 at 50 Hz, CAN-FIX 1024-1026 at 20 Hz.
+  EXPECT_DOUBLE_EQ(published_bus_load(can::Profile::kCanaerospace, kTick, true).frames_per_s, 325.0 + 150.0);
+  EXPECT_DOUBLE_EQ(published_bus_load(can::Profile::kCanfix, kTick, true).frames_per_s, 145.0 + 60.0);
+  // At 10 Hz every 20 and 50 ms ID goes out once a frame.
+  EXPECT_DOUBLE_EQ(published_bus_load(can::Profile::kCanaerospace, 100 * kNsPerMs).frames_per_s, 8 * 10 + 10 + 1 + 2 * 2);
 }
 
 TEST(CanPublisher, AnIntervalThatIsNoMultipleOfTheFramePeriodAveragesRight) {
@@ -398,7 +440,7 @@ TEST(CanPublisher, BodyRatesGoOutBiasCorrectedOnlyWhenAGyroIsFitted) {
     EXPECT_EQ(frames.back().data[2], 0) << id;  // no quality or failure bit
   }
   for (can::Profile p : {can::Profile::kCanaerospace, can::Profile::kCanfix}) {
-    Bench none(p, 1, false);
+    Bench none(p, 1, kTick, false);
     none.run_for(1.0);
     for (std::uint32_t id : {303u, 304u, 305u, 1024u, 1025u, 1026u}) EXPECT_TRUE(none.port.sent_with_id(id).empty()) << id;
     EXPECT_FALSE(none.port.sent_with_id(p == can::Profile::kCanfix ? 384u : 311u).empty());
