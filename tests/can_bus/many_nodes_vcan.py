@@ -174,7 +174,11 @@ def self_test(check):
 
 # ---- the run ------------------------------------------------------------------------------------
 def periodic_messages(db):
-    return [(m.arbitration_id.id, int(m.cycle_time), m.size) for m in db.frames if int(m.cycle_time or 0) > 0]
+    # The body rates (CANaerospace 303-305, CAN-FIX 1024-1026) are sent only by a node with a rate
+    # gyro; these nodes have none.
+    gyro_only = {303, 304, 305, 1024, 1025, 1026}
+    return [(m.arbitration_id.id, int(m.cycle_time), m.size) for m in db.frames
+            if int(m.cycle_time or 0) > 0 and m.arbitration_id.id not in gyro_only]
 
 
 def phase(a, check, results, read_log, cas_db, fix_db, vm):
