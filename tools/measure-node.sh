@@ -2,6 +2,10 @@
 # CPU (getrusage), resident memory and sample-to-write() latency of the node's main job, at the
 # default rates and at 10x the frame rate, over SECONDS (default 60) each. Figures for
 # docs/performance.md; runs in real time, so it is not part of tools/test.sh.
+#   tools/measure-node.sh [SECONDS]            the two rates, on the machine as it is
+#   tools/measure-node.sh SECONDS --under-load one busy loop per core, the node at the default
+#                                              scheduler and then SCHED_FIFO 50 + mlockall
+#                                              ([realtime], needs root or CAP_SYS_NICE/IPC_LOCK)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
@@ -13,6 +17,21 @@ trap 'rm -rf "$work"' EXIT
 # add up to 945 us.
 printf '[frame]\nrate_Hz = 1000.0\n[budget]\nset_reset_sequencer_us = 300\nsensor_acquisition_us = 50\nattitude_heading_us = 50\naccel_monitor_us = 25\nahrs_us = 25\noutput_us = 150\ngeomagnetic_monitor_us = 100\ncalibration_store_us = 20\nstatus_us = 25\ncan_node_services_us = 100\ncan_calibration_us = 50\nservice_heartbeat_us = 50\n' > "$work/rate10x.toml"
 echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores; load: $(cut -d' ' -f1-3 /proc/loadavg)"
+if [ "${2:-}" = "--under-load" ]; then
+  printf '[realtime]\nfifo_priority = 50\nlock_memory = true\nprefault_stack_kB = 256\n' > "$work/fifo.toml"
+  burners=()
+  for _ in $(seq "$(nproc)"); do sh -c 'while :; do :; done' & burners+=($!); done
+  trap 'kill "${burners[@]}" 2>/dev/null; rm -rf "$work"' EXIT
+  for run in "default scheduler, $(nproc) busy loops:" "SCHED_FIFO 50 + mlockall, $(nproc) busy loops:--config $work/fifo.toml"; do
+    label=${run%%:*}
+    args=${run#*:}
+    echo "== $label ($seconds s, 100 Hz, CANaerospace frames to a candump log)"
+    # shellcheck disable=SC2086
+    build/bin/strapdown run --duration "$seconds" --can-log "$work/can.log" --calibration "$work/none.bin" $args 2>&1 |
+      grep -E 'frames,|outages|real time|latency|resources|set_reset'
+  done
+  exit 0
+fi
 for run in "default 100 Hz:" "10x, 1000 Hz:--config $work/rate10x.toml"; do
   label=${run%%:*}
   args=${run#*:}
