@@ -11,7 +11,6 @@
 #include <fstream>
 #include <sstream>
 #include <poll.h>
-#include <regex>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
@@ -237,14 +236,20 @@ TEST(CommandLine, RunReportsAStallAsOneOutageWithItsLengthAndTheClockJump) {
   std::ifstream captured(dir.file("out"));
   const std::string out((std::istreambuf_iterator<char>(captured)), std::istreambuf_iterator<char>());
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(out, m, std::regex(R"(outages: ([0-9]+), longest ([0-9.]+) ms .*; clock jumps: ([0-9]+))")))
-      << out;
+  // Parsed by hand: std::regex trips GCC 12's -Wmaybe-uninitialized in the sanitizer build.
+  const std::size_t at = out.find("outages: ");
+  ASSERT_NE(at, std::string::npos) << out;
+  int outages = -1, clock_jumps = -1;
+  double longest_ms = -1.0;
+  ASSERT_EQ(std::sscanf(out.c_str() + at, "outages: %d, longest %lf ms", &outages, &longest_ms), 2) << out;
+  const std::size_t jumps = out.find("clock jumps: ", at);
+  ASSERT_NE(jumps, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + jumps, "clock jumps: %d", &clock_jumps), 1) << out;
   // Frames late by a period on a loaded machine are outages too; the stall is the one >= 1.4 s.
-  EXPECT_GE(std::stoi(m[1]), 1) << out;
-  EXPECT_GE(std::stod(m[2]), 1400.0) << out;
-  EXPECT_LT(std::stod(m[2]), 3000.0) << out;
-  EXPECT_GE(std::stoi(m[3]), 1) << "a 1.5 s leap of the monotonic clock is more than a second forward: " << out;
+  EXPECT_GE(outages, 1) << out;
+  EXPECT_GE(longest_ms, 1400.0) << out;
+  EXPECT_LT(longest_ms, 3000.0) << out;
+  EXPECT_GE(clock_jumps, 1) << "a 1.5 s leap of the monotonic clock is more than a second forward: " << out;
 }
 
 // can.bitrate_bps / can.max_bus_share_pct: the CANaerospace set is 325 frames/s, 35.1 % of
