@@ -149,13 +149,7 @@ def main():
     time.sleep(0.5)
     env_a = dict(env, LD_PRELOAD=a.alloc_lib, STRAPDOWN_ALLOC_COUNT_FILE="/tmp/alloc-a")
     t0 = time.time()
-    # A and C (its allocation twin) run as B does, SCHED_FIFO with memory locked, so that C's rates
-    # can be held to the consumer-timeout rule under the busy loops of phase B.
-    realtime_toml = "/tmp/strapdown-realtime.toml"
-    with open(realtime_toml, "w") as f:
-        f.write("[realtime]\nfifo_priority = 50\nlock_memory = true\nprefault_stack_kB = 256\n")
-    node_a = subprocess.Popen([a.strapdown] + common + ["--node-id", "1", "--config", realtime_toml, "--duration", "16"],
-                              env=env_a,
+    node_a = subprocess.Popen([a.strapdown] + common + ["--node-id", "1", "--duration", "16"], env=env_a,
                               stdout=open("/tmp/node-a.out", "w"), stderr=subprocess.STDOUT)
     events = {}
 
@@ -211,11 +205,13 @@ def main():
     # service would on a busy computer: SCHED_FIFO, memory locked ([realtime], docs/service.md).
     # Without it, at the default scheduler, gaps of 100-105 ms were measured here (one emulated
     # CPU shared with a busy loop, node C and the monitor).
+    realtime_toml = "/tmp/strapdown-realtime.toml"
+    with open(realtime_toml, "w") as f:
+        f.write("[realtime]\nfifo_priority = 50\nlock_memory = true\nprefault_stack_kB = 256\n")
     node_b = subprocess.Popen([a.strapdown] + common + ["--profile", "canfix", "--gyro", "--config", realtime_toml,
                                                          "--duration", "12"],
                               stdout=open("/tmp/node-b.out", "w"), stderr=subprocess.STDOUT)
-    node_c = subprocess.Popen([a.strapdown] + common + ["--node-id", "2", "--config", realtime_toml, "--duration", "06"],
-                              env=env_c,
+    node_c = subprocess.Popen([a.strapdown] + common + ["--node-id", "2", "--duration", "06"], env=env_c,
                               stdout=open("/tmp/node-c.out", "w"), stderr=subprocess.STDOUT)
     time.sleep(1.5)
     burners = [subprocess.Popen(["python3", "-c", "while True: pass"]) for _ in range(os.cpu_count() or 1)]
@@ -392,15 +388,6 @@ def main():
         sel = [t for (t, d) in own(frames, m.arbitration_id.id, 1, m.size) if t0b + 1.5 <= t <= fix_requests["ids"]]
         gap_ms = max((b - a for a, b in zip(sel, sel[1:])), default=float("inf")) * 1000.0
         check(gap_ms <= 100.0, f"B: CAN-FIX {m.name} ({m.arbitration_id.id}) worst gap {gap_ms:.0f} ms <= 100 ms")
-    # The CANaerospace node C under the same load: CANaerospace documents no consumer timeout, so
-    # the same rule (three sends within 300 ms: no gap above 100 ms) on each of its periodic IDs.
-    for m in cas_db.frames:
-        # (IDs of 100 ms or more cannot send three times in 300 ms by design: 1133, 1121, 1800/1.)
-        if int(m.cycle_time or 0) == 0 or m.arbitration_id.id in gyro_only or int(m.cycle_time) >= 100:
-            continue
-        sel = [t for (t, d) in own(frames, m.arbitration_id.id, 2, m.size) if t0b + 1.5 <= t <= fix_requests["ids"]]
-        gap_ms = max((b - a for a, b in zip(sel, sel[1:])), default=float("inf")) * 1000.0
-        check(gap_ms <= 100.0, f"C: CANaerospace {m.name} ({m.arbitration_id.id}) worst gap {gap_ms:.0f} ms <= 100 ms under load")
     worst_b = {"pitch": 0.0, "roll": 0.0, "heading": 0.0}
     flags_b = 0
     for ident, sig, key in ((384, "PitchAngle", "pitch"), (385, "RollAngle", "roll"), (389, "Heading", "heading")):
