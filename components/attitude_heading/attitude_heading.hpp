@@ -137,9 +137,6 @@ class AttitudeHeading final : public Runnable {
   SolutionQueue& out_;
   TiltSensorKind tilt_sensor_;
   double pitch_limit_deg_;
-  TimeNs max_gap_ns_;
-  bool have_last_time_ = false;
-  TimeNs last_time_ns_ = 0;
   VectorLowPass mag_filter_;
   VectorLowPass acc_filter_;
   VectorLowPass tilt_filter_;  // the tilt reference: the accelerometer, or a 2-axis sensor's angles as a vector

@@ -196,7 +196,11 @@ TEST(CommandLine, MonitorOfNothingButBinaryDataExitsTwoInBoundedMemory) {
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << text;
   EXPECT_THAT(text, HasSubstr("0 frames, 1 malformed lines"));
   EXPECT_THAT(text, HasSubstr("no line of the input was a candump log line: not a CAN log"));
+#if !defined(__SANITIZE_ADDRESS__)
+  // (Not under AddressSanitizer: its shadow memory and quarantine are the resident set there; the
+  // plain build holds the bound.)
   EXPECT_LT(usage.ru_maxrss, 32'000L) << "kB: the 64 MB line was held in memory";
+#endif
   EXPECT_EQ(run_strapdown("monitor - < /dev/urandom --duration 1", &out), 2) << "random bytes, for a second: " << out;
   EXPECT_THAT(out, HasSubstr("no line of the input was a candump log line"));
 }
