@@ -71,7 +71,14 @@ void drive(Node& n, const std::uint8_t* data, std::size_t size, bool at_rest, bo
     n.clock.advance_ns(10 * kNsPerMs);
     const FrameContext ctx{n.frame++, n.clock.now_ns(), 0.01};
     n.services.run(ctx);  // handles the request; the fit's completion is polled below, apart
-    if (canfix) FUZZ_CHECK(n.port.sent.size() == sent_before, "CAN-FIX answered a frame on 0x%x", f.id);
+    // CAN-FIX answers only node-specific requests (received on 1761-2015), on a node-specific channel.
+    if (canfix) {
+      FUZZ_CHECK(n.port.sent.size() == sent_before || (f.id > 1760 && f.id <= 2015),
+                 "CAN-FIX answered a frame on 0x%x, which is no node-specific request", f.id);
+      for (std::size_t i = sent_before; i < n.port.sent.size(); ++i) {
+        FUZZ_CHECK(n.port.sent[i].id > 1760 && n.port.sent[i].id <= 2015, "CAN-FIX answer on 0x%x", n.port.sent[i].id);
+      }
+    }
     for (std::size_t i = sent_before; i < n.port.sent.size(); ++i) {
       const CanFrame& response = n.port.sent[i];
       const bool calibration_response = response.id == 129 && response.dlc == 8 && response.data[2] >= 100 && response.data[2] <= 104;
