@@ -15,6 +15,8 @@ struct NodeStatus {
   std::uint32_t overrun_count = 0;      // component over budget, or frame late
   std::uint32_t frame_late_count = 0;   // frames that started after their slot
   std::uint32_t clock_jump_count = 0;   // schedule clock moved backward or far forward
+  std::uint32_t outage_count = 0;       // no frame started for more than two periods (a consumer saw silence)
+  std::int64_t longest_outage_ns = 0;   // the longest of them, between two frame starts
   std::uint32_t queue_overflow_count = 0;
   std::uint32_t missed_sample_count = 0;
   std::uint32_t can_tx_drop_count = 0;

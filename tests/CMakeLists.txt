@@ -24,6 +24,7 @@ strapdown_test(set_reset_sequencer DEPENDS set_reset_sequencer sensor_acquisitio
 strapdown_test(sensor_acquisition DEPENDS sensor_acquisition strapdown_sim)
 strapdown_test(attitude_heading DEPENDS attitude_heading heading_math)
 strapdown_test(accel_monitor DEPENDS accel_monitor)
+strapdown_test(output_publisher DEPENDS output_publisher)
 strapdown_test(ahrs DEPENDS ahrs heading_math node_topology strapdown_sim)
 add_dependencies(ahrs_test strapdown)  # AhrsReplay: simulate --gyro -> replay through the binary
 strapdown_test(cyclic_executive DEPENDS cyclic_executive strapdown_sim)

@@ -48,6 +48,12 @@ void AccelMonitor::assess(AttitudeSolution& s) {
   s.attitude_valid = s.attitude_valid && (s.flags & flag::kAttitudeInvalidating) == 0 && !tilt_held;
   s.heading_valid = (s.flags & flag::kHeadingInvalidating) == 0;
   s.heading_true_valid = (s.flags & flag::kTrueHeadingInvalidating) == 0;
+  ++counters_.assessed;
+  if (s.flags & flag::kAccelGate) ++counters_.accel_gate;
+  if (s.flags & flag::kTurnGate) ++counters_.turn_gate;
+  if (s.flags & flag::kHoldOff) ++counters_.held_off;
+  if (!s.heading_valid) ++counters_.heading_invalid;
+  if (!s.attitude_valid) ++counters_.attitude_invalid;
 }
 
 }  // namespace strapdown

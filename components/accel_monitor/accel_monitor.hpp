@@ -11,6 +11,8 @@
 // accelerometer faults, no sample) have been quiet for hold_time_s.
 #pragma once
 
+#include <cstdint>
+
 #include "interfaces/queues.hpp"
 #include "libraries/motion_gates/motion_gates.hpp"
 #include "libraries/node_config/node_config.hpp"
@@ -26,6 +28,18 @@ class AccelMonitor final : public Runnable {
   // Applies the gates and the hold time to one solution (used by run and by tests).
   void assess(AttitudeSolution& solution);
 
+  // Telemetry (the one shape every component has): how often each gate held the outputs invalid,
+  // so an installer sees a gate that never lets a real sensor through (the run summary prints it).
+  struct Counters {
+    std::uint64_t assessed = 0;           // solutions gated
+    std::uint64_t accel_gate = 0;         // of them with the accel gate closed
+    std::uint64_t turn_gate = 0;          // with the turn gate closed (rate, dip rate, or not known yet)
+    std::uint64_t held_off = 0;           // quiet, but inside the hold time after a disturbance
+    std::uint64_t heading_invalid = 0;    // heading not valid, for any reason
+    std::uint64_t attitude_invalid = 0;   // pitch/roll not valid, for any reason
+  };
+  const Counters& counters() const { return counters_; }
+
  private:
   SolutionQueue& in_;
   SolutionQueue& out_;
@@ -34,6 +48,7 @@ class AccelMonitor final : public Runnable {
   bool started_ = false;
   TimeNs last_disturbed_ns_ = 0;       // last time anything made the heading invalid
   TimeNs last_tilt_disturbed_ns_ = 0;  // last time the accelerometer was no gravity reference
+  Counters counters_{};
 };
 
 }  // namespace strapdown

@@ -143,6 +143,7 @@ constexpr std::array kCanaerospaceFrames{
     cas_frame<cas::TrueHeading>(Quantity::kHeadingTrue180_deg, &cas::TrueHeading::kTrueHeading),
     cas_frame<cas::StrapdownStatusFlags>(Quantity::kStatusFlags, nullptr),
     cas_frame<cas::StrapdownStatusCounters>(Quantity::kStatusCounters, nullptr),
+    cas_frame<cas::StrapdownOutages>(Quantity::kStatusOutages, nullptr),
 };
 
 constexpr std::array kCanfixFrames{
@@ -163,7 +164,12 @@ constexpr std::array kCanfixFrames{
     PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusRxErrors},
     PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusRxOverruns},
     PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusFlagWord},
+    PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusOutages},
+    PublishedFrame{&fix::NodeSpecific::kFrame, Quantity::kStatusLongestOutage},
 };
+static_assert(kCanaerospaceFrames.size() <= CanPublisher::kMaxMessages && kCanfixFrames.size() <= CanPublisher::kMaxMessages,
+              "the slot table holds every published frame: none may be left out silently");
+
 
 // The CAN-FIX status word (type 0, WORD: 0 = good, one error per bit). Bits 0-12 are the
 // sensor and acquisition flags at their flags.hpp positions; 13 uncalibrated; 14 a timing fault
@@ -183,9 +189,11 @@ constexpr FlagWord kHeadingConditions = flag::kPitchLimit | flag::kAccelGate | f
                                         flag::kMagDisturbance | flag::kBlackout;
 constexpr std::uint8_t kControlCodeNodeStatus = 6;
 // The node status types of the spec's table (statusparameters) this node sends; 256 and up are
-// device defined: 256 is the whole flag word (interfaces/flags.hpp), as CANaerospace 1800 has it.
+// device defined: 256 is the whole flag word (interfaces/flags.hpp), as CANaerospace 1800 has it;
+// 257 and 258 the outages (count, longest in ms), as CANaerospace 1802 has them.
 constexpr std::uint16_t kStatusTypeWord = 0, kStatusTypeTxErrors = 5, kStatusTypeRxErrors = 6,
-                        kStatusTypeRxOverruns = 7, kStatusTypeFlagWord = 256;
+                        kStatusTypeRxOverruns = 7, kStatusTypeFlagWord = 256, kStatusTypeOutages = 257,
+                        kStatusTypeLongestOutage = 258;
 
 // Flags 0-22: the compass pipeline's.
 template <class M>
@@ -239,6 +247,12 @@ constexpr CounterSignals counter_signals() {
           &M::kQueueOverflowActive, &M::kHeadingValid, &M::kAttitudeValid, &M::kTrueHeadingValid};
 }
 constexpr CounterSignals kCasCounterSignals = counter_signals<cas::StrapdownStatusCounters>();
+
+// The longest outage in whole ms, saturating (a UDINT holds 49 days).
+std::uint32_t longest_outage_ms(const NodeStatus& status) {
+  const std::int64_t ms = status.longest_outage_ns / 1000000;
+  return ms <= 0 ? 0u : ms >= 0xFFFFFFFFll ? 0xFFFFFFFFu : static_cast<std::uint32_t>(ms);
+}
 
 double value_of(Quantity q, const AttitudeSolution& s, can::Profile profile) {
   switch (q) {
@@ -423,6 +437,10 @@ void CanPublisher::build(const Slot& slot, const AttitudeSolution& s, const Node
     } else if (f.quantity == Quantity::kStatusCounters) {
       put(f.data_type, can::data_type::kUchar4, frame);
       put_counters(kCasCounterSignals);
+    } else if (f.quantity == Quantity::kStatusOutages) {
+      put(f.data_type, can::data_type::kUshort2, frame);
+      put(&cas::StrapdownOutages::kOutageCount, status.outage_count & 0xFFFFu, frame);
+      put(&cas::StrapdownOutages::kLongestOutage, std::min<std::uint32_t>(longest_outage_ms(status), 0xFFFFu), frame);
     } else {
       const double value = value_of(f.quantity, s, profile_);
       DataStatus code = status_for(f.quantity, s);
@@ -445,14 +463,16 @@ void CanPublisher::build(const Slot& slot, const AttitudeSolution& s, const Node
       put(&NodeSpecific::kStatusHeadingCondition, (s.flags & kHeadingConditions) != 0 ? 1 : 0, frame);
       return;
     }
-    const std::uint16_t type = f.quantity == Quantity::kStatusTxErrors   ? kStatusTypeTxErrors
-                               : f.quantity == Quantity::kStatusRxErrors ? kStatusTypeRxErrors
-                               : f.quantity == Quantity::kStatusFlagWord ? kStatusTypeFlagWord
-                                                                         : kStatusTypeRxOverruns;
-    const std::uint32_t count = f.quantity == Quantity::kStatusTxErrors   ? tx_drops
-                                : f.quantity == Quantity::kStatusRxErrors ? port.rx_error_frames + counters_.rx_malformed_count
-                                : f.quantity == Quantity::kStatusFlagWord ? static_cast<std::uint32_t>(s.flags)
-                                                                          : port.rx_overflow_drops;
+    std::uint16_t type = kStatusTypeRxOverruns;
+    std::uint32_t count = port.rx_overflow_drops;
+    switch (f.quantity) {
+      case Quantity::kStatusTxErrors: type = kStatusTypeTxErrors, count = tx_drops; break;
+      case Quantity::kStatusRxErrors: type = kStatusTypeRxErrors, count = port.rx_error_frames + counters_.rx_malformed_count; break;
+      case Quantity::kStatusFlagWord: type = kStatusTypeFlagWord, count = static_cast<std::uint32_t>(s.flags); break;
+      case Quantity::kStatusOutages: type = kStatusTypeOutages, count = status.outage_count; break;
+      case Quantity::kStatusLongestOutage: type = kStatusTypeLongestOutage, count = longest_outage_ms(status); break;
+      default: break;
+    }
     put(&NodeSpecific::kStatusType, type, frame);
     put(&NodeSpecific::kStatusCounter, count, frame);
     return;

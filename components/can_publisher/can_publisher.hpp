@@ -34,6 +34,8 @@ enum class Quantity : std::uint8_t {
   kStatusFlags, kStatusCounters,  // CANaerospace 1800 / 1801; CAN-FIX node status type 0 (the word)
   kStatusTxErrors, kStatusRxErrors, kStatusRxOverruns,  // CAN-FIX node status types 5, 6, 7
   kStatusFlagWord,  // CAN-FIX node status type 256 (device defined): every pipeline flag, UDINT
+  kStatusOutages,        // CANaerospace 1802 (count and longest); CAN-FIX node status type 257 (count)
+  kStatusLongestOutage,  // CAN-FIX node status type 258 (device defined): the longest outage, ms
 };
 
 // One periodic frame of a profile: its DBC message, what it carries, and the signals the
@@ -95,7 +97,7 @@ CanfixStatusBits canfix_bits(DataStatus status);
 
 class CanPublisher final : public SolutionSinkPort, public CanTransmitControl {
  public:
-  static constexpr std::size_t kMaxMessages = 16;
+  static constexpr std::size_t kMaxMessages = 24;  // every published frame of either profile (static_assert)
 
   // tick_ns: how often publish() is called (frame period x output divisor).
   // gyro_fitted: the body-rate frames (CANaerospace 303-305, CAN-FIX 1024-1026) are published.

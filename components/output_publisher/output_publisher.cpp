@@ -20,8 +20,13 @@ void OutputPublisher::run(const FrameContext& frame) {
     // Nothing new reached us: say so rather than repeat the old solution as valid.
     latest_.flags |= flag::kNoSample;
     latest_.heading_valid = latest_.heading_true_valid = latest_.attitude_valid = false;
+    ++counters_.stale;
   }
-  if (!have_latest_) return;
+  if (!have_latest_) {
+    ++counters_.before_first;
+    return;
+  }
+  ++counters_.published;
   // The status describes the frame it is sent in: the flags of this very solution.
   status_.flags = latest_.flags;
   if (tap_ != nullptr) tap_->push(latest_);

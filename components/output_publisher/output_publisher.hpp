@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 
 #include "interfaces/node_status.hpp"
 #include "interfaces/queues.hpp"
@@ -24,6 +25,14 @@ class OutputPublisher final : public Runnable {
   void run(const FrameContext& frame) override;
   const AttitudeSolution& latest() const { return latest_; }
 
+  // Telemetry (the one shape every component has).
+  struct Counters {
+    std::uint64_t published = 0;  // frames a solution went to the sinks
+    std::uint64_t stale = 0;      // of them with no new solution: sent flagged no-sample, invalid
+    std::uint64_t before_first = 0;  // frames before the first solution (nothing sent)
+  };
+  const Counters& counters() const { return counters_; }
+
  private:
   struct Sink {
     SolutionSinkPort* port = nullptr;
@@ -36,6 +45,7 @@ class OutputPublisher final : public Runnable {
   std::size_t sink_count_ = 0;
   AttitudeSolution latest_{};
   bool have_latest_ = false;
+  Counters counters_{};
 };
 
 }  // namespace strapdown

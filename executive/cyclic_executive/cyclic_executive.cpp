@@ -36,13 +36,13 @@ void CyclicExecutive::run_frame(TimeNs frame_time_ns) {
   ++frame_index_;
 }
 
-void CyclicExecutive::run_realtime(std::uint64_t frames, const std::atomic<bool>* stop) {
+void CyclicExecutive::run_realtime(std::uint64_t frames, const std::atomic<bool>* stop, TimeNs end_ns) {
   // A second call continues the schedule of the first instead of starting a frame at once.
   TimeNs next_ns = scheduled_ ? next_ns_ : schedule_.now_ns();
   TimeNs previous_start_ns = scheduled_ ? previous_start_ns_ : next_ns;
   scheduled_ = true;
   const std::uint64_t end = frames == 0 ? 0 : frame_index_ + frames;
-  while ((end == 0 || frame_index_ < end) && !(stop != nullptr && stop->load())) {
+  while ((end == 0 || frame_index_ < end) && !(stop != nullptr && stop->load()) && (end_ns == 0 || next_ns < end_ns)) {
     // The next frame more than a period away means the clock went backward since the last frame
     // (sleeping until then would stall the node): count it and re-anchor on now.
     if (next_ns - schedule_.now_ns() > period_ns_) {
@@ -57,6 +57,8 @@ void CyclicExecutive::run_realtime(std::uint64_t frames, const std::atomic<bool>
       ++outage_count_;
       if (gap_ns > longest_outage_ns_) longest_outage_ns_ = gap_ns;
     }
+    // Woke up (after a stall) at or past the end: the outage is counted, no frame runs late.
+    if (end_ns != 0 && now_ns >= end_ns) break;
     if (now_ns < previous_start_ns || now_ns - next_ns > kNsPerSecond) {
       ++clock_jump_count_;
       next_ns = now_ns;

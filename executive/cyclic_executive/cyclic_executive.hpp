@@ -35,7 +35,9 @@ class CyclicExecutive {
   // Runs one frame scheduled at frame_time_ns (replay calls this at each recorded time stamp).
   void run_frame(TimeNs frame_time_ns);
 
-  // Runs frames on the schedule clock until `frames` have run (0 = forever) or stop is set.
+  // Runs frames on the schedule clock until `frames` have run (0 = forever), stop is set, or the
+  // next frame would start at or after `end_ns` on the schedule clock (0 = no end time): a run
+  // that was stopped or starved still ends on time, with the frames it could not run missing.
   // A frame that starts more than one period late is counted and the schedule re-anchors on
   // now (missed frames are skipped, not run in a burst); a clock that jumps backward or more
   // than a second forward is counted and re-anchored the same way, whether the jump happens
@@ -43,7 +45,7 @@ class CyclicExecutive {
   // process stopped, starved or suspended) is also an outage: no frame started for longer than
   // two periods. Outages are what a bus consumer sees as silence, so they are counted with the
   // longest gap, however they are classified above.
-  void run_realtime(std::uint64_t frames, const std::atomic<bool>* stop = nullptr);
+  void run_realtime(std::uint64_t frames, const std::atomic<bool>* stop = nullptr, TimeNs end_ns = 0);
 
   std::size_t task_count() const { return task_count_; }
   const TaskStats& stats(std::size_t index) const { return tasks_[index].stats; }

@@ -45,7 +45,7 @@ using Values = cas::NodeServiceResponse::DataTypeValues;
 inline constexpr std::uint8_t kNoData = Values::kNodata, kError = Values::kError, kFloat = Values::kFloat,
                               kLong = Values::kLong, kUlong = Values::kUlong, kShort = Values::kShort,
                               kUshort = Values::kUshort, kChar = Values::kChar, kUchar = Values::kUchar,
-                              kShort2 = Values::kShort2, kChar4 = Values::kChar4, kUchar4 = Values::kUchar4,
+                              kShort2 = Values::kShort2, kUshort2 = Values::kUshort2, kChar4 = Values::kChar4, kUchar4 = Values::kUchar4,
                               kDoubleH = Values::kDoubleh, kDoubleL = Values::kDoublel;
 }  // namespace data_type
 

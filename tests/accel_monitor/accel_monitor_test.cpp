@@ -178,3 +178,23 @@ TEST(AccelMonitor, TimeGoingBackwardRestartsTheHoldFromThenNotFromTheFuture) {
   EXPECT_FALSE(r.at(50.0).heading_valid);  // the clock jumped back to 50 s
   EXPECT_TRUE(r.at(52.0).heading_valid);   // hold time after the jump, not 50 s of it
 }
+
+// Issue 9 item 5 (one counter shape) and the lesson of a monitor that held a real sensor invalid
+// on 100 % of its samples: the counters say how often each gate closed.
+TEST(AccelMonitor, CountsHowOftenEachGateHeldTheOutputsInvalid) {
+  Rig r;
+  r.at(0.0);                  // start-up: held off
+  r.at(1.0);                  // held off
+  r.at(3.0);                  // valid
+  r.at(3.01, 1.05);           // accel gate
+  r.at(3.02, 1.0, 3.0);       // turn gate
+  r.at(3.03, 1.05, 3.0);      // both
+  r.at(4.0);                  // held off after them
+  const AccelMonitor::Counters& c = r.monitor.counters();
+  EXPECT_EQ(c.assessed, 7u);
+  EXPECT_EQ(c.accel_gate, 2u);
+  EXPECT_EQ(c.turn_gate, 2u);
+  EXPECT_EQ(c.held_off, 3u);
+  EXPECT_EQ(c.heading_invalid, 6u);
+  EXPECT_EQ(c.attitude_invalid, 6u);
+}

@@ -221,6 +221,7 @@ def main():
     for burner in burners:  # the load ends before the requests (cansend would wait for a CPU too)
         burner.kill()
         burner.wait()
+    t_load_end = time.time()
     results["B_load_cpus_busy"] = len(burners)
     # (B runs 12 s: the six requests below take a few seconds when the host is busy, since each
     # cansend is a process start in the emulated guest, and every one must reach a running node.)
@@ -344,7 +345,7 @@ def main():
     # status word (type 0, WORD, DLC 5) and the CAN error counters (types 5-7, UDINT, DLC 7), each
     # once per status cycle.
     status_cycle_ms = int(fix_db.frame_by_id(canmatrix.ArbitrationId(1761)).cycle_time)
-    for status_type, dlc in ((0, 5), (5, 7), (6, 7), (7, 7), (256, 7)):
+    for status_type, dlc in ((0, 5), (5, 7), (6, 7), (7, 7), (256, 7), (257, 7), (258, 7)):
         sel = [t for (t, i, d) in frames if i == 1761 and len(d) == dlc and d[0] == 6 and d[1] | (d[2] << 8) == status_type
                and t0b + 1.0 <= t <= t0b + 5.5]
         expected = 4500.0 / status_cycle_ms
@@ -379,21 +380,27 @@ def main():
     heading_during = [t for (t, d) in own(frames, 389, 1, 5)
                       if disabled and enabled and disabled[0] + 0.015 <= t < enabled[0]]
     check(not heading_during, f"B: a disabled parameter (389) is not sent ({len(heading_during)} frames)")
-    # Consumer timeouts: FIX-Gateway marks a key old after 300 ms; every parameter must go out at
-    # least three times within that, i.e. no gap above 100 ms, while node C, the monitor and a
-    # busy loop per CPU share the guest's CPUs.
+    # Consumer timeouts (issue 11): FIX-Gateway marks a key `old` 300 ms after its last update, the
+    # shortest consumer timeout documented for either profile. The design rule, three sends within
+    # that (every 50 ms, six), is asserted from the DBC in tests/can_publisher; here, under load
+    # (node C, the monitor and a busy loop per guest CPU), no parameter may go 300 ms without a
+    # frame: that is the gap a consumer would show as `old`. The gap against the design's 100 ms
+    # (timeout / 3) is printed: in the emulated guest it sits at 55-64 ms on a quiet host but
+    # reached 101-109 ms in clean CI runs when the host itself was busy (the host does not run the
+    # guest's CPU for that long; FIFO inside cannot help). tools/measure-node.sh --under-load
+    # measures the node natively.
+    consumer_timeout_ms = 300.0
     for m in fix_db.frames:
         if int(m.cycle_time or 0) == 0 or m.arbitration_id.id >= 1760:
             continue
         sel = [t for (t, d) in own(frames, m.arbitration_id.id, 1, m.size) if t0b + 1.5 <= t <= fix_requests["ids"]]
         gap_ms = max((b - a for a, b in zip(sel, sel[1:])), default=float("inf")) * 1000.0
-        # Measured, not asserted: in the emulated guest the gaps sit at 55-64 ms on a quiet host but
-        # reached 101-109 ms in clean CI runs when the host itself was busy (the guest's CPU is not
-        # run by the host for that long; FIFO inside cannot help). tools/measure-node.sh
-        # --under-load measures the node natively.
         results.setdefault("B_worst_gap_ms_under_load", {})[str(m.arbitration_id.id)] = round(gap_ms, 1)
         print(f"measured B: CAN-FIX {m.name} ({m.arbitration_id.id}) worst gap {gap_ms:.0f} ms under load "
-              f"(FIX-Gateway timeout 300 ms / 3 = 100 ms)")
+              f"(design: timeout 300 ms / 3 = 100 ms)")
+        check(len(sel) > 20 and gap_ms < consumer_timeout_ms,
+              f"B: CAN-FIX {m.name} ({m.arbitration_id.id}) under load: worst gap {gap_ms:.0f} ms < the "
+              f"300 ms consumer timeout over {len(sel)} frames")
     worst_b = {"pitch": 0.0, "roll": 0.0, "heading": 0.0}
     flags_b = 0
     for ident, sig, key in ((384, "PitchAngle", "pitch"), (385, "RollAngle", "roll"), (389, "Heading", "heading")):
@@ -421,6 +428,24 @@ def main():
           f"B: body rates 1024-1026 at rest within 0.6 deg/s of 0, good ({rate_frames} frames, worst {worst_rate:.2f})")
     check("PitchAngle NodeId=1" in mon.stdout and "Heading=" in mon.stdout,
           "B: strapdown monitor --can vcan0 decodes the live CAN-FIX frames per the DBC")
+
+    # ---- checks C (CANaerospace under load, at the default scheduler) --------------------------
+    # CANaerospace documents no consumer timeout; the shortest one documented for any consumer
+    # (FIX-Gateway's 300 ms) is applied: node C runs beside B, the monitor and the busy loops.
+    for m in cas_db.frames:
+        ident = m.arbitration_id.id
+        if int(m.cycle_time or 0) == 0 or ident in gyro_only:
+            continue
+        sel = [t for (t, d) in own(frames, ident, 2, m.size) if t0b + 3.0 <= t <= t_load_end]
+        gap_ms = max((b - a for a, b in zip(sel, sel[1:])), default=float("inf")) * 1000.0
+        results.setdefault("C_worst_gap_ms_under_load", {})[str(ident)] = round(gap_ms, 1)
+        # The status (2 Hz) and variation (1 Hz) frames are slower than three per timeout by
+        # design: no consumer can time them out at 300 ms; for them the limit is two cycles.
+        cycle_ms = float(m.cycle_time)
+        limit_ms = consumer_timeout_ms if 3 * cycle_ms <= consumer_timeout_ms else 2 * cycle_ms
+        check(len(sel) >= 2 and gap_ms < limit_ms,
+              f"C: CANaerospace {m.name} ({ident}) under load, default scheduler: worst gap {gap_ms:.0f} ms "
+              f"< {limit_ms:.0f} ms over {len(sel)} frames")
 
     # ---- checks C (allocations) ---------------------------------------------------------------
     check(rc_c == 0, f"C: node 2 exited {rc_c}")

@@ -14,7 +14,7 @@ Checks:
   - the bus load of the real frame mix over the window where all eight run: bits per frame
     47 + 8*DLC nominal, the frame's actual stuff bits (computed from its bits and CRC), and the
     worst-case bound, for 125k / 250k / 500k / 1M; below 80 % at 500 kbit/s (worst case);
-  - the frame rate on the bus is the sum of the nodes' tables (5 x 325 + 3 x 145 frames/s).
+  - the frame rate on the bus is the sum of the nodes' tables (5 x 327 + 3 x 147 frames/s).
 
 Runs as the last phase of can_bus_vcan.py (one guest boot, canmatrix imported once), or alone:
   tools/vcan-vm.sh -- python3 tests/can_bus/many_nodes_vcan.py --strapdown build/bin/strapdown \
@@ -34,7 +34,7 @@ FIX_NODES = (6, 7, 8)
 DURATION_S = 30
 REQUESTER = 145          # the CAN-FIX node we pretend to be: its channel is 1760 + 145 = 0x771
 FIX_NODE_SPECIFIC = 1760
-FIX_STATUS_TYPES = {0: 5, 5: 7, 6: 7, 7: 7, 256: 7}   # node status type -> DLC
+FIX_STATUS_TYPES = {0: 5, 5: 7, 6: 7, 7: 7, 256: 7, 257: 7, 258: 7}   # node status type -> DLC
 BITRATES = (125000, 250000, 500000, 1000000)
 
 # ---- bits on the wire (classic CAN, 11-bit ID, data frame) -------------------------------------

@@ -229,6 +229,6 @@ TEST(CanCodec, DefaultRatesStayUnderEightyPercentBusLoadDownTo125kWorstCase) {
     std::printf("\n");
   }
   // Five attitude/acceleration frames and three body rates at 50 Hz, three heading frames at 20,
-  // true heading at 10, variation at 1, two status frames at 2 (the table, gyro fitted).
-  EXPECT_NEAR(profile_bus_load(Profile::kCanaerospace).frames_per_s, 8 * 50 + 3 * 20 + 10 + 1 + 2 * 2, 1e-9);
+  // true heading at 10, variation at 1, three status frames at 2 (the table, gyro fitted).
+  EXPECT_NEAR(profile_bus_load(Profile::kCanaerospace).frames_per_s, 8 * 50 + 3 * 20 + 10 + 1 + 3 * 2, 1e-9);
 }

@@ -108,20 +108,20 @@ TEST(CanPublisher, ItsBusLoadFigureIsTheBitsItReallySendsAtEveryFrameRate) {
     }
   }
   // The default sets (docs/can.md): CANaerospace 5 IDs at 50 Hz, 3 at 20, 1133 at 10, 1121 at 1,
-  // two status IDs at 2, all DLC 8; CAN-FIX 7 parameters at 20 Hz (DLC 5) and 5 status types at
-  // 1 Hz (one DLC 5, four DLC 7).
+  // three status IDs at 2, all DLC 8; CAN-FIX 7 parameters at 20 Hz (DLC 5) and 7 status types at
+  // 1 Hz (one DLC 5, six DLC 7).
   const can::BusLoad cas = published_bus_load(can::Profile::kCanaerospace, kTick);
-  EXPECT_DOUBLE_EQ(cas.frames_per_s, 325.0);
-  EXPECT_DOUBLE_EQ(cas.bits_per_s_nominal, 325.0 * 111);
-  EXPECT_DOUBLE_EQ(cas.bits_per_s_worst, 325.0 * 135);
+  EXPECT_DOUBLE_EQ(cas.frames_per_s, 327.0);
+  EXPECT_DOUBLE_EQ(cas.bits_per_s_nominal, 327.0 * 111);
+  EXPECT_DOUBLE_EQ(cas.bits_per_s_worst, 327.0 * 135);
   const can::BusLoad fix = published_bus_load(can::Profile::kCanfix, kTick);
-  EXPECT_DOUBLE_EQ(fix.frames_per_s, 145.0);
-  EXPECT_DOUBLE_EQ(fix.bits_per_s_nominal, 141.0 * 87 + 4.0 * 103);
+  EXPECT_DOUBLE_EQ(fix.frames_per_s, 147.0);
+  EXPECT_DOUBLE_EQ(fix.bits_per_s_nominal, 141.0 * 87 + 6.0 * 103);
   // A gyro adds the body rates: CANaerospace 303-305 at 50 Hz, CAN-FIX 1024-1026 at 20 Hz.
-  EXPECT_DOUBLE_EQ(published_bus_load(can::Profile::kCanaerospace, kTick, true).frames_per_s, 325.0 + 150.0);
-  EXPECT_DOUBLE_EQ(published_bus_load(can::Profile::kCanfix, kTick, true).frames_per_s, 145.0 + 60.0);
+  EXPECT_DOUBLE_EQ(published_bus_load(can::Profile::kCanaerospace, kTick, true).frames_per_s, 327.0 + 150.0);
+  EXPECT_DOUBLE_EQ(published_bus_load(can::Profile::kCanfix, kTick, true).frames_per_s, 147.0 + 60.0);
   // At 10 Hz every 20 and 50 ms ID goes out once a frame.
-  EXPECT_DOUBLE_EQ(published_bus_load(can::Profile::kCanaerospace, 100 * kNsPerMs).frames_per_s, 8 * 10 + 10 + 1 + 2 * 2);
+  EXPECT_DOUBLE_EQ(published_bus_load(can::Profile::kCanaerospace, 100 * kNsPerMs).frames_per_s, 8 * 10 + 10 + 1 + 3 * 2);
 }
 
 TEST(CanPublisher, AnIntervalThatIsNoMultipleOfTheFramePeriodAveragesRight) {
@@ -354,6 +354,50 @@ TEST(CanPublisher, CanfixNodeStatusIsOneParameterPerMessageWithItsTypeInBytesOne
   const std::uint32_t flag_word = flags.back().data[3] | (flags.back().data[4] << 8) | (flags.back().data[5] << 16) |
                              (static_cast<std::uint32_t>(flags.back().data[6]) << 24);
   EXPECT_EQ(flag_word, s.flags);
+}
+
+// Issue 14 item 7: a stall is silence on the bus; the status frames say how often and how long.
+TEST(CanPublisher, OutagesGoOutInTheStatusFramesOfBothProfiles) {
+  Bench canaerospace(can::Profile::kCanaerospace);
+  canaerospace.status.outage_count = 70000;            // wraps in the 16-bit field: 70000 - 65536
+  canaerospace.status.longest_outage_ns = 3014 * kNsPerMs + 700000;  // 3014.7 ms: whole ms sent
+  canaerospace.run_for(1.0);
+  const auto outages = canaerospace.port.sent_with_id(1802);
+  ASSERT_GE(outages.size(), 2u) << "1802 goes out at 2 Hz";
+  const CanFrame& f = outages.back();
+  EXPECT_EQ(f.dlc, 8);
+  EXPECT_EQ(f.data[1], can::data_type::kUshort2);
+  EXPECT_EQ(f.data[1], 13) << "USHORT2 is CANaerospace data type 13";
+  EXPECT_EQ((f.data[4] << 8) | f.data[5], 70000 - 65536);
+  EXPECT_EQ((f.data[6] << 8) | f.data[7], 3014);
+  canaerospace.status.longest_outage_ns = 100 * kNsPerSecond;  // longer than 65.535 s: saturates
+  canaerospace.run_for(1.0);
+  const CanFrame& g = canaerospace.port.sent_with_id(1802).back();
+  EXPECT_EQ((g.data[6] << 8) | g.data[7], 0xFFFF);
+
+  Bench canfix(can::Profile::kCanfix);
+  canfix.status.outage_count = 70000;
+  canfix.status.longest_outage_ns = 3014 * kNsPerMs;
+  canfix.run_for(1.5);
+  const auto udint = [](const CanFrame& c) {
+    return c.data[3] | (c.data[4] << 8) | (c.data[5] << 16) | (static_cast<std::uint32_t>(c.data[6]) << 24);
+  };
+  const auto count = status_of_type(canfix.port, 257);
+  const auto longest = status_of_type(canfix.port, 258);
+  ASSERT_FALSE(count.empty());
+  ASSERT_FALSE(longest.empty());
+  EXPECT_EQ(count.back().dlc, 7);
+  EXPECT_EQ(udint(count.back()), 70000u);
+  EXPECT_EQ(longest.back().dlc, 7);
+  EXPECT_EQ(udint(longest.back()), 3014u);
+}
+
+TEST(CanPublisher, NoOutageReadsZeroInTheStatusFrames) {
+  Bench canaerospace(can::Profile::kCanaerospace);
+  canaerospace.run_for(1.0);
+  const auto outages = canaerospace.port.sent_with_id(1802);
+  ASSERT_FALSE(outages.empty());
+  for (int i = 4; i < 8; ++i) EXPECT_EQ(outages.back().data[i], 0) << i;
 }
 
 TEST(CanPublisher, ACanfixStatusWordOfZeroMeansGood) {

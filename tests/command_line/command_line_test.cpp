@@ -92,11 +92,38 @@ TEST(CommandLine, ErrbudgetPrintsTheNotesFiguresBesideOurs) {
   EXPECT_THAT(out, HasSubstr("0.98"));
 }
 
+namespace {
+// The run summary's first line, "strapdown run: N frames, M overruns, L late frames" (other
+// "strapdown run: " lines, on stderr, come before it).
+bool run_summary_frames(const std::string& out, unsigned long long& frames, unsigned& late) {
+  unsigned overruns = 0;
+  for (std::size_t p = out.find("strapdown run: "); p != std::string::npos; p = out.find("strapdown run: ", p + 1)) {
+    if (std::sscanf(out.c_str() + p, "strapdown run: %llu frames, %u overruns, %u late frames", &frames, &overruns, &late) == 3) {
+      return true;
+    }
+  }
+  return false;
+}
+}  // namespace
+
 TEST(CommandLine, RunExecutesTheSimulatedFlightForTheGivenDuration) {
   TempDir dir;
   std::string out;
   EXPECT_EQ(run_strapdown("run --duration 1 --can-log " + dir.file("can.log") + " --calibration " + dir.file("cal.bin"), &out), 0);
-  EXPECT_THAT(out, HasSubstr("100 frames"));
+  // --duration is time: 1 s at 100 Hz is 100 frames when none was late; a frame late by more than
+  // a period (a loaded machine) re-anchors the schedule and the skipped frames are missing.
+  unsigned long long frames = 0;
+  unsigned late = 0, outages = 0;
+  ASSERT_TRUE(run_summary_frames(out, frames, late)) << out;
+  const std::size_t outage_at = out.find("outages: ");
+  ASSERT_NE(outage_at, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + outage_at, "outages: %u", &outages), 1) << out;
+  if (late == 0 && outages == 0) {
+    EXPECT_EQ(frames, 100u) << out;
+  } else {
+    EXPECT_LT(frames, 100u) << out;
+    EXPECT_GE(frames, 50u) << out;
+  }
   EXPECT_THAT(out, HasSubstr("resources: CPU"));
   // Without a CAN interface the frames went to the candump log, in candump -l format.
   std::ifstream log(dir.file("can.log"));
@@ -254,10 +281,16 @@ TEST(CommandLine, RunReportsAStallAsOneOutageWithItsLengthAndTheClockJump) {
   EXPECT_GE(longest_ms, 1400.0) << out;
   EXPECT_LT(longest_ms, 3000.0) << out;
   EXPECT_GE(clock_jumps, 1) << "a 1.5 s leap of the monotonic clock is more than a second forward: " << out;
+  // --duration 4 is 4 s of time, not 400 frames: the 1.5 s stopped cost frames, not time.
+  unsigned long long frames = 0;
+  unsigned late = 0;
+  ASSERT_TRUE(run_summary_frames(out, frames, late)) << out;
+  EXPECT_LE(frames, 400u - 140u) << "the stopped 1.5 s has no frames and the run still ends at 4 s: " << out;
+  EXPECT_GE(frames, 100u) << out;
 }
 
-// can.bitrate_bps / can.max_bus_share_pct: the CANaerospace set is 325 frames/s, 35.1 % of
-// 125 kbit/s with worst-case stuffing (28.9 % nominal); CAN-FIX 145 frames/s, 12.2 %.
+// can.bitrate_bps / can.max_bus_share_pct: the CANaerospace set is 327 frames/s, 35.3 % of
+// 125 kbit/s with worst-case stuffing (29.0 % nominal); CAN-FIX 147 frames/s, 12.4 %.
 TEST(CommandLine, RunWarnsOnStderrWhenItsFramesExceedTheConfiguredShareOfTheBusAndRunsAnyway) {
   TempDir dir;
   auto run_with = [&](const std::string& can_section, const std::string& extra, std::string& err) {
@@ -272,16 +305,16 @@ TEST(CommandLine, RunWarnsOnStderrWhenItsFramesExceedTheConfiguredShareOfTheBusA
   };
   std::string err;
   EXPECT_EQ(run_with("bitrate_bps = 125000\nmax_bus_share_pct = 1\n", "", err), 0) << err;
-  EXPECT_THAT(err, HasSubstr("strapdown run: warning: this node's 325 frames/s take 35.1 % of a 125 kbit/s bus with "
-                             "worst-case bit stuffing (28.9 % nominal), more than can.max_bus_share_pct = 1 %"));
+  EXPECT_THAT(err, HasSubstr("strapdown run: warning: this node's 327 frames/s take 35.3 % of a 125 kbit/s bus with "
+                             "worst-case bit stuffing (29.0 % nominal), more than can.max_bus_share_pct = 1 %"));
   EXPECT_TRUE(std::filesystem::file_size(dir.file("x.log")) > 0);  // and it ran
   std::ifstream out(dir.file("out"));
   const std::string stdout_text(std::istreambuf_iterator<char>(out), {});
   EXPECT_THAT(stdout_text, Not(HasSubstr("warning")));
   // Just above and just below the worst case; the default (250 kbit/s, 25 %) is quiet.
-  EXPECT_EQ(run_with("bitrate_bps = 125000\nmax_bus_share_pct = 35.0\n", "", err), 0);
-  EXPECT_THAT(err, HasSubstr("warning: this node's 325 frames/s take 35.1 %"));
   EXPECT_EQ(run_with("bitrate_bps = 125000\nmax_bus_share_pct = 35.2\n", "", err), 0);
+  EXPECT_THAT(err, HasSubstr("warning: this node's 327 frames/s take 35.3 %"));
+  EXPECT_EQ(run_with("bitrate_bps = 125000\nmax_bus_share_pct = 35.4\n", "", err), 0);
   EXPECT_THAT(err, Not(HasSubstr("warning")));
   EXPECT_EQ(run_with("", "", err), 0);
   EXPECT_THAT(err, Not(HasSubstr("warning")));
@@ -289,7 +322,7 @@ TEST(CommandLine, RunWarnsOnStderrWhenItsFramesExceedTheConfiguredShareOfTheBusA
   EXPECT_EQ(run_with("bitrate_bps = 125000\n", " --profile canfix", err), 0);
   EXPECT_THAT(err, Not(HasSubstr("warning")));
   EXPECT_EQ(run_with("bitrate_bps = 125000\nmax_bus_share_pct = 10\n", " --profile canfix", err), 0);
-  EXPECT_THAT(err, HasSubstr("warning: this node's 145 frames/s take 12."));
+  EXPECT_THAT(err, HasSubstr("warning: this node's 147 frames/s take 12.4 %"));
 }
 
 TEST(CommandLine, CalibrateOverCanAndFromAFileAreExclusiveAndBadCombinationsAreBadInput) {

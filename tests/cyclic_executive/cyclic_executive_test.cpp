@@ -199,3 +199,47 @@ TEST(CyclicExecutive, RefusesMoreTasksThanItsTable) {
   for (std::size_t i = 0; i < CyclicExecutive::kMaxTasks; ++i) EXPECT_TRUE(e.add_task("a", a, 1));
   EXPECT_FALSE(e.add_task("a", a, 1));
 }
+
+// Issue 14 item 7: `--duration 10` took 13.1 s after a 3 s SIGSTOP when it counted frames.
+TEST(CyclicExecutive, AnEndTimeEndsTheRunOnTimeEvenAfterAStall) {
+  JumpyClock clock;
+  SimClock timer;
+  std::vector<std::string> log;
+  Probe a("a", log);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("a", a, 1e9);
+  clock.jump_at = 101;  // stopped for 3 s after frame 99 (1 s in)
+  clock.jump_by = 3 * kNsPerSecond;
+  e.run_realtime(0, nullptr, 10 * kNsPerSecond);
+  // 1 s of frames, 3 s of silence, then the frames from 4 s to the end at 10 s.
+  EXPECT_EQ(e.frame_count(), 100u + 600u);
+  EXPECT_LT(clock.now_ns(), 10 * kNsPerSecond + 10 * kNsPerMs);
+  EXPECT_EQ(e.outage_count(), 1u);
+  EXPECT_EQ(e.longest_outage_ns(), 3 * kNsPerSecond + 10 * kNsPerMs);
+}
+
+TEST(CyclicExecutive, WithoutAStallAnEndTimeRunsEveryFrameOfTheDuration) {
+  SimClock clock, timer;
+  std::vector<std::string> log;
+  Probe a("a", log);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("a", a, 1e9);
+  e.run_realtime(0, nullptr, 2 * kNsPerSecond);
+  EXPECT_EQ(e.frame_count(), 200u) << "frames at 0, 10, ..., 1990 ms";
+  EXPECT_EQ(e.outage_count(), 0u);
+}
+
+TEST(CyclicExecutive, AStallPastTheEndTimeIsCountedAndRunsNoLateFrame) {
+  JumpyClock clock;
+  SimClock timer;
+  std::vector<std::string> log;
+  Probe a("a", log);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("a", a, 1e9);
+  clock.jump_at = 51;  // before frame 50 (0.5 s): stopped until 5.5 s, past the end at 1 s
+  clock.jump_by = 5 * kNsPerSecond;
+  e.run_realtime(0, nullptr, kNsPerSecond);
+  EXPECT_EQ(e.frame_count(), 50u);
+  EXPECT_EQ(e.outage_count(), 1u);
+  EXPECT_EQ(e.frame_late_count(), 0u);
+}

@@ -110,12 +110,16 @@ NodeCounters NodeTopology::counters() const {
   c.overrun_count = executive_.overrun_count();
   c.frame_late_count = executive_.frame_late_count();
   c.clock_jump_count = executive_.clock_jump_count();
+  c.outage_count = executive_.outage_count();
+  c.longest_outage_ns = executive_.longest_outage_ns();
   c.queue_overflow_count = measurement_queue_.overflow_count() + sample_queue_.overflow_count() +
                            attitude_queue_.overflow_count() + geomagnetic_queue_.overflow_count() +
                            monitor_queue_.overflow_count() + ahrs_queue_.overflow_count() + raw_sample_tap_.overflow_count() +
                            published_solution_tap_.overflow_count();
   if (sequencer_) c.sequencer = sequencer_->counters();
   c.acquisition = acquisition_.counters();
+  c.monitor = monitor_.counters();
+  c.output = publisher_.counters();
   c.geomagnetic = geomagnetic_.counters();
   c.ahrs = ahrs_.counters();
   if (calibration_store_ != nullptr) c.calibration_store = calibration_store_->counters();
@@ -136,6 +140,8 @@ void NodeTopology::StatusCollector::run(const FrameContext& /*frame*/) {
   s.overrun_count = c.overrun_count;
   s.frame_late_count = c.frame_late_count;
   s.clock_jump_count = c.clock_jump_count;
+  s.outage_count = c.outage_count;
+  s.longest_outage_ns = c.longest_outage_ns;
   s.queue_overflow = c.queue_overflow_count != s.queue_overflow_count;
   s.queue_overflow_count = c.queue_overflow_count;
   s.missed_sample_count = c.acquisition.missed_sample_count;

@@ -76,10 +76,14 @@ struct NodeCounters {
   std::uint32_t overrun_count = 0;         // cyclic executive
   std::uint32_t frame_late_count = 0;
   std::uint32_t clock_jump_count = 0;
+  std::uint32_t outage_count = 0;  // no frame started for more than two periods
+  TimeNs longest_outage_ns = 0;
   std::uint32_t queue_overflow_count = 0;  // every queue and tap together
   SetResetSequencer::Counters sequencer{};
   SensorAcquisition::Counters acquisition{};
   GeomagneticMonitor::Counters geomagnetic{};
+  AccelMonitor::Counters monitor{};
+  OutputPublisher::Counters output{};
   Ahrs::Counters ahrs{};
   CalibrationStore::Counters calibration_store{};
   CanPortCounters can_port{};

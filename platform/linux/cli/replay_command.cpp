@@ -151,6 +151,19 @@ int replay(const ReplayArgs& a) {
     std::fprintf(stderr, "strapdown replay: %s\n", error.c_str());
     return kExitBadInput;
   }
+  // What the gates made of this recording: a gate that holds a real sensor invalid most of the
+  // time shows at once (on stderr: the solution may be on stdout). --quiet leaves it out.
+  if (!a.quiet) {
+    const AccelMonitor::Counters m = node.counters().monitor;
+    const auto pct = [&](std::uint64_t part) {
+      return m.assessed == 0 ? 0.0 : 100.0 * static_cast<double>(part) / static_cast<double>(m.assessed);
+    };
+    std::fprintf(stderr,
+                 "strapdown replay: %llu rows; heading invalid %.1f %%, attitude invalid %.1f %% (accel gate %.1f %%, "
+                 "turn gate %.1f %%, hold-off %.1f %%)\n",
+                 static_cast<unsigned long long>(reader.rows()), pct(m.heading_invalid), pct(m.attitude_invalid),
+                 pct(m.accel_gate), pct(m.turn_gate), pct(m.held_off));
+  }
   return kExitOk;
 }
 

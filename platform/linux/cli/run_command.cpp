@@ -212,9 +212,11 @@ int run(const RunArgs& a) {
   const RealtimeOutcome rt = apply_realtime(realtime);
   for (const std::string& line : rt.applied) std::fprintf(stderr, "strapdown run: real time: %s\n", line.c_str());
   for (const std::string& line : rt.refused) std::fprintf(stderr, "strapdown run: real time refused: %s\n", line.c_str());
-  const auto frames = static_cast<std::uint64_t>(std::llround(a.duration_s * config.frame.rate_Hz));
+  // --duration is time on the node's clock, not a frame count: a run that was stopped or starved
+  // still ends on time (the frames it could not run are the outages in the summary).
   const TimeNs started_ns = monotonic.now_ns();
-  node.executive().run_realtime(frames, &g_stop);
+  const TimeNs end_ns = a.duration_s > 0.0 ? clock.now_ns() + static_cast<TimeNs>(std::llround(a.duration_s * 1e9)) : 0;
+  node.executive().run_realtime(0, &g_stop, end_ns);
   notifier.stopping();
   if (tty) std::fputc('\n', stdout);
   const CyclicExecutive& e = node.executive();
@@ -224,6 +226,21 @@ int run(const RunArgs& a) {
   // CAN consumer saw.
   std::printf("  outages: %u, longest %.1f ms (no frame for more than two periods); clock jumps: %u\n",
               e.outage_count(), 1e-6 * static_cast<double>(e.longest_outage_ns()), e.clock_jump_count());
+  // How much of the run each gate held invalid: a gate that never lets the installed sensor
+  // through (vibration, a noisy part) shows here at the first run, not in flight.
+  const NodeCounters counters = node.counters();
+  const auto pct = [](std::uint64_t part, std::uint64_t whole) {
+    return whole == 0 ? 0.0 : 100.0 * static_cast<double>(part) / static_cast<double>(whole);
+  };
+  const AccelMonitor::Counters& m = counters.monitor;
+  std::printf("  gates: %llu solutions; heading invalid %.1f %%, attitude invalid %.1f %%; accel gate %.1f %%, "
+              "turn gate %.1f %%, hold-off %.1f %%\n",
+              static_cast<unsigned long long>(m.assessed), pct(m.heading_invalid, m.assessed),
+              pct(m.attitude_invalid, m.assessed), pct(m.accel_gate, m.assessed), pct(m.turn_gate, m.assessed),
+              pct(m.held_off, m.assessed));
+  std::printf("  output: %llu frames published, %llu without a new solution (sent invalid)\n",
+              static_cast<unsigned long long>(counters.output.published),
+              static_cast<unsigned long long>(counters.output.stale));
   for (std::size_t i = 0; i < e.task_count(); ++i) {
     const TaskStats& t = e.stats(i);
     std::printf("  %-20s budget %8.1f us  max %8.1f us  overruns %u\n", std::string(t.name).c_str(), t.budget_us,
