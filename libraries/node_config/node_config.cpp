@@ -392,6 +392,32 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.integer("prefault_stack_kB", c.realtime.prefault_stack_kB, 0, 4096);
     s.finish();
   }
+  {
+    Section s = section("sensors");
+    s.text("source", c.sensors.source);
+    s.finish();
+    const std::string& source = c.sensors.source;
+    if (source.rfind("sim:", 0) != 0 && source.rfind("replay:", 0) != 0 && source.rfind("iio:", 0) != 0) {
+      errors.push_back("key 'sensors.source' must be sim:PROFILE, replay:FILE or iio:MAG,ACC[,GYRO]");
+    }
+  }
+  {
+    Section s = section("iio");
+    s.text("sysfs_root", c.iio.sysfs_root);
+    s.numbers("mag_rotation", c.iio.mag_rotation, 9, -1.0, 1.0);
+    s.numbers("acc_rotation", c.iio.acc_rotation, 9, -1.0, 1.0);
+    s.numbers("gyro_rotation", c.iio.gyro_rotation, 9, -1.0, 1.0);
+    s.number("reopen_period_s", c.iio.reopen_period_s, 0.01, 3600.0);
+    s.finish();
+    if (c.iio.sysfs_root.empty()) errors.push_back("key 'iio.sysfs_root' must not be empty");
+    const std::pair<const char*, const std::vector<double>*> rotations[] = {
+        {"mag_rotation", &c.iio.mag_rotation}, {"acc_rotation", &c.iio.acc_rotation},
+        {"gyro_rotation", &c.iio.gyro_rotation}};
+    for (const auto& [key, matrix] : rotations) {
+      const std::string problem = rotation_problem(*matrix);
+      if (!problem.empty()) errors.push_back("key 'iio." + std::string(key) + "' is not a rotation: " + problem);
+    }
+  }
   for (const auto& [key, node] : root) {
     if (!sections.contains(std::string(key.str()))) {
       errors.push_back("unknown key '" + std::string(key.str()) + "'");
@@ -464,6 +490,31 @@ ConfigResult parse_config(const std::string& toml_text, const std::string& sourc
   bind_all(root, config, result.errors);
   if (result.errors.empty()) result.config = config;
   return result;
+}
+
+std::string rotation_problem(const std::vector<double>& m) {
+  if (m.size() != 9) return "it must have 9 elements (row-major 3x3)";
+  constexpr double kTolerance = 1e-6;
+  // Rows of a rotation are unit vectors at right angles to each other (R R^T = I) ...
+  double worst = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      double dot = 0.0;
+      for (int k = 0; k < 3; ++k) dot += m[3 * i + k] * m[3 * j + k];
+      worst = std::max(worst, std::abs(dot - (i == j ? 1.0 : 0.0)));
+    }
+  }
+  if (worst > kTolerance) {
+    std::ostringstream out;
+    out << "its rows are not orthonormal (R R^T differs from the identity by " << worst
+        << "); write exact 0, 1, -1 or cos/sin to at least 7 digits";
+    return out.str();
+  }
+  // ... and keep handedness: determinant +1, not -1 (a mirror, e.g. one axis negated).
+  const double det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
+                     m[2] * (m[3] * m[7] - m[4] * m[6]);
+  if (det < 0.0) return "its determinant is -1 (a reflection: an odd number of axes negated or swapped)";
+  return {};
 }
 
 double budget_total_us(const BudgetConfig& b) {

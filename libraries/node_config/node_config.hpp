@@ -230,6 +230,23 @@ struct RealtimeConfig {            // real-time scheduling of `strapdown run` (d
   bool operator==(const RealtimeConfig&) const = default;
 };
 
+struct SensorsConfig {              // where `run` and `record` read their sensors (--sensors overrides)
+  // "sim:PROFILE", "replay:FILE" or "iio:MAG,ACC[,GYRO]" (docs/hardware.md)
+  std::string source = "sim:turn";
+  bool operator==(const SensorsConfig&) const = default;
+};
+
+struct IioConfig {                 // Linux IIO sensors (--sensors iio:...; docs/hardware.md)
+  std::string sysfs_root = "/sys";  // devices are looked up under SYSFS_ROOT/bus/iio/devices
+  // Board rotation per sensor, row-major 3x3, applied after the driver's mount matrix in the IIO
+  // reference frame (X right, Y forward, Z up); must be a rotation (orthonormal, det +1).
+  std::vector<double> mag_rotation = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  std::vector<double> acc_rotation = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  std::vector<double> gyro_rotation = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  double reopen_period_s = 1.0;    // a lost device is looked for again this often
+  bool operator==(const IioConfig&) const = default;
+};
+
 struct NodeConfig {
   FrameConfig frame;
   BudgetConfig budget;
@@ -248,6 +265,8 @@ struct NodeConfig {
   GeomagneticConfig geomagnetic;
   CanConfig can;
   RealtimeConfig realtime;
+  SensorsConfig sensors;
+  IioConfig iio;
   bool operator==(const NodeConfig&) const = default;
 };
 
@@ -273,6 +292,10 @@ std::vector<std::string> rate_errors(const NodeConfig& config, double rate_Hz);
 // The sample rate of a recording from its time stamps: the median interval, so jitter and the
 // odd gap do not move it. 0 when fewer than two samples.
 double rate_from_time_stamps_Hz(const std::vector<std::int64_t>& time_ns);
+
+// Empty when `m` (row-major 3x3) is a rotation: orthonormal to 1e-6 and determinant +1;
+// otherwise what is wrong with it (a reflection, a scaled or sheared matrix).
+std::string rotation_problem(const std::vector<double>& m);
 
 // Derived constants used by more than one component.
 double mag_volts_per_count(const MagConfig& mag);
