@@ -167,3 +167,7 @@ strapdown_test(service_notify DEPENDS strapdown_interfaces)
 add_dependencies(service_notify_test strapdown)
 add_test(NAME service_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/service_install/service_install_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(service_install PROPERTIES LABELS "install" TIMEOUT 300)
+
+# IIO sensors (issue 12) on a fake sysfs tree; the command-line cases run the binary.
+strapdown_test(iio_sensor_port DEPENDS strapdown_linux sensor_acquisition)
+add_dependencies(iio_sensor_port_test strapdown)

@@ -38,3 +38,7 @@ add_subdirectory(service)
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 target_sources(strapdown_linux PRIVATE systemd_notifier.cpp realtime.cpp)
 target_link_libraries(strapdown_linux PUBLIC PkgConfig::LIBSYSTEMD)
+
+# Real sensors (issue 12): Linux IIO devices through sysfs, `strapdown iio list` and `strapdown record`.
+target_sources(strapdown_linux PRIVATE iio_sensor_port/iio_sensor_port.cpp)
+target_sources(strapdown_cli PRIVATE cli/iio_command.cpp)

@@ -17,6 +17,7 @@
 #include "platform/linux/candump_log_port.hpp"
 #include "platform/linux/console_sink.hpp"
 #include "platform/linux/geomagnetic_files.hpp"
+#include "platform/linux/iio_sensor_port/iio_sensor_port.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/output_file.hpp"
 #include "platform/linux/sensors_csv.hpp"
@@ -26,6 +27,7 @@
 #include "platform/sim/sim_sensor_port.hpp"
 
 #include "tests/support/allocation_counter.hpp"
+#include "tests/support/fake_iio_tree.hpp"
 #include "tests/support/simulated_node.hpp"
 
 using namespace strapdown;
@@ -195,6 +197,45 @@ TEST(OperationalLoopAllocation, ReplayChainWithCsvOutputAllocatesNothingAfterSta
   });
   EXPECT_EQ(n, 0);
   ASSERT_TRUE(out.commit(error)) << error;
+}
+
+TEST(OperationalLoopAllocation, IioSensorsAllocateNothingPerFrameNorWhenADeviceIsLostAndReopened) {
+  const std::string root = std::string(::testing::TempDir()) + "/alloc-iio-" + std::to_string(getpid());
+  strapdown::testing::FakeIioTree tree(root);
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  NodeConfig config;
+  config.iio.sysfs_root = root;
+  SimClock schedule;
+  MonotonicClock timer;
+  IioSensorPort iio(config, schedule);
+  ASSERT_TRUE(iio.open(IioSensorsSpec{"hmc5883l", "mpu6050", "mpu6050"})) << iio.error();
+  config.gyro.present = true;
+  TopologyPorts ports;
+  ports.recording = &iio;
+  ports.schedule = &schedule;
+  ports.timer = &timer;
+  NodeTopology node(config, ports);
+  TimeNs t_ns = 0;
+  auto frames = [&](int count) {
+    for (int i = 0; i < count; ++i) {
+      t_ns += 10 * kNsPerMs;
+      schedule.set_ns(t_ns);
+      node.executive().run_frame(t_ns);
+    }
+  };
+  frames(100);
+  EXPECT_EQ(allocations_during([&] { frames(2000); }), 0) << "9 preads a frame, no allocation";
+  EXPECT_EQ(iio.counters().read_errors, 0u);
+  tree.remove_device(0);
+  EXPECT_EQ(allocations_during([&] { frames(150); }), 0) << "a lost device, and a failed reopen";
+  EXPECT_EQ(iio.counters().devices_lost, 1u);
+  EXPECT_GE(iio.counters().reopen_attempts, 1u);
+  tree.add_hmc5883l(0);
+  EXPECT_EQ(allocations_during([&] { frames(150); }), 0) << "and the reopen that works";
+  EXPECT_EQ(iio.counters().reopened, 1u);
+  EXPECT_TRUE(iio.sensor_ok(IioSensorPort::Role::kMag));
+  std::filesystem::remove_all(root);
 }
 
 namespace {

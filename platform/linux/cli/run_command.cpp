@@ -14,6 +14,7 @@
 #include "platform/linux/cli/sim_options.hpp"
 #include "platform/linux/console_sink.hpp"
 #include "platform/linux/file_storage.hpp"
+#include "platform/linux/iio_sensor_port/iio_sensor_port.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/realtime.hpp"
 #include "platform/linux/systemd_notifier.hpp"
@@ -79,7 +80,8 @@ class RealTimeRecordingPort final : public PhysicalSamplePort {
 
 struct RunArgs {
   std::string config;
-  std::string sensors = "sim:turn";
+  std::string sensors;  // empty: sensors.source (default sim:turn)
+  std::string sysfs_root;  // empty: iio.sysfs_root
   double duration_s = 0.0;  // 0 = until stopped
   SimOptions sim;
   PositionOptions position;
@@ -91,6 +93,8 @@ int run(const RunArgs& a) {
   std::optional<NodeConfig> loaded = load_config_or_report(a.config);
   if (!loaded) return kExitBadInput;
   NodeConfig config = *loaded;
+  if (!a.sysfs_root.empty()) config.iio.sysfs_root = a.sysfs_root;
+  const std::string sensors = a.sensors.empty() ? config.sensors.source : a.sensors;
   a.sim.apply(config);
   a.position.apply(config);
   a.can.apply(config);
@@ -110,10 +114,11 @@ int run(const RunArgs& a) {
   std::optional<sim::SimSensorPort> sim_sensor;
   std::optional<SensorsCsvReader> recording;
   std::optional<RealTimeRecordingPort> replay_port;
-  if (a.sensors.rfind("sim:", 0) == 0) {
-    const auto kind = sim::profile_from_name(a.sensors.substr(4));
+  std::optional<IioSensorPort> iio_port;
+  if (sensors.rfind("sim:", 0) == 0) {
+    const auto kind = sim::profile_from_name(sensors.substr(4));
     if (!kind) {
-      std::fprintf(stderr, "strapdown run: unknown simulator profile '%s'\n", a.sensors.substr(4).c_str());
+      std::fprintf(stderr, "strapdown run: unknown simulator profile '%s'\n", sensors.substr(4).c_str());
       return kExitBadInput;
     }
     sim::ProfileOptions profile = a.sim.profile_options();
@@ -122,20 +127,37 @@ int run(const RunArgs& a) {
     trajectory.emplace(profile);
     sim_sensor.emplace(config, *trajectory, clock);
     ports.sensor = &*sim_sensor;
-  } else if (a.sensors.rfind("replay:", 0) == 0) {
+  } else if (sensors.rfind("replay:", 0) == 0) {
     recording.emplace(config.attitude.tilt_sensor);
-    if (!recording->open(a.sensors.substr(7))) {
+    if (!recording->open(sensors.substr(7))) {
       std::fprintf(stderr, "strapdown run: %s\n", recording->error().c_str());
       return kExitBadInput;
     }
     replay_port.emplace(*recording, clock, g_stop);
     if (replay_port->failed()) {
-      std::fprintf(stderr, "strapdown run: %s: %s\n", a.sensors.substr(7).c_str(), recording->error().c_str());
+      std::fprintf(stderr, "strapdown run: %s: %s\n", sensors.substr(7).c_str(), recording->error().c_str());
       return kExitBadInput;
     }
     ports.recording = &*replay_port;
+  } else if (sensors.rfind("iio:", 0) == 0) {
+    // Real sensors: the chips' drivers have done their offset handling, so the samples are
+    // physical, like a recording's (no set/reset stage).
+    std::string spec_error;
+    const std::optional<IioSensorsSpec> spec = parse_iio_sensors(sensors.substr(4), spec_error);
+    if (!spec) {
+      std::fprintf(stderr, "strapdown run: %s\n", spec_error.c_str());
+      return kExitBadInput;
+    }
+    iio_port.emplace(config, clock);
+    if (!iio_port->open(*spec)) {
+      std::fprintf(stderr, "strapdown run: %s\n", iio_port->error().c_str());
+      return kExitBadInput;
+    }
+    for (const std::string& line : iio_port->describe()) std::fprintf(stderr, "strapdown run: %s\n", line.c_str());
+    config.gyro.present = iio_port->has_gyro();
+    ports.recording = &*iio_port;
   } else {
-    std::fprintf(stderr, "strapdown run: --sensors must be sim:PROFILE or replay:FILE\n");
+    std::fprintf(stderr, "strapdown run: --sensors must be sim:PROFILE, replay:FILE or iio:MAG,ACC[,GYRO]\n");
     return kExitBadInput;
   }
 
@@ -258,8 +280,14 @@ int run(const RunArgs& a) {
   std::printf("  resources: CPU %.3f s in %.1f s wall (%.2f %% of one core), resident %ld kB now, %ld kB peak\n",
               cpu_s, wall_s, wall_s > 0 ? 100.0 * cpu_s / wall_s : 0.0, rss_pages * (sysconf(_SC_PAGESIZE) / 1024),
               usage.ru_maxrss);
+  if (iio_port) {
+    const IioSensorPort::Counters& c = iio_port->counters();
+    std::printf("  IIO sensors: read errors %u (sensor-frames without data), devices lost %u, reopen attempts %u, "
+                "reopened %u\n",
+                c.read_errors, c.devices_lost, c.reopen_attempts, c.reopened);
+  }
   if (replay_port && replay_port->failed()) {
-    std::fprintf(stderr, "strapdown run: %s: %s (the node stopped there)\n", a.sensors.substr(7).c_str(),
+    std::fprintf(stderr, "strapdown run: %s: %s (the node stopped there)\n", sensors.substr(7).c_str(),
                  recording->error().c_str());
     return kExitBadInput;
   }
@@ -277,7 +305,9 @@ Command add_run(CLI::App& app) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* sub = app.add_subcommand("run", "run the node (default: the built-in simulated flight)");
   sub->add_option("--config", args->config, "configuration file (TOML)");
-  sub->add_option("--sensors", args->sensors, "sim:PROFILE (static, swing, tilt-sweep, turn, cruise, tumble) or replay:FILE");
+  sub->add_option("--sensors", args->sensors, "sim:PROFILE (static, swing, tilt-sweep, turn, cruise, tumble), replay:FILE or iio:MAG,ACC[,GYRO] "
+                  "(IIO device names, NAME@BUS-ADDRESS, iio:deviceN or paths; docs/hardware.md); default sensors.source");
+  sub->add_option("--sysfs-root", args->sysfs_root, "sysfs mount point for iio: (default iio.sysfs_root, /sys)");
   sub->add_option("--duration", args->duration_s, "seconds to run (0: until SIGINT/SIGTERM)")->check(finite_in(0.0, 1e9));
   args->sim.add_to(*sub);
   args->position.add_to(*sub, "overrides [position]; sim sensors get the model's field there");

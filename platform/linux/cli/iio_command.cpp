@@ -1,0 +1,178 @@
+// strapdown iio list: every IIO device, what it offers and whether the node can use it.
+// strapdown record: IIO sensors into a sensors.csv in the replay contract (docs/hardware.md).
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "platform/linux/cli/commands.hpp"
+#include "platform/linux/cli/number_checks.hpp"
+#include "platform/linux/cli/stop_signals.hpp"
+#include "platform/linux/iio_sensor_port/iio_sensor_port.hpp"
+#include "platform/linux/monotonic_clock.hpp"
+#include "platform/linux/output_file.hpp"
+#include "platform/linux/sensors_csv.hpp"
+
+namespace strapdown::cli {
+namespace {
+
+struct IioListArgs {
+  std::string config;
+  std::string sysfs_root;  // empty: iio.sysfs_root
+};
+
+std::string matrix_line(const Eigen::Matrix3d& m) {
+  std::ostringstream out;
+  for (int r = 0; r < 3; ++r) out << (r == 0 ? "" : "; ") << m(r, 0) << ", " << m(r, 1) << ", " << m(r, 2);
+  return out.str();
+}
+
+int iio_list(const IioListArgs& a) {
+  std::optional<NodeConfig> config = load_config_or_report(a.config);
+  if (!config) return kExitBadInput;
+  const std::string root = a.sysfs_root.empty() ? config->iio.sysfs_root : a.sysfs_root;
+  std::string error;
+  const std::vector<IioDeviceInfo> devices = list_iio_devices(root, error);
+  if (!error.empty()) {
+    std::fprintf(stderr, "strapdown iio list: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  if (devices.empty()) {
+    std::printf("no IIO devices in %s (a kernel without IIO, or no sensor driver bound)\n",
+                iio_devices_folder(root).c_str());
+    return kExitOk;
+  }
+  struct Kind {
+    const char* type;
+    const char* role;
+    const char* unit;
+  };
+  const Kind kinds[] = {{"magn", "MAG", "G"}, {"accel", "ACC", "m/s^2"}, {"anglvel", "GYRO", "rad/s"}};
+  for (const IioDeviceInfo& d : devices) {
+    std::printf("%s  %s", d.id.c_str(), d.name.empty() ? "(no name)" : d.name.c_str());
+    if (!d.bus_address.empty()) std::printf("  at %s", d.bus_address.c_str());
+    std::printf("\n  path %s\n", d.real_path.c_str());
+    std::string roles;
+    for (const Kind& k : kinds) {
+      IioVectorChannel channel;
+      std::string channel_error;
+      if (!describe_iio_channel(d, k.type, channel, channel_error)) {
+        std::printf("  %s: unusable: %s\n", k.type, channel_error.c_str());
+        continue;
+      }
+      if (!channel.present) continue;
+      std::printf("  %s x, y, z: scale %g, %g, %g %s/LSB", k.type, channel.scale[0], channel.scale[1],
+                  channel.scale[2], k.unit);
+      if (channel.quirk_factor != 1.0) std::printf(" (used x %g: %s)", channel.quirk_factor, channel.quirk.c_str());
+      std::printf(", offset %g, %g, %g\n", channel.offset[0], channel.offset[1], channel.offset[2]);
+      std::printf("    mount matrix %s (%s)\n", matrix_line(channel.mount).c_str(),
+                  channel.mount_file.empty() ? "none given: identity" : channel.mount_file.c_str());
+      roles += (roles.empty() ? "" : ", ") + std::string(k.role);
+    }
+    std::printf("  usable as: %s\n", roles.empty() ? "nothing (no magn, accel or anglvel x/y/z channels)" : roles.c_str());
+  }
+  return kExitOk;
+}
+
+struct RecordArgs {
+  std::string config;
+  std::string sensors;  // empty: sensors.source
+  std::string output;
+  double duration_s = 0.0;
+  std::string sysfs_root;
+};
+
+int record(const RecordArgs& a) {
+  const StopSignals stop;
+  std::optional<NodeConfig> loaded = load_config_or_report(a.config);
+  if (!loaded) return kExitBadInput;
+  NodeConfig config = *loaded;
+  if (!a.sysfs_root.empty()) config.iio.sysfs_root = a.sysfs_root;
+  const std::string sensors = a.sensors.empty() ? config.sensors.source : a.sensors;
+  if (sensors.rfind("iio:", 0) != 0) {
+    std::fprintf(stderr, "strapdown record: --sensors must be iio:MAG,ACC[,GYRO] (not '%s'); a simulated flight "
+                 "is recorded by `strapdown simulate`\n", sensors.c_str());
+    return kExitBadInput;
+  }
+  std::string error;
+  const std::optional<IioSensorsSpec> spec = parse_iio_sensors(sensors.substr(4), error);
+  if (!spec) {
+    std::fprintf(stderr, "strapdown record: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  if (!a.config.empty() && same_regular_file(a.config, a.output)) {
+    std::fprintf(stderr, "strapdown record: '%s' is the configuration file: refused (it would be destroyed)\n",
+                 a.output.c_str());
+    return kExitBadInput;
+  }
+  const auto frames = static_cast<std::uint64_t>(std::llround(a.duration_s * config.frame.rate_Hz));
+  if (frames == 0) {
+    std::fprintf(stderr, "strapdown record: --duration %g s at frame.rate_Hz %g is no sample at all\n", a.duration_s,
+                 config.frame.rate_Hz);
+    return kExitBadInput;
+  }
+  MonotonicClock clock;
+  IioSensorPort port(config, clock);
+  if (!port.open(*spec)) {
+    std::fprintf(stderr, "strapdown record: %s\n", port.error().c_str());
+    return kExitBadInput;
+  }
+  for (const std::string& line : port.describe()) std::fprintf(stderr, "strapdown record: %s\n", line.c_str());
+  OutputFile out;
+  if (!out.open(a.output, error)) {
+    std::fprintf(stderr, "strapdown record: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  SensorsCsvWriter writer(out.get(), port.has_gyro());
+  // At the node's frame rate on CLOCK_MONOTONIC, time stamped from the first read: what `run`
+  // would have seen, replayable as it was.
+  const TimeNs period_ns = from_seconds(1.0 / config.frame.rate_Hz);
+  const TimeNs start_ns = clock.now_ns();
+  std::uint64_t i = 0;
+  for (; i < frames && StopSignals::received() == 0; ++i) {
+    clock.sleep_until_ns(start_ns + static_cast<TimeNs>(i) * period_ns);
+    SensorSample sample;
+    port.read(sample);
+    sample.time_ns -= start_ns;
+    writer.write(sample);
+  }
+  const IioSensorPort::Counters& c = port.counters();
+  std::fprintf(stderr, "strapdown record: %llu samples; read errors %u, devices lost %u, reopened %u\n",
+               static_cast<unsigned long long>(i), c.read_errors, c.devices_lost, c.reopened);
+  if (StopSignals::received() != 0) {
+    std::fprintf(stderr, "strapdown record: stopped by %s after %llu of %llu samples; %s\n",
+                 StopSignals::name(StopSignals::received()), static_cast<unsigned long long>(i),
+                 static_cast<unsigned long long>(frames),
+                 out.writes_in_place() ? "the rows sent to standard output or a device stay there" : "no output written");
+    return kExitBadInput;
+  }
+  if (!out.commit(error)) {
+    std::fprintf(stderr, "strapdown record: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_iio(CLI::App& app) {
+  auto args = std::make_shared<IioListArgs>();
+  CLI::App* sub = app.add_subcommand("iio", "Linux IIO sensors: `strapdown iio list`");
+  sub->require_subcommand(1);
+  CLI::App* list = sub->add_subcommand("list", "every IIO device, its channels, scales, mount matrix, and its use");
+  list->add_option("--config", args->config, "configuration file (TOML): iio.sysfs_root");
+  list->add_option("--sysfs-root", args->sysfs_root, "sysfs mount point (default iio.sysfs_root, /sys)");
+  return [args] { return iio_list(*args); };
+}
+
+Command add_record(CLI::App& app) {
+  auto args = std::make_shared<RecordArgs>();
+  CLI::App* sub = app.add_subcommand("record", "record IIO sensors into sensors.csv (the replay contract)");
+  sub->add_option("--config", args->config, "configuration file (TOML)");
+  sub->add_option("--sensors", args->sensors, "iio:MAG,ACC[,GYRO] (default sensors.source)");
+  sub->add_option("--output", args->output, "sensors.csv to write (atomically; - for standard output)")->required();
+  sub->add_option("--duration", args->duration_s, "seconds to record")->required()->check(finite_in(0.0, 1e7));
+  sub->add_option("--sysfs-root", args->sysfs_root, "sysfs mount point (default iio.sysfs_root, /sys)");
+  return [args] { return record(*args); };
+}
+
+}  // namespace strapdown::cli

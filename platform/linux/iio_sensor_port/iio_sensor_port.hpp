@@ -1,0 +1,144 @@
+// Linux IIO sensors (industrial I/O: /sys/bus/iio/devices/iio:deviceN) as a source of physical
+// samples. A magnetometer chip behind an IIO driver has done its own offset handling, so its
+// samples skip the set/reset stage, like a recorded sensors.csv. Design note: README.md here;
+// the user's side (parts, frames, udev): docs/hardware.md.
+//
+// Everything that allocates (the folder scan, paths, the messages) happens in open(); read()
+// does one pread per axis on files kept open, a parse into a stack buffer and a fixed 3x3
+// product. A device that fails at run time (EIO, ETIMEDOUT, ENODEV after an unbind, a read that
+// returns nothing) gives NaN on its axes in that frame (sensor_acquisition flags *_not_finite, so
+// the heading and attitude are invalid), is counted, and is opened again at the same paths once
+// per iio.reopen_period_s, without allocating.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "interfaces/clock_port.hpp"
+#include "interfaces/messages.hpp"
+#include "interfaces/physical_sample_port.hpp"
+#include "libraries/node_config/node_config.hpp"
+
+namespace strapdown {
+
+// One IIO device as its folder shows it.
+struct IioDeviceInfo {
+  std::string id;           // "iio:device0"
+  std::string path;         // SYSFS_ROOT/bus/iio/devices/iio:device0
+  std::string real_path;    // links followed: where the device sits on its bus
+  std::string name;         // the `name` attribute ("hmc5883l")
+  std::string bus_address;  // the parent's folder name, "0-001e" (I2C bus 0, address 0x1e); "" if none
+};
+
+// The folder devices are listed in: SYSFS_ROOT/bus/iio/devices.
+std::string iio_devices_folder(const std::string& sysfs_root);
+// Every device there, in iio:deviceN order. An absent folder is no devices (a kernel without
+// IIO), not an error; an unreadable one is (error set, empty list).
+std::vector<IioDeviceInfo> list_iio_devices(const std::string& sysfs_root, std::string& error);
+// "iio:device0 hmc5883l (0-001e), iio:device1 mpu6050 (0-0068)", or "none".
+std::string iio_device_summary(const std::vector<IioDeviceInfo>& devices);
+
+// A device picked by one of: NAME (its `name`; must be unique), NAME@BUS-ADDRESS
+// ("ads1015@0-0049": several chips share a name), iio:deviceN, or an absolute path to the device
+// folder (either /sys/bus/iio/devices/iio:deviceN or its place on the bus, links followed).
+// nullopt with `error` naming the selector and listing the devices present.
+std::optional<IioDeviceInfo> find_iio_device(const std::vector<IioDeviceInfo>& devices, const std::string& selector,
+                                             std::string& error);
+
+// What one device offers for one quantity: "magn" (gauss), "accel" (m/s^2), "anglvel" (rad/s).
+struct IioVectorChannel {
+  bool present = false;                   // in_TYPE_x_raw, _y_raw and _z_raw all exist
+  std::array<std::string, 3> raw_file;    // full paths
+  std::array<std::string, 3> scale_file;  // per axis, or the shared in_TYPE_scale three times
+  std::array<std::string, 3> offset_file; // "" when the driver has none (offset 0)
+  std::array<double, 3> scale{1, 1, 1};   // as the driver reports it
+  std::array<double, 3> offset{0, 0, 0};
+  double quirk_factor = 1.0;              // what the node multiplies the scale by (the hmc5843 family: 100)
+  std::string quirk;                      // why, in words; "" when none
+  Eigen::Matrix3d mount = Eigen::Matrix3d::Identity();  // v_reference = mount * v_chip
+  std::string mount_file;                 // the attribute it came from; "" = none (identity)
+};
+// Reads the attribute files of `type` on `device`. False with `error` when a file exists but
+// cannot be read or parsed (permission denied names the file and the fix).
+bool describe_iio_channel(const IioDeviceInfo& device, const char* type, IioVectorChannel& out, std::string& error);
+
+// The drivers whose in_magn_scale is 100x smaller than gauss per LSB (hmc5843 family).
+bool iio_magn_scale_is_centigauss_quirk(const std::string& device_name);
+
+// "iio:MAG,ACC[,GYRO]" without the "iio:" prefix, split into selectors.
+struct IioSensorsSpec {
+  std::string mag;
+  std::string acc;
+  std::string gyro;  // "" = no gyro
+};
+std::optional<IioSensorsSpec> parse_iio_sensors(const std::string& list, std::string& error);
+
+class IioSensorPort final : public PhysicalSamplePort {
+ public:
+  enum class Role { kMag, kAcc, kGyro };
+  static constexpr double kStandardGravity_m_s2 = 9.80665;
+  // Start-up plausibility of the specific force (the node is expected at rest, or near it).
+  static constexpr double kMinStartupGravity_g = 0.5;
+
+  struct Counters {
+    std::uint32_t read_errors = 0;      // failed reads of one sensor in one frame (its axes NaN)
+    std::uint32_t devices_lost = 0;     // a working sensor began to fail
+    std::uint32_t reopen_attempts = 0;  // tries to open a lost sensor again
+    std::uint32_t reopened = 0;         // ... that worked: the sensor is back
+    int last_errno = 0;                 // of the last failed read (ENODATA: it read nothing)
+  };
+
+  // config: [iio] (root, rotations, reopen period), [mag]/[acc]/[gyro] limits for the start-up
+  // plausibility check. clock: time stamps of the reads and the reopen schedule.
+  IioSensorPort(const NodeConfig& config, ClockPort& clock);
+  ~IioSensorPort() override;
+  IioSensorPort(const IioSensorPort&) = delete;
+  IioSensorPort& operator=(const IioSensorPort&) = delete;
+
+  // Finds, opens and checks every device; one sample is read and must be plausible. False with
+  // error() (the command line exits 2).
+  bool open(const IioSensorsSpec& spec);
+  bool read(SensorSample& out) override;
+
+  const std::string& error() const { return error_; }
+  const Counters& counters() const { return counters_; }
+  bool has_gyro() const { return sensors_[2].configured; }
+  bool sensor_ok(Role role) const { return sensors_[static_cast<int>(role)].ok; }
+  // One line per sensor: role, device, files, scale, matrices (the start-up message).
+  std::vector<std::string> describe() const;
+
+ private:
+  struct Sensor {
+    bool configured = false;
+    bool ok = false;
+    Role role = Role::kMag;
+    std::string device_id;
+    std::string device_name;
+    IioVectorChannel channel;
+    std::array<int, 3> fd{-1, -1, -1};
+    std::array<double, 3> scale_per_lsb{1, 1, 1};  // driver scale x quirk factor
+    Eigen::Matrix3d to_body = Eigen::Matrix3d::Identity();  // units x FRD-from-IIO x rotation x mount
+    TimeNs next_reopen_ns = 0;
+  };
+
+  bool open_sensor(Sensor& s, const std::vector<IioDeviceInfo>& devices, const std::string& selector,
+                   const std::vector<double>& rotation, const char* rotation_key);
+  bool open_files(Sensor& s, bool report);
+  void close_files(Sensor& s);
+  bool read_vector(Sensor& s, Eigen::Vector3d& out);
+  bool check_plausible(const SensorSample& sample);
+
+  NodeConfig config_;
+  ClockPort& clock_;
+  std::array<Sensor, 3> sensors_;
+  TimeNs reopen_period_ns_;
+  Counters counters_{};
+  bool starting_ = false;  // inside open(): failures are put into words
+  std::string error_;
+};
+
+}  // namespace strapdown

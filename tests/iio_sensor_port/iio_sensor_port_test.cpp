@@ -1,0 +1,469 @@
+// IIO sensors on a fake sysfs tree (tests/support/fake_iio_tree.hpp): discovery, units, frames,
+// quirks, start-up errors, faults at run time, and the `iio list` / `record` / `run` commands.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "components/sensor_acquisition/sensor_acquisition.hpp"
+#include "interfaces/flags.hpp"
+#include "platform/linux/iio_sensor_port/iio_sensor_port.hpp"
+#include "platform/sim/sim_clock.hpp"
+#include "tests/support/csv_table.hpp"
+#include "tests/support/fake_iio_tree.hpp"
+
+using namespace strapdown;
+using strapdown::testing::FakeIioTree;
+using strapdown::testing::run_strapdown;
+using strapdown::testing::TempDir;
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+namespace {
+
+NodeConfig config_at(const FakeIioTree& tree) {
+  NodeConfig config;
+  config.iio.sysfs_root = tree.root();
+  return config;
+}
+
+IioSensorsSpec spec(const std::string& mag, const std::string& acc, const std::string& gyro = "") {
+  return IioSensorsSpec{mag, acc, gyro};
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void expect_near(const Eigen::Vector3d& v, double x, double y, double z, double tolerance = 1e-9) {
+  EXPECT_NEAR(v.x(), x, tolerance);
+  EXPECT_NEAR(v.y(), y, tolerance);
+  EXPECT_NEAR(v.z(), z, tolerance);
+}
+
+// A magnetometer without quirks: 1 mG per LSB.
+void add_plain_magnetometer(FakeIioTree& tree, int n, const std::string& name = "mmc35240",
+                            const std::string& address = "0-0030") {
+  tree.add_device(n, name, address);
+  tree.set(n, "in_magn_scale", "0.001");
+  tree.set_raw(n, "magn", 200, -100, 400);  // (0.2, -0.1, 0.4) G in the chip's frame
+}
+
+}  // namespace
+
+TEST(IioSensorPort, FindsADeviceByItsNameAttribute) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  std::string error;
+  const std::vector<IioDeviceInfo> devices = list_iio_devices(tree.root(), error);
+  ASSERT_EQ(devices.size(), 2u) << error;
+  const auto found = find_iio_device(devices, "mpu6050", error);
+  ASSERT_TRUE(found) << error;
+  EXPECT_EQ(found->id, "iio:device1");
+  EXPECT_EQ(found->bus_address, "0-0068");
+}
+
+TEST(IioSensorPort, SeveralChipsOfOneNameArePickedByBusAddressIdOrPath) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0, "0-001e");
+  tree.add_hmc5883l(1, "1-001e");
+  std::string error;
+  const std::vector<IioDeviceInfo> devices = list_iio_devices(tree.root(), error);
+  EXPECT_FALSE(find_iio_device(devices, "hmc5883l", error));
+  EXPECT_THAT(error, HasSubstr("ambiguous"));
+  EXPECT_THAT(error, HasSubstr("iio:device0 at 0-001e"));
+  EXPECT_THAT(error, HasSubstr("iio:device1 at 1-001e"));
+  EXPECT_EQ(find_iio_device(devices, "hmc5883l@1-001e", error)->id, "iio:device1");
+  EXPECT_EQ(find_iio_device(devices, "iio:device0", error)->id, "iio:device0");
+  // Its place on the bus (links followed), or its link under bus/iio/devices.
+  EXPECT_EQ(find_iio_device(devices, tree.folder(1), error)->id, "iio:device1");
+  EXPECT_EQ(find_iio_device(devices, tree.link(0) + "/", error)->id, "iio:device0");
+}
+
+TEST(IioSensorPort, MissingDeviceNamesItAndListsTheDevicesPresent) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_mpu6050(0);
+  SimClock clock;
+  IioSensorPort port(config_at(tree), clock);
+  EXPECT_FALSE(port.open(spec("hmc5883l", "mpu6050")));
+  EXPECT_THAT(port.error(), HasSubstr("MAG: no IIO device 'hmc5883l'"));
+  EXPECT_THAT(port.error(), HasSubstr("devices present: iio:device0 mpu6050 (0-0068)"));
+}
+
+TEST(IioSensorPort, IdentityMatricesGiveFrdAsYXMinusZ) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_plain_magnetometer(tree, 0);
+  tree.add_mpu6050(1);
+  tree.set_raw(1, "anglvel", 0, 0, 751);  // 0.1 rad/s about Z up: turning left
+  SimClock clock(5 * kNsPerSecond);
+  IioSensorPort port(config_at(tree), clock);
+  ASSERT_TRUE(port.open(spec("mmc35240", "mpu6050", "mpu6050"))) << port.error();
+  SensorSample s;
+  ASSERT_TRUE(port.read(s));
+  EXPECT_EQ(s.time_ns, 5 * kNsPerSecond);
+  // Chip (0.2, -0.1, 0.4) G with X right, Y forward, Z up -> body (forward, right, down).
+  expect_near(s.mag_G, -0.1, 0.2, -0.4);
+  // Level at rest: 1 g up in the IIO frame is (0, 0, -1) g in FRD.
+  expect_near(s.acc_g, 0.0, 0.0, -1.0, 1e-5);
+  // Counter-clockwise about up is a left turn: negative yaw rate r about FRD z (down).
+  ASSERT_TRUE(s.gyro_present);
+  expect_near(s.gyro_dps, 0.0, 0.0, -751 * 0.000133090 * 180.0 / M_PI);
+}
+
+TEST(IioSensorPort, MountMatrixThenConfigRotationWorkedExample) {
+  // docs/hardware.md's worked example. Chip reading v = (0.2, -0.1, 0.4) G.
+  // Mount matrix M (the chip turned 90 deg about Z): M v = (0.1, 0.2, 0.4).
+  // Board rotation R (the board turned 180 deg about Z, facing aft): R M v = (-0.1, -0.2, 0.4).
+  // Body FRD = (Y, X, -Z) = (-0.2, -0.1, -0.4).
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_plain_magnetometer(tree, 0);
+  tree.set(0, "in_mount_matrix", "0, -1, 0; 1, 0, 0; 0, 0, 1");
+  tree.add_mpu6050(1);
+  SimClock clock;
+  {
+    IioSensorPort port(config_at(tree), clock);
+    ASSERT_TRUE(port.open(spec("mmc35240", "mpu6050"))) << port.error();
+    SensorSample s;
+    port.read(s);
+    expect_near(s.mag_G, 0.2, 0.1, -0.4);  // mount matrix alone
+  }
+  NodeConfig config = config_at(tree);
+  config.iio.mag_rotation = {-1, 0, 0, 0, -1, 0, 0, 0, 1};
+  IioSensorPort port(config, clock);
+  ASSERT_TRUE(port.open(spec("mmc35240", "mpu6050"))) << port.error();
+  SensorSample s;
+  port.read(s);
+  expect_near(s.mag_G, -0.2, -0.1, -0.4);
+}
+
+TEST(IioSensorPort, PerDeviceMountMatrixNamesDifferByDriver) {
+  // inv_mpu6050 has in_accel_mount_matrix (not in_mount_matrix; in_accel_matrix is something else).
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_plain_magnetometer(tree, 0);
+  tree.add_mpu6050(1);
+  tree.set(1, "in_accel_mount_matrix", "-1, 0, 0; 0, -1, 0; 0, 0, 1");
+  tree.set_raw(1, "accel", 0, 8199, 14202);  // 30 deg nose up: 0.5 g forward, 0.866 g up
+  SimClock clock;
+  IioSensorPort port(config_at(tree), clock);
+  ASSERT_TRUE(port.open(spec("mmc35240", "mpu6050"))) << port.error();
+  SensorSample s;
+  port.read(s);
+  // The chip sits turned 180 deg: its +Y reads aft, so the mount matrix makes it -0.5 g forward.
+  expect_near(s.acc_g, -0.5, 0.0, -0.866, 1e-3);
+}
+
+TEST(IioSensorPort, ScaleAndOffsetAreAppliedAsRawPlusOffsetTimesScale) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_device(0, "testmag", "0-000c");
+  tree.set(0, "in_magn_x_scale", "0.002");  // a per-axis scale wins over the shared one
+  tree.set(0, "in_magn_scale", "0.001");
+  tree.set(0, "in_magn_offset", "-100");
+  tree.set_raw(0, "magn", 100, 300, -300);  // ((100-100) 0.002, (300-100) 0.001, (-300-100) 0.001)
+  tree.add_mpu6050(1);
+  SimClock clock;
+  IioSensorPort port(config_at(tree), clock);
+  ASSERT_TRUE(port.open(spec("testmag", "mpu6050"))) << port.error();
+  SensorSample s;
+  port.read(s);
+  expect_near(s.mag_G, 0.2, 0.0, 0.4);
+}
+
+TEST(IioSensorPort, Hmc5843FamilyScaleIsCorrectedByOneHundred) {
+  // The driver's 9.174e-6 "G/LSB" is 1/1090 G/LSB / 100; raw 545 on Y is 0.5 G forward.
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  SimClock clock;
+  IioSensorPort port(config_at(tree), clock);
+  ASSERT_TRUE(port.open(spec("hmc5883l", "mpu6050"))) << port.error();
+  SensorSample s;
+  port.read(s);
+  expect_near(s.mag_G, 545 * 9.174e-4, 0.0, 436 * 9.174e-4, 1e-12);
+  EXPECT_TRUE(iio_magn_scale_is_centigauss_quirk("hmc5983"));
+  EXPECT_FALSE(iio_magn_scale_is_centigauss_quirk("mmc35240"));
+}
+
+TEST(IioSensorPort, ImplausibleFieldAfterScalingIsAStartUpError) {
+  // The same registers and scale under a driver the node knows no quirk for: 5 mG, not the Earth's.
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.set(0, "name", "ak8975");
+  tree.add_mpu6050(1);
+  SimClock clock;
+  IioSensorPort port(config_at(tree), clock);
+  EXPECT_FALSE(port.open(spec("ak8975", "mpu6050")));
+  EXPECT_THAT(port.error(), HasSubstr("MAG iio:device0 (ak8975) reads |B| = 0.00"));
+  EXPECT_THAT(port.error(), HasSubstr("not the Earth's field"));
+}
+
+TEST(IioSensorPort, ImplausibleGravityAfterScalingIsAStartUpError) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  tree.set(1, "in_accel_scale", "0.0000598");  // 0.1 g at rest
+  SimClock clock;
+  IioSensorPort port(config_at(tree), clock);
+  EXPECT_FALSE(port.open(spec("hmc5883l", "mpu6050")));
+  EXPECT_THAT(port.error(), HasSubstr("ACC iio:device1 (mpu6050) reads |f| = 0.09999"));
+}
+
+TEST(IioSensorPort, DeviceWithoutTheChannelsOfItsRoleIsRefused) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  SimClock clock;
+  IioSensorPort port(config_at(tree), clock);
+  EXPECT_FALSE(port.open(spec("hmc5883l", "mpu6050", "hmc5883l")));
+  EXPECT_THAT(port.error(), HasSubstr("GYRO: iio:device0 (hmc5883l) has no anglvel channels"));
+}
+
+TEST(IioSensorPort, OneDeviceAsAccAndGyroNeedsOneRotation) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  NodeConfig config = config_at(tree);
+  config.iio.gyro_rotation = {0, 1, 0, -1, 0, 0, 0, 0, 1};
+  SimClock clock;
+  IioSensorPort port(config, clock);
+  EXPECT_FALSE(port.open(spec("hmc5883l", "mpu6050", "mpu6050")));
+  EXPECT_THAT(port.error(), HasSubstr("'iio.acc_rotation' and 'iio.gyro_rotation' must be the same"));
+}
+
+TEST(IioSensorPort, ConfigRotationThatIsNoRotationIsAConfigErrorNamingTheKey) {
+  const ConfigResult mirror = parse_config("[iio]\nmag_rotation = [-1, 0, 0, 0, 1, 0, 0, 0, 1]\n", "test");
+  ASSERT_FALSE(mirror.config);
+  EXPECT_THAT(mirror.errors.at(0), HasSubstr("key 'iio.mag_rotation' is not a rotation: its determinant is -1"));
+  const ConfigResult sheared = parse_config("[iio]\nacc_rotation = [1, 0.1, 0, 0, 1, 0, 0, 0, 1]\n", "test");
+  ASSERT_FALSE(sheared.config);
+  EXPECT_THAT(sheared.errors.at(0), HasSubstr("key 'iio.acc_rotation' is not a rotation: its rows are not orthonormal"));
+  // 30 deg about X written with three digits: 0.866^2 + 0.5^2 is 4e-5 short of 1.
+  const ConfigResult rounded = parse_config("[iio]\ngyro_rotation = [1, 0, 0, 0, 0.866, -0.5, 0, 0.5, 0.866]\n", "t");
+  ASSERT_FALSE(rounded.config);
+  EXPECT_THAT(rounded.errors.at(0), HasSubstr("key 'iio.gyro_rotation' is not a rotation"));
+  const ConfigResult exact = parse_config("[iio]\ngyro_rotation = [1, 0, 0, 0, 0.8660254, -0.5, 0, 0.5, 0.8660254]\n", "t");
+  EXPECT_TRUE(exact.config) << (exact.errors.empty() ? "" : exact.errors[0]);
+}
+
+TEST(IioSensorPort, DeviceVanishingMidRunIsInvalidNextFrameCountedAndReopenedWhenBack) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  NodeConfig config = config_at(tree);
+  config.iio.reopen_period_s = 1.0;
+  SimClock clock;
+  IioSensorPort port(config, clock);
+  ASSERT_TRUE(port.open(spec("hmc5883l", "mpu6050"))) << port.error();
+  SampleQueue out;
+  SensorAcquisition acquisition(config.mag, config.acc, config.temp, config.attitude, nullptr, &port, out);
+  auto frame = [&](std::uint64_t i) {
+    clock.set_ns(static_cast<TimeNs>(i) * 10 * kNsPerMs);
+    acquisition.run(FrameContext{i, clock.now_ns(), 0.01});
+    SensorSample s;
+    EXPECT_TRUE(out.pop_latest(s));
+    return s;
+  };
+  EXPECT_EQ(frame(0).flags & flag::kMagFaults, 0u);
+  tree.remove_device(0);  // unbound: the kept-open files read nothing
+  const SensorSample lost = frame(1);
+  EXPECT_NE(lost.flags & flag::kMagNotFinite, 0u) << "the very next frame is flagged";
+  EXPECT_NE(lost.flags & flag::kHeadingInvalidating, 0u);
+  EXPECT_EQ(lost.flags & flag::kAccFaults, 0u) << "the accelerometer is still fine";
+  EXPECT_FALSE(port.sensor_ok(IioSensorPort::Role::kMag));
+  EXPECT_EQ(port.counters().devices_lost, 1u);
+  for (std::uint64_t i = 2; i < 150; ++i) EXPECT_NE(frame(i).flags & flag::kMagNotFinite, 0u);
+  EXPECT_EQ(port.counters().reopen_attempts, 1u) << "once a second, not every frame";
+  tree.add_hmc5883l(0);  // bound again, at the same place
+  tree.set_raw(0, "magn", 10, 545, -436);
+  std::uint64_t back = 0;
+  for (std::uint64_t i = 150; i < 400 && back == 0; ++i) {
+    if ((frame(i).flags & flag::kMagNotFinite) == 0) back = i;
+  }
+  // Lost at frame 1 (10 ms); attempts at 1.01 s (still gone) and 2.01 s (back).
+  EXPECT_EQ(back, 201u) << "reopened at the second attempt, 2 s after the loss";
+  EXPECT_EQ(port.counters().reopened, 1u);
+  EXPECT_EQ(port.counters().reopen_attempts, 2u);
+  EXPECT_EQ(port.counters().read_errors, 200u) << "every frame without the magnetometer counted";
+  EXPECT_TRUE(port.sensor_ok(IioSensorPort::Role::kMag));
+}
+
+TEST(IioSensorPort, ReadErrorInTheLoopIsCountedWithItsErrno) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  SimClock clock;
+  IioSensorPort port(config_at(tree), clock);
+  ASSERT_TRUE(port.open(spec("hmc5883l", "mpu6050"))) << port.error();
+  tree.set(1, "in_accel_y_raw", "garbage");
+  SensorSample s;
+  port.read(s);
+  EXPECT_FALSE(s.acc_g.allFinite());
+  EXPECT_TRUE(s.mag_G.allFinite());
+  EXPECT_EQ(port.counters().last_errno, EINVAL);
+  EXPECT_EQ(port.counters().devices_lost, 1u);
+}
+
+TEST(IioSensorPort, PermissionDeniedNamesTheFileAndTheFix) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  tree.open_to_everyone();
+  const std::string file = tree.link(0) + "/in_magn_y_raw";
+  ASSERT_EQ(::chmod(file.c_str(), 0600), 0);
+  for (int n : {0, 1}) {
+    for (const auto& entry : std::filesystem::directory_iterator(tree.folder(n))) {
+      if (entry.path().filename() != "in_magn_y_raw" || n != 0) ::chmod(entry.path().c_str(), 0644);
+    }
+  }
+  // Root reads everything: the check runs as an unprivileged user in a child process.
+  int pipe_fd[2];
+  ASSERT_EQ(::pipe(pipe_fd), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::close(pipe_fd[0]);
+    if (::geteuid() == 0 && (::setgid(65534) != 0 || ::setuid(65534) != 0)) ::_exit(3);
+    SimClock clock;
+    IioSensorPort port(config_at(tree), clock);
+    const bool opened = port.open(spec("hmc5883l", "mpu6050"));
+    const std::string& message = port.error();
+    if (::write(pipe_fd[1], message.data(), message.size()) < 0) ::_exit(4);
+    ::_exit(opened ? 1 : 0);
+  }
+  ::close(pipe_fd[1]);
+  std::string message;
+  char buffer[512];
+  for (ssize_t n; (n = ::read(pipe_fd[0], buffer, sizeof buffer)) > 0;) message.append(buffer, static_cast<std::size_t>(n));
+  ::close(pipe_fd[0]);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "open must fail: " << message;
+  EXPECT_THAT(message, HasSubstr("permission denied reading " + file));
+  EXPECT_THAT(message, HasSubstr("udev rule of docs/hardware.md"));
+}
+
+// The command line, through the binary.
+
+TEST(IioCommands, ListShowsEveryDeviceItsChannelsScalesMountMatrixAndUse) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  tree.set(1, "in_anglvel_mount_matrix", "0, 1, 0; -1, 0, 0; 0, 0, 1");
+  tree.add_device(2, "ads1015", "0-0048");
+  tree.set(2, "in_voltage0_raw", "12");
+  std::string out;
+  ASSERT_EQ(run_strapdown("iio list --sysfs-root " + tree.root(), &out), 0) << out;
+  EXPECT_THAT(out, HasSubstr("iio:device0  hmc5883l  at 0-001e"));
+  EXPECT_THAT(out, HasSubstr("magn x, y, z: scale 9.174e-06, 9.174e-06, 9.174e-06 G/LSB (used x 100"));
+  EXPECT_THAT(out, HasSubstr("mount matrix 1, 0, 0; 0, 1, 0; 0, 0, 1 (" + tree.link(0) + "/in_mount_matrix)"));
+  EXPECT_THAT(out, HasSubstr("usable as: MAG\n"));
+  EXPECT_THAT(out, HasSubstr("accel x, y, z: scale 0.000598"));
+  EXPECT_THAT(out, HasSubstr("mount matrix 0, 1, 0; -1, 0, 0; 0, 0, 1 (" + tree.link(1) + "/in_anglvel_mount_matrix)"));
+  EXPECT_THAT(out, HasSubstr("usable as: ACC, GYRO\n"));
+  EXPECT_THAT(out, HasSubstr("iio:device2  ads1015  at 0-0048"));
+  EXPECT_THAT(out, HasSubstr("usable as: nothing"));
+}
+
+TEST(IioCommands, ListWithoutIioSaysSo) {
+  TempDir dir;
+  std::string out;
+  ASSERT_EQ(run_strapdown("iio list --sysfs-root " + dir.file("empty"), &out), 0) << out;
+  EXPECT_THAT(out, HasSubstr("no IIO devices in " + dir.file("empty") + "/bus/iio/devices"));
+}
+
+TEST(IioCommands, RunWithAMissingDeviceExitsTwoListingTheDevicesPresent) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_mpu6050(0);
+  std::string out;
+  EXPECT_EQ(run_strapdown("run --sensors iio:hmc5883l,mpu6050 --sysfs-root " + tree.root() + " --duration 1 --can-log " +
+                              dir.file("can.log"),
+                          &out),
+            2);
+  EXPECT_THAT(out, HasSubstr("strapdown run: MAG: no IIO device 'hmc5883l' (devices present: iio:device0 mpu6050 (0-0068))"));
+  EXPECT_EQ(run_strapdown("record --sensors iio:hmc5883l,mpu6050 --sysfs-root " + tree.root() +
+                              " --duration 1 --output " + dir.file("s.csv"),
+                          &out),
+            2);
+  EXPECT_THAT(out, HasSubstr("strapdown record: MAG: no IIO device 'hmc5883l'"));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("s.csv")));
+}
+
+TEST(IioCommands, RunReadsTheDevicesAndSummarisesTheirFaults) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  std::string out;
+  EXPECT_EQ(run_strapdown("run --sensors iio:hmc5883l,mpu6050,mpu6050 --sysfs-root " + tree.root() +
+                              " --duration 0.5 --can-log " + dir.file("can.log"),
+                          &out),
+            0)
+      << out;
+  EXPECT_THAT(out, HasSubstr("MAG iio:device0 (hmc5883l): in_magn_{x,y,z}_raw x scale 9.174e-06 x 100 (driver quirk)"));
+  EXPECT_THAT(out, HasSubstr("IIO sensors: read errors 0 (sensor-frames without data), devices lost 0"));
+}
+
+TEST(IioCommands, RecordWritesASensorsCsvThatReplayAccepts) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  std::string out;
+  ASSERT_EQ(run_strapdown("record --sensors iio:hmc5883l,mpu6050,mpu6050 --sysfs-root " + tree.root() +
+                              " --duration 0.5 --output " + dir.file("sensors.csv"),
+                          &out),
+            0)
+      << out;
+  const std::string csv = slurp(dir.file("sensors.csv"));
+  EXPECT_THAT(csv, HasSubstr("gyro_x_dps,gyro_y_dps,gyro_z_dps"));
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 51) << "a header and 50 samples at 100 Hz";
+  const std::vector<strapdown::testing::Row> rows = strapdown::testing::read_csv(dir.file("sensors.csv"));
+  ASSERT_EQ(rows.size(), 50u);
+  // The hmc's field in FRD (the x 100 quirk applied), level gravity, time from the first read.
+  EXPECT_NEAR(rows[10].at("mag_x_G"), 0.499983, 1e-9);
+  EXPECT_NEAR(rows[10].at("mag_z_G"), 0.3999864, 1e-9);
+  EXPECT_NEAR(rows[10].at("acc_z_g"), -1.0, 1e-4);
+  EXPECT_NEAR(rows[10].at("time_s"), 0.1, 0.05);
+  ASSERT_EQ(run_strapdown("replay --input " + dir.file("sensors.csv") + " --output " + dir.file("solution.csv"), &out), 0)
+      << out;
+  EXPECT_TRUE(std::filesystem::exists(dir.file("solution.csv")));
+}
+
+TEST(IioCommands, RecordWithoutAGyroHasNoGyroColumns) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  std::string out;
+  ASSERT_EQ(run_strapdown("record --sensors iio:hmc5883l,mpu6050 --sysfs-root " + tree.root() +
+                              " --duration 0.1 --output " + dir.file("sensors.csv"),
+                          &out),
+            0)
+      << out;
+  EXPECT_THAT(slurp(dir.file("sensors.csv")), Not(HasSubstr("gyro_x_dps")));
+}
