@@ -171,3 +171,8 @@ set_tests_properties(service_install PROPERTIES LABELS "install" TIMEOUT 300)
 # IIO sensors (issue 12) on a fake sysfs tree; the command-line cases run the binary.
 strapdown_test(iio_sensor_port DEPENDS strapdown_linux sensor_acquisition)
 add_dependencies(iio_sensor_port_test strapdown)
+# The real hmc5883l and mpu6050 drivers on i2c-stub in the vcan guest (one boot for every check;
+# downloads the guest kernel's package once for its modules). Label vcan: run with the VM tests.
+add_test(NAME iio_vm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/iio_vm/run.sh ${CMAKE_BINARY_DIR}
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(iio_vm PROPERTIES LABELS "vcan;iio_vm" TIMEOUT 600)
