@@ -467,3 +467,34 @@ TEST(IioCommands, RecordWithoutAGyroHasNoGyroColumns) {
       << out;
   EXPECT_THAT(slurp(dir.file("sensors.csv")), Not(HasSubstr("gyro_x_dps")));
 }
+
+TEST(IioCommands, SensorsAndSysfsRootComeFromTheConfigToo) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  std::ofstream(dir.file("c.toml")) << "[sensors]\nsource = \"iio:hmc5883l,mpu6050\"\n[iio]\nsysfs_root = \""
+                                    << tree.root() << "\"\n";
+  std::string out;
+  ASSERT_EQ(run_strapdown("record --config " + dir.file("c.toml") + " --duration 0.1 --output " + dir.file("s.csv"), &out), 0)
+      << out;
+  EXPECT_THAT(out, HasSubstr("MAG iio:device0 (hmc5883l)"));
+  EXPECT_TRUE(std::filesystem::exists(dir.file("s.csv")));
+}
+
+TEST(IioCommands, ImplausibleFieldOrBadRotationIsExitTwoBeforeTheNodeStarts) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.set(0, "in_magn_scale", "0.0009174");  // as if the driver were fixed: the node's x 100 makes 50 G
+  tree.add_mpu6050(1);
+  std::string out;
+  EXPECT_EQ(run_strapdown("run --sensors iio:hmc5883l,mpu6050 --sysfs-root " + tree.root() + " --duration 1 --can-log " +
+                              dir.file("can.log"),
+                          &out),
+            2);
+  EXPECT_THAT(out, HasSubstr("MAG iio:device0 (hmc5883l) reads |B| = 64"));
+  std::ofstream(dir.file("c.toml")) << "[iio]\nmag_rotation = [0, 1, 0, 1, 0, 0, 0, 0, 1]\n";
+  EXPECT_EQ(run_strapdown("run --config " + dir.file("c.toml") + " --sensors iio:hmc5883l,mpu6050 --duration 1", &out), 2);
+  EXPECT_THAT(out, HasSubstr("key 'iio.mag_rotation' is not a rotation: its determinant is -1"));
+}

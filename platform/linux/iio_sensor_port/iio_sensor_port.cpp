@@ -82,7 +82,7 @@ std::string read_error_text(const std::string& path, int e) {
 
 // "1, 0, 0; 0, 1, 0; 0, 0, 1": rows, each "a, b, c" (the IIO core's format).
 bool parse_mount_matrix(const char* text, Eigen::Matrix3d& out) {
-  double v[9];
+  double v[9] = {};
   const char* p = text;
   for (int i = 0; i < 9; ++i) {
     while (*p == ' ' || *p == ',' || *p == ';' || *p == '\t') ++p;
@@ -442,7 +442,7 @@ void IioSensorPort::close_files(Sensor& s) {
 }
 
 bool IioSensorPort::read_vector(Sensor& s, Eigen::Vector3d& out) {
-  Eigen::Vector3d chip;
+  Eigen::Vector3d chip = Eigen::Vector3d::Zero();
   for (int axis = 0; axis < 3; ++axis) {
     char buffer[32];
     const ssize_t n = ::pread(s.fd[axis], buffer, sizeof buffer - 1, 0);
