@@ -141,7 +141,9 @@ add_library(alloc_counter SHARED can_bus/alloc_counter.cpp)
 add_test(NAME can_bus_vcan
          COMMAND sh -c "mkdir -p '${CMAKE_BINARY_DIR}/can-results' && exec '${PROJECT_SOURCE_DIR}/tools/vcan-vm.sh' --out '${CMAKE_BINARY_DIR}/can-results' -- /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/can_bus/can_bus_vcan.py' --strapdown '$<TARGET_FILE:strapdown>' --alloc-lib '$<TARGET_FILE:alloc_counter>' --dbc-dir '${PROJECT_SOURCE_DIR}/dbc' --out '${CMAKE_BINARY_DIR}/can-results'"
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(can_bus_vcan PROPERTIES LABELS "vcan" TIMEOUT 600)
+# One emulated guest at a time (RESOURCE_LOCK): two on a 2-core host starve each other and
+# every timing check in both.
+set_tests_properties(can_bus_vcan PROPERTIES LABELS "vcan" TIMEOUT 600 RESOURCE_LOCK qemu_guest)
 
 # Soak and determinism (issue 6): a 24 h flight through the real executive; counts allocations,
 # so like the allocation test it is not built under the sanitizers.
@@ -176,4 +178,4 @@ add_dependencies(iio_sensor_port_test strapdown)
 # downloads the guest kernel's package once for its modules). Label vcan: run with the VM tests.
 add_test(NAME iio_vm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/iio_vm/run.sh ${CMAKE_BINARY_DIR}
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(iio_vm PROPERTIES LABELS "vcan;iio_vm" TIMEOUT 600)
+set_tests_properties(iio_vm PROPERTIES LABELS "vcan;iio_vm" TIMEOUT 600 RESOURCE_LOCK qemu_guest)

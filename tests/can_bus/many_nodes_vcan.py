@@ -244,10 +244,12 @@ def phase(a, check, results, read_log, cas_db, fix_db, vm):
         m = re.search(r"CAN \S+ node (\d+) on vcan0: (\d+) frames sent, (\d+) dropped", out)
         late = re.search(r"strapdown run: (\d+) frames, (\d+) overruns, (\d+) late frames", out)
         cpu = re.search(r"\(([0-9.]+) % of one core\)", out)
+        outage = re.search(r"outages: (\d+), longest ([0-9.]+) ms", out)
         sent, dropped = (int(m.group(2)), int(m.group(3))) if m and int(m.group(1)) == n else (-1, -1)
         summary[n] = {"sent": sent, "dropped": dropped, "on_bus": len(per_node[n]),
                       "frames": int(late.group(1)) if late else -1, "late": int(late.group(3)) if late else -1,
-                      "cpu_pct": float(cpu.group(1)) if cpu else -1.0}
+                      "cpu_pct": float(cpu.group(1)) if cpu else -1.0,
+                      "longest_outage_ms": float(outage.group(2)) if outage else -1.0}
         check(sent > 0 and dropped == 0 and len(per_node[n]) == sent,
               f"bus: node {n}: {len(per_node[n])} periodic frames on the bus = {sent} it sent, {dropped} dropped")
         check("warning" not in out, f"bus: node {n}: no bus-share warning at the default 250 kbit/s, 25 %")
@@ -301,11 +303,14 @@ def phase(a, check, results, read_log, cas_db, fix_db, vm):
           f"bus: every one of {len(expected)} (ID, node) streams sent its node's span on the bus / its DBC cycle "
           f"time within {tol * 100:.0f} % or 1.5 frames (worst {worst}: {counts[worst]} vs {expected[worst]:.1f}; "
           f"off: {off})")
+    # --duration is time on the node's clock (issue 14): a node ends on time however many of its
+    # frames came late; it falls short of 30 s on the bus only by a stall (an outage) at the start
+    # or the end of its run, which its summary reports.
     stretch = {n: round(on_bus_s[n] - DURATION_S, 2) for n in nodes}
-    late = {n: summary[n]["late"] for n in nodes}
-    check(all(-0.1 <= stretch[n] <= 0.1 + 0.05 * late[n] for n in nodes),
-          f"bus: each node on the bus for 30 s plus at most 50 ms per late frame (over 30 s by {stretch} s; "
-          f"late frames {late})")
+    longest = {n: summary[n]["longest_outage_ms"] for n in nodes}
+    check(all(longest[n] >= 0 and -0.1 - longest[n] / 1000.0 <= stretch[n] <= 0.1 for n in nodes),
+          f"bus: each node on the bus for its 30 s (no more than 0.1 s over; short only by its longest outage) "
+          f"(over 30 s by {stretch} s; longest outages {longest} ms)")
 
     # ---- identification -------------------------------------------------------------------
     ids_ms = {}
