@@ -4,8 +4,38 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
+
+#include "interfaces/frames.hpp"
 
 namespace strapdown {
+
+// The residual deviation left after the iron calibration, measured by a compass swing
+// (`strapdown swing`): the classical coefficients of
+//   delta(psi) = A + B sin(psi) + C cos(psi) + D sin(2 psi) + E cos(2 psi),   degrees,
+// where delta is the error of the indicated magnetic heading psi (indicated - magnetic: positive
+// when the compass reads high) and psi is the indicated heading, the only one the node knows.
+// The heading computer publishes psi - delta(psi). All zero: no correction at all (the heading
+// is not even touched, so it is bit-identical to a node without a swing).
+struct DeviationCoefficients {
+  double a_deg = 0.0;  // constant: a misaligned mounting (lubber line)
+  double b_deg = 0.0;  // sin(psi): fore-and-aft hard iron
+  double c_deg = 0.0;  // cos(psi): athwartships hard iron
+  double d_deg = 0.0;  // sin(2 psi): soft iron, unequal fore-and-aft / athwartships
+  double e_deg = 0.0;  // cos(2 psi): soft iron, cross-coupled (symmetric off-diagonal)
+
+  bool any() const { return a_deg != 0.0 || b_deg != 0.0 || c_deg != 0.0 || d_deg != 0.0 || e_deg != 0.0; }
+  bool all_finite() const {
+    return std::isfinite(a_deg) && std::isfinite(b_deg) && std::isfinite(c_deg) && std::isfinite(d_deg) && std::isfinite(e_deg);
+  }
+  // delta at an indicated heading, degrees (no allocation, a handful of sines).
+  double at_deg(double heading_deg) const {
+    const double psi = deg_to_rad(heading_deg);
+    return a_deg + b_deg * std::sin(psi) + c_deg * std::cos(psi) + d_deg * std::sin(2.0 * psi) + e_deg * std::cos(2.0 * psi);
+  }
+  // The corrected heading in [0, 360): psi - delta(psi).
+  double corrected_deg(double heading_deg) const { return wrap_360(heading_deg - at_deg(heading_deg)); }
+};
 
 struct Calibration {
   Eigen::Vector3d hard_iron_G = Eigen::Vector3d::Zero();      // body FRD, gauss
@@ -15,6 +45,7 @@ struct Calibration {
   Eigen::Vector3d acc_scale = Eigen::Vector3d::Ones();
   double tilt_zero_pitch_deg = 0.0;  // leveling of a 2-axis tilt sensor
   double tilt_zero_roll_deg = 0.0;
+  DeviationCoefficients deviation{};  // from a compass swing; zero: none
   bool calibrated = false;           // false: identity table, the node reports "uncalibrated"
 
   Eigen::Vector3d apply_mag(const Eigen::Vector3d& field_G) const {

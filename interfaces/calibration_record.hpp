@@ -40,6 +40,11 @@ struct CalibrationRecord {
   double rms_residual_mG = 0.0;       // of that fit
   double coverage_pct = 0.0;          // of the sphere of field directions
   double field_G = 0.0;               // radius the fit mapped the field to
+  // The compass swing that gave table.deviation (format 2; zero in a format-1 store).
+  std::int64_t swing_made_unix_s = 0;
+  std::uint32_t swing_points = 0;          // headings the fit used
+  double swing_rms_residual_deg = 0.0;     // after correction, at those headings
+  double swing_max_residual_deg = 0.0;
 
   std::string_view sensor() const {
     const auto end = std::find(sensor_id.begin(), sensor_id.end(), '\0');

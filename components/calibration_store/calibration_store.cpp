@@ -29,6 +29,8 @@ const char* slot_status_text(SlotStatus s) {
 namespace calibration_image {
 namespace {
 
+constexpr double kMaxDeviationCoefficient_deg = 20.0;
+
 // Explicit little-endian packing: the image is the same on every host and compiler.
 class Writer {
  public:
@@ -105,6 +107,14 @@ std::size_t encode(const CalibrationRecord& rec, std::uint32_t sequence, std::sp
   put_matrix(w, t.acc_scale);
   w.f64(t.tilt_zero_pitch_deg);
   w.f64(t.tilt_zero_roll_deg);
+  // Format 2: the compass swing.
+  const DeviationCoefficients& dv = t.deviation;
+  for (double c : {dv.a_deg, dv.b_deg, dv.c_deg, dv.d_deg, dv.e_deg}) w.f64(c);
+  w.u64(static_cast<std::uint64_t>(rec.swing_made_unix_s));
+  w.u32(rec.swing_points);
+  w.u32(0);
+  w.f64(rec.swing_rms_residual_deg);
+  w.f64(rec.swing_max_residual_deg);
   const std::uint32_t crc = crc_of(out.first(w.pos()));
   w.u32(crc);
   return w.pos();
@@ -123,6 +133,14 @@ const char* validate(const Calibration& t) {
   if (t.acc_offset_g.cwiseAbs().maxCoeff() > 0.5) return "accelerometer offset beyond 0.5 g";
   if (t.acc_scale.minCoeff() < 0.5 || t.acc_scale.maxCoeff() > 2.0) return "accelerometer scale outside 0.5..2";
   if (std::abs(t.tilt_zero_pitch_deg) > 45.0 || std::abs(t.tilt_zero_roll_deg) > 45.0) return "tilt zero beyond 45 deg";
+  // A compass whose residual deviation needs more than this is mis-calibrated or mounted next to
+  // iron: the swing is no cure for that (and a large correction would hide it).
+  const DeviationCoefficients& d = t.deviation;
+  if (!d.all_finite()) return "a deviation coefficient is NaN or infinite";
+  if (std::abs(d.a_deg) > kMaxDeviationCoefficient_deg || std::abs(d.b_deg) > kMaxDeviationCoefficient_deg ||
+      std::abs(d.c_deg) > kMaxDeviationCoefficient_deg || std::abs(d.d_deg) > kMaxDeviationCoefficient_deg ||
+      std::abs(d.e_deg) > kMaxDeviationCoefficient_deg)
+    return "a deviation coefficient beyond 20 deg";
   return nullptr;
 }
 
@@ -144,23 +162,25 @@ Decoded decode(std::span<const std::uint8_t> bytes, std::string_view expected_se
     d.status = SlotStatus::kBadMagic;
     return d;
   }
-  if (h.u16() != kFormatVersion) {
+  d.version = h.u16();
+  if (d.version != kFormatVersion && d.version != kFormatVersionV1) {
     d.status = SlotStatus::kBadVersion;
     return d;
   }
+  const std::size_t payload_bytes = d.version == kFormatVersionV1 ? kPayloadBytesV1 : kPayloadBytes;
   const std::uint16_t reserved = h.u16();
   d.sequence = h.u32();
   const std::uint32_t length = h.u32();
-  if (length != kPayloadBytes || reserved != 0) {
+  if (length != payload_bytes || reserved != 0) {
     d.status = SlotStatus::kBadLength;
     return d;
   }
-  if (bytes.size() < kImageBytes) {
+  if (bytes.size() < kHeaderBytes + payload_bytes + kCrcBytes) {
     d.status = SlotStatus::kTruncated;
     return d;
   }
-  const std::uint32_t stored_crc = Reader(bytes, kHeaderBytes + kPayloadBytes).u32();
-  if (stored_crc != crc_of(bytes.first(kHeaderBytes + kPayloadBytes))) {
+  const std::uint32_t stored_crc = Reader(bytes, kHeaderBytes + payload_bytes).u32();
+  if (stored_crc != crc_of(bytes.first(kHeaderBytes + payload_bytes))) {
     d.status = SlotStatus::kBadCrc;
     return d;
   }
@@ -186,6 +206,15 @@ Decoded decode(std::span<const std::uint8_t> bytes, std::string_view expected_se
   get_matrix(r, t.acc_scale);
   t.tilt_zero_pitch_deg = r.f64();
   t.tilt_zero_roll_deg = r.f64();
+  if (d.version != kFormatVersionV1) {
+    DeviationCoefficients& dv = t.deviation;
+    for (double* c : {&dv.a_deg, &dv.b_deg, &dv.c_deg, &dv.d_deg, &dv.e_deg}) *c = r.f64();
+    rec.swing_made_unix_s = static_cast<std::int64_t>(r.u64());
+    rec.swing_points = r.u32();
+    reserved_payload |= r.u32();
+    rec.swing_rms_residual_deg = r.f64();
+    rec.swing_max_residual_deg = r.f64();
+  }  // a format-1 slot predates the swing: no deviation (the record's defaults)
   t.calibrated = true;
   // A CRC only proves the bytes are what some writer wrote; the table must also make sense.
   if (reserved_payload != 0 || rec.sensor_id.back() != '\0' || !known_method(method) || !known_method(acc_method) || validate(t) != nullptr) {

@@ -1,10 +1,12 @@
 // calibration_store: the active calibration, persisted as a validated, checksummed table in two
 // slots (A/B) of a StoragePort, in the manner of cFE table services.
 //
-// Slot image (little-endian), format version 1:
+// Slot image (little-endian), format version 2 (written) or 1 (still read):
 //   0  u32 magic 'SDCL'      4  u16 format version    6  u16 reserved (0)
-//   8  u32 sequence number  12  u32 payload length (exactly kPayloadBytes for version 1)
-//  16  payload (kPayloadBytes)                        16+len  u32 CRC-32 (zlib) of bytes [0, 16+len)
+//   8  u32 sequence number  12  u32 payload length (exactly the version's payload size)
+//  16  payload                                        16+len  u32 CRC-32 (zlib) of bytes [0, 16+len)
+// Version 2's payload is version 1's (312 bytes) followed by the compass swing (72 bytes): the
+// five deviation coefficients and how they were made. A version-1 slot loads with no deviation.
 // Commit writes the slot that does not hold the active table, syncs it, reads it back, and only
 // then stages it; the executive's first task of the next frame swaps it in (run()). At start-up
 // the valid slot, made for this sensor, with the highest sequence number wins; none -> the
@@ -33,14 +35,18 @@ const char* slot_status_text(SlotStatus s);
 
 namespace calibration_image {
 inline constexpr std::uint32_t kMagic = 0x4C434453u;  // "SDCL" little-endian
-inline constexpr std::uint16_t kFormatVersion = 1;
+inline constexpr std::uint16_t kFormatVersion = 2;        // what encode() writes
+inline constexpr std::uint16_t kFormatVersionV1 = 1;      // before the compass swing: still loads
 inline constexpr std::size_t kHeaderBytes = 16;
-inline constexpr std::size_t kPayloadBytes = 312;
+inline constexpr std::size_t kPayloadBytesV1 = 312;
+inline constexpr std::size_t kPayloadBytes = kPayloadBytesV1 + 72;
 inline constexpr std::size_t kCrcBytes = 4;
 inline constexpr std::size_t kImageBytes = kHeaderBytes + kPayloadBytes + kCrcBytes;
+inline constexpr std::size_t kImageBytesV1 = kHeaderBytes + kPayloadBytesV1 + kCrcBytes;
 
 struct Decoded {
   SlotStatus status = SlotStatus::kMissing;
+  std::uint16_t version = 0;    // of the image read (meaningful once the header was read)
   std::uint32_t sequence = 0;
   CalibrationRecord record{};   // meaningful for kValid, kWrongSensor and kImplausible
 };

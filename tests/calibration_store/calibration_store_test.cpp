@@ -2,8 +2,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <vector>
+#include <zlib.h>
 
 #include "components/attitude_heading/attitude_heading.hpp"
 #include "components/calibration_store/calibration_store.hpp"
@@ -368,4 +372,160 @@ TEST(FileStorage, AFileOfZerosOrNoFileGivesUncalibrated) {
   EXPECT_FALSE(store2.load());
   EXPECT_EQ(store2.slot(StorageSlot::kB).status, SlotStatus::kMissing);
   EXPECT_FALSE(store2.active().calibrated);
+}
+
+// ---- format 2: the compass swing's deviation coefficients (issue 12) ----
+namespace {
+
+// A format-1 slot as the builds before the compass swing wrote it, laid out here from the
+// documented format (not by the encoder under test): header, 312-byte payload, CRC-32.
+std::vector<std::uint8_t> format1_image(const CalibrationRecord& r, std::uint32_t sequence) {
+  std::vector<std::uint8_t> out;
+  auto u8 = [&](std::uint8_t v) { out.push_back(v); };
+  auto u16 = [&](std::uint16_t v) { for (int i = 0; i < 2; ++i) u8(static_cast<std::uint8_t>(v >> (8 * i))); };
+  auto u32 = [&](std::uint32_t v) { for (int i = 0; i < 4; ++i) u8(static_cast<std::uint8_t>(v >> (8 * i))); };
+  auto u64 = [&](std::uint64_t v) { for (int i = 0; i < 8; ++i) u8(static_cast<std::uint8_t>(v >> (8 * i))); };
+  auto f64 = [&](double v) { u64(std::bit_cast<std::uint64_t>(v)); };
+  u32(0x4C434453u);  // 'SDCL'
+  u16(1);
+  u16(0);
+  u32(sequence);
+  u32(312);
+  for (char c : r.sensor_id) u8(static_cast<std::uint8_t>(c));
+  u8(static_cast<std::uint8_t>(r.method));
+  u8(static_cast<std::uint8_t>(r.acc_method));
+  u16(0);
+  u32(0);
+  u64(static_cast<std::uint64_t>(r.made_unix_s));
+  u32(r.sample_count);
+  u32(0);
+  f64(r.rms_residual_mG);
+  f64(r.coverage_pct);
+  f64(r.field_G);
+  const Calibration& t = r.table;
+  for (int i = 0; i < 3; ++i) f64(t.hard_iron_G(i));
+  for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) f64(t.soft_iron(i, j));
+  for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) f64(t.mag_to_acc(i, j));
+  for (int i = 0; i < 3; ++i) f64(t.acc_offset_g(i));
+  for (int i = 0; i < 3; ++i) f64(t.acc_scale(i));
+  f64(t.tilt_zero_pitch_deg);
+  f64(t.tilt_zero_roll_deg);
+  const auto crc = static_cast<std::uint32_t>(::crc32(::crc32(0L, Z_NULL, 0), out.data(), static_cast<uInt>(out.size())));
+  u32(crc);
+  return out;
+}
+
+CalibrationRecord swung_record() {
+  CalibrationRecord r = record_with_hard_iron(0.1);
+  r.table.deviation = {0.8, -1.25, 0.5, 0.3, -0.2};
+  r.swing_made_unix_s = 1800000000;
+  r.swing_points = 12;
+  r.swing_rms_residual_deg = 0.07;
+  r.swing_max_residual_deg = 0.12;
+  return r;
+}
+
+}  // namespace
+
+TEST(CalibrationStore, AFormat1StoreWrittenBeforeTheSwingStillLoadsWithNoDeviation) {
+  RamStorage ram;
+  CalibrationRecord old = record_with_hard_iron(0.15);
+  old.set_sensor(kSensor);
+  const std::vector<std::uint8_t> v1 = format1_image(old, 5);
+  ASSERT_EQ(v1.size(), image::kImageBytesV1);
+  ASSERT_EQ(v1.size(), 332u);  // the size the format-1 README documented
+  ASSERT_EQ(ram.write_slot(StorageSlot::kA, v1), StorageError::kNone);
+  CalibrationStore store(ram, kSensor);
+  ASSERT_TRUE(store.load());
+  EXPECT_EQ(store.slot(StorageSlot::kA).status, SlotStatus::kValid);
+  EXPECT_EQ(store.active_sequence(), 5u);
+  EXPECT_EQ(store.active().hard_iron_G.x(), 0.15);
+  EXPECT_EQ(store.active().soft_iron(1, 2), 0.02);
+  EXPECT_EQ(store.active_record().sample_count, 300u);
+  EXPECT_FALSE(store.active().deviation.any());
+  EXPECT_EQ(store.active_record().swing_points, 0u);
+}
+
+TEST(CalibrationStore, ASwingCommittedOverAFormat1StoreIsWrittenAsFormat2AndKeepsTheOldSlot) {
+  RamStorage ram;
+  CalibrationRecord old = record_with_hard_iron(0.15);
+  old.set_sensor(kSensor);
+  ASSERT_EQ(ram.write_slot(StorageSlot::kA, format1_image(old, 5)), StorageError::kNone);
+  CalibrationStore store(ram, kSensor);
+  ASSERT_TRUE(store.load());
+  CalibrationRecord upgraded = store.active_record();
+  upgraded.table.deviation = {0.8, -1.25, 0.5, 0.3, -0.2};
+  upgraded.swing_points = 8;
+  ASSERT_EQ(store.commit(upgraded), CommitResult::kOk);
+  store.run({});
+  const std::span<std::uint8_t> b = ram.bytes(StorageSlot::kB);
+  ASSERT_EQ(b.size(), image::kImageBytes);
+  EXPECT_EQ(b[4], 2);  // format version 2
+  EXPECT_EQ(ram.bytes(StorageSlot::kA).size(), image::kImageBytesV1);  // the old one untouched
+  CalibrationStore again(ram, kSensor);
+  ASSERT_TRUE(again.load());
+  EXPECT_EQ(again.active_slot(), StorageSlot::kB);
+  EXPECT_EQ(again.active_sequence(), 6u);
+  EXPECT_EQ(again.active().hard_iron_G.x(), 0.15);
+  EXPECT_EQ(again.active().deviation.b_deg, -1.25);
+  EXPECT_EQ(again.active_record().swing_points, 8u);
+}
+
+TEST(CalibrationStore, Format2RoundTripPreservesTheDeviationAndTheSwingRecord) {
+  CalibrationRecord r = swung_record();
+  r.set_sensor(kSensor);
+  std::array<std::uint8_t, image::kImageBytes> bytes{};
+  ASSERT_EQ(image::encode(r, 3, bytes), image::kImageBytes);
+  EXPECT_LE(image::kImageBytes, 512u);  // still fits the 512-byte slot of the file backend
+  const image::Decoded d = image::decode(bytes, kSensor);
+  ASSERT_EQ(d.status, SlotStatus::kValid);
+  EXPECT_EQ(d.version, 2);
+  const DeviationCoefficients& c = d.record.table.deviation;
+  EXPECT_EQ(c.a_deg, 0.8);
+  EXPECT_EQ(c.b_deg, -1.25);
+  EXPECT_EQ(c.c_deg, 0.5);
+  EXPECT_EQ(c.d_deg, 0.3);
+  EXPECT_EQ(c.e_deg, -0.2);
+  EXPECT_EQ(d.record.swing_made_unix_s, 1800000000);
+  EXPECT_EQ(d.record.swing_points, 12u);
+  EXPECT_EQ(d.record.swing_rms_residual_deg, 0.07);
+  EXPECT_EQ(d.record.swing_max_residual_deg, 0.12);
+}
+
+TEST(CalibrationStore, ACorruptCrcOnASwungSlotGivesUncalibratedWithNoDeviation) {
+  RamStorage ram;
+  {
+    CalibrationStore store(ram, kSensor);
+    store.load();
+    ASSERT_EQ(store.commit(swung_record()), CommitResult::kOk);
+  }
+  std::span<std::uint8_t> a = ram.bytes(StorageSlot::kA);
+  a[image::kHeaderBytes + image::kPayloadBytesV1 + 8] ^= 0x10;  // inside the deviation's B
+  CalibrationStore store(ram, kSensor);
+  EXPECT_FALSE(store.load());
+  EXPECT_EQ(store.slot(StorageSlot::kA).status, SlotStatus::kBadCrc);
+  EXPECT_FALSE(store.active().calibrated);
+  EXPECT_FALSE(store.active().deviation.any());
+}
+
+TEST(CalibrationStore, AFormat1LengthInAFormat2HeaderIsRejected) {
+  CalibrationRecord r = swung_record();
+  r.set_sensor(kSensor);
+  std::array<std::uint8_t, image::kImageBytes> bytes{};
+  image::encode(r, 3, bytes);
+  bytes[12] = 312 & 0xFF;
+  bytes[13] = 312 >> 8;
+  EXPECT_EQ(image::decode(bytes, kSensor).status, SlotStatus::kBadLength);
+}
+
+TEST(CalibrationStore, AnImplausibleDeviationIsNeverWritten) {
+  RamStorage ram;
+  CalibrationStore store(ram, kSensor);
+  store.load();
+  CalibrationRecord r = swung_record();
+  r.table.deviation.c_deg = 25.0;  // beyond 20 deg: not a residual deviation
+  EXPECT_EQ(store.commit(r), CommitResult::kInvalidTable);
+  r.table.deviation.c_deg = std::nan("");
+  EXPECT_EQ(store.commit(r), CommitResult::kInvalidTable);
+  EXPECT_FALSE(ram.bytes(StorageSlot::kA).size() > 0 || ram.bytes(StorageSlot::kB).size() > 0);
 }

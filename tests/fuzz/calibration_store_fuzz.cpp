@@ -83,11 +83,15 @@ void check_slot(const CalibrationStore& store, StorageSlot s, const std::vector<
     return;
   }
   if (info.status != SlotStatus::kValid) return;
-  FUZZ_CHECK(bytes.size() >= img::kImageBytes, "slot %c: valid from %zu bytes", slot_letter(s), bytes.size());
+  // A format-1 slot (before the compass swing) is shorter, and re-serialises as format 2.
+  const bool current_format = bytes.size() > 4 && bytes[4] == img::kFormatVersion && bytes[5] == 0;
+  const std::size_t image_bytes = current_format ? img::kImageBytes : img::kImageBytesV1;
+  FUZZ_CHECK(bytes.size() >= image_bytes, "slot %c: valid from %zu bytes", slot_letter(s), bytes.size());
   FUZZ_CHECK(info.record.sensor() == sensor, "slot %c: valid for another sensor", slot_letter(s));
   FUZZ_CHECK(img::validate(info.record.table) == nullptr, "slot %c: valid but fails validation: %s", slot_letter(s),
              img::validate(info.record.table));
   FUZZ_CHECK(info.record.table.calibrated, "slot %c: valid but not calibrated", slot_letter(s));
+  if (!current_format) return;
   const Image again = image_of(info.record, info.sequence);
   FUZZ_CHECK(std::equal(again.begin(), again.end(), bytes.begin()), "slot %c: valid record re-serialises differently",
              slot_letter(s));
