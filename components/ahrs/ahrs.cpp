@@ -51,8 +51,9 @@ double lowpass_alpha(double dt_s, double tau_s) { return dt_s / (tau_s + dt_s); 
 }  // namespace
 
 Ahrs::Ahrs(const AhrsConfig& ahrs, const AttitudeConfig& attitude, const MonitorConfig& monitor, SolutionQueue& in,
-           SolutionQueue& out)
-    : in_(in),
+           SolutionQueue& out, const CalibrationSource* calibration)
+    : calibration_(calibration),
+      in_(in),
       out_(out),
       config_(ahrs),
       pitch_limit_deg_(attitude.pitch_limit_deg),
@@ -233,7 +234,11 @@ void Ahrs::process(AttitudeSolution& s) {
   if (trusted) {
     const ahrs::Euler e = ahrs::euler_from(q_before);
     const heading_math::Tilt tilt{e.pitch_rad, e.roll_rad};
-    heading_meas_rad = deg_to_rad(heading_math::heading_deg(heading_math::horizontal_field(s.mag_cal_G, tilt)));
+    double heading_deg = heading_math::heading_deg(heading_math::horizontal_field(s.mag_cal_G, tilt));
+    if (calibration_ != nullptr && calibration_->active().deviation.any()) {
+      heading_deg = calibration_->active().deviation.corrected_deg(heading_deg);
+    }
+    heading_meas_rad = deg_to_rad(heading_deg);
   }
   const bool slaving = trusted && attitude_aligned_ && heading_aligned_;
   in.have_heading = slaving;

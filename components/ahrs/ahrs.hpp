@@ -9,6 +9,7 @@
 
 #include <cstdint>
 
+#include "interfaces/calibration.hpp"
 #include "interfaces/messages.hpp"
 #include "interfaces/queues.hpp"
 #include "interfaces/runnable.hpp"
@@ -28,8 +29,10 @@ class Ahrs final : public Runnable {
   };
 
   // Its config: [ahrs], [attitude] (pitch limit), [monitor] (the hold before slaving again).
+  // `calibration`: where the compass swing's deviation coefficients are read (the one the heading
+  // computer uses), so the slaving measurement is corrected as the compass heading is; null: none.
   Ahrs(const AhrsConfig& ahrs, const AttitudeConfig& attitude, const MonitorConfig& monitor, SolutionQueue& in,
-       SolutionQueue& out);
+       SolutionQueue& out, const CalibrationSource* calibration = nullptr);
   void run(const FrameContext& frame) override;
 
   // One compass-chain solution in, the AHRS solution out (used by run, tests and tools).
@@ -48,6 +51,7 @@ class Ahrs final : public Runnable {
   void snap_heading(double heading_rad);
   bool filter_converged() const;
 
+  const CalibrationSource* calibration_;
   SolutionQueue& in_;
   SolutionQueue& out_;
   AhrsConfig config_;

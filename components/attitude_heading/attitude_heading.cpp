@@ -108,7 +108,10 @@ AttitudeSolution AttitudeHeading::solve(const SensorSample& sample) {
 
   if (std::abs(s.pitch_deg) > pitch_limit_deg_) s.flags |= flag::kPitchLimit;
   const Eigen::Vector2d horizontal = heading_math::horizontal_field(m, tilt);
-  const double heading = heading_math::heading_deg(horizontal);
+  double heading = heading_math::heading_deg(horizontal);
+  // The compass swing's residual deviation, evaluated at the indicated heading (the only one
+  // known here). Without a swing the heading is not touched at all: bit-identical to no swing.
+  if (cal.deviation.any() && std::isfinite(heading)) heading = cal.deviation.corrected_deg(heading);
   const bool computable = std::isfinite(heading) && s.field_strength_G > 0.0 &&
                           (s.flags & (flag::kMagFaults | flag::kAccFaults | flag::kNoSample | flag::kPitchLimit)) == 0;
   if (computable) {

@@ -293,3 +293,60 @@ TEST(AttitudeHeading, TwoAxisTiltSensorGivesTheAnglesDirectly) {
   EXPECT_NEAR(sol.dip_deg, 60.0, 1e-9);
 }
 
+
+namespace {
+class TableSource final : public CalibrationSource {
+ public:
+  const Calibration& active() const override { return table; }
+  Calibration table{};
+};
+
+// The heading the node published before the compass swing existed: the geometry alone.
+double heading_without_swing(const SensorSample& s) {
+  const hm::Tilt tilt = hm::tilt_from_specific_force(s.acc_g);
+  return hm::heading_deg(hm::horizontal_field(s.mag_G, tilt));
+}
+}  // namespace
+
+TEST(AttitudeHeading, ZeroDeviationCoefficientsLeaveTheHeadingBitIdentical) {
+  NodeConfig config = per_sample();
+  TableSource calibrated;
+  calibrated.table.calibrated = true;  // a stored calibration whose swing is all zero
+  SampleQueue in;
+  SolutionQueue out;
+  AttitudeHeading attitude(config.attitude, calibrated, in, out);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> heading(0.0, 360.0), pitch(-70.0, 70.0), roll(-90.0, 90.0);
+  long differing = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const SensorSample s = sample_at(heading(rng), pitch(rng), roll(rng), {0.2, 0.0, 0.4}, i * kNsPerMs);
+    const AttitudeSolution sol = attitude.solve(s);
+    // Bit for bit, not "near": without a swing nothing may change.
+    if (sol.heading_mag_deg != heading_without_swing(s)) ++differing;
+  }
+  EXPECT_EQ(differing, 0);
+}
+
+TEST(AttitudeHeading, DeviationCoefficientsSubtractDeltaOfTheIndicatedHeading) {
+  NodeConfig config = per_sample();
+  TableSource swung;
+  swung.table.calibrated = true;
+  swung.table.deviation = {1.5, -2.0, 0.75, 0.5, -0.25};
+  SampleQueue in;
+  SolutionQueue out;
+  AttitudeHeading attitude(config.attitude, swung, in, out);
+  double worst = 0, largest_shift = 0;
+  for (int h = 0; h < 360; h += 5) {
+    const SensorSample s = sample_at(h, 3.0, -2.0, {0.2, 0.0, 0.4}, h * kNsPerMs);
+    const double indicated = heading_without_swing(s);
+    const double psi = deg_to_rad(indicated);
+    const double delta = 1.5 - 2.0 * std::sin(psi) + 0.75 * std::cos(psi) + 0.5 * std::sin(2 * psi) - 0.25 * std::cos(2 * psi);
+    const double published = attitude.solve(s).heading_mag_deg;
+    worst = std::max(worst, std::abs(wrap_180(published - (indicated - delta))));
+    largest_shift = std::max(largest_shift, std::abs(wrap_180(published - indicated)));
+    EXPECT_GE(published, 0.0);
+    EXPECT_LT(published, 360.0);
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_GT(largest_shift, 3.0);  // the correction is really applied (|delta| reaches 1.5 + 2.2 + ...)
+}

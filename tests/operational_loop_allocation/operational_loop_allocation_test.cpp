@@ -26,6 +26,7 @@
 #include "platform/sim/sim_sensor_port.hpp"
 
 #include "tests/support/allocation_counter.hpp"
+#include "tests/support/ram_storage.hpp"
 #include "tests/support/simulated_node.hpp"
 
 using namespace strapdown;
@@ -62,6 +63,29 @@ TEST(OperationalLoopAllocation, SimulatedHardwareChainAllocatesNothingAfterStart
   EXPECT_EQ(n, 0);
   EXPECT_EQ(node.executive().frame_count(), 6200u);
   std::fclose(null);
+}
+
+TEST(OperationalLoopAllocation, ApplyingTheSwingsDeviationCoefficientsAllocatesNothing) {
+  // A store holding a compass swing: attitude_heading and the AHRS correct every heading.
+  strapdown::testing::RamStorage ram;
+  NodeConfig config;
+  config.gyro.present = true;  // the AHRS's slaving measurement is corrected too
+  CalibrationStore store(ram, config.calibration.sensor_id);
+  store.load();
+  CalibrationRecord record;
+  record.table.deviation = {1.0, -1.5, 0.5, 0.3, -0.2};
+  ASSERT_EQ(store.commit(record), CommitResult::kOk);
+  store.run({});
+  ASSERT_TRUE(store.active().deviation.any());
+  SimulatedNodeOptions options;
+  options.flight.kind = sim::ProfileKind::kSwing;
+  options.calibration_store = &store;
+  SimulatedNode simulated(config, options);
+  NodeTopology& node = simulated.node;
+  node.executive().run_realtime(200);
+  const long n = allocations_during([&] { node.executive().run_realtime(3000); });
+  EXPECT_EQ(n, 0);
+  EXPECT_EQ(node.executive().frame_count(), 3200u);
 }
 
 TEST(OperationalLoopAllocation, SystemdKeepAlivesFromTheLoopAllocateNothing) {

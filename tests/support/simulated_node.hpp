@@ -29,6 +29,7 @@ struct SimulatedNodeOptions {
   const GeomagneticModel* geomagnetic_model = nullptr;
   PositionPort* position = nullptr;            // null: the configured [position]
   CalibrationStore* calibration_store = nullptr;
+  const CalibrationSource* calibration = nullptr;  // a fixed table (calibration_store wins)
 };
 
 class SimulatedNode {
@@ -66,6 +67,7 @@ class SimulatedNode {
     p.geomagnetic_model = o.geomagnetic_model;
     p.position = o.position;
     p.calibration_store = o.calibration_store;
+    p.calibration = o.calibration;
     p.can = o.can;
     return p;
   }

@@ -60,7 +60,9 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
                    gps_ ? &*gps_ : ports.position != nullptr ? ports.position : &configured_position_,
                    attitude_queue_, geomagnetic_queue_),
       monitor_(config_.monitor, geomagnetic_queue_, monitor_queue_),
-      ahrs_(config_.ahrs, config_.attitude, config_.monitor, monitor_queue_, ahrs_queue_),
+      ahrs_(config_.ahrs, config_.attitude, config_.monitor, monitor_queue_, ahrs_queue_,
+            ports.calibration_store != nullptr ? static_cast<const CalibrationSource*>(ports.calibration_store)
+            : ports.calibration != nullptr ? ports.calibration : &identity_calibration_),
       collector_(*this),
       publisher_(ahrs_queue_, status_, calibration_over_can_ ? &published_solution_tap_ : nullptr),
       executive_(*ports.schedule, *ports.timer, config_.frame.rate_Hz) {
