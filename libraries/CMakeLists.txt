@@ -29,3 +29,10 @@ strapdown_library(can_frames DEPENDS can_codec)
 target_sources(can_frames PRIVATE ${_can_frame_headers})
 target_include_directories(can_frames PUBLIC ${STRAPDOWN_GENERATED_DIR})
 add_dependencies(can_frames can_frame_tables)
+
+# The installer's compass swing (issue 12): the A-E fit, and the deviation card (text, and PNG and
+# PDF through cairo).
+strapdown_library(compass_swing)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+strapdown_library(deviation_card DEPENDS compass_swing PkgConfig::CAIRO)

@@ -49,6 +49,10 @@ strapdown_test(geomagnetic_model DEPENDS geomagnetic_model strapdown_linux)
 add_dependencies(geomagnetic_model_test geomagnetic_models)
 strapdown_test(geomagnetic_monitor DEPENDS geomagnetic_monitor node_topology strapdown_linux strapdown_sim)
 add_dependencies(geomagnetic_monitor_test geomagnetic_models)
+# The installer's compass swing (issue 12): the A-E fit (and a swing of the simulated node), the
+# deviation card.
+strapdown_test(compass_swing DEPENDS compass_swing motion_gates node_topology strapdown_sim strapdown_linux)
+strapdown_test(deviation_card DEPENDS deviation_card)
 strapdown_test(geomagnetic_end_to_end DEPENDS strapdown_interfaces)
 add_dependencies(geomagnetic_end_to_end_test strapdown)
 

@@ -7,6 +7,7 @@ build_packages=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libgeographiclib-dev libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libtomlplusplus-dev libsocketcan-dev zlib1g-dev libsystemd-dev
+  libcairo2-dev
 )
 test_packages=(
   python3 python3-can python3-canmatrix can-utils iproute2
