@@ -131,13 +131,7 @@ void CanCalibrationService::post(Job job) {
 
 void CanCalibrationService::refresh_solution() { solutions_.pop_latest(solution_); }
 
-bool CanCalibrationService::at_rest() const {
-  const AttitudeSolution& s = solution_;
-  constexpr FlagWord kMoving = flag::kAccelGate | flag::kTurnGate | flag::kHoldOff | flag::kNoSample |
-                               flag::kMagFaults | flag::kAccFaults;
-  if (!s.attitude_valid || (s.flags & kMoving) != 0) return false;
-  return gates_.quiet(s.acc_g, s.heading_rate_deg_s, !two_axis_tilt_);
-}
+bool CanCalibrationService::at_rest() const { return gates_.at_rest(solution_, !two_axis_tilt_); }
 
 cal_service::Status CanCalibrationService::status() const {
   cal_service::Status st;

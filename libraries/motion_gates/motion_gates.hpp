@@ -8,6 +8,8 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include "interfaces/flags.hpp"
+#include "interfaces/messages.hpp"
 #include "libraries/node_config/node_config.hpp"
 
 namespace strapdown {
@@ -37,6 +39,15 @@ class MotionGates {
   bool quiet(const Eigen::Vector3d& acc_g, double heading_rate_deg_s, double dip_rate_deg_s, bool rates_known,
              bool acc_is_specific_force) const {
     return (!acc_is_specific_force || accel_quiet(acc_g)) && turn_quiet(heading_rate_deg_s, dip_rate_deg_s, rates_known);
+  }
+  // "At rest" for the procedures that must not run in flight (calibration over CAN, the compass
+  // swing): attitude valid, no accel/turn gate, hold-off, missing sample or sensor fault on the
+  // published solution, and both gates quiet by this rule on its (per-sample) values.
+  bool at_rest(const AttitudeSolution& s, bool acc_is_specific_force) const {
+    constexpr FlagWord kMoving = flag::kAccelGate | flag::kTurnGate | flag::kHoldOff | flag::kNoSample |
+                                 flag::kMagFaults | flag::kAccFaults;
+    if (!s.attitude_valid || (s.flags & kMoving) != 0) return false;
+    return quiet(s.acc_g, s.heading_rate_deg_s, acc_is_specific_force);
   }
   // Both gates quiet. acc_is_specific_force false (a 2-axis tilt sensor gives angles, no |f|):
   // only the turn gate can judge.

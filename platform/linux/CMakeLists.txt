@@ -38,3 +38,7 @@ add_subdirectory(service)
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 target_sources(strapdown_linux PRIVATE systemd_notifier.cpp realtime.cpp)
 target_link_libraries(strapdown_linux PUBLIC PkgConfig::LIBSYSTEMD)
+
+# The installer's compass swing (issue 12): `swing`, its fit and its deviation card (cairo).
+target_sources(strapdown_cli PRIVATE cli/swing_command.cpp)
+target_link_libraries(strapdown_cli PUBLIC compass_swing deviation_card)

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <iterator>
 #include <chrono>
 #include <csignal>
 #include <cstring>
@@ -699,4 +701,161 @@ TEST(CommandLine, APartialSetOfGyroColumnsOrABadRateExitsTwoNamingTheColumn) {
   EXPECT_EQ(run_strapdown("replay --input " + dir.file("bad.csv") + " --output " + dir.file("sol.csv"), &out), 2);
   EXPECT_THAT(out, HasSubstr("line 3, column 'gyro_y_dps': not a number: 'fast'"));
   EXPECT_FALSE(std::filesystem::exists(dir.file("sol.csv")));
+}
+
+// ---- strapdown swing (issue 12): the installer's compass swing ----
+namespace {
+
+// A planar calibration of the simulated unit (no iron installed): the store a swing starts from.
+void make_calibration(const TempDir& dir) {
+  std::string out;
+  ASSERT_EQ(run_strapdown("simulate --profile swing --duration 70 --output " + dir.file("swing.csv"), &out), 0) << out;
+  ASSERT_EQ(run_strapdown("calibrate --method planar --input " + dir.file("swing.csv") + " --output " + dir.file("cal.bin"), &out), 0)
+      << out;
+}
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A 2 deg misaligned mounting the calibration did not see: the sensor's field rotated about z.
+const char* kMisaligned2deg = "--soft-iron 0.99939,0.034899,0,-0.034899,0.99939,0,0,0,1";
+
+}  // namespace
+
+TEST(CommandLine, SwingOnTheSimulatorFitsStoresAndPrintsTheDeviationCard) {
+  TempDir dir;
+  make_calibration(dir);
+  write(dir.file("answers.txt"), std::string(12, '\n'));
+  std::string out;
+  ASSERT_EQ(run_strapdown("swing --sensors sim --calibration " + dir.file("cal.bin") + " --answers " + dir.file("answers.txt") +
+                              " " + kMisaligned2deg + " --card-png " + dir.file("card.png") + " --card-pdf " + dir.file("card.pdf"),
+                          &out),
+            0)
+      << out;
+  EXPECT_THAT(out, HasSubstr("heading 000: indicated"));
+  EXPECT_THAT(out, HasSubstr("heading 330: indicated"));
+  EXPECT_THAT(out, HasSubstr(" FOR   STEER   residual"));
+  EXPECT_THAT(out, HasSubstr("ACCEPTED: deviation coefficients written to"));
+  double a = 0, b = 0, c = 0, d = 0, e = 0;
+  const auto at = out.find("\nA ");
+  ASSERT_NE(at, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + at, "\nA %lf B %lf C %lf D %lf E %lf", &a, &b, &c, &d, &e), 5) << out;
+  EXPECT_NEAR(std::abs(a), 2.0, 0.2) << out;  // the mounting error is the constant term
+  double before = 0, rms = 0, max = 0;
+  const auto sw = out.find("swing: 12 headings;");
+  ASSERT_NE(sw, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + sw, "swing: 12 headings; deviation before correction rms %lf deg; residual after correction rms %lf deg, max %lf",
+                        &before, &rms, &max), 3) << out;
+  EXPECT_GT(before, 1.8);
+  EXPECT_LT(max, 0.3);  // Table 1 sensors, 5 s averaged at each heading
+  EXPECT_EQ(file_bytes(dir.file("card.png")).substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  EXPECT_EQ(file_bytes(dir.file("card.pdf")).substr(0, 5), "%PDF-");
+  // Stored: `calibration show` reads the coefficients back, and a replay applies them.
+  ASSERT_EQ(run_strapdown("calibration show " + dir.file("cal.bin"), &out), 0);
+  EXPECT_THAT(out, HasSubstr("deviation (swing)      A "));
+  EXPECT_THAT(out, HasSubstr("12 headings"));
+}
+
+TEST(CommandLine, SwingRefusesAHeadingWhileTheAircraftMovesAndStoresNothing) {
+  TempDir dir;
+  make_calibration(dir);
+  const std::string before = file_bytes(dir.file("cal.bin"));
+  write(dir.file("answers.txt"), "\n\n\n");
+  std::string out;
+  EXPECT_EQ(run_strapdown("swing --sensors sim:swing --swing-rate-deg-s 5 --rest-timeout-s 10 --max-tries 2 --calibration " +
+                              dir.file("cal.bin") + " --answers " + dir.file("answers.txt"),
+                          &out),
+            1)
+      << out;
+  EXPECT_THAT(out, HasSubstr("REFUSED heading 000: not at rest"));
+  EXPECT_THAT(out, HasSubstr("turn_gate"));
+  EXPECT_THAT(out, HasSubstr("refused 2 times"));
+  EXPECT_THAT(out, HasSubstr("nothing stored"));
+  // In flight (a standard-rate turn) likewise.
+  EXPECT_EQ(run_strapdown("swing --sensors sim:turn --straight-s 0 --rest-timeout-s 10 --max-tries 1 --calibration " +
+                              dir.file("cal.bin") + " --answers " + dir.file("answers.txt"),
+                          &out),
+            1)
+      << out;
+  EXPECT_THAT(out, HasSubstr("REFUSED heading 000: not at rest"));
+  EXPECT_EQ(file_bytes(dir.file("cal.bin")), before);
+}
+
+TEST(CommandLine, SwingAnswersThatAreNotHeadingsOrRunOutExitTwoNamingTheLine) {
+  TempDir dir;
+  make_calibration(dir);
+  const std::string before = file_bytes(dir.file("cal.bin"));
+  write(dir.file("bad.txt"), "ok\n# a comment\nnorth\n");
+  std::string out;
+  EXPECT_EQ(run_strapdown("swing --calibration " + dir.file("cal.bin") + " --answers " + dir.file("bad.txt"), &out), 2) << out;
+  EXPECT_THAT(out, HasSubstr("line 3: 'north' is not a heading"));
+  write(dir.file("short.txt"), "\n030\n");
+  EXPECT_EQ(run_strapdown("swing --points 8 --calibration " + dir.file("cal.bin") + " --answers " + dir.file("short.txt"), &out), 2);
+  EXPECT_THAT(out, HasSubstr("ended after 2 of 8 headings; nothing stored"));
+  write(dir.file("quit.txt"), "\nquit\n");
+  EXPECT_EQ(run_strapdown("swing --calibration " + dir.file("cal.bin") + " --answers " + dir.file("quit.txt"), &out), 1);
+  EXPECT_THAT(out, HasSubstr("stopped by the installer"));
+  EXPECT_EQ(run_strapdown("swing --points 10 --calibration " + dir.file("cal.bin"), &out), 2);
+  EXPECT_EQ(run_strapdown("swing --sensors iio:x --calibration " + dir.file("cal.bin") + " --answers " + dir.file("quit.txt"), &out), 2);
+  EXPECT_THAT(out, HasSubstr("--sensors must be sim, sim:PROFILE or replay:FILE"));
+  EXPECT_EQ(file_bytes(dir.file("cal.bin")), before);
+}
+
+TEST(CommandLine, SwingWithoutACalibrationExitsTwoSayingCalibrateFirst) {
+  TempDir dir;
+  write(dir.file("answers.txt"), std::string(12, '\n'));
+  std::string out;
+  EXPECT_EQ(run_strapdown("swing --calibration " + dir.file("none.bin") + " --answers " + dir.file("answers.txt"), &out), 2);
+  EXPECT_THAT(out, HasSubstr("calibrate first"));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("none.bin")));
+}
+
+TEST(CommandLine, SwingFromARecordingTakesEachHeadingAtTheNextRestAfterAMove) {
+  // A recorded swing: 8 stops of 10 s on the rose (simulated, with the 2 deg mounting error),
+  // 2 s apart: the gap between stops restarts the node's rates, as the tow from line to line does.
+  TempDir dir;
+  make_calibration(dir);
+  std::ofstream recording(dir.file("rose.csv"));
+  std::string out;
+  for (int i = 0; i < 8; ++i) {
+    const std::string stop = dir.file("stop" + std::to_string(i) + ".csv");
+    ASSERT_EQ(run_strapdown("simulate --profile static --duration 10 --heading-deg " + std::to_string(45 * i) + " " +
+                                kMisaligned2deg + " --seed " + std::to_string(10 + i) + " --output " + stop,
+                            &out),
+              0)
+        << out;
+    std::ifstream in(stop);
+    std::string line;
+    std::getline(in, line);
+    if (i == 0) recording << line << '\n';
+    while (std::getline(in, line)) {
+      const auto comma = line.find(',');
+      char time[32];
+      std::snprintf(time, sizeof time, "%.9f", std::stod(line.substr(0, comma)) + 12.0 * i);
+      recording << time << line.substr(comma) << '\n';
+    }
+  }
+  recording.close();
+  write(dir.file("answers.txt"), std::string(8, '\n'));
+  ASSERT_EQ(run_strapdown("swing --points 8 --sensors replay:" + dir.file("rose.csv") + " --calibration " + dir.file("cal.bin") +
+                              " --answers " + dir.file("answers.txt"),
+                          &out),
+            0)
+      << out;
+  EXPECT_THAT(out, HasSubstr("heading 315: indicated"));
+  EXPECT_THAT(out, HasSubstr("* between swing headings: interpolated"));  // 8 points: 030, 060 ... are not measured
+  double a = 0;
+  const auto at = out.find("\nA ");
+  ASSERT_NE(at, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + at, "\nA %lf", &a), 1);
+  EXPECT_NEAR(std::abs(a), 2.0, 0.2) << out;
+  // One stop too few in the recording for 8 headings plus one more: it ends, nothing stored.
+  write(dir.file("nine.txt"), std::string(8, '\n') + "\n");
+  EXPECT_EQ(run_strapdown("swing --points 12 --sensors replay:" + dir.file("rose.csv") + " --calibration " + dir.file("cal.bin") +
+                              " --answers " + dir.file("nine.txt"),
+                          &out),
+            2);
+  EXPECT_THAT(out, HasSubstr("the recording ended at heading"));
 }

@@ -106,6 +106,14 @@ void print_record(const CalibrationRecord& rec) {
   std::printf("  acc offset             %.4f %.4f %.4f g\n", t.acc_offset_g.x(), t.acc_offset_g.y(), t.acc_offset_g.z());
   std::printf("  acc scale              %.4f %.4f %.4f\n", t.acc_scale.x(), t.acc_scale.y(), t.acc_scale.z());
   std::printf("  tilt zero              pitch %.3f deg, roll %.3f deg\n", t.tilt_zero_pitch_deg, t.tilt_zero_roll_deg);
+  const DeviationCoefficients& d = t.deviation;
+  if (rec.swing_points == 0 && !d.any()) {
+    std::printf("  deviation (swing)      none\n");
+    return;
+  }
+  std::printf("  deviation (swing)      A %+.2f B %+.2f C %+.2f D %+.2f E %+.2f deg; %u headings, residual rms %.2f max %.2f deg\n",
+              d.a_deg, d.b_deg, d.c_deg, d.d_deg, d.e_deg, rec.swing_points, rec.swing_rms_residual_deg,
+              rec.swing_max_residual_deg);
 }
 
 void print_quality(const FitQuality& q, CalibrationMethod method) {

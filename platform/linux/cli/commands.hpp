@@ -27,6 +27,7 @@ Command add_calibrate(CLI::App& app);
 Command add_calibration(CLI::App& app);
 Command add_declination(CLI::App& app);
 Command add_monitor(CLI::App& app);
+Command add_swing(CLI::App& app);
 
 // Loads --config (or the defaults); on error prints every problem and returns nullopt.
 std::optional<NodeConfig> load_config_or_report(const std::string& path);

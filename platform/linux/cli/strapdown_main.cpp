@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   add(add_calibration);
   add(add_declination);
   add(add_monitor);
+  add(add_swing);
   // CLI11 would answer an unknown word in the subcommand's place with "A subcommand is required".
   if (argc > 1 && argv[1][0] != '-') {
     std::string known;
