@@ -187,7 +187,7 @@ bool DeviationCard::write(const std::string& path, bool pdf, std::string& error)
   text_at(cr, px, py - 6, "line = fitted, o = swing (before), x = residual after correction");
   cairo_set_source_rgb(cr, 0.1, 0.3, 0.8);
   for (int h = 0; h <= 360; h += 2) {
-    const double d = c.at_deg(h);
+    const double d = c.at_deg(h + c.at_deg(h));  // delta is of the indicated heading, about h + delta
     if (h == 0) cairo_move_to(cr, x_of(h), y_of(d));
     else cairo_line_to(cr, x_of(h), y_of(d));
   }
