@@ -815,13 +815,14 @@ TEST(CommandLine, SwingWithoutACalibrationExitsTwoSayingCalibrateFirst) {
 TEST(CommandLine, SwingFromARecordingTakesEachHeadingAtTheNextRestAfterAMove) {
   // A recorded swing: 8 stops of 10 s on the rose (simulated, with the 2 deg mounting error),
   // 2 s apart: the gap between stops restarts the node's rates, as the tow from line to line does.
+  // Recorded at 50 Hz, half the configured frame rate: the 5 s averaged are 5 s of the recording.
   TempDir dir;
   make_calibration(dir);
   std::ofstream recording(dir.file("rose.csv"));
   std::string out;
   for (int i = 0; i < 8; ++i) {
     const std::string stop = dir.file("stop" + std::to_string(i) + ".csv");
-    ASSERT_EQ(run_strapdown("simulate --profile static --duration 10 --heading-deg " + std::to_string(45 * i) + " " +
+    ASSERT_EQ(run_strapdown("simulate --profile static --duration 10 --rate 50 --heading-deg " + std::to_string(45 * i) + " " +
                                 kMisaligned2deg + " --seed " + std::to_string(10 + i) + " --output " + stop,
                             &out),
               0)
@@ -845,6 +846,7 @@ TEST(CommandLine, SwingFromARecordingTakesEachHeadingAtTheNextRestAfterAMove) {
             0)
       << out;
   EXPECT_THAT(out, HasSubstr("heading 315: indicated"));
+  EXPECT_THAT(out, ::testing::Not(HasSubstr("REFUSED")));
   EXPECT_THAT(out, HasSubstr("* between swing headings: interpolated"));  // 8 points: 030, 060 ... are not measured
   double a = 0;
   const auto at = out.find("\nA ");

@@ -5,6 +5,7 @@
 // five deviation coefficients (libraries/compass_swing), prints the deviation card (text, and PNG
 // and PDF on request: libraries/deviation_card) and commits the coefficients to the calibration
 // store, where the node applies them. Sensors as `run`: the built-in simulator or a recording.
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <unistd.h>
+#include <vector>
 
 #include "components/calibration_store/calibration_store.hpp"
 #include "interfaces/flags.hpp"
@@ -78,7 +80,6 @@ class SwingSource {
   virtual bool next(AttitudeSolution& out) = 0;
   virtual bool must_move_first() const { return false; }
   virtual std::string error() const { return {}; }
-  virtual double period_s() const = 0;
 };
 
 class SimSource final : public SwingSource {
@@ -109,7 +110,6 @@ class SimSource final : public SwingSource {
     out = latest_.latest;
     return latest_.fresh;
   }
-  double period_s() const override { return 1.0 / config_.frame.rate_Hz; }
 
  private:
   NodeConfig config_;
@@ -127,7 +127,7 @@ class SimSource final : public SwingSource {
 class RecordingSource final : public SwingSource {
  public:
   RecordingSource(const NodeConfig& config, SensorsCsvReader& reader, const CalibrationSource& calibration)
-      : reader_(reader), period_s_(1.0 / config.frame.rate_Hz) {
+      : reader_(reader) {
     TopologyPorts ports;
     ports.recording = &port_;
     ports.schedule = &schedule_;
@@ -152,11 +152,9 @@ class RecordingSource final : public SwingSource {
   std::string error() const override {
     return status_ == SensorsCsvReader::Status::kError ? reader_.error() : std::string("the recording ended");
   }
-  double period_s() const override { return period_s_; }
 
  private:
   SensorsCsvReader& reader_;
-  double period_s_;
   StreamedSamplePort port_;
   SimClock schedule_;
   SimClock timer_;
@@ -189,17 +187,17 @@ struct Measurement {
 
 // Waits for the node to be at rest with a valid heading, then averages average_s of it (a
 // circular mean); any movement restarts the window. Not at rest for rest_timeout_s: refused.
+// Both in the solutions' own time, so a recording at any rate means the same seconds.
 Measurement measure(SwingSource& source, const MotionGates& gates, bool specific_force, double average_s, double timeout_s) {
   Measurement m;
-  const auto needed = static_cast<long>(std::ceil(average_s / source.period_s()));
-  const auto limit = static_cast<long>(std::ceil(timeout_s / source.period_s()));
   bool moved = !source.must_move_first();
   double sum_sin = 0, sum_cos = 0;
   std::vector<double> headings;
-  headings.reserve(static_cast<std::size_t>(needed));
   AttitudeSolution s;
   std::string last_why = "no solution yet";
-  for (long frame = 0; frame < limit || !moved; ++frame) {
+  bool started = false, resting = false;
+  TimeNs point_start_ns = 0, rest_start_ns = 0;
+  while (true) {
     if (StopSignals::received() != 0 || !source.next(s)) {
       m.why = source.error();
       return m;
@@ -207,19 +205,31 @@ Measurement measure(SwingSource& source, const MotionGates& gates, bool specific
     const bool rest = gates.at_rest(s, specific_force) && s.heading_valid;
     if (!moved) {  // a recording: wait for the turn to the next heading before taking a rest
       moved = !rest;
-      frame = -1;
       continue;
+    }
+    if (!started) {
+      started = true;
+      point_start_ns = s.time_ns;
     }
     if (!rest) {
       last_why = why_not_at_rest(s);
       headings.clear();
       sum_sin = sum_cos = 0;
+      resting = false;
+      if (to_seconds(s.time_ns - point_start_ns) >= timeout_s) break;
       continue;
+    }
+    if (!resting) {
+      resting = true;
+      rest_start_ns = s.time_ns;
     }
     headings.push_back(s.heading_mag_deg);
     sum_sin += std::sin(deg_to_rad(s.heading_mag_deg));
     sum_cos += std::cos(deg_to_rad(s.heading_mag_deg));
-    if (static_cast<long>(headings.size()) >= needed) {
+    // average_s of samples: from the first to the last plus one sample's spacing.
+    const double span_s = to_seconds(s.time_ns - rest_start_ns) * static_cast<double>(headings.size()) /
+                          std::max<double>(1.0, static_cast<double>(headings.size() - 1));
+    if (headings.size() >= 2 && span_s >= average_s) {
       m.outcome = Measurement::Outcome::kOk;
       m.indicated_deg = wrap_360(rad_to_deg(std::atan2(sum_sin, sum_cos)));
       double sq = 0;
@@ -227,6 +237,7 @@ Measurement measure(SwingSource& source, const MotionGates& gates, bool specific
       m.spread_deg = std::sqrt(sq / static_cast<double>(headings.size()));
       return m;
     }
+    if (to_seconds(s.time_ns - point_start_ns) >= timeout_s) break;
   }
   m.outcome = Measurement::Outcome::kRefused;
   char why[300];
