@@ -756,6 +756,18 @@ TEST(CommandLine, SwingOnTheSimulatorFitsStoresAndPrintsTheDeviationCard) {
   ASSERT_EQ(run_strapdown("calibration show " + dir.file("cal.bin"), &out), 0);
   EXPECT_THAT(out, HasSubstr("deviation (swing)      A "));
   EXPECT_THAT(out, HasSubstr("12 headings"));
+  // A second swing measures the compass without the first one's correction: it replaces the
+  // coefficients (A about 2 deg again), it does not stack a correction on a correction (A about 0).
+  ASSERT_EQ(run_strapdown("swing --sensors sim --calibration " + dir.file("cal.bin") + " --answers " + dir.file("answers.txt") +
+                              " " + kMisaligned2deg,
+                          &out),
+            0)
+      << out;
+  const auto again = out.find("\nA ");
+  ASSERT_NE(again, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + again, "\nA %lf", &a), 1);
+  EXPECT_NEAR(std::abs(a), 2.0, 0.2) << out;
+  EXPECT_THAT(out, HasSubstr("sequence 3"));
 }
 
 TEST(CommandLine, SwingRefusesAHeadingWhileTheAircraftMovesAndStoresNothing) {
@@ -860,4 +872,24 @@ TEST(CommandLine, SwingFromARecordingTakesEachHeadingAtTheNextRestAfterAMove) {
                           &out),
             2);
   EXPECT_THAT(out, HasSubstr("the recording ended at heading"));
+}
+
+TEST(CommandLine, SwingOnTheSimulatorStandsTheAircraftOnMagneticHeadingsWhateverTheDeclination) {
+  // The rose's lines are magnetic: with 10 deg of declination and no iron error, no deviation.
+  TempDir dir;
+  make_calibration(dir);
+  write(dir.file("decl.toml"), "[sim]\ndeclination_deg = 10.0\n");
+  write(dir.file("answers.txt"), std::string(8, '\n'));
+  std::string out;
+  ASSERT_EQ(run_strapdown("swing --points 8 --no-store --config " + dir.file("decl.toml") + " --calibration " + dir.file("cal.bin") +
+                              " --answers " + dir.file("answers.txt"),
+                          &out),
+            0)
+      << out;
+  double a = 99;
+  const auto at = out.find("\nA ");
+  ASSERT_NE(at, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + at, "\nA %lf", &a), 1);
+  EXPECT_LT(std::abs(a), 0.2) << out;
+  EXPECT_THAT(out, HasSubstr("not stored (--no-store)"));
 }

@@ -91,7 +91,8 @@ class SimSource final : public SwingSource {
     node_.reset();
     sensor_.reset();
     sim::ProfileOptions p = profile_;
-    p.heading_deg = magnetic_deg;
+    // The rose's lines are magnetic; the simulated aircraft's heading is true.
+    p.heading_deg = magnetic_deg + config_.sim.declination_deg;
     p.seed = config_.sim.seed + placements_++;
     trajectory_.emplace(p);
     clock_.set_ns(0);
