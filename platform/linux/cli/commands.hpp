@@ -29,6 +29,7 @@ Command add_declination(CLI::App& app);
 Command add_monitor(CLI::App& app);
 Command add_iio(CLI::App& app);
 Command add_record(CLI::App& app);
+Command add_swing(CLI::App& app);
 
 // Loads --config (or the defaults); on error prints every problem and returns nullopt.
 std::optional<NodeConfig> load_config_or_report(const std::string& path);

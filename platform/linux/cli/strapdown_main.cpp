@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   add(add_monitor);
   add(add_iio);
   add(add_record);
+  add(add_swing);
   // CLI11 would answer an unknown word in the subcommand's place with "A subcommand is required".
   if (argc > 1 && argv[1][0] != '-') {
     std::string known;
