@@ -1,5 +1,6 @@
 // set_reset_sequencer: the application note's set/reset offset cancellation (eqs. 5-7) as an
-// explicit state machine driving the strap and the ADC through the sensor port.
+// explicit state machine driving the strap and the ADC through the sensor port. It never waits:
+// a settle time is a wake-up the executive schedules (Runnable::wake_up_ns).
 #pragma once
 
 #include <cstdint>
@@ -16,21 +17,25 @@ namespace strapdown {
 class SetResetSequencer final : public Runnable {
  public:
   enum class State : std::uint8_t {
-    kIdle,         // first state; a fault returns here
-    kSetPulse,
-    kSetSettle,
+    kIdle,         // first state; a fault returns here; a frame's work ends here
+    kSetPulse,     // only when the strap is not already SET (start-up, after a fault)
+    kSetSettle,    // normally over already: the SET pulse fired at the end of the last cycle
     kSetSample,
     kResetPulse,
-    kResetSettle,
+    kResetSettle,  // the one wait of a normal cycle: a wake-up
     kResetSample,
     kCompute,
+    kArmSet,       // SET pulse for the next cycle and the readings between; then publish
   };
 
-  // Its config: [set_reset], and [mag] for counts per gauss.
+  // Its config: [set_reset], and [mag] for counts per gauss. `clock` must be the clock the
+  // executive sleeps on (the schedule clock): wake-up times are on it.
   SetResetSequencer(const SetResetConfig& set_reset, const MagConfig& mag, SensorPort& sensor, ClockPort& clock,
                     MeasurementQueue& out);
 
+  // Starts a frame's work (from kIdle) or resumes it after a wake-up.
   void run(const FrameContext& frame) override;
+  TimeNs wake_up_ns() const override { return wake_up_ns_; }
 
   State state() const { return state_; }
   // Tracked sensor + amplifier offset, expressed as the field it would fake, milligauss.
@@ -45,8 +50,9 @@ class SetResetSequencer final : public Runnable {
   const Counters& counters() const { return counters_; }
 
  private:
-  void full_cycle(TimeNs now_ns);
-  void set_only_reading(TimeNs now_ns);
+  void start_frame();
+  void advance();
+  void single_reading();
   void fault(FlagWord which, TimeNs now_ns);
   void track_offset(const Eigen::Vector3d& offset_counts, TimeNs now_ns);
 
@@ -58,17 +64,24 @@ class SetResetSequencer final : public Runnable {
   // Configuration, fixed at construction
   TimeNs set_settle_ns_;
   TimeNs reset_settle_ns_;
-  TimeNs cycle_period_ns_;
+  std::uint32_t cycle_every_frames_;
   double offset_filter_tau_s_;
   double drift_limit_counts_;
   double counts_per_G_;
 
   State state_ = State::kIdle;
-  TimeNs next_cycle_ns_ = 0;
-  TimeNs last_cycle_start_ns_ = 0;
-  bool cycle_pending_ = true;        // the next run starts a full cycle regardless of time
+  TimeNs wake_up_ns_ = kNoWakeUp;
+  SetResetMeasurement cycle_{};      // the full cycle in progress (it spans a wake-up)
+  TimeNs set_time_ns_ = 0;           // start of the cycle's SET conversion
+  TimeNs reset_time_ns_ = 0;         // start of its RESET conversion
+  TimeNs reset_pulse_ns_ = 0;
+  bool strap_set_ = false;           // the strap is in its SET orientation, pulsed at set_pulse_ns_
+  TimeNs set_pulse_ns_ = 0;
+  std::uint32_t frames_since_cycle_ = 0;
+  bool cycle_pending_ = true;        // the next frame runs a full cycle whatever the count
   bool offset_known_ = false;
-  Eigen::Vector3d tracked_offset_counts_{0, 0, 0};
+  Eigen::Vector3d cycle_offset_counts_{0, 0, 0};     // the last full cycle's, used until the next
+  Eigen::Vector3d tracked_offset_counts_{0, 0, 0};   // low-passed: status and the drift check
   Eigen::Vector3d reference_offset_counts_{0, 0, 0};  // the first offset after start
   TimeNs last_track_ns_ = 0;
   FlagWord sticky_faults_ = 0;       // held until a clean full cycle

@@ -24,6 +24,24 @@ void CyclicExecutive::run_frame(TimeNs frame_time_ns) {
     if (frame_index_ % static_cast<std::uint64_t>(t.divisor) != 0) continue;
     const TimeNs start_ns = timer_.now_ns();
     t.runnable->run(frame);
+    // A task waiting on the hardware asks to be woken: sleep on the schedule clock (the core is
+    // free meanwhile) and resume it before any later task, which may need what it produces. A
+    // task that keeps asking is cut off after kMaxWakeUps and counted as an overrun, so a frame
+    // always ends.
+    int wake_ups = 0;
+    for (TimeNs wake_ns = t.runnable->wake_up_ns(); wake_ns != kNoWakeUp; wake_ns = t.runnable->wake_up_ns()) {
+      if (wake_ups == kMaxWakeUps) {
+        ++t.stats.wake_up_limit_count;
+        ++t.stats.overruns;
+        ++overrun_count_;
+        break;
+      }
+      ++wake_ups;
+      schedule_.sleep_until_ns(wake_ns);
+      t.runnable->run(frame);
+    }
+    t.stats.wake_ups += static_cast<std::uint64_t>(wake_ups);
+    // The elapsed time includes the sleeps: it is how long the task held the frame.
     const double elapsed_us = static_cast<double>(timer_.now_ns() - start_ns) * 1e-3;
     t.stats.last_us = elapsed_us;
     if (elapsed_us > t.stats.max_us) t.stats.max_us = elapsed_us;

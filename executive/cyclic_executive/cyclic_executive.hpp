@@ -19,11 +19,15 @@ struct TaskStats {
   double max_us = 0.0;
   std::uint64_t runs = 0;
   std::uint32_t overruns = 0;
+  std::uint64_t wake_ups = 0;              // times the task was resumed after a requested wake-up
+  std::uint32_t wake_up_limit_count = 0;   // frames it asked for more than kMaxWakeUps (an overrun)
 };
 
 class CyclicExecutive {
  public:
   static constexpr std::size_t kMaxTasks = 16;
+  // Wake-ups one task may ask for in one frame (the set/reset sequencer needs at most two).
+  static constexpr int kMaxWakeUps = 8;
 
   // schedule: the frame clock (sleeps happen on it). timer: measures execution time; on the
   // node both are CLOCK_MONOTONIC, in replay the schedule clock is the recording's.
@@ -33,6 +37,8 @@ class CyclicExecutive {
   bool add_task(std::string_view name, Runnable& task, double budget_us, int divisor = 1);
 
   // Runs one frame scheduled at frame_time_ns (replay calls this at each recorded time stamp).
+  // A task that asks for a wake-up (Runnable::wake_up_ns) is resumed at that time, after a sleep
+  // on the schedule clock, before the next task runs.
   void run_frame(TimeNs frame_time_ns);
 
   // Runs frames on the schedule clock until `frames` have run (0 = forever) or stop is set.

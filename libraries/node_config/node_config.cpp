@@ -140,6 +140,11 @@ class Section {
     out = values;
   }
 
+  // A key that an older release had: an error that says what took its place.
+  void replaced(const char* key, const char* by) {
+    if (find(key) != nullptr) error(key, std::string("is no longer read: use ") + by);
+  }
+
   template <typename Enum>
   void choice(const char* key, Enum& out, std::initializer_list<std::pair<const char*, Enum>> options) {
     const toml::node* node = find(key);
@@ -269,7 +274,8 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     Section s = section("set_reset");
     s.number("set_settle_us", c.set_reset.set_settle_us, 0.0, 5000.0);
     s.number("reset_settle_us", c.set_reset.reset_settle_us, 0.0, 5000.0);
-    s.number("cycle_period_ms", c.set_reset.cycle_period_ms, 0.1, 60000.0);
+    s.integer("cycle_every_frames", c.set_reset.cycle_every_frames, 1, 1000);
+    s.replaced("cycle_period_ms", "set_reset.cycle_every_frames (a count of frames; 1 = every frame)");
     s.number("offset_filter_tau_s", c.set_reset.offset_filter_tau_s, 0.0, 1e6);
     s.number("offset_drift_limit_mG", c.set_reset.offset_drift_limit_mG, 0.01, 10000.0);
     s.finish();

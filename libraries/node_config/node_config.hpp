@@ -86,8 +86,8 @@ struct TempConfig {
 struct SetResetConfig {
   double set_settle_us = 50.0;     // wait after the SET pulse before converting
   double reset_settle_us = 50.0;   // wait after the RESET pulse before converting
-  double cycle_period_ms = 10.0;   // a full set/reset cycle this often (at most once per frame);
-                                   // reset-state readings corrected by the tracked offset between
+  int cycle_every_frames = 1;      // a full set/reset cycle every Nth frame; the frames between
+                                   // read once (strap SET) and subtract the tracked offset
   double offset_filter_tau_s = 5.0;   // low-pass time constant of the tracked offset
   double offset_drift_limit_mG = 30.0;  // |offset - start-up offset| beyond this: sensor fault
   bool operator==(const SetResetConfig&) const = default;

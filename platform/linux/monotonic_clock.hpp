@@ -11,20 +11,15 @@ namespace strapdown {
 
 class MonotonicClock final : public ClockPort {
  public:
-  static constexpr TimeNs kSpinBelowNs = 500 * kNsPerUs;
   TimeNs now_ns() override {
     timespec ts{};
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return static_cast<TimeNs>(ts.tv_sec) * kNsPerSecond + ts.tv_nsec;
   }
+  // Every wait sleeps, the strap's tens of microseconds too: a spun wait is a core's time burnt
+  // for nothing, and the sequencer asks for its settle times as wake-ups of the executive.
+  // (A waking thread is late by the process's timer slack: apply_realtime lowers it.)
   void sleep_until_ns(TimeNs t_ns) override {
-    // Strap settle waits are tens of microseconds: a sleep would hand the CPU away for a whole
-    // scheduler tick under load, so short waits spin, as a microcontroller's delay_us would.
-    if (t_ns - now_ns() < kSpinBelowNs) {
-      while (now_ns() < t_ns) {
-      }
-      return;
-    }
     timespec ts{};
     ts.tv_sec = static_cast<time_t>(t_ns / kNsPerSecond);
     ts.tv_nsec = static_cast<long>(t_ns % kNsPerSecond);

@@ -1,6 +1,7 @@
 #include "platform/linux/realtime.hpp"
 
 #include <sched.h>
+#include <sys/prctl.h>
 #include <sys/mman.h>
 
 #include <cerrno>
@@ -25,6 +26,10 @@ std::string errno_text(int error) { return std::strerror(error); }
 
 RealtimeOutcome apply_realtime(const RealtimeSettings& s) {
   RealtimeOutcome out;
+  // Always, and not reported: a sleeping thread under the default scheduler wakes up to its timer
+  // slack late (50 us by default), as long again as the strap's settle wake-up itself. SCHED_FIFO
+  // has no slack anyway. It cannot fail for a value this size.
+  if (s.timer_slack_ns > 0) prctl(PR_SET_TIMERSLACK, static_cast<unsigned long>(s.timer_slack_ns));
   if (s.lock_memory) {
     if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
       out.applied.push_back("memory locked (mlockall)");

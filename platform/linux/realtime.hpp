@@ -16,6 +16,7 @@ struct RealtimeSettings {
   std::vector<int> cpu_affinity;     // CPUs to run on; empty: any
   bool lock_memory = false;          // mlockall(MCL_CURRENT | MCL_FUTURE)
   std::uint32_t prefault_stack_kB = 0;  // touch this much stack now so the loop never faults on it
+  std::uint32_t timer_slack_ns = 1000;  // how late the kernel may wake a sleep (prctl); 0: its default
 };
 
 struct RealtimeOutcome {

@@ -58,7 +58,7 @@ void BM_SetResetSequencerFullCycle(benchmark::State& state) {
   std::uint64_t i = 0;
   for (auto _ : state) {
     clock.set_ns(static_cast<TimeNs>(i) * 10 * kNsPerMs);
-    seq.run({i++, clock.now_ns(), 0.01});
+    run_through_wake_ups(seq, {i++, clock.now_ns(), 0.01}, clock);
     out.pop(m);
     benchmark::DoNotOptimize(m);
   }

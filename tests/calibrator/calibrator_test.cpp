@@ -65,7 +65,7 @@ Flight fly(const NodeConfig& config, sim::ProfileOptions p, double duration_s) {
     const TimeNs t = static_cast<TimeNs>(std::llround(static_cast<double>(i) * 1e9 / config.frame.rate_Hz));
     clock.set_ns(t);
     const FrameContext frame{i, t, 1.0 / config.frame.rate_Hz};
-    sequencer.run(frame);
+    run_through_wake_ups(sequencer, frame, clock);
     acquisition.run(frame);
     SensorSample s;
     if (!queue.pop(s)) continue;

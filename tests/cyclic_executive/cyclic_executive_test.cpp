@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,32 @@ class Probe final : public Runnable {
   std::string name_;
   std::vector<std::string>& log_;
   SimClock* burn_clock_;
+};
+
+// Asks for `wake_ups` wake-ups, each `step_ns` after the time it runs at, every frame; logs the
+// schedule-clock time of each run.
+class WakingProbe final : public Runnable {
+ public:
+  WakingProbe(std::vector<std::string>& log, SimClock& clock, int wake_ups, TimeNs step_ns)
+      : log_(log), clock_(clock), wake_ups_(wake_ups), step_ns_(step_ns) {}
+  void run(const FrameContext& f) override {
+    // snprintf, not string concatenation: GCC 12 warns falsely (-Wrestrict) on the latter.
+    char entry[64];
+    std::snprintf(entry, sizeof entry, "w%llu@%lld", static_cast<unsigned long long>(f.frame_index),
+                  static_cast<long long>(clock_.now_ns()));
+    log_.emplace_back(entry);
+    wake_ns_ = done_ < wake_ups_ || wake_ups_ < 0 ? clock_.now_ns() + step_ns_ : kNoWakeUp;
+    done_ = wake_ns_ == kNoWakeUp ? 0 : done_ + 1;
+  }
+  TimeNs wake_up_ns() const override { return wake_ns_; }
+
+ private:
+  std::vector<std::string>& log_;
+  SimClock& clock_;
+  int wake_ups_;  // < 0: forever
+  TimeNs step_ns_;
+  int done_ = 0;
+  TimeNs wake_ns_ = kNoWakeUp;
 };
 
 // A clock that can be made to jump while the executive sleeps on it.
@@ -198,4 +225,57 @@ TEST(CyclicExecutive, RefusesMoreTasksThanItsTable) {
   CyclicExecutive e(clock, timer, 100.0);
   for (std::size_t i = 0; i < CyclicExecutive::kMaxTasks; ++i) EXPECT_TRUE(e.add_task("a", a, 1));
   EXPECT_FALSE(e.add_task("a", a, 1));
+}
+
+TEST(CyclicExecutive, ATaskAskingForAWakeUpIsResumedAtThatTimeBeforeTheNextTaskRuns) {
+  SimClock clock, timer;
+  std::vector<std::string> log;
+  WakingProbe w(log, clock, 2, 50 * kNsPerUs);
+  Probe next("n", log);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("w", w, 1e6);
+  e.add_task("n", next, 100);
+  e.run_realtime(2);
+  EXPECT_EQ(log, (std::vector<std::string>{"w0@0", "w0@50000", "w0@100000", "n0", "w1@10000000", "w1@10050000",
+                                           "w1@10100000", "n1"}));
+  EXPECT_EQ(e.stats(0).wake_ups, 4u);
+  EXPECT_EQ(e.frame_late_count(), 0u);
+}
+
+TEST(CyclicExecutive, TheSleepBetweenATasksWakeUpsCountsInItsExecutionTime) {
+  SimClock clock;  // the timer too: the sleeps are seen by it
+  std::vector<std::string> log;
+  WakingProbe w(log, clock, 2, 50 * kNsPerUs);
+  CyclicExecutive e(clock, clock, 100.0);
+  e.add_task("w", w, 99.0);
+  e.run_realtime(1);
+  EXPECT_DOUBLE_EQ(e.stats(0).max_us, 100.0);
+  EXPECT_EQ(e.stats(0).overruns, 1u);
+}
+
+TEST(CyclicExecutive, ATaskThatKeepsAskingForWakeUpsIsCutOffAndCountedAsAnOverrun) {
+  SimClock clock, timer;
+  std::vector<std::string> log;
+  WakingProbe w(log, clock, -1, 10 * kNsPerUs);
+  Probe next("n", log);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("w", w, 1e6);
+  e.add_task("n", next, 100);
+  e.run_realtime(1);
+  EXPECT_EQ(log.size(), static_cast<std::size_t>(1 + CyclicExecutive::kMaxWakeUps + 1));
+  EXPECT_EQ(log.back(), "n0");  // the frame went on
+  EXPECT_EQ(e.stats(0).wake_up_limit_count, 1u);
+  EXPECT_EQ(e.stats(0).overruns, 1u);
+  EXPECT_EQ(e.overrun_count(), 1u);
+}
+
+TEST(CyclicExecutive, ReplayFramesRunATasksWakeUpsOnTheScheduleClockToo) {
+  SimClock clock, timer;
+  std::vector<std::string> log;
+  WakingProbe w(log, clock, 1, 50 * kNsPerUs);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("w", w, 1e6);
+  clock.set_ns(7 * kNsPerSecond);
+  e.run_frame(7 * kNsPerSecond);
+  EXPECT_EQ(log, (std::vector<std::string>{"w0@7000000000", "w0@7000050000"}));
 }

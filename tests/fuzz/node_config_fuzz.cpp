@@ -67,7 +67,7 @@ void check_ranges(const NodeConfig& c) {
   IN_RANGE(c.temp.stuck_count, 0, 100000);
   IN_RANGE(c.set_reset.set_settle_us, 0.0, 5000.0);
   IN_RANGE(c.set_reset.reset_settle_us, 0.0, 5000.0);
-  IN_RANGE(c.set_reset.cycle_period_ms, 0.1, 60000.0);
+  IN_RANGE(c.set_reset.cycle_every_frames, 1, 1000);
   IN_RANGE(c.set_reset.offset_filter_tau_s, 0.0, 1e6);
   IN_RANGE(c.set_reset.offset_drift_limit_mG, 0.01, 10000.0);
   FUZZ_CHECK((c.set_reset.set_settle_us + c.set_reset.reset_settle_us) * 1e-3 < 1000.0 / c.frame.rate_Hz,

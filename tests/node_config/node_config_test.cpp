@@ -228,3 +228,26 @@ TEST(NodeConfig, ASensorIdWithAnEmbeddedNulIsRefused) {
       << "a path would name another file";
   EXPECT_TRUE(parse_config("[calibration]\nsensor_id = \"mmc-01x\"\n", "t").config.has_value());
 }
+
+TEST(NodeConfig, SetResetEveryNthFrameIsACountFromOneToAThousandDefaultEveryFrame) {
+  EXPECT_EQ(NodeConfig{}.set_reset.cycle_every_frames, 1);
+  const ConfigResult ten = parse_config("[set_reset]\ncycle_every_frames = 10\n", "t");
+  ASSERT_TRUE(ten.config.has_value()) << all_errors(ten);
+  EXPECT_EQ(ten.config->set_reset.cycle_every_frames, 10);
+  EXPECT_TRUE(parse_config("[set_reset]\ncycle_every_frames = 1000\n", "t").config.has_value());
+  for (const char* bad : {"0", "-3", "1001"}) {
+    const ConfigResult r = parse_config(std::string("[set_reset]\ncycle_every_frames = ") + bad + "\n", "t");
+    EXPECT_FALSE(r.config.has_value()) << bad;
+    EXPECT_THAT(all_errors(r), HasSubstr(std::string("key 'set_reset.cycle_every_frames' = ") + bad +
+                                         " is out of range [1, 1000]"));
+  }
+  EXPECT_THAT(all_errors(parse_config("[set_reset]\ncycle_every_frames = 2.5\n", "t")),
+              HasSubstr("key 'set_reset.cycle_every_frames' must be an integer"));
+}
+
+TEST(NodeConfig, TheOldSetResetPeriodKeyIsRefusedNamingTheKeyThatReplacedIt) {
+  const ConfigResult r = parse_config("[set_reset]\ncycle_period_ms = 10.0\n", "t");
+  EXPECT_FALSE(r.config.has_value());
+  EXPECT_THAT(all_errors(r), HasSubstr("key 'set_reset.cycle_period_ms' is no longer read: use set_reset.cycle_every_frames"));
+  EXPECT_THAT(all_errors(r), ::testing::Not(HasSubstr("unknown key")));
+}

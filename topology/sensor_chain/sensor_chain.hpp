@@ -13,20 +13,23 @@ namespace strapdown {
 class SensorChain {
  public:
   SensorChain(const NodeConfig& config, SensorPort& sensor, ClockPort& clock)
-      : sequencer_(config.set_reset, config.mag, sensor, clock, measurements_),
+      : clock_(clock),
+        sequencer_(config.set_reset, config.mag, sensor, clock, measurements_),
         acquisition_(config.mag, config.acc, config.temp, config.attitude, &measurements_, nullptr, samples_, nullptr,
                      config.gyro) {}
   SensorChain(const SensorChain&) = delete;
   SensorChain& operator=(const SensorChain&) = delete;
 
-  // One frame of both components; false when no sample came out of it.
+  // One frame of both components (the strap's settle times as sleeps on the clock, as the
+  // executive does); false when no sample came out of it.
   bool step(const FrameContext& frame, SensorSample& out) {
-    sequencer_.run(frame);
+    run_through_wake_ups(sequencer_, frame, clock_);
     acquisition_.run(frame);
     return samples_.pop(out);
   }
 
  private:
+  ClockPort& clock_;
   MeasurementQueue measurements_;
   SampleQueue samples_;
   SetResetSequencer sequencer_;
