@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# CPU (getrusage), resident memory and sample-to-write() latency of the node's main job, at the
-# default rates and at 10x the frame rate, over SECONDS (default 60) each. Figures for
+# CPU (getrusage), resident memory and sample-to-write() latency of the node's main job, over
+# SECONDS (default 60) each: at the default rates with set/reset every frame, the same with
+# set/reset every 10th frame, at 10x the frame rate, and next to them the floor
+# (tools/node_floor/node_floor.c: sleep to each frame + the README's equations + as many candump
+# writes per second as the node sent, nothing else), run in between. Figures for
 # docs/performance.md; runs in real time, so it is not part of tools/test.sh.
-#   tools/measure-node.sh [SECONDS]            the two rates, on the machine as it is
+#   tools/measure-node.sh [SECONDS]            the runs above, on the machine as it is
 #   tools/measure-node.sh SECONDS --under-load one busy loop per core, the node at the default
 #                                              scheduler and then SCHED_FIFO 50 + mlockall
 #                                              ([realtime], needs root or CAP_SYS_NICE/IPC_LOCK)
@@ -32,11 +35,22 @@ if [ "${2:-}" = "--under-load" ]; then
   done
   exit 0
 fi
-for run in "default 100 Hz:" "10x, 1000 Hz:--config $work/rate10x.toml"; do
-  label=${run%%:*}
-  args=${run#*:}
-  echo "== $label ($seconds s, simulated flight, CANaerospace frames to a candump log)"
+cc -O2 -o "$work/node_floor" tools/node_floor/node_floor.c -lm
+printf '[set_reset]\ncycle_every_frames = 10\n' > "$work/every10.toml"
+filter='frames,|latency|resources|set_reset|attitude_heading|output_publisher|frames sent'
+node() {
   # shellcheck disable=SC2086
-  build/bin/strapdown run --duration "$seconds" --can-log "$work/can.log" --calibration "$work/none.bin" $args 2>/dev/null |
-    grep -E 'frames,|latency|resources|set_reset|attitude_heading|output_publisher'
-done
+  build/bin/strapdown run --duration "$seconds" --can-log "$work/can.log" --calibration "$work/none.bin" "$@" 2>/dev/null |
+    grep -E "$filter" | tee "$work/last.txt"
+}
+echo "== default 100 Hz, set/reset every frame ($seconds s, simulated flight, CANaerospace frames to a candump log)"
+node
+# The floor writes as many lines per second as the node just did.
+sent=$(sed -n 's/.* \([0-9]*\) frames sent.*/\1/p' "$work/last.txt")
+echo "== floor: sleep + equations + the same writes ($((sent / seconds)) lines/s), 100 Hz"
+"$work/node_floor" "$seconds" 100 "$((sent / seconds))" "$work/floor.log"
+echo "== default 100 Hz, set/reset every 10th frame"
+node --config "$work/every10.toml"
+echo "== 10x, 1000 Hz, set/reset every frame"
+node --config "$work/rate10x.toml"
+echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)"

@@ -79,6 +79,46 @@ TEST(EndToEnd, Table1NoiseHeadingErrorIsWhatTheSensorsAllowAtEveryDip) {
   }
 }
 
+// Set/reset every 10th frame (the frames between: one conversion minus the last cycle's offset)
+// against every frame, with Table 1 noise while the head warms up at 0.1 degC/s (its bridge
+// offset drifts with it, 2.4 mG of fake field over the minute). Per sample on a tilt sweep (no
+// low-pass) both stay within the bound of the test above; a frame between cycles is one
+// conversion where a cycle averages two, so its noise and 12-bit quantization are up to sqrt(2)
+// larger there (measured: 0.125 -> 0.156 deg rms). With the node's default low-pass, held still,
+// the difference is within 15 % (measured 0.091 vs 0.099 deg rms).
+namespace {
+double heading_rms_deg(int cycle_every_frames, const std::string& profile_args, bool per_sample) {
+  TempDir dir;
+  const std::string config = dir.file("c.toml");
+  std::ofstream(config) << "[attitude]\nfilter_tau_s = " << (per_sample ? "0.0" : "0.1")
+                        << "\n[sim]\ntemp_start_C = 0.0\ntemp_rate_C_per_s = 0.1\n"
+                        << "[set_reset]\ncycle_every_frames = " << cycle_every_frames << "\n";
+  const FlightRecord r = simulate_and_replay(dir, profile_args + " --config " + config, "--config " + config);
+  EXPECT_EQ(r.solution.size(), 6000u);
+  return errors(r).heading_rms;
+}
+}  // namespace
+
+TEST(EndToEnd, SetResetEveryTenthFrameKeepsTheHeadingWithinTheSameBoundWhileTheOffsetDrifts) {
+  const double dip = 60.0;
+  const double h_G = 0.5 * std::cos(dip * M_PI / 180.0);
+  const double bound_deg = 1.5 * std::hypot(0.55e-3 / h_G, 0.0005 * std::tan(dip * M_PI / 180.0)) * 180.0 / M_PI;
+  const std::string sweep = "--profile tilt-sweep --tilt-limit-deg 45 --duration 60 --rate 100 --dip-deg 60 --field-G 0.5";
+  const double sweep_1 = heading_rms_deg(1, sweep, true), sweep_10 = heading_rms_deg(10, sweep, true);
+  const std::string still =
+      "--profile static --heading-deg 123 --pitch-deg 8 --roll-deg -12 --duration 60 --rate 100 --dip-deg 60 --field-G 0.5";
+  const double still_1 = heading_rms_deg(1, still, false), still_10 = heading_rms_deg(10, still, false);
+  std::printf("heading rms, set/reset every frame vs every 10th: tilt sweep per sample %.4f vs %.4f deg (bound %.4f); "
+              "held still, default low-pass %.4f vs %.4f deg\n",
+              sweep_1, sweep_10, bound_deg, still_1, still_10);
+  EXPECT_LT(sweep_1, bound_deg);
+  EXPECT_LT(sweep_10, bound_deg);
+  EXPECT_LT(sweep_10, std::sqrt(2.0) * sweep_1);
+  EXPECT_LT(still_1, bound_deg);
+  EXPECT_LT(still_10, bound_deg);
+  EXPECT_LT(still_10, 1.15 * still_1);
+}
+
 namespace {
 
 // The turn-profile claims: heading and (compass-only) attitude invalid from at most 1 s after
