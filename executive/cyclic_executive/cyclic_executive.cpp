@@ -19,10 +19,12 @@ bool CyclicExecutive::add_task(std::string_view name, Runnable& task, double bud
 
 void CyclicExecutive::run_frame(TimeNs frame_time_ns) {
   FrameContext frame{frame_index_, frame_time_ns, to_seconds(period_ns_)};
+  // One timer read per task boundary: a task's end is the next one's start (the loop's few
+  // instructions in between are counted to the next task). Skipped tasks cost no read.
+  TimeNs start_ns = timer_.now_ns();
   for (std::size_t i = 0; i < task_count_; ++i) {
     Task& t = tasks_[i];
     if (frame_index_ % static_cast<std::uint64_t>(t.divisor) != 0) continue;
-    const TimeNs start_ns = timer_.now_ns();
     t.runnable->run(frame);
     // A task waiting on the hardware asks to be woken: sleep on the schedule clock (the core is
     // free meanwhile) and resume it before any later task, which may need what it produces. A
@@ -42,7 +44,9 @@ void CyclicExecutive::run_frame(TimeNs frame_time_ns) {
     }
     t.stats.wake_ups += static_cast<std::uint64_t>(wake_ups);
     // The elapsed time includes the sleeps: it is how long the task held the frame.
-    const double elapsed_us = static_cast<double>(timer_.now_ns() - start_ns) * 1e-3;
+    const TimeNs end_ns = timer_.now_ns();
+    const double elapsed_us = static_cast<double>(end_ns - start_ns) * 1e-3;
+    start_ns = end_ns;
     t.stats.last_us = elapsed_us;
     if (elapsed_us > t.stats.max_us) t.stats.max_us = elapsed_us;
     ++t.stats.runs;

@@ -279,3 +279,47 @@ TEST(CyclicExecutive, ReplayFramesRunATasksWakeUpsOnTheScheduleClockToo) {
   e.run_frame(7 * kNsPerSecond);
   EXPECT_EQ(log, (std::vector<std::string>{"w0@7000000000", "w0@7000050000"}));
 }
+
+namespace {
+class CountingClock final : public ClockPort {
+ public:
+  TimeNs now_ns() override {
+    ++reads;
+    return now;
+  }
+  void sleep_until_ns(TimeNs t) override {
+    if (t > now) now = t;
+  }
+  TimeNs now = 0;
+  int reads = 0;
+};
+}  // namespace
+
+TEST(CyclicExecutive, BudgetsCostOneTimerReadPerTaskBoundarySharedByConsecutiveTasks) {
+  SimClock clock;
+  CountingClock timer;
+  std::vector<std::string> log;
+  Probe a("a", log), b("b", log), c("c", log), skipped("s", log);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("a", a, 100);
+  e.add_task("s", skipped, 100, 2);
+  e.add_task("b", b, 100);
+  e.add_task("c", c, 100);
+  e.run_frame(0);  // all four run
+  EXPECT_EQ(timer.reads, 5);
+  timer.reads = 0;
+  e.run_frame(10 * kNsPerMs);  // "s" skips: three tasks, four boundaries
+  EXPECT_EQ(timer.reads, 4);
+}
+
+TEST(CyclicExecutive, WithSharedStampsEachTaskIsStillTimedAlone) {
+  SimClock clock, timer;
+  std::vector<std::string> log;
+  Probe a("a", log, &timer, 3 * kNsPerMs), b("b", log, &timer, 1 * kNsPerMs);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("a", a, 1e9);
+  e.add_task("b", b, 1e9);
+  e.run_frame(0);
+  EXPECT_DOUBLE_EQ(e.stats(0).last_us, 3000.0);
+  EXPECT_DOUBLE_EQ(e.stats(1).last_us, 1000.0);
+}
