@@ -27,8 +27,9 @@ done
 
 # The frames a node sends (run --can-log), time stamps stripped. `run` is real time: under load a
 # frame can start late and be skipped, which changes what is sent. A virtual CLOCK_MONOTONIC
-# (LD_PRELOAD: clock_gettime returns the virtual time and moves it on by 1 ns, so the short spin
-# waits end; clock_nanosleep moves it to the wake-up time) makes the schedule exact, so the
+# (LD_PRELOAD: clock_gettime returns the virtual time and moves it on by 1 ns, so any wait that
+# polls the clock ends; clock_nanosleep -- the frames and the strap's settle wake-ups -- moves it
+# to the wake-up time) makes the schedule exact, so the
 # frames of the same flight are the same every run.
 cat >"$work/virtual_clock.c" <<'C'
 #define _GNU_SOURCE
