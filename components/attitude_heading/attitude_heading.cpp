@@ -48,8 +48,10 @@ void AttitudeHeading::run(const FrameContext& frame) {
   if (!in_.pop_latest(sample)) {
     sample.time_ns = frame.frame_time_ns;
     sample.flags = flag::kNoSample;
+    ++counters_.no_sample;
   }
   out_.push(solve(sample));
+  ++counters_.solved;
 }
 
 AttitudeSolution AttitudeHeading::solve(const SensorSample& sample) {
@@ -71,6 +73,7 @@ AttitudeSolution AttitudeHeading::solve(const SensorSample& sample) {
   } else {
     acc_filter_.reset();
     s.acc_filtered_g = s.acc_g;
+    ++counters_.tilt_unusable;
   }
   // The tilt reference as a specific-force-like vector, so both kinds of tilt sensor are
   // filtered alike: the accelerometer itself, or (0,0,-1) g rotated by a 2-axis sensor's angles.

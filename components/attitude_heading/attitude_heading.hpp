@@ -2,6 +2,8 @@
 // body FRD), magnetic heading with atan2 (eq. 3), heading rate, measured field strength and dip.
 #pragma once
 
+#include <cstdint>
+
 #include <array>
 #include <cmath>
 
@@ -131,6 +133,14 @@ class AttitudeHeading final : public Runnable {
   // One sample to one solution, without the queues (used by run, tests and tools).
   AttitudeSolution solve(const SensorSample& sample);
 
+  // Telemetry (the one shape every component has).
+  struct Counters {
+    std::uint64_t solved = 0;         // solutions published
+    std::uint64_t no_sample = 0;      // of them for a frame without a new sample (flagged no_sample)
+    std::uint64_t tilt_unusable = 0;  // samples whose tilt reference could not enter the filter (fault, NaN)
+  };
+  const Counters& counters() const { return counters_; }
+
  private:
   const CalibrationSource& calibration_;
   SampleQueue& in_;
@@ -144,6 +154,7 @@ class AttitudeHeading final : public Runnable {
   SlopeEstimator<1> dip_rate_;  // d(measured dip)/dt
   bool have_dip_ = false;
   double last_dip_deg_ = 0.0;
+  Counters counters_{};
 };
 
 }  // namespace strapdown

@@ -22,6 +22,7 @@ const char* slot_status_text(SlotStatus s) {
     case SlotStatus::kBadCrc: return "CRC-32 mismatch (corrupted)";
     case SlotStatus::kImplausible: return "content fails validation (non-finite or out-of-range values)";
     case SlotStatus::kWrongSensor: return "made for another sensor";
+    case SlotStatus::kBadPadding: return "non-zero bytes after the CRC (the padding is written as zeros)";
   }
   return "?";
 }
@@ -184,6 +185,14 @@ Decoded decode(std::span<const std::uint8_t> bytes, std::string_view expected_se
     d.status = SlotStatus::kBadCrc;
     return d;
   }
+  // The rest of the slot is written as zeros and lies outside the CRC: it must still be zeros,
+  // or a corruption there would go unseen (and the slot would not re-read as what was written).
+  for (std::size_t i = kHeaderBytes + payload_bytes + kCrcBytes; i < bytes.size(); ++i) {
+    if (bytes[i] != 0) {
+      d.status = SlotStatus::kBadPadding;
+      return d;
+    }
+  }
   Reader r(bytes, kHeaderBytes);
   CalibrationRecord& rec = d.record;
   for (char& c : rec.sensor_id) c = static_cast<char>(r.u8());
@@ -244,7 +253,8 @@ SlotInfo CalibrationStore::read_slot(StorageSlot s) {
   SlotInfo info;
   buffer_.fill(0);
   std::size_t n = 0;
-  info.storage_error = storage_.read_slot(s, buffer_, n);
+  const std::size_t slot_bytes = std::min(buffer_.size(), storage_.slot_capacity_bytes());
+  info.storage_error = storage_.read_slot(s, std::span<std::uint8_t>(buffer_).first(slot_bytes), n);
   if (info.storage_error == StorageError::kMissing) {
     info.status = SlotStatus::kMissing;
     return info;

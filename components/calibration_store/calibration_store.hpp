@@ -29,7 +29,7 @@ namespace strapdown {
 
 enum class SlotStatus : std::uint8_t {
   kValid, kMissing, kEmpty, kReadError, kTruncated, kBadMagic, kBadVersion, kBadLength, kBadCrc,
-  kImplausible, kWrongSensor,
+  kImplausible, kWrongSensor, kBadPadding,
 };
 const char* slot_status_text(SlotStatus s);
 
@@ -118,7 +118,10 @@ class CalibrationStore final : public CalibrationSource, public CalibrationCommi
   StorageSlot pending_slot_ = StorageSlot::kA;
   std::uint32_t pending_sequence_ = 0;
   Counters counters_{};
-  std::array<std::uint8_t, calibration_image::kImageBytes> buffer_{};
+  // A whole slot, padding included (the padding must read back as zeros), up to this size.
+  static constexpr std::size_t kMaxSlotBytes = 512;
+  static_assert(kMaxSlotBytes >= calibration_image::kImageBytes);
+  std::array<std::uint8_t, kMaxSlotBytes> buffer_{};
 };
 
 }  // namespace strapdown

@@ -145,6 +145,17 @@ class Section {
     if (find(key) != nullptr) error(key, std::string("is no longer read: use ") + by);
   }
 
+  // A former key that is still honoured through its replacement: true when it is present, and
+  // an error when the replacement is set too (two answers to one question).
+  bool former(const char* key, const char* replacement) {
+    if (find(key) == nullptr) return false;
+    if (table_ != nullptr && table_->get(replacement) != nullptr) {
+      error(key, std::string("and '") + name_ + "." + replacement + "' are both set: keep " + replacement + " only");
+      return false;
+    }
+    return true;
+  }
+
   template <typename Enum>
   void choice(const char* key, Enum& out, std::initializer_list<std::pair<const char*, Enum>> options) {
     const toml::node* node = find(key);
@@ -275,7 +286,14 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.number("set_settle_us", c.set_reset.set_settle_us, 0.0, 5000.0);
     s.number("reset_settle_us", c.set_reset.reset_settle_us, 0.0, 5000.0);
     s.integer("cycle_every_frames", c.set_reset.cycle_every_frames, 1, 1000);
-    s.replaced("cycle_period_ms", "set_reset.cycle_every_frames (a count of frames; 1 = every frame)");
+    // The former key, a period in ms (one frame or less meant every frame), is still honoured as
+    // the nearest whole number of frames: an installed config of an older release keeps working.
+    if (s.former("cycle_period_ms", "cycle_every_frames")) {
+      double period_ms = 0.0;
+      s.number("cycle_period_ms", period_ms, 0.0, 1e6);
+      const double frames = std::round(period_ms * c.frame.rate_Hz / 1000.0);
+      c.set_reset.cycle_every_frames = static_cast<int>(std::clamp(frames, 1.0, 1000.0));
+    }
     s.number("offset_filter_tau_s", c.set_reset.offset_filter_tau_s, 0.0, 1e6);
     s.number("offset_drift_limit_mG", c.set_reset.offset_drift_limit_mG, 0.01, 10000.0);
     s.finish();

@@ -16,6 +16,17 @@ FileStorage::~FileStorage() {
   if (fd_ >= 0) ::close(fd_);
 }
 
+// A store file this process created holds nothing valid until its first slot is written and
+// synced: after a failure there (a full disk) it is removed, not left as an empty or torn file
+// that looks like a store.
+void FileStorage::discard_if_created() {
+  if (!created_) return;
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  ::unlink(path_.c_str());
+  created_ = false;
+}
+
 StorageError FileStorage::read_slot(StorageSlot slot, std::span<std::uint8_t> buffer, std::size_t& bytes_read) {
   bytes_read = 0;
   const int fd = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
@@ -68,6 +79,7 @@ StorageError FileStorage::write_slot(StorageSlot slot, std::span<const std::uint
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
       last_error_ = n < 0 ? std::strerror(errno) : "no progress writing";
+      discard_if_created();
       return StorageError::kWriteFail;
     }
     done += static_cast<std::size_t>(n);
@@ -86,6 +98,7 @@ StorageError FileStorage::sync(StorageSlot /*slot*/) {
   fd_ = -1;
   if (rc != 0) {
     last_error_ = std::strerror(saved);
+    discard_if_created();
     return StorageError::kSyncFail;
   }
   if (created_) {

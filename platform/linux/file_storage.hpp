@@ -30,6 +30,8 @@ class FileStorage final : public StoragePort {
   const std::string& last_error() const { return last_error_; }
 
  private:
+  void discard_if_created();
+
   std::string path_;
   std::string last_error_;
   int fd_ = -1;           // open for writing between write_slot and sync

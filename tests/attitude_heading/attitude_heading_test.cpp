@@ -350,3 +350,20 @@ TEST(AttitudeHeading, DeviationCoefficientsSubtractDeltaOfTheIndicatedHeading) {
   EXPECT_LT(worst, 1e-9);
   EXPECT_GT(largest_shift, 3.0);  // the correction is really applied (|delta| reaches 1.5 + 2.2 + ...)
 }
+
+// Issue 9 item 5: one counter shape for every component.
+TEST(AttitudeHeading, CountsItsSolutionsTheFramesWithoutASampleAndTheUnusableTiltSamples) {
+  Rig r;
+  const Eigen::Vector3d field(0.2, 0.0, 0.4);
+  r.in.push(sample_at(10, 0, 0, field, 0));
+  r.attitude.run(FrameContext{0, 0, 0.01});
+  r.attitude.run(FrameContext{1, 10'000'000, 0.01});  // nothing new in the queue
+  SensorSample faulty = sample_at(10, 0, 0, field, 20'000'000);
+  faulty.flags = flag::kAccNotFinite;
+  r.in.push(faulty);
+  r.attitude.run(FrameContext{2, 20'000'000, 0.01});
+  const AttitudeHeading::Counters& c = r.attitude.counters();
+  EXPECT_EQ(c.solved, 3u);
+  EXPECT_EQ(c.no_sample, 1u);
+  EXPECT_EQ(c.tilt_unusable, 2u) << "the frame without a sample and the faulty one";
+}

@@ -3,6 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <bit>
+#include <csignal>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -356,6 +360,87 @@ TEST(FileStorage, ATruncatedFileFallsBackToTheIntactSlot) {
   ASSERT_TRUE(store.load());
   EXPECT_EQ(store.slot(StorageSlot::kB).status, SlotStatus::kTruncated);
   EXPECT_EQ(store.active_slot(), StorageSlot::kA);
+  EXPECT_DOUBLE_EQ(store.active().hard_iron_G.x(), 0.1);
+}
+
+// Issue 14 item 11: the slot's padding lies outside the CRC, so it must be zeros to count.
+TEST(FileStorage, ANonZeroByteInTheSlotPaddingMakesTheSlotInvalid) {
+  strapdown::testing::TempDir dir;
+  const std::string path = dir.file("cal.bin");
+  {
+    FileStorage file(path);
+    CalibrationStore store(file, kSensor);
+    store.load();
+    ASSERT_EQ(store.commit(record_with_hard_iron(0.1)), CommitResult::kOk);
+    store.run({});
+    ASSERT_EQ(store.commit(record_with_hard_iron(0.2)), CommitResult::kOk);
+  }
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(FileStorage::kSlotBytes + FileStorage::kSlotBytes - 1));  // slot B's last byte
+    f.put('\x01');
+  }
+  FileStorage file(path);
+  CalibrationStore store(file, kSensor);
+  ASSERT_TRUE(store.load());
+  EXPECT_EQ(store.slot(StorageSlot::kB).status, SlotStatus::kBadPadding);
+  EXPECT_STREQ(slot_status_text(SlotStatus::kBadPadding), "non-zero bytes after the CRC (the padding is written as zeros)");
+  EXPECT_EQ(store.active_slot(), StorageSlot::kA) << "the intact slot";
+  EXPECT_DOUBLE_EQ(store.active().hard_iron_G.x(), 0.1);
+}
+
+// Issue 14 item 11: a calibration that fails on a full disk left a 0-byte store behind. The
+// "full disk" is a file-size limit of 0 (EFBIG on the first write), in a child process.
+TEST(FileStorage, AFailedFirstCommitLeavesNoStoreFileBehind) {
+  strapdown::testing::TempDir dir;
+  const std::string path = dir.file("cal.bin");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::signal(SIGXFSZ, SIG_IGN);
+    const rlimit none{0, 0};
+    setrlimit(RLIMIT_FSIZE, &none);
+    FileStorage file(path);
+    CalibrationStore store(file, kSensor);
+    store.load();
+    const CommitResult r = store.commit(record_with_hard_iron(0.1));
+    _exit(r == CommitResult::kOk ? 10 : (std::filesystem::exists(path) ? 11 : 0));
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "10: the commit succeeded past the limit; 11: the failed store file was left";
+  EXPECT_FALSE(std::filesystem::exists(path));
+}
+
+TEST(FileStorage, AFailedCommitToAnExistingStoreKeepsItsValidSlot) {
+  strapdown::testing::TempDir dir;
+  const std::string path = dir.file("cal.bin");
+  {
+    FileStorage file(path);
+    CalibrationStore store(file, kSensor);
+    store.load();
+    ASSERT_EQ(store.commit(record_with_hard_iron(0.1)), CommitResult::kOk);
+  }
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::signal(SIGXFSZ, SIG_IGN);
+    const rlimit small{FileStorage::kSlotBytes, FileStorage::kSlotBytes};  // slot B cannot be written
+    setrlimit(RLIMIT_FSIZE, &small);
+    FileStorage file(path);
+    CalibrationStore store(file, kSensor);
+    store.load();
+    _exit(store.commit(record_with_hard_iron(0.2)) == CommitResult::kOk ? 10 : 0);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  ASSERT_TRUE(std::filesystem::exists(path)) << "an existing store is never removed";
+  FileStorage file(path);
+  CalibrationStore store(file, kSensor);
+  ASSERT_TRUE(store.load());
   EXPECT_DOUBLE_EQ(store.active().hard_iron_G.x(), 0.1);
 }
 

@@ -245,9 +245,20 @@ TEST(NodeConfig, SetResetEveryNthFrameIsACountFromOneToAThousandDefaultEveryFram
               HasSubstr("key 'set_reset.cycle_every_frames' must be an integer"));
 }
 
-TEST(NodeConfig, TheOldSetResetPeriodKeyIsRefusedNamingTheKeyThatReplacedIt) {
-  const ConfigResult r = parse_config("[set_reset]\ncycle_period_ms = 10.0\n", "t");
-  EXPECT_FALSE(r.config.has_value());
-  EXPECT_THAT(all_errors(r), HasSubstr("key 'set_reset.cycle_period_ms' is no longer read: use set_reset.cycle_every_frames"));
-  EXPECT_THAT(all_errors(r), ::testing::Not(HasSubstr("unknown key")));
+TEST(NodeConfig, TheFormerSetResetPeriodKeyStillWorksAsTheNearestNumberOfFrames) {
+  // The shipped file of the last release said cycle_period_ms = 10.0: an upgraded node must start.
+  const ConfigResult shipped = parse_config("[set_reset]\ncycle_period_ms = 10.0\n", "t");
+  ASSERT_TRUE(shipped.config.has_value()) << all_errors(shipped);
+  EXPECT_EQ(shipped.config->set_reset.cycle_every_frames, 1);
+  const ConfigResult tenth = parse_config("[frame]\nrate_Hz = 100\n[set_reset]\ncycle_period_ms = 100\n", "t");
+  ASSERT_TRUE(tenth.config.has_value()) << all_errors(tenth);
+  EXPECT_EQ(tenth.config->set_reset.cycle_every_frames, 10);
+  const ConfigResult shorter = parse_config("[set_reset]\ncycle_period_ms = 2\n", "t");  // under a frame: every frame
+  ASSERT_TRUE(shorter.config.has_value()) << all_errors(shorter);
+  EXPECT_EQ(shorter.config->set_reset.cycle_every_frames, 1);
+  const ConfigResult both = parse_config("[set_reset]\ncycle_period_ms = 10\ncycle_every_frames = 2\n", "t");
+  EXPECT_FALSE(both.config.has_value());
+  EXPECT_THAT(all_errors(both), HasSubstr("key 'set_reset.cycle_period_ms' and 'set_reset.cycle_every_frames' are both set"));
+  EXPECT_THAT(all_errors(parse_config("[set_reset]\ncycle_period_ms = -1\n", "t")),
+              HasSubstr("key 'set_reset.cycle_period_ms' = -1 is out of range"));
 }

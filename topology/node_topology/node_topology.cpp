@@ -120,6 +120,7 @@ NodeCounters NodeTopology::counters() const {
                            published_solution_tap_.overflow_count();
   if (sequencer_) c.sequencer = sequencer_->counters();
   c.acquisition = acquisition_.counters();
+  c.attitude = attitude_.counters();
   c.monitor = monitor_.counters();
   c.output = publisher_.counters();
   c.geomagnetic = geomagnetic_.counters();

@@ -82,6 +82,7 @@ struct NodeCounters {
   SetResetSequencer::Counters sequencer{};
   SensorAcquisition::Counters acquisition{};
   GeomagneticMonitor::Counters geomagnetic{};
+  AttitudeHeading::Counters attitude{};
   AccelMonitor::Counters monitor{};
   OutputPublisher::Counters output{};
   Ahrs::Counters ahrs{};
