@@ -18,6 +18,12 @@ check_root() {
   done
   grep -q '^calibration_file = "/var/lib/strapdown/strapdown-cal.bin"' "$root/etc/strapdown/strapdown.toml" ||
     fail "$what: the installed config does not keep its calibration in the state directory"
+  # The service runs SCHED_FIFO with memory locked (what keeps the CAN gaps under a consumer's
+  # timeout on a loaded computer, docs/can.md); the unit grants the capabilities for it.
+  grep -q '^fifo_priority = 50' "$root/etc/strapdown/strapdown.toml" && grep -q '^lock_memory = true' "$root/etc/strapdown/strapdown.toml" ||
+    fail "$what: the installed config does not run the node real time"
+  grep -q '^AmbientCapabilities=CAP_SYS_NICE CAP_IPC_LOCK' "$root/lib/systemd/system/strapdown.service" ||
+    fail "$what: the unit does not grant the real-time capabilities"
   # systemd-analyze resolves the unit's dependencies (sysinit.target, ...) inside the root: give
   # it the system's own units, as a real root has; MANPATH lets it check Documentation=man:.
   mkdir -p "$root/lib/systemd/system"

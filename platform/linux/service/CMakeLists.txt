@@ -14,6 +14,15 @@ string(REPLACE "can_log_file = \"strapdown-can.log\"" "can_log_file = \"${STRAPD
 if(NOT _config MATCHES "${STRAPDOWN_STATE_DIR}/strapdown-cal.bin" OR NOT _config MATCHES "${STRAPDOWN_STATE_DIR}/strapdown-can.log")
   message(FATAL_ERROR "config/strapdown.toml: [paths] defaults changed; update platform/linux/service/CMakeLists.txt")
 endif()
+# The service runs real time (the unit grants CAP_SYS_NICE and CAP_IPC_LOCK): on a loaded
+# computer only SCHED_FIFO keeps every CAN parameter inside a consumer's 300 ms timeout
+# (docs/can.md, vcan test phases B and C); a shell run of the source tree's file stays SCHED_OTHER.
+string(REPLACE "fifo_priority = 0 " "fifo_priority = 50" _config "${_config}")
+string(REPLACE "lock_memory = false" "lock_memory = true " _config "${_config}")
+string(REPLACE "prefault_stack_kB = 0 " "prefault_stack_kB = 256" _config "${_config}")
+if(NOT _config MATCHES "fifo_priority = 50" OR NOT _config MATCHES "lock_memory = true" OR NOT _config MATCHES "prefault_stack_kB = 256")
+  message(FATAL_ERROR "config/strapdown.toml: [realtime] defaults changed; update platform/linux/service/CMakeLists.txt")
+endif()
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/strapdown.toml "${_config}")
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/strapdown.toml)
 
