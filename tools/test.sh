@@ -10,8 +10,10 @@ tools/build.sh build
 # any report is fatal. Not here: the real bus (vcan), benchmarks, fuzzing, soak runs.
 SECONDS=0
 tools/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTRAPDOWN_SANITIZE=ON
+lsan_suppressions=$PWD/tools/lsan-suppressions.txt  # third-party caches only (fontconfig)
 (cd build-asan &&
   ASAN_OPTIONS=halt_on_error=1:abort_on_error=1:detect_leaks=1 \
+  LSAN_OPTIONS=suppressions=$lsan_suppressions:print_suppressions=0 \
   UBSAN_OPTIONS=halt_on_error=1:abort_on_error=1:print_stacktrace=1 \
   ctest --output-on-failure -j2 -LE "vcan|benchmark|fuzz|soak|install")
 echo "test: sanitizer pass took ${SECONDS} s"

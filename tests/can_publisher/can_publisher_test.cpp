@@ -372,7 +372,7 @@ TEST(CanPublisher, OutagesGoOutInTheStatusFramesOfBothProfiles) {
   EXPECT_EQ((f.data[6] << 8) | f.data[7], 3014);
   canaerospace.status.longest_outage_ns = 100 * kNsPerSecond;  // longer than 65.535 s: saturates
   canaerospace.run_for(1.0);
-  const CanFrame& g = canaerospace.port.sent_with_id(1802).back();
+  const CanFrame g = canaerospace.port.sent_with_id(1802).back();  // a copy: the vector is a temporary
   EXPECT_EQ((g.data[6] << 8) | g.data[7], 0xFFFF);
 
   Bench canfix(can::Profile::kCanfix);
