@@ -14,9 +14,18 @@ constexpr double kMsPerKt = 0.514444;
 // |f| is low-passed before it weighs the accelerometer: engine vibration (40/80 Hz, aliased to
 // 20 Hz at 100 Hz sampling) averages out, a sustained pull-up or gust does not.
 constexpr double kAccNormTau_s = 0.5;
+// While aligning, a steady |f| above 1 g is a bank held (1/cos(8 deg) = 1.0098): not a vertical.
+constexpr double kAccNormSlowTau_s = 10.0;
+constexpr double kAlignSteadyExcess_g = 0.01;
 // The rate about the vertical is low-passed before it says "turning": gust yaw oscillates about
 // zero within a second, a turn lasts.
 constexpr double kTurnRateTau_s = 1.0;
+// The rate across the vertical (rolling, pitching), low-passed as a vector: a roll-in (5 deg/s for
+// three seconds) passes, turbulence's rocking about a mean averages down. At this rate the
+// accelerometer's weight is 0: in a roll-in it already reads the growing bank as level, seconds
+// before the rate about the vertical says "turn".
+constexpr double kTiltRateTau_s = 1.0;
+constexpr double kTiltRateTolerance_dps = 1.0;
 // Mahony gains (1/s): fast while aligning, then slow enough that short accelerations the weights
 // miss move the attitude little (tau = 1 / kp = 5 s); bias integrators critically damped on tilt
 // (sqrt(ki) = 0.1 rad/s) and near it on heading (0.045 rad/s).
@@ -28,6 +37,21 @@ constexpr ahrs::MahonyFilter::Gains kMahonyNormal{0.2, 0.01, 0.05, 0.002};
 // seconds, as an HSI's slaved gyro.
 constexpr double kGravityNoise_rad_rt_s = 0.005;
 constexpr double kHeadingNoise_rad_rt_s = 0.01;
+// Aligning without gravity for this long (a turn flown while aligning: 2 deg/s of unknown bias
+// for a minute), the alignment starts over from the accelerometer when gravity returns -- an
+// alignment finished on a linearisation that broke leaves a bias wrong by degrees per second
+// (measured: 2.5 deg/s after a 60 s turn flown while aligning, attitude 22 deg off). Gravity that
+// comes and goes (turbulence, vibration trips the compass chain's gates) does not restart it.
+constexpr double kAlignGravityGapLimit_s = 10.0;
+// The gyro against the magnetometer: over each window, the field measured through it, carried back
+// by the gyro's rotation (bias removed) to the window's start, must stay put: the mean of the
+// first half and of the second (3 s apart on average) agree within the tolerance. A bias
+// estimate wrong by degrees per second -- which then reads as a turn and keeps gravity out for good
+// -- fails this at once; the magnetometer needs no tilt, no heading and no reference for it. The
+// allowance grows with the rotation for uncorrected hard iron (up to 10 % of the field).
+constexpr double kFieldRotationWindow_s = 6.0;
+constexpr double kFieldRotationTolerance_rad = 1.0 * kRadPerDeg;
+constexpr double kFieldRotationHardIronShare = 0.1;
 constexpr double kInitialTiltSigma_rad = 5.0 * kRadPerDeg;
 // Until the heading is snapped to the compass its error is not a small angle; carried as one
 // (sigma 180 deg) it leaks into the tilt through every correction. It is held modest instead:
@@ -113,7 +137,11 @@ void Ahrs::restart(const AttitudeSolution& s) {
   last_time_ns_ = s.time_ns;
   acc_lp_g_ = s.acc_g.allFinite() ? s.acc_g : Eigen::Vector3d(0, 0, -1);
   acc_norm_lp_g_ = acc_lp_g_.norm();
+  // acc_norm_slow_g_ is kept: it describes the flight, not the filter, and one vibrating sample
+  // would be a poor start for a 10 s mean.
+  rotation_window_s_ = -1.0;
   turn_rate_lp_rad_s_ = 0.0;
+  tilt_rate_lp_rad_s_.setZero();
   aligned_s_ = 0.0;
   attitude_aligned_ = false;
   heading_aligned_ = false;
@@ -176,8 +204,13 @@ void Ahrs::process(AttitudeSolution& s) {
   if (acc_usable) {
     acc_norm_lp_g_ += lowpass_alpha(dt_s, kAccNormTau_s) * (f_g.norm() - acc_norm_lp_g_);
     acc_lp_g_ += lowpass_alpha(dt_s, kAccVectorTau_s) * (f_g - acc_lp_g_);
+    // The norm of the filtered vector: the norm of each vibrating sample is rectified upwards
+    // (0.15 g across the vertical reads as 1.006 g).
+    acc_norm_slow_g_ += lowpass_alpha(dt_s, kAccNormSlowTau_s) * (acc_lp_g_.norm() - acc_norm_slow_g_);
   }
   turn_rate_lp_rad_s_ += lowpass_alpha(dt_s, kTurnRateTau_s) * (predicted_down.dot(rate) - turn_rate_lp_rad_s_);
+  const Eigen::Vector3d horizontal_rate = rate - predicted_down * predicted_down.dot(rate);
+  tilt_rate_lp_rad_s_ += lowpass_alpha(dt_s, kTiltRateTau_s) * (horizontal_rate - tilt_rate_lp_rad_s_);
   const double w_norm = std::clamp(1.0 - std::abs(acc_norm_lp_g_ - 1.0) / config_.accel_tolerance_g, 0.0, 1.0);
   // Turning: from the gyro's rate about the vertical. While aligning the bias is not known yet and
   // would read as a turn, so the tolerance is widened by three sigma of the turn-on bias and the
@@ -187,7 +220,17 @@ void Ahrs::process(AttitudeSolution& s) {
     const double tolerance_rad_s = deg_to_rad(config_.turn_rate_tolerance_deg_s) +
                                    (attitude_aligned_ ? 0.0 : 3.0 * deg_to_rad(config_.gyro_bias_initial_dps));
     w_turn = std::clamp(1.0 - std::abs(turn_rate_lp_rad_s_) / tolerance_rad_s, 0.0, 1.0);
-    if (!attitude_aligned_ && (s.flags & flag::kTurnGate) != 0) w_turn = 0.0;
+    // ... nor a steady excess of |f|: in a steady bank the compass heading's rate can dip under the
+    // turn gate (its tilt error swings with the heading), and |f| = 1/cos(bank) stays up -- where
+    // turbulence's gusts average out (a 10 s mean: light turbulence leaves ~0.005 g).
+    if (!attitude_aligned_ && ((s.flags & flag::kTurnGate) != 0 || std::abs(acc_norm_slow_g_ - 1.0) > kAlignSteadyExcess_g)) {
+      w_turn = 0.0;
+    }
+    // Rolling into (or out of) a turn: the rate about the vertical builds up only with the bank,
+    // seconds late, while the accelerometer already reads the bank as level. The roll rate says it
+    // at once. (Pitching -- a pull-up -- is an acceleration too.)
+    // Not while aligning: there the averaged accelerometer is the only vertical there is.
+    if (attitude_aligned_) w_turn *= std::clamp(1.0 - tilt_rate_lp_rad_s_.norm() / deg_to_rad(kTiltRateTolerance_dps), 0.0, 1.0);
   }
 
   ahrs::FilterInput in;
@@ -206,6 +249,51 @@ void Ahrs::process(AttitudeSolution& s) {
       if (gate_rejected_s_ <= kGateRecovery_s || in.gravity_weight < 0.5) in.gravity_weight = 0.0;
     } else {
       gate_rejected_s_ = 0.0;
+    }
+  }
+
+  // Aligning on a linearisation that no longer holds: start again from the accelerometer.
+  const bool lost_while_aligning = attitude_free_s_ > kAlignGravityGapLimit_s;
+  if (!attitude_aligned_ && lost_while_aligning) {
+    // Not one gravity update on the broken linearisation: wait for a good reference -- judged by
+    // the compass chain's gates and |f|, not by this filter's own (lost) turn rate -- then restart.
+    if (acc_usable && w_norm > 0.5 && (s.flags & (flag::kTurnGate | flag::kAccelGate)) == 0) {
+      restart(s);
+      fallback(s);
+      return;
+    }
+    in.gravity_weight = 0.0;
+  }
+  // The gyro against the magnetometer (aligned): a bias the filter got wrong shows here. Every field
+  // sample of the window is carried back by the gyro into the body frame of the window's start; the
+  // mean of the first half and the mean of the second must agree (noise averages, no filter lag).
+  const bool field_ok = (s.flags & (flag::kMagFaults | flag::kMagDisturbance | flag::kBlackout)) == 0 &&
+                        s.mag_cal_G.allFinite() && s.mag_cal_G.norm() > 1e-9;
+  if (!field_ok || !attitude_aligned_) {
+    rotation_window_s_ = -1.0;  // start a new window at the next good sample
+  } else {
+    if (rotation_window_s_ < 0.0) {
+      rotation_window_s_ = 0.0;
+      window_rotation_ = Eigen::Quaterniond::Identity();
+      window_first_G_.setZero();
+      window_second_G_.setZero();
+    } else {
+      ahrs::rotate_body(window_rotation_, rate * dt_s);
+      rotation_window_s_ += dt_s;
+    }
+    const Eigen::Vector3d carried_back = window_rotation_ * s.mag_cal_G;
+    (rotation_window_s_ < 0.5 * kFieldRotationWindow_s ? window_first_G_ : window_second_G_) += carried_back;
+    if (rotation_window_s_ >= kFieldRotationWindow_s) {
+      const double miss =
+          std::acos(std::clamp(window_first_G_.normalized().dot(window_second_G_.normalized()), -1.0, 1.0));
+      const double turned = Eigen::AngleAxisd(window_rotation_).angle();
+      rotation_window_s_ = -1.0;
+      if (miss > kFieldRotationTolerance_rad + kFieldRotationHardIronShare * turned) {
+        ++counters_.gyro_field_disagreements;
+        restart(s);
+        fallback(s);
+        return;
+      }
     }
   }
 
@@ -248,7 +336,6 @@ void Ahrs::process(AttitudeSolution& s) {
     snap_heading(heading_meas_rad);
     heading_aligned_ = true;
   }
-
   if (in.gravity_weight > 0.5) aligned_s_ += dt_s;
   attitude_free_s_ = in.gravity_weight > 0.05 ? 0.0 : attitude_free_s_ + dt_s;
   if (!attitude_aligned_ && aligned_s_ >= config_.align_time_s && filter_converged()) attitude_aligned_ = true;

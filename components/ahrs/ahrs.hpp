@@ -26,6 +26,7 @@ class Ahrs final : public Runnable {
     std::uint32_t gaps = 0;               // gaps in the data longer than ahrs.max_gap_s
     std::uint32_t free_limit_events = 0;  // times the heading ran free past its limit
     std::uint32_t gravity_rejected_samples = 0;  // gravity directions refused by the innovation gate
+    std::uint32_t gyro_field_disagreements = 0;  // the gyro turned the field elsewhere than measured: realigned
   };
 
   // Its config: [ahrs], [attitude] (pitch limit), [monitor] (the hold before slaving again).
@@ -65,14 +66,20 @@ class Ahrs final : public Runnable {
   TimeNs last_time_ns_ = 0;
   Eigen::Vector3d acc_lp_g_{0, 0, -1};  // low-passed specific force (the gravity direction)
   double acc_norm_lp_g_ = 1.0;       // low-passed |f|: vibration must not move the weight
+  double acc_norm_slow_g_ = 1.0;     // |f| over ~10 s: a bank held while aligning (kept across restarts)
+  double rotation_window_s_ = -1.0;      // time into the gyro/field window; < 0: none open
+  Eigen::Quaterniond window_rotation_ = Eigen::Quaterniond::Identity();  // gyro rotation over it
+  Eigen::Vector3d window_first_G_{0, 0, 0};   // sum of the field carried back, first half
+  Eigen::Vector3d window_second_G_{0, 0, 0};  // and second half
   double turn_rate_lp_rad_s_ = 0.0;  // low-passed rate about the vertical: turns, not gust yaw
+  Eigen::Vector3d tilt_rate_lp_rad_s_{0, 0, 0};  // low-passed rate across the vertical: rolling, pitching
   double aligned_s_ = 0.0;           // gravity-aided time since the last (re)start
   bool attitude_aligned_ = false;
   bool heading_aligned_ = false;
   double heading_free_s_ = 0.0;
   double attitude_free_s_ = 0.0;     // time without a usable gravity reference
   double gate_rejected_s_ = 0.0;
-  double slaving_quiet_s_ = 0.0;     // time the slaving conditions have held without a break     // time the innovation gate has refused gravity without a break
+  double slaving_quiet_s_ = 0.0;     // time the slaving conditions have held without a break
   bool free_limit_reported_ = false;
   Counters counters_{};
 };

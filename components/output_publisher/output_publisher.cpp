@@ -27,6 +27,8 @@ void OutputPublisher::run(const FrameContext& frame) {
     return;
   }
   ++counters_.published;
+  if (!latest_.heading_valid) ++counters_.heading_invalid;
+  if (!latest_.attitude_valid) ++counters_.attitude_invalid;
   // The status describes the frame it is sent in: the flags of this very solution.
   status_.flags = latest_.flags;
   if (tap_ != nullptr) tap_->push(latest_);

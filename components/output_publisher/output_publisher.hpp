@@ -30,6 +30,9 @@ class OutputPublisher final : public Runnable {
     std::uint64_t published = 0;  // frames a solution went to the sinks
     std::uint64_t stale = 0;      // of them with no new solution: sent flagged no-sample, invalid
     std::uint64_t before_first = 0;  // frames before the first solution (nothing sent)
+    // What the users were told, whatever decided it (the compass-only gates or the AHRS):
+    std::uint64_t heading_invalid = 0;   // of the published, heading not valid
+    std::uint64_t attitude_invalid = 0;  // of the published, pitch/roll not valid
   };
   const Counters& counters() const { return counters_; }
 

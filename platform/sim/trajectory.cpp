@@ -90,7 +90,8 @@ void Trajectory::add_turbulence(double t, VehicleState& s) const {
 std::optional<TurnTimeline> Trajectory::turn_timeline() const {
   if (options_.kind != ProfileKind::kTurn) return std::nullopt;
   const double v = options_.speed_kt * kMsPerKt;
-  const double bank_deg = rad_to_deg(std::atan(v * deg_to_rad(options_.turn_rate_deg_s) / kG));
+  // The bank's size: turn_at applies the direction (a left turn, a negative rate, banks left).
+  const double bank_deg = rad_to_deg(std::atan(v * deg_to_rad(std::abs(options_.turn_rate_deg_s)) / kG));
   const double roll_s = bank_deg / options_.roll_rate_deg_s;
   const double t0 = options_.straight_s;
   return TurnTimeline{t0, t0 + roll_s, t0 + roll_s + options_.turn_s, t0 + 2 * roll_s + options_.turn_s, bank_deg};

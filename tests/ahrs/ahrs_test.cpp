@@ -510,3 +510,146 @@ TEST(AhrsReplay, AGyroRecordingReplaysTheLiveNodesAhrsThroughAStandardRateTurn) 
   EXPECT_LE(live_difference_max, 1e-6);
   EXPECT_LE(truth_error_max, 1.0);
 }
+
+// ---- Attitude that is never valid and wrong: roll-ins, short straight legs, a bias gone wrong ---
+
+namespace {
+
+// Every AHRS-valid sample of a flight within the limit: the worst error on valid samples, and the
+// share of samples valid (from `from_s`).
+struct ValidityAudit {
+  long samples = 0, attitude_valid = 0;
+  double worst_attitude_error_deg = 0.0;
+};
+
+ValidityAudit audit_turn(const NodeConfig& config, const sim::ProfileOptions& p, double from_s, double end_s) {
+  ValidityAudit a;
+  sim::fly(config, p, end_s, [&](const sim::FlightSample& x) {
+    const AttitudeSolution& s = x.solution;
+    if (to_seconds(s.time_ns) < from_s) return;
+    ++a.samples;
+    if (!s.attitude_valid) return;
+    ++a.attitude_valid;
+    a.worst_attitude_error_deg = std::max({a.worst_attitude_error_deg, std::abs(wrap_180(s.roll_deg - x.truth.roll_deg)),
+                                           std::abs(s.pitch_deg - x.truth.pitch_deg)});
+  });
+  return a;
+}
+
+}  // namespace
+
+// In a roll-in the accelerometer reads the growing bank as level at once, and the rate about the
+// vertical says "turn" only as the bank builds up: gravity accepted meanwhile pulled the bank by
+// 0.5 deg in the first second and left 2 deg of pitch and roll error by the end of the turn
+// (measured before the roll-rate weight). With only 20 s of straight flight before the turn (the
+// simulator's default), at roll rates from gentle to brisk, speeds 60-160 kt, 10 to 400 Hz:
+TEST(AhrsFlight, RollInsFromAShortStraightLegKeepBankAndPitchWithin1DegAtAnyRollRateAndSampleRate) {
+  struct Case {
+    double kt, turn_dps, roll_dps, rate_Hz, dip_deg;
+    bool mems;
+  };
+  std::printf("%6s %6s %6s %7s %6s %5s %10s %10s\n", "kt", "turn", "roll", "rate", "dip", "mems", "valid %", "worst deg");
+  for (const Case& c : {Case{100, 3, 5, 100, 60, false}, Case{100, 3, 2, 100, 60, false}, Case{100, 3, 15, 100, 60, false},
+                        Case{60, 1.5, 5, 100, 60, false}, Case{160, 6, 5, 100, 75, false}, Case{100, -3, 5, 285.7, -66, true},
+                        Case{100, 3, 5, 400, 60, true}, Case{100, 3, 5, 10, 60, false}}) {
+    NodeConfig config;
+    config.gyro.present = true;
+    config.frame.rate_Hz = c.rate_Hz;
+    config.sim.dip_deg = c.dip_deg;
+    if (c.mems) {  // as `simulate --sensor-errors mems`
+      config.sim.mag_noise_G = 0.007;
+      config.sim.acc_noise_g = 0.003;
+      config.sim.gyro_bias_dps = {0.5, -0.4, 0.3};
+      config.sim.gyro_scale_error = 0.005;
+      config.sim.gyro_misalignment_deg = 0.2;
+    }
+    sim::ProfileOptions p;
+    p.kind = sim::ProfileKind::kTurn;
+    p.speed_kt = c.kt;
+    p.turn_rate_deg_s = c.turn_dps;
+    p.roll_rate_deg_s = c.roll_dps;
+    p.straight_s = 20.0;
+    p.turn_s = 60.0;
+    const ValidityAudit a = audit_turn(config, p, 15.0, 130.0);
+    const double pct = 100.0 * static_cast<double>(a.attitude_valid) / static_cast<double>(a.samples);
+    std::printf("%6.0f %6.1f %6.1f %7.1f %6.0f %5d %10.2f %10.3f\n", c.kt, c.turn_dps, c.roll_dps, c.rate_Hz, c.dip_deg,
+                c.mems, pct, a.worst_attitude_error_deg);
+    EXPECT_EQ(a.attitude_valid, a.samples) << c.kt << " kt, roll " << c.roll_dps << " deg/s, " << c.rate_Hz << " Hz";
+    EXPECT_LE(a.worst_attitude_error_deg, 1.0) << c.kt << " kt, roll " << c.roll_dps << " deg/s, " << c.rate_Hz << " Hz";
+  }
+}
+
+// A turn begun 5 s after start-up is flown while the filter is still aligning, without gravity
+// for a minute: the alignment then finished on a broken linearisation with the vertical bias
+// 2.5 deg/s wrong, and the attitude, valid, drifted to 22 deg off (measured before the fix). Now
+// it starts over after the roll-out; and in light turbulence with engine vibration (where the
+// compass chain's gates come and go) too. Whatever the AHRS calls valid is right. (While it
+// aligns, the compass chain's own attitude is published, with its documented roll-in limit: the
+// first ~0.5 s of a roll-in, up to ~2.5 deg of bank, pass before its turn gate closes.)
+TEST(AhrsFlight, ATurnFlownWhileAligningIsNeverShownAsAValidWrongAttitude) {
+  for (const bool rough : {false, true}) {
+    NodeConfig config;
+    config.gyro.present = true;
+    sim::ProfileOptions p;
+    p.kind = sim::ProfileKind::kTurn;
+    p.straight_s = rough ? 20.0 : 5.0;
+    p.turn_s = 60.0;
+    if (rough) {
+      p.turbulence = sim::Turbulence::kLight;
+      config.sim.vibration_g = 0.3;
+      config.sim.vibration_dps = 2.0;
+    }
+    long valid_after_turn = 0;
+    double worst_ahrs = 0.0, worst_compass = 0.0;
+    const sim::TurnTimeline tl = *sim::Trajectory(p).turn_timeline();
+    sim::fly(config, p, tl.roll_out_end_s + 90.0, [&](const sim::FlightSample& x) {
+      const AttitudeSolution& s = x.solution;
+      if (!s.attitude_valid) return;
+      const double error = std::max(std::abs(wrap_180(s.roll_deg - x.truth.roll_deg)), std::abs(s.pitch_deg - x.truth.pitch_deg));
+      double& worst = (s.flags & flag::kAhrs) ? worst_ahrs : worst_compass;
+      worst = std::max(worst, error);
+      if (to_seconds(s.time_ns) > tl.roll_out_end_s && (s.flags & flag::kAhrs)) ++valid_after_turn;
+    });
+    std::printf("turn %s%.0f s after start: worst error on AHRS-valid samples %.3f deg (compass chain's %.3f), AHRS valid "
+                "after the roll-out %ld samples\n",
+                rough ? "in light turbulence + 0.3 g vibration, " : "", p.straight_s, worst_ahrs, worst_compass, valid_after_turn);
+    EXPECT_LE(worst_ahrs, 1.0) << (rough ? "rough" : "smooth");
+    EXPECT_LE(worst_compass, 2.6) << (rough ? "rough" : "smooth");
+    EXPECT_GT(valid_after_turn, 1000) << "aligned again after the roll-out";
+  }
+}
+
+// A bias estimate wrong by degrees per second reads as a turn: gravity stays out (w_turn = 0), the
+// heading runs free, and nothing in the filter can notice. The magnetometer can: the gyro carries
+// the field measured early in a window onto where it is measured later. A step of 2.5 deg/s in
+// the gyro's z bias after alignment (the filter does not know it) is caught and the filter
+// realigns; the same flight without the step is not disturbed.
+TEST(Ahrs, AGyroBiasTheFilterGotWrongIsCaughtByTheMagnetometerAndTheFilterRealigns) {
+  for (const double step_dps : {0.0, 2.5}) {
+    NodeConfig config;
+    SolutionQueue in, out;
+    Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+    double t = 0.0;
+    AttitudeSolution s;
+    for (; t < 30.0; t += 0.01) {
+      s = level_solution(t, {0, 0, 0});
+      ahrs.process(s);
+    }
+    ASSERT_TRUE(ahrs.attitude_aligned());
+    double caught_after_s = -1.0;
+    for (const double start = t; t < start + 20.0; t += 0.01) {
+      s = level_solution(t, {0, 0, step_dps});  // the body does not turn: the field stays put
+      ahrs.process(s);
+      if (caught_after_s < 0 && (s.flags & flag::kAhrsAligning)) caught_after_s = t - start;
+    }
+    if (step_dps == 0.0) {
+      EXPECT_EQ(ahrs.counters().gyro_field_disagreements, 0u);
+      EXPECT_LT(caught_after_s, 0.0);
+    } else {
+      std::printf("z bias step of %.1f deg/s: caught and realigning after %.2f s\n", step_dps, caught_after_s);
+      EXPECT_GE(ahrs.counters().gyro_field_disagreements, 1u);
+      EXPECT_GT(caught_after_s, 0.0);
+      EXPECT_LE(caught_after_s, 13.0);  // within two 6 s windows
+    }
+  }
+}

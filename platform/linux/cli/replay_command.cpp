@@ -154,15 +154,20 @@ int replay(const ReplayArgs& a) {
   // What the gates made of this recording: a gate that holds a real sensor invalid most of the
   // time shows at once (on stderr: the solution may be on stdout). --quiet leaves it out.
   if (!a.quiet) {
-    const AccelMonitor::Counters m = node.counters().monitor;
-    const auto pct = [&](std::uint64_t part) {
-      return m.assessed == 0 ? 0.0 : 100.0 * static_cast<double>(part) / static_cast<double>(m.assessed);
+    // The headline is what was published (after the AHRS when the recording has a gyro); the
+    // gate shares are the compass-only monitor's, which an AHRS rides through.
+    const NodeCounters c = node.counters();
+    const AccelMonitor::Counters& m = c.monitor;
+    const OutputPublisher::Counters& o = c.output;
+    const auto pct = [](std::uint64_t part, std::uint64_t whole) {
+      return whole == 0 ? 0.0 : 100.0 * static_cast<double>(part) / static_cast<double>(whole);
     };
     std::fprintf(stderr,
-                 "strapdown replay: %llu rows; heading invalid %.1f %%, attitude invalid %.1f %% (accel gate %.1f %%, "
-                 "turn gate %.1f %%, hold-off %.1f %%)\n",
-                 static_cast<unsigned long long>(reader.rows()), pct(m.heading_invalid), pct(m.attitude_invalid),
-                 pct(m.accel_gate), pct(m.turn_gate), pct(m.held_off));
+                 "strapdown replay: %llu rows; heading invalid %.1f %%, attitude invalid %.1f %% (compass-only gates: "
+                 "accel %.1f %%, turn %.1f %%, hold-off %.1f %%)\n",
+                 static_cast<unsigned long long>(reader.rows()), pct(o.heading_invalid, o.published),
+                 pct(o.attitude_invalid, o.published), pct(m.accel_gate, m.assessed), pct(m.turn_gate, m.assessed),
+                 pct(m.held_off, m.assessed));
   }
   return kExitOk;
 }

@@ -254,12 +254,14 @@ int run(const RunArgs& a) {
   const auto pct = [](std::uint64_t part, std::uint64_t whole) {
     return whole == 0 ? 0.0 : 100.0 * static_cast<double>(part) / static_cast<double>(whole);
   };
+  // The headline is what was published (after the AHRS, when a gyro is fitted); the gate shares
+  // are the compass-only monitor's, which an AHRS rides through.
+  const OutputPublisher::Counters& o = counters.output;
   const AccelMonitor::Counters& m = counters.monitor;
-  std::printf("  gates: %llu solutions; heading invalid %.1f %%, attitude invalid %.1f %%; accel gate %.1f %%, "
-              "turn gate %.1f %%, hold-off %.1f %%\n",
-              static_cast<unsigned long long>(m.assessed), pct(m.heading_invalid, m.assessed),
-              pct(m.attitude_invalid, m.assessed), pct(m.accel_gate, m.assessed), pct(m.turn_gate, m.assessed),
-              pct(m.held_off, m.assessed));
+  std::printf("  published: heading invalid %.1f %%, attitude invalid %.1f %%; compass-only gates: accel %.1f %%, "
+              "turn %.1f %%, hold-off %.1f %% of %llu solutions\n",
+              pct(o.heading_invalid, o.published), pct(o.attitude_invalid, o.published), pct(m.accel_gate, m.assessed),
+              pct(m.turn_gate, m.assessed), pct(m.held_off, m.assessed), static_cast<unsigned long long>(m.assessed));
   std::printf("  output: %llu frames published, %llu without a new solution (sent invalid)\n",
               static_cast<unsigned long long>(counters.output.published),
               static_cast<unsigned long long>(counters.output.stale));
