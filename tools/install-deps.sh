@@ -7,11 +7,12 @@ build_packages=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libgeographiclib-dev libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libtomlplusplus-dev libsocketcan-dev zlib1g-dev libsystemd-dev
-  libcairo2-dev
+  libcairo2-dev libgpiod-dev
 )
 test_packages=(
   python3 python3-can python3-canmatrix can-utils iproute2
   qemu-system-x86 busybox-static cpio
+  gpiod kmod make
   clang libclang-rt-14-dev
   lintian systemd
 )
@@ -19,6 +20,13 @@ test_packages=(
 what=${1:-test}
 wanted=("${build_packages[@]}")
 [[ $what == test || $what == all ]] && wanted+=("${test_packages[@]}")
+# The guest kernel's headers (the kernel tools/vcan-vm.sh boots): tests/iio_vm builds its test
+# GPIO chip module against them at test time.
+if [[ $what == test || $what == all ]]; then
+  guest_kernel=$(apt-cache depends linux-image-amd64 2>/dev/null |
+                 sed -n 's/^ *Depends: *linux-image-\([0-9][^ ]*\).*/\1/p' | head -n1 || true)
+  [[ -n $guest_kernel ]] && wanted+=("linux-headers-$guest_kernel")
+fi
 
 missing=()
 for p in "${wanted[@]}"; do

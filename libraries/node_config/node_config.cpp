@@ -421,8 +421,11 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.text("source", c.sensors.source);
     s.finish();
     const std::string& source = c.sensors.source;
-    if (source.rfind("sim:", 0) != 0 && source.rfind("replay:", 0) != 0 && source.rfind("iio:", 0) != 0) {
-      errors.push_back("key 'sensors.source' must be sim:PROFILE, replay:FILE or iio:MAG,ACC[,GYRO]");
+    if (source.rfind("sim:", 0) != 0 && source.rfind("replay:", 0) != 0 && source.rfind("iio:", 0) != 0 &&
+        source.rfind("bridge:", 0) != 0) {
+      errors.push_back(
+          "key 'sensors.source' must be sim:PROFILE, replay:FILE, iio:MAG,ACC[,GYRO] or "
+          "bridge:ADC[,STRAP][;iio:ACC[,GYRO]]");
     }
   }
   {
@@ -441,6 +444,51 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
       const std::string problem = rotation_problem(*matrix);
       if (!problem.empty()) errors.push_back("key 'iio." + std::string(key) + "' is not a rotation: " + problem);
     }
+  }
+  {
+    Section s = section("bridge");
+    s.text("adc", c.bridge.adc);
+    s.text("x_channel", c.bridge.x_channel);
+    s.text("y_channel", c.bridge.y_channel);
+    s.text("z_channel", c.bridge.z_channel);
+    s.numbers("sensitivity_V_per_G", c.bridge.sensitivity_V_per_G, 3, -1000.0, 1000.0);
+    s.numbers("offset_V", c.bridge.offset_V, 3, -100.0, 100.0);
+    s.text("acc", c.bridge.acc);
+    s.text("gyro", c.bridge.gyro);
+    s.text("strap_chip", c.bridge.strap_chip);
+    s.integer("strap_set_line", c.bridge.strap_set_line, 0, 65535);
+    s.integer("strap_reset_line", c.bridge.strap_reset_line, -1, 65535);
+    s.integer("strap_set_level", c.bridge.strap_set_level, 0, 1);
+    s.integer("strap_reset_level", c.bridge.strap_reset_level, 0, 1);
+    s.finish();
+    for (double v : c.bridge.sensitivity_V_per_G) {
+      // A zero would divide; below 1 uV/G no ADC resolves a field.
+      if (std::abs(v) < 1e-6) {
+        errors.push_back("key 'bridge.sensitivity_V_per_G' must not hold a zero (at least 1e-6 V/G in magnitude)");
+        break;
+      }
+    }
+    for (const auto& [key, channel] : {std::pair{"x_channel", &c.bridge.x_channel},
+                                       std::pair{"y_channel", &c.bridge.y_channel},
+                                       std::pair{"z_channel", &c.bridge.z_channel}}) {
+      if (channel->rfind("voltage", 0) != 0 || channel->find_first_of("/ ") != std::string::npos) {
+        errors.push_back("key 'bridge." + std::string(key) +
+                         "' must be an IIO voltage channel, \"voltageN\" or \"voltageN-voltageM\" (not '" + *channel +
+                         "')");
+      }
+    }
+    if (c.bridge.x_channel == c.bridge.y_channel || c.bridge.y_channel == c.bridge.z_channel ||
+        c.bridge.x_channel == c.bridge.z_channel) {
+      errors.push_back("keys 'bridge.x_channel', 'bridge.y_channel', 'bridge.z_channel' must be three different channels");
+    }
+    if (c.bridge.strap_reset_line < 0 && c.bridge.strap_set_level == c.bridge.strap_reset_level) {
+      errors.push_back("keys 'bridge.strap_set_level' and 'bridge.strap_reset_level' must differ with one strap line "
+                       "(bridge.strap_reset_line = -1): the edge between them is the pulse");
+    }
+    if (c.bridge.strap_reset_line == c.bridge.strap_set_line) {
+      errors.push_back("keys 'bridge.strap_set_line' and 'bridge.strap_reset_line' must differ (-1: one line)");
+    }
+    if (c.bridge.strap_chip.empty()) errors.push_back("key 'bridge.strap_chip' must not be empty");
   }
   for (const auto& [key, node] : root) {
     if (!sections.contains(std::string(key.str()))) {

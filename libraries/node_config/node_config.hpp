@@ -231,7 +231,8 @@ struct RealtimeConfig {            // real-time scheduling of `strapdown run` (d
 };
 
 struct SensorsConfig {              // where `run` and `record` read their sensors (--sensors overrides)
-  // "sim:PROFILE", "replay:FILE" or "iio:MAG,ACC[,GYRO]" (docs/hardware.md)
+  // "sim:PROFILE", "replay:FILE", "iio:MAG,ACC[,GYRO]" or "bridge:ADC[,STRAP][;iio:ACC[,GYRO]]"
+  // (docs/hardware.md)
   std::string source = "sim:turn";
   bool operator==(const SensorsConfig&) const = default;
 };
@@ -245,6 +246,35 @@ struct IioConfig {                 // Linux IIO sensors (--sensors iio:...; docs
   std::vector<double> gyro_rotation = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   double reopen_period_s = 1.0;    // a lost device is looked for again this often
   bool operator==(const IioConfig&) const = default;
+};
+
+// The application note's own circuit (--sensors bridge:...; docs/hardware.md): three MR bridges
+// through their amplifiers into an IIO ADC's voltage channels, the set/reset strap driver pulsed
+// from a GPIO line, the tilt sensor from IIO.
+struct BridgeConfig {
+  std::string adc = "ads1015";     // IIO selector of the ADC (bridge:ADC overrides)
+  // The ADC channel of each body axis (FRD: x forward, y right, z down), as IIO names it:
+  // "voltage0" (single-ended) or "voltage0-voltage1" (differential).
+  std::string x_channel = "voltage0";
+  std::string y_channel = "voltage1";
+  std::string z_channel = "voltage2";
+  // Volts at the ADC input per gauss along each body axis (bridge sensitivity x bridge supply x
+  // amplifier gain; 1 mV/V/G x 5 V x 128 = 0.64 V/G); a negative value flips a bridge wired the
+  // other way round.
+  std::vector<double> sensitivity_V_per_G = {0.64, 0.64, 0.64};
+  // The ADC voltage at zero field (the amplifier's reference), per axis: set/reset cancels what
+  // is left of the bridge's own offset, this only keeps the counts bipolar and off the rails.
+  std::vector<double> offset_V = {1.024, 1.024, 1.024};
+  std::string acc;                 // IIO selector of the accelerometer (";iio:ACC" overrides); required
+  std::string gyro;                // IIO selector of a rate gyro; "" = none
+  std::string strap_chip = "gpiochip0";  // libgpiod's lookup: a name, a number, a label or a /dev path
+  int strap_set_line = 0;          // the strap driver's line (offset on the chip)
+  int strap_reset_line = -1;       // -1: one line, its edges are the pulses; else a separate RESET line
+  // One line: the level that makes a SET pulse (its edge into it) and the level that makes a
+  // RESET pulse; they must differ. Two lines: each line's active level (driven there, then back).
+  int strap_set_level = 1;
+  int strap_reset_level = 0;
+  bool operator==(const BridgeConfig&) const = default;
 };
 
 struct NodeConfig {
@@ -267,6 +297,7 @@ struct NodeConfig {
   RealtimeConfig realtime;
   SensorsConfig sensors;
   IioConfig iio;
+  BridgeConfig bridge;
   bool operator==(const NodeConfig&) const = default;
 };
 

@@ -262,3 +262,33 @@ TEST(NodeConfig, TheFormerSetResetPeriodKeyStillWorksAsTheNearestNumberOfFrames)
   EXPECT_THAT(all_errors(parse_config("[set_reset]\ncycle_period_ms = -1\n", "t")),
               HasSubstr("key 'set_reset.cycle_period_ms' = -1 is out of range"));
 }
+
+TEST(NodeConfig, BridgeSectionReadsTheCircuitAndTheStrapAndSourceAcceptsBridge) {
+  const ConfigResult r = parse_config(
+      "[sensors]\nsource = \"bridge:ads1015,gpiochip1:3;iio:mpu6050\"\n"
+      "[bridge]\nadc = \"ads1015@1-0048\"\nx_channel = \"voltage0-voltage1\"\ny_channel = \"voltage2\"\n"
+      "z_channel = \"voltage3\"\nsensitivity_V_per_G = [0.5, -0.64, 0.7]\noffset_V = [0, 1.65, 1.65]\n"
+      "acc = \"mpu6050\"\nstrap_chip = \"gpiochip1\"\nstrap_set_line = 3\nstrap_reset_line = 4\n"
+      "strap_set_level = 0\nstrap_reset_level = 0\n",
+      "t");
+  ASSERT_TRUE(r.config.has_value()) << all_errors(r);
+  const BridgeConfig& b = r.config->bridge;
+  EXPECT_EQ(b.x_channel, "voltage0-voltage1");
+  EXPECT_EQ(b.sensitivity_V_per_G, (std::vector<double>{0.5, -0.64, 0.7}));
+  EXPECT_EQ(b.offset_V[1], 1.65);
+  EXPECT_EQ(b.strap_reset_line, 4);
+  EXPECT_EQ(b.strap_set_level, 0);  // two lines: both active low is fine
+}
+
+TEST(NodeConfig, BridgeKeysThatCannotWorkAreErrorsNamingThem) {
+  const auto errors_of = [](const std::string& text) { return all_errors(parse_config("[bridge]\n" + text, "t")); };
+  EXPECT_THAT(errors_of("strap_set_level = 1\nstrap_reset_level = 1\n"),
+              HasSubstr("'bridge.strap_set_level' and 'bridge.strap_reset_level' must differ with one strap line"));
+  EXPECT_THAT(errors_of("strap_set_line = 2\nstrap_reset_line = 2\n"), HasSubstr("'bridge.strap_reset_line' must differ"));
+  EXPECT_THAT(errors_of("sensitivity_V_per_G = [0.64, 0, 0.64]\n"), HasSubstr("'bridge.sensitivity_V_per_G' must not hold a zero"));
+  EXPECT_THAT(errors_of("y_channel = \"accel_x\"\n"), HasSubstr("'bridge.y_channel' must be an IIO voltage channel"));
+  EXPECT_THAT(errors_of("z_channel = \"voltage0\"\n"), HasSubstr("must be three different channels"));
+  EXPECT_THAT(errors_of("strap_set_level = 2\n"), HasSubstr("bridge.strap_set_level"));
+  EXPECT_THAT(all_errors(parse_config("[sensors]\nsource = \"adc:x\"\n", "t")),
+              HasSubstr("bridge:ADC[,STRAP][;iio:ACC[,GYRO]]"));
+}
