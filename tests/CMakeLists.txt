@@ -178,6 +178,10 @@ set_tests_properties(service_install PROPERTIES LABELS "install" TIMEOUT 300)
 # IIO sensors (issue 12) on a fake sysfs tree; the command-line cases run the binary.
 strapdown_test(iio_sensor_port DEPENDS strapdown_linux sensor_acquisition)
 add_dependencies(iio_sensor_port_test strapdown)
+# The note's circuit (issue 12 item 2): the bridge ADC on a fake tree, the GPIO strap (libgpiod).
+strapdown_test(bridge_sensor_port DEPENDS strapdown_linux set_reset_sequencer sensor_acquisition)
+add_dependencies(bridge_sensor_port_test strapdown)
+strapdown_test(gpio_strap DEPENDS strapdown_linux)
 # The real hmc5883l and mpu6050 drivers on i2c-stub in the vcan guest (one boot for every check;
 # downloads the guest kernel's package once for its modules). Label vcan: run with the VM tests.
 add_test(NAME iio_vm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/iio_vm/run.sh ${CMAKE_BINARY_DIR}

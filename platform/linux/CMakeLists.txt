@@ -45,3 +45,8 @@ target_sources(strapdown_cli PRIVATE cli/iio_command.cpp)
 # The installer's compass swing (issue 12): `swing`, its fit and its deviation card (cairo).
 target_sources(strapdown_cli PRIVATE cli/swing_command.cpp)
 target_link_libraries(strapdown_cli PUBLIC compass_swing deviation_card)
+# The note's own circuit (issue 12 item 2): MR bridges on an IIO ADC, the set/reset strap on a GPIO
+# line through libgpiod (v1 API, Debian 12's 1.6), `run --sensors bridge:...`.
+pkg_check_modules(LIBGPIOD REQUIRED IMPORTED_TARGET libgpiod)
+target_sources(strapdown_linux PRIVATE gpio_strap/gpio_strap.cpp bridge_sensor_port/bridge_sensor_port.cpp)
+target_link_libraries(strapdown_linux PUBLIC PkgConfig::LIBGPIOD)

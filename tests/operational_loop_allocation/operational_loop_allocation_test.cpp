@@ -17,6 +17,7 @@
 #include "platform/linux/candump_log_port.hpp"
 #include "platform/linux/console_sink.hpp"
 #include "platform/linux/geomagnetic_files.hpp"
+#include "platform/linux/bridge_sensor_port/bridge_sensor_port.hpp"
 #include "platform/linux/iio_sensor_port/iio_sensor_port.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/output_file.hpp"
@@ -27,6 +28,7 @@
 #include "platform/sim/sim_sensor_port.hpp"
 
 #include "tests/support/allocation_counter.hpp"
+#include "tests/support/fake_bridge.hpp"
 #include "tests/support/fake_iio_tree.hpp"
 #include "tests/support/ram_storage.hpp"
 #include "tests/support/simulated_node.hpp"
@@ -259,6 +261,63 @@ TEST(OperationalLoopAllocation, IioSensorsAllocateNothingPerFrameNorWhenADeviceI
   EXPECT_EQ(allocations_during([&] { frames(150); }), 0) << "and the reopen that works";
   EXPECT_EQ(iio.counters().reopened, 1u);
   EXPECT_TRUE(iio.sensor_ok(IioSensorPort::Role::kMag));
+  std::filesystem::remove_all(root);
+}
+
+namespace {
+// Counts the pulses and nothing else: the fake that rewrites the ADC's files allocates (strings,
+// streams), and what is counted here is the port and the chain, not the test's fake.
+class CountingStrap final : public StrapPort {
+ public:
+  bool pulse(StrapPulse) override {
+    ++pulses;
+    return true;
+  }
+  int pulses = 0;
+};
+}  // namespace
+
+// The note's circuit: the sequencer pulses the strap and the port reads three ADC channels and the
+// accelerometer every conversion; losing the ADC and reopening it allocates nothing either. (The
+// GPIO strap's own writes are counted in the guest: tests/iio_vm/, the LD_PRELOAD twin.)
+TEST(OperationalLoopAllocation, BridgeCircuitAllocatesNothingPerFrameNorWhenTheAdcIsLostAndReopened) {
+  const std::string root = std::string(::testing::TempDir()) + "/alloc-bridge-" + std::to_string(getpid());
+  strapdown::testing::FakeIioTree tree(root);
+  strapdown::testing::add_ads1015(tree, 0);
+  tree.add_mpu6050(1);
+  NodeConfig config;
+  config.iio.sysfs_root = root;
+  config.set_reset.cycle_every_frames = 2;  // both kinds of frame: full cycles and single readings
+  SimClock schedule;
+  MonotonicClock timer;
+  CountingStrap strap;
+  BridgeSensorPort bridge(config, schedule, strap);
+  ASSERT_TRUE(bridge.open("ads1015", IioSensorsSpec{"", "mpu6050", "mpu6050"})) << bridge.error();
+  config.gyro.present = true;
+  TopologyPorts ports;
+  ports.sensor = &bridge;
+  ports.schedule = &schedule;
+  ports.timer = &timer;
+  NodeTopology node(config, ports);
+  TimeNs t_ns = 0;
+  auto frames = [&](int count) {
+    for (int i = 0; i < count; ++i) {
+      t_ns += 10 * kNsPerMs;
+      schedule.set_ns(t_ns);
+      node.executive().run_frame(t_ns);
+    }
+  };
+  frames(100);
+  EXPECT_EQ(allocations_during([&] { frames(2000); }), 0) << "pulses, 3 ADC and 6 IIO preads a conversion";
+  EXPECT_GE(strap.pulses, 2000) << "a cycle every 2nd frame, 2 pulses each";
+  EXPECT_EQ(bridge.counters().adc_read_errors, 0u);
+  tree.remove_device(0);
+  EXPECT_EQ(allocations_during([&] { frames(150); }), 0) << "a lost ADC, and a failed reopen";
+  EXPECT_EQ(bridge.counters().adc_lost, 1u);
+  EXPECT_GE(bridge.counters().adc_reopen_attempts, 1u);
+  strapdown::testing::add_ads1015(tree, 0);
+  EXPECT_EQ(allocations_during([&] { frames(150); }), 0) << "and the reopen that works";
+  EXPECT_EQ(bridge.counters().adc_reopened, 1u);
   std::filesystem::remove_all(root);
 }
 

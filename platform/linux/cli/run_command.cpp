@@ -14,6 +14,8 @@
 #include "platform/linux/cli/sim_options.hpp"
 #include "platform/linux/console_sink.hpp"
 #include "platform/linux/file_storage.hpp"
+#include "platform/linux/bridge_sensor_port/bridge_sensor_port.hpp"
+#include "platform/linux/gpio_strap/gpio_strap.hpp"
 #include "platform/linux/iio_sensor_port/iio_sensor_port.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/realtime.hpp"
@@ -115,6 +117,8 @@ int run(const RunArgs& a) {
   std::optional<SensorsCsvReader> recording;
   std::optional<RealTimeRecordingPort> replay_port;
   std::optional<IioSensorPort> iio_port;
+  GpioStrap strap;
+  std::optional<BridgeSensorPort> bridge_port;
   if (sensors.rfind("sim:", 0) == 0) {
     const auto kind = sim::profile_from_name(sensors.substr(4));
     if (!kind) {
@@ -156,8 +160,32 @@ int run(const RunArgs& a) {
     for (const std::string& line : iio_port->describe()) std::fprintf(stderr, "strapdown run: %s\n", line.c_str());
     config.gyro.present = iio_port->has_gyro();
     ports.recording = &*iio_port;
+  } else if (sensors.rfind("bridge:", 0) == 0) {
+    // The note's circuit: the set/reset sequencer pulses the real strap line and reads the real
+    // ADC, as it does the simulator's.
+    std::string spec_error;
+    const std::optional<BridgeSensorsSpec> spec = parse_bridge_sensors(sensors.substr(7), config.bridge, spec_error);
+    if (!spec) {
+      std::fprintf(stderr, "strapdown run: %s\n", spec_error.c_str());
+      return kExitBadInput;
+    }
+    bridge_port.emplace(config, clock, strap);
+    if (!bridge_port->open(spec->adc, spec->tilt)) {
+      std::fprintf(stderr, "strapdown run: %s\n", bridge_port->error().c_str());
+      return kExitBadInput;
+    }
+    // The strap is requested once the ADC is known to be there: the port only pulses it later.
+    if (!strap.open(spec->strap)) {
+      std::fprintf(stderr, "strapdown run: %s\n", strap.error().c_str());
+      return kExitBadInput;
+    }
+    std::fprintf(stderr, "strapdown run: %s\n", strap.describe().c_str());
+    for (const std::string& line : bridge_port->describe()) std::fprintf(stderr, "strapdown run: %s\n", line.c_str());
+    config.gyro.present = bridge_port->has_gyro();
+    ports.sensor = &*bridge_port;
   } else {
-    std::fprintf(stderr, "strapdown run: --sensors must be sim:PROFILE, replay:FILE or iio:MAG,ACC[,GYRO]\n");
+    std::fprintf(stderr, "strapdown run: --sensors must be sim:PROFILE, replay:FILE, iio:MAG,ACC[,GYRO] or "
+                         "bridge:ADC[,STRAP][;iio:ACC[,GYRO]]\n");
     return kExitBadInput;
   }
 
@@ -303,6 +331,25 @@ int run(const RunArgs& a) {
                 "reopened %u\n",
                 c.read_errors, c.devices_lost, c.reopen_attempts, c.reopened);
   }
+  if (bridge_port) {
+    const BridgeSensorPort::Counters& c = bridge_port->counters();
+    const GpioStrap::Counters& p = strap.counters();
+    std::printf("  bridge: conversions %u, ADC read errors %u, tilt read errors %u, ADC lost %u, reopen attempts %u, "
+                "reopened %u, clamped %u\n",
+                c.conversions, c.adc_read_errors, c.tilt_read_errors, c.adc_lost, c.adc_reopen_attempts,
+                c.adc_reopened, c.clamped);
+    std::printf("  strap: SET pulses %u, RESET pulses %u, write errors %u; set/reset cycles %u, strap faults %u, "
+                "ADC faults %u\n",
+                p.set_pulses, p.reset_pulses, p.write_errors, counters.sequencer.cycle_count,
+                counters.sequencer.strap_fault_count, counters.sequencer.adc_fault_count);
+    const Eigen::Vector3d v = bridge_port->last_volts();
+    std::printf("  bridge: last ADC volts %.4f %.4f %.4f V", v[0], v[1], v[2]);
+    if (const SetResetSequencer* sequencer = node.sequencer(); sequencer != nullptr && sequencer->offset_known()) {
+      const Eigen::Vector3d o = sequencer->tracked_offset_mG();
+      std::printf("; set/reset offset %.1f %.1f %.1f mG", o[0], o[1], o[2]);
+    }
+    std::printf("\n");
+  }
   if (replay_port && replay_port->failed()) {
     std::fprintf(stderr, "strapdown run: %s: %s (the node stopped there)\n", sensors.substr(7).c_str(),
                  recording->error().c_str());
@@ -322,8 +369,10 @@ Command add_run(CLI::App& app) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* sub = app.add_subcommand("run", "run the node (default: the built-in simulated flight)");
   sub->add_option("--config", args->config, "configuration file (TOML)");
-  sub->add_option("--sensors", args->sensors, "sim:PROFILE (static, swing, tilt-sweep, turn, cruise, tumble), replay:FILE or iio:MAG,ACC[,GYRO] "
-                  "(IIO device names, NAME@BUS-ADDRESS, iio:deviceN or paths; docs/hardware.md); default sensors.source");
+  sub->add_option("--sensors", args->sensors, "sim:PROFILE (static, swing, tilt-sweep, turn, cruise, tumble), replay:FILE, iio:MAG,ACC[,GYRO] "
+                  "(IIO device names, NAME@BUS-ADDRESS, iio:deviceN or paths) or bridge:ADC[,STRAP][;iio:ACC[,GYRO]] "
+                  "(the note's circuit: MR bridges on an IIO ADC, the strap on a GPIO line CHIP:LINE or "
+                  "CHIP:SET_LINE/RESET_LINE; [bridge]); docs/hardware.md; default sensors.source");
   sub->add_option("--sysfs-root", args->sysfs_root, "sysfs mount point for iio: (default iio.sysfs_root, /sys)");
   sub->add_option("--duration", args->duration_s, "seconds to run (0: until SIGINT/SIGTERM)")->check(finite_in(0.0, 1e9));
   args->sim.add_to(*sub);

@@ -143,6 +143,15 @@ Eigen::Matrix3d frd_from_iio() {
 
 }  // namespace
 
+int iio_read_number(const char* path, double& out) {
+  char buffer[64];
+  const int e = read_small_file(path, buffer, sizeof buffer);
+  if (e != 0) return e;
+  return parse_double(buffer, out) ? 0 : EINVAL;
+}
+bool iio_parse_integer(const char* text, long long& out) { return parse_integer(text, out); }
+std::string iio_read_error_text(const std::string& path, int e) { return read_error_text(path, e); }
+
 std::string iio_devices_folder(const std::string& sysfs_root) { return sysfs_root + "/bus/iio/devices"; }
 
 std::vector<IioDeviceInfo> list_iio_devices(const std::string& sysfs_root, std::string& error) {
@@ -339,7 +348,7 @@ bool IioSensorPort::open(const IioSensorsSpec& spec) {
     error_ = list_error;
     return false;
   }
-  if (!open_sensor(sensors_[0], devices, spec.mag, config_.iio.mag_rotation, "iio.mag_rotation") ||
+  if ((!spec.mag.empty() && !open_sensor(sensors_[0], devices, spec.mag, config_.iio.mag_rotation, "iio.mag_rotation")) ||
       !open_sensor(sensors_[1], devices, spec.acc, config_.iio.acc_rotation, "iio.acc_rotation")) {
     return false;
   }
@@ -506,7 +515,7 @@ bool IioSensorPort::check_plausible(const SensorSample& sample) {
   std::ostringstream out;
   const Sensor& mag = sensors_[0];
   const double field_G = sample.mag_G.norm();
-  if (!(field_G >= config_.mag.min_field_G && field_G <= config_.mag.max_field_G)) {
+  if (mag.configured && !(field_G >= config_.mag.min_field_G && field_G <= config_.mag.max_field_G)) {
     out << "MAG " << mag.device_id << " (" << mag.device_name << ") reads |B| = " << field_G
         << " G after scaling, outside [" << config_.mag.min_field_G << ", " << config_.mag.max_field_G
         << "] G (mag.min_field_G, mag.max_field_G): not the Earth's field. A wrong in_magn_scale (a driver "

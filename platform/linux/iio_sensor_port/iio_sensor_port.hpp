@@ -66,12 +66,20 @@ struct IioVectorChannel {
 // cannot be read or parsed (permission denied names the file and the fix).
 bool describe_iio_channel(const IioDeviceInfo& device, const char* type, IioVectorChannel& out, std::string& error);
 
+// One attribute read into a stack buffer and parsed as a number: 0 or the errno of what failed
+// (ENODATA: it read nothing, EINVAL: not a number). Allocates nothing (the loop's reopen path).
+int iio_read_number(const char* path, double& out);
+// A whole decimal integer and trailing white space only (a *_raw value).
+bool iio_parse_integer(const char* text, long long& out);
+// The start-up message for a failed read of `path` (permission denied names the udev fix).
+std::string iio_read_error_text(const std::string& path, int e);
+
 // The drivers whose in_magn_scale is 100x smaller than gauss per LSB (hmc5843 family).
 bool iio_magn_scale_is_centigauss_quirk(const std::string& device_name);
 
 // "iio:MAG,ACC[,GYRO]" without the "iio:" prefix, split into selectors.
 struct IioSensorsSpec {
-  std::string mag;
+  std::string mag;   // "" = no magnetometer (the bridge circuit's tilt sensor alone)
   std::string acc;
   std::string gyro;  // "" = no gyro
 };

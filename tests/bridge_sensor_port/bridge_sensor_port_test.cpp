@@ -1,0 +1,362 @@
+// The note's circuit on a fake sysfs tree (tests/support/fake_bridge.hpp): the bridges on an IIO
+// ADC's voltage channels, a fake strap that flips the bridges' outputs as a real strap does, the
+// accelerometer from IIO; the set/reset sequencer and sensor_acquisition on top, as in the node.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "components/sensor_acquisition/sensor_acquisition.hpp"
+#include "components/set_reset_sequencer/set_reset_sequencer.hpp"
+#include "interfaces/flags.hpp"
+#include "platform/linux/bridge_sensor_port/bridge_sensor_port.hpp"
+#include "platform/sim/sim_clock.hpp"
+#include "tests/support/csv_table.hpp"
+#include "tests/support/fake_bridge.hpp"
+#include "tests/support/fake_iio_tree.hpp"
+
+using namespace strapdown;
+using strapdown::testing::add_ads1015;
+using strapdown::testing::FakeBridgeStrap;
+using strapdown::testing::FakeIioTree;
+using strapdown::testing::run_strapdown;
+using strapdown::testing::TempDir;
+using ::testing::HasSubstr;
+
+namespace {
+
+NodeConfig config_at(const FakeIioTree& tree) {
+  NodeConfig config;
+  config.iio.sysfs_root = tree.root();
+  config.mag.stuck_count = 0;  // the fake field holds still
+  config.acc.stuck_count = 0;
+  return config;
+}
+
+IioSensorsSpec tilt(const std::string& acc = "mpu6050", const std::string& gyro = "") {
+  return IioSensorsSpec{"", acc, gyro};
+}
+
+// The sequencer and acquisition of the node, on this port, one frame at a time.
+struct Chain {
+  Chain(const NodeConfig& config, SensorPort& port, SimClock& clock_)
+      : clock(clock_),
+        sequencer(config.set_reset, config.mag, port, clock, measurements),
+        acquisition(config.mag, config.acc, config.temp, config.attitude, &measurements, nullptr, samples) {}
+  SensorSample frame() {
+    const FrameContext context{index++, clock.now_ns(), 0.01};
+    run_through_wake_ups(sequencer, context, clock);
+    acquisition.run(context);
+    SensorSample s;
+    samples.pop_latest(s);
+    clock.advance_ns(10 * kNsPerMs);
+    return s;
+  }
+  SimClock& clock;
+  MeasurementQueue measurements;
+  SampleQueue samples;
+  SetResetSequencer sequencer;
+  SensorAcquisition acquisition;
+  std::uint64_t index = 0;
+};
+
+void expect_near(const Eigen::Vector3d& v, const Eigen::Vector3d& expected, double tolerance) {
+  EXPECT_NEAR(v.x(), expected.x(), tolerance);
+  EXPECT_NEAR(v.y(), expected.y(), tolerance);
+  EXPECT_NEAR(v.z(), expected.z(), tolerance);
+}
+
+}  // namespace
+
+TEST(BridgeSensorsText, AdcStrapAndTiltFromTheTextTheRestFromTheConfig) {
+  BridgeConfig config;
+  config.acc = "bmc150_accel";
+  config.strap_set_level = 0;
+  config.strap_reset_level = 1;
+  std::string error;
+  auto spec = parse_bridge_sensors("ads1015@1-0049,gpiochip2:7/9;iio:mpu6050,mpu6050", config, error);
+  ASSERT_TRUE(spec) << error;
+  EXPECT_EQ(spec->adc, "ads1015@1-0049");
+  EXPECT_EQ(spec->strap.chip, "gpiochip2");
+  EXPECT_EQ(spec->strap.set_line, 7);
+  EXPECT_EQ(spec->strap.reset_line, 9);
+  EXPECT_EQ(spec->strap.set_level, 0);  // levels only from the config
+  EXPECT_EQ(spec->tilt.acc, "mpu6050");
+  EXPECT_EQ(spec->tilt.gyro, "mpu6050");
+  EXPECT_TRUE(spec->tilt.mag.empty());
+  spec = parse_bridge_sensors("ads1015", config, error);
+  ASSERT_TRUE(spec) << error;
+  EXPECT_EQ(spec->strap.chip, "gpiochip0");
+  EXPECT_EQ(spec->strap.set_line, 0);
+  EXPECT_EQ(spec->strap.reset_line, -1);
+  EXPECT_EQ(spec->tilt.acc, "bmc150_accel");
+  spec = parse_bridge_sensors("ads1015,/dev/gpiochip1:3", config, error);
+  ASSERT_TRUE(spec) << error;
+  EXPECT_EQ(spec->strap.chip, "/dev/gpiochip1");
+  EXPECT_EQ(spec->strap.set_line, 3);
+}
+
+TEST(BridgeSensorsText, MalformedTextIsAnErrorShowingTheForm) {
+  BridgeConfig config;
+  config.acc = "mpu6050";
+  std::string error;
+  for (const char* bad : {"ads1015,gpiochip0", "ads1015,gpiochip0:x", "ads1015,gpiochip0:3/3", "ads1015,:3",
+                          "a,b,c", "ads1015;mpu6050", "ads1015;iio:", "ads1015;iio:a,b,c"}) {
+    EXPECT_FALSE(parse_bridge_sensors(bad, config, error)) << bad;
+    EXPECT_THAT(error, HasSubstr("bridge:")) << bad;
+  }
+  config.acc.clear();
+  EXPECT_FALSE(parse_bridge_sensors("ads1015", config, error));
+  EXPECT_THAT(error, HasSubstr("no accelerometer"));
+}
+
+// The bridge's field in the fake: 0.2, -0.05, 0.4 G (128, -32, 256 mV at 0.64 V/G) on top of
+// Vos = 30, -20, 50 mV, around the 1.024 V reference: whole millivolts, so the expected values
+// are exact at the ads1015's 1 mV per LSB.
+TEST(BridgeSensorPort, SetResetCancelsTheBridgeOffsetAndGivesTheField) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_ads1015(tree, 0);
+  tree.add_mpu6050(1);
+  const NodeConfig config = config_at(tree);
+  FakeBridgeStrap strap(tree, 0, config.bridge);
+  SimClock clock(kNsPerSecond);
+  BridgeSensorPort port(config, clock, strap);
+  ASSERT_TRUE(port.open("ads1015", tilt())) << port.error();
+  Chain chain(config, port, clock);
+  SensorSample s;
+  for (int i = 0; i < 5; ++i) s = chain.frame();
+  EXPECT_EQ(s.flags & (flag::kStrapFault | flag::kAdcFault | flag::kMagOutOfRange | flag::kMagSaturated), 0u);
+  expect_near(s.mag_G, Eigen::Vector3d(0.2, -0.05, 0.4), 1e-9);
+  expect_near(chain.sequencer.tracked_offset_mG(), Eigen::Vector3d(30.0 / 0.64, -20.0 / 0.64, 50.0 / 0.64), 1e-6);
+  EXPECT_EQ(chain.sequencer.counters().cycle_count, 5u);
+  EXPECT_GE(strap.set_pulses, 5);
+  EXPECT_EQ(strap.reset_pulses, 5);
+  // Without set/reset the offset would be in the field: the SET conversion alone reads H + Vos.
+  expect_near(port.last_volts(), Eigen::Vector3d(1.024 + 0.03 - 0.128, 1.024 - 0.02 + 0.032, 1.024 + 0.05 - 0.256),
+              1e-12);  // the last conversion was the RESET one
+}
+
+TEST(BridgeSensorPort, EachBodyAxisReadsItsConfiguredChannel) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_ads1015(tree, 0);
+  tree.add_mpu6050(1);
+  NodeConfig config = config_at(tree);
+  config.bridge.x_channel = "voltage2";
+  config.bridge.y_channel = "voltage0-voltage1";
+  config.bridge.z_channel = "voltage3";
+  FakeBridgeStrap strap(tree, 0, config.bridge);
+  SimClock clock(kNsPerSecond);
+  BridgeSensorPort port(config, clock, strap);
+  ASSERT_TRUE(port.open("ads1015", tilt())) << port.error();
+  // Nothing on the channels the config does not name.
+  tree.set(0, "in_voltage0_raw", "2047");
+  tree.set(0, "in_voltage1_raw", "-2048");
+  Chain chain(config, port, clock);
+  SensorSample s;
+  for (int i = 0; i < 3; ++i) s = chain.frame();
+  expect_near(s.mag_G, Eigen::Vector3d(0.2, -0.05, 0.4), 1e-9);
+  EXPECT_EQ(port.describe()[1].find("in_voltage0-voltage1_raw") != std::string::npos, true) << port.describe()[1];
+}
+
+TEST(BridgeSensorPort, PerAxisSensitivitySignAndScaleTurnVoltsIntoTheMagCounts) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  // A generic ADC: one shared scale (0.5 mV per LSB) and a per-channel offset in LSB.
+  tree.add_device(0, "adc", "0-0068");
+  tree.set(0, "in_voltage_scale", "0.5");
+  tree.set(0, "in_voltage0_offset", "100");
+  tree.set(0, "in_voltage0_raw", "2048");  // (2048 + 100) x 0.5 mV = 1.074 V
+  tree.set(0, "in_voltage1_raw", "1948");  // 0.974 V
+  tree.set(0, "in_voltage2_raw", "2048");  // 1.024 V: zero field
+  tree.add_mpu6050(1, "0-0069");
+  NodeConfig config = config_at(tree);
+  config.bridge.sensitivity_V_per_G = {0.5, -0.25, 0.64};  // y wired the other way round
+  config.bridge.offset_V = {1.024, 1.024, 1.024};
+  FakeBridgeStrap unused(tree, 0, config.bridge);
+  SimClock clock(kNsPerSecond);
+  BridgeSensorPort port(config, clock, unused);
+  ASSERT_TRUE(port.open("adc", tilt())) << port.error();
+  AdcFrame frame;
+  ASSERT_TRUE(port.read_adc(frame));
+  expect_near(port.last_volts(), Eigen::Vector3d(1.074, 0.974, 1.024), 1e-12);
+  const double counts_per_G = mag_counts_per_gauss(config.mag);  // 2560 at the defaults
+  EXPECT_EQ(frame.mag_counts[0], std::lround(0.05 / 0.5 * counts_per_G));    // +0.1 G
+  EXPECT_EQ(frame.mag_counts[1], std::lround(-0.05 / -0.25 * counts_per_G)); // +0.2 G
+  EXPECT_EQ(frame.mag_counts[2], 0);
+}
+
+TEST(BridgeSensorPort, AccelerometerAndGyroComeFromIioInTheBodyFrame) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_ads1015(tree, 0);
+  tree.add_mpu6050(1);
+  tree.set_raw(1, "anglvel", 0, 0, 1000);  // 0.133 rad/s about Z up: a left turn, r < 0 in FRD
+  NodeConfig config = config_at(tree);
+  config.gyro.present = true;
+  FakeBridgeStrap strap(tree, 0, config.bridge);
+  SimClock clock(kNsPerSecond);
+  BridgeSensorPort port(config, clock, strap);
+  ASSERT_TRUE(port.open("ads1015", tilt("mpu6050", "mpu6050"))) << port.error();
+  EXPECT_TRUE(port.has_gyro());
+  AdcFrame frame;
+  ASSERT_TRUE(port.read_adc(frame));
+  SampleQueue unused_out;
+  SensorAcquisition acquisition(config.mag, config.acc, config.temp, config.attitude, nullptr, nullptr, unused_out,
+                                nullptr, config.gyro);
+  const Eigen::Vector3d acc = acquisition.acc_g(frame);
+  expect_near(acc, Eigen::Vector3d(0, 0, -16399 * 0.000598 / 9.80665), 1e-4);
+  EXPECT_NEAR(acquisition.gyro_dps(frame).z(), -1000 * 0.000133090 * 180 / M_PI, 0.01);
+  EXPECT_NEAR(acquisition.temp_C(frame.temp_counts), config.mag.reference_temp_C, 1e-9);
+}
+
+TEST(BridgeSensorPort, BridgeBeyondFullScaleIsHeldAtTheRailSoAcquisitionFlagsSaturation) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_ads1015(tree, 0);
+  tree.add_mpu6050(1);
+  const NodeConfig config = config_at(tree);
+  FakeBridgeStrap strap(tree, 0, config.bridge);
+  strap.field_G = Eigen::Vector3d(0.95, 0.0, 0.2);  // 0.608 V + 30 mV: beyond the +/-0.512 V of [mag]
+  SimClock clock(kNsPerSecond);
+  BridgeSensorPort port(config, clock, strap);
+  ASSERT_TRUE(port.open("ads1015", tilt())) << port.error();
+  Chain chain(config, port, clock);
+  SensorSample s;
+  for (int i = 0; i < 3; ++i) s = chain.frame();
+  EXPECT_NE(s.flags & flag::kMagSaturated, 0u);
+  EXPECT_GT(port.counters().clamped, 0u);
+}
+
+TEST(BridgeSensorPort, StrapFaultIsTheSequencersStrapFault) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_ads1015(tree, 0);
+  tree.add_mpu6050(1);
+  const NodeConfig config = config_at(tree);
+  FakeBridgeStrap strap(tree, 0, config.bridge);
+  SimClock clock(kNsPerSecond);
+  BridgeSensorPort port(config, clock, strap);
+  ASSERT_TRUE(port.open("ads1015", tilt())) << port.error();
+  Chain chain(config, port, clock);
+  chain.frame();
+  strap.fail = true;
+  const SensorSample s = chain.frame();
+  EXPECT_NE(s.flags & flag::kStrapFault, 0u);
+  EXPECT_GE(chain.sequencer.counters().strap_fault_count, 1u);
+}
+
+TEST(BridgeSensorPort, AdcVanishingMidRunIsAnAdcFaultCountedAndReopenedWhenBack) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_ads1015(tree, 0);
+  tree.add_mpu6050(1);
+  const NodeConfig config = config_at(tree);  // iio.reopen_period_s = 1
+  FakeBridgeStrap strap(tree, 0, config.bridge);
+  SimClock clock(kNsPerSecond);
+  BridgeSensorPort port(config, clock, strap);
+  ASSERT_TRUE(port.open("ads1015", tilt())) << port.error();
+  Chain chain(config, port, clock);
+  for (int i = 0; i < 5; ++i) chain.frame();
+  tree.remove_device(0);
+  SensorSample s = chain.frame();
+  EXPECT_NE(s.flags & flag::kAdcFault, 0u) << "invalid in the very next frame";
+  EXPECT_EQ(port.counters().adc_lost, 1u);
+  for (int i = 0; i < 150; ++i) s = chain.frame();  // 1.5 s: past one reopen period
+  EXPECT_NE(s.flags & flag::kAdcFault, 0u) << "and while it stays away";
+  EXPECT_GE(port.counters().adc_reopen_attempts, 1u);
+  add_ads1015(tree, 0);
+  for (int i = 0; i < 120; ++i) s = chain.frame();
+  EXPECT_EQ(port.counters().adc_reopened, 1u);
+  EXPECT_EQ(s.flags & (flag::kAdcFault | flag::kStrapFault), 0u);
+  expect_near(s.mag_G, Eigen::Vector3d(0.2, -0.05, 0.4), 1e-9);
+}
+
+TEST(BridgeSensorPort, MissingAdcNamesItAndListsTheDevicesPresent) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_mpu6050(1);
+  const NodeConfig config = config_at(tree);
+  FakeBridgeStrap strap(tree, 0, config.bridge);
+  SimClock clock;
+  BridgeSensorPort port(config, clock, strap);
+  EXPECT_FALSE(port.open("ads1015", tilt()));
+  EXPECT_THAT(port.error(), HasSubstr("ADC"));
+  EXPECT_THAT(port.error(), HasSubstr("'ads1015'"));
+  EXPECT_THAT(port.error(), HasSubstr("mpu6050 (0-0068)"));
+}
+
+TEST(BridgeSensorPort, MissingChannelNamesTheKey) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_ads1015(tree, 0);
+  tree.add_mpu6050(1);
+  NodeConfig config = config_at(tree);
+  config.bridge.z_channel = "voltage7";
+  FakeBridgeStrap strap(tree, 0, config.bridge);
+  SimClock clock;
+  BridgeSensorPort port(config, clock, strap);
+  EXPECT_FALSE(port.open("ads1015", tilt()));
+  EXPECT_THAT(port.error(), HasSubstr("no channel voltage7"));
+  EXPECT_THAT(port.error(), HasSubstr("bridge.z_channel"));
+}
+
+TEST(BridgeSensorPort, MissingOrImplausibleAccelerometerIsAStartUpError) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_ads1015(tree, 0);
+  const NodeConfig config = config_at(tree);
+  FakeBridgeStrap strap(tree, 0, config.bridge);
+  SimClock clock;
+  BridgeSensorPort port(config, clock, strap);
+  EXPECT_FALSE(port.open("ads1015", tilt()));
+  EXPECT_THAT(port.error(), HasSubstr("ACC: no IIO device 'mpu6050'"));
+  tree.add_mpu6050(1);
+  tree.set_raw(1, "accel", 0, 0, 0);
+  BridgeSensorPort again(config, clock, strap);
+  EXPECT_FALSE(again.open("ads1015", tilt()));
+  EXPECT_THAT(again.error(), HasSubstr("|f| = 0 g"));
+}
+
+TEST(BridgeCommands, RunWithAMissingAdcExitsTwoNamingItAndListingTheDevicesPresent) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_mpu6050(1);
+  std::string out;
+  const int status = run_strapdown("run --sysfs-root " + tree.root() +
+                                       " --sensors 'bridge:ads1015,gpiochip0:3;iio:mpu6050' --duration 1", &out);
+  EXPECT_EQ(status, 2) << out;
+  EXPECT_THAT(out, HasSubstr("ADC: no IIO device 'ads1015'"));
+  EXPECT_THAT(out, HasSubstr("mpu6050 (0-0068)"));
+}
+
+// The host has no GPIO chip: libgpiod itself (not a fake) finds none.
+TEST(BridgeCommands, RunWithAStrapChipThatCannotBeOpenedExitsTwoNamingChipAndLine) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_ads1015(tree, 0);
+  tree.add_mpu6050(1);
+  std::string out;
+  const int status = run_strapdown("run --sysfs-root " + tree.root() +
+                                       " --sensors 'bridge:ads1015,gpiochip-strapdown-none:3;iio:mpu6050' --duration 1",
+                                   &out);
+  EXPECT_EQ(status, 2) << out;
+  EXPECT_THAT(out, HasSubstr("strap: no GPIO chip 'gpiochip-strapdown-none'"));
+  EXPECT_THAT(out, HasSubstr("chips present:"));
+}
+
+TEST(BridgeCommands, BridgeSourceAndKeysComeFromTheConfigToo) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_mpu6050(1);
+  const std::string config = dir.file("bridge.toml");
+  std::ofstream(config) << "[sensors]\nsource = \"bridge:\"\n[bridge]\nadc = \"ads1115\"\nacc = \"mpu6050\"\n"
+                        << "[iio]\nsysfs_root = \"" << tree.root() << "\"\n";
+  std::string out;
+  const int status = run_strapdown("run --config " + config + " --duration 1", &out);
+  EXPECT_EQ(status, 2) << out;
+  EXPECT_THAT(out, HasSubstr("ADC: no IIO device 'ads1115'"));
+}
