@@ -1,17 +1,22 @@
 #!/bin/sh
 # The real hmc5883l and mpu6050 IIO drivers on i2c-stub, in the vcan guest (tools/vcan-vm.sh
 # boots it; ../shared/reference/iio-vm.md has the facts). Runs inside the guest as root:
-#   tests/iio_vm/iio_vm_guest.sh BUILD_DIR MODULES_DIR OUT_DIR ALLOC_COUNTER_LIB
+#   tests/iio_vm/iio_vm_guest.sh BUILD_DIR MODULES_DIR OUT_DIR ALLOC_COUNTER_LIB GPIO_CHIP_MODULE
 # MODULES_DIR: lib/modules/VERSION/kernel of the guest kernel's package (tests/iio_vm/run.sh
 # extracts it). Checks: the drivers probe; `strapdown iio list` sees them with the hmc quirk;
 # `record` reads the field and gravity the registers hold, in body FRD; `run` gives the heading
 # they mean, valid; with the magnetometer unbound for ~2 s mid-run it is flagged, counted,
-# reopened and valid again; and nothing of that allocates. Exit 0 when all pass.
+# reopened and valid again; and nothing of that allocates. Then the note's circuit (bridge:): the
+# real ti-ads1015 driver on the stub and the strap on a test GPIO chip (GPIO_CHIP_MODULE, built by
+# run.sh): strap pulses counted by the chip at the configured set/reset rate, the ADC's volts
+# through the real driver as the set/reset offset, a busy or missing line refused (exit 2), and
+# no allocation in the loop. Exit 0 when all pass.
 set -u
 BUILD=$1
 MODS=$2
 OUT=$3
 ALLOC_LIB=$4
+GPIO_KO=$5
 BIN=$BUILD/bin/strapdown
 BB=/bin/busybox
 failures=0
@@ -24,10 +29,10 @@ check() {  # check DESCRIPTION COMMAND...
 for m in drivers/iio/industrialio drivers/iio/buffer/kfifo_buf drivers/iio/buffer/industrialio-triggered-buffer \
          drivers/iio/magnetometer/hmc5843_core drivers/iio/magnetometer/hmc5843_i2c \
          drivers/iio/common/inv_sensors/inv_sensors_timestamp drivers/i2c/i2c-mux \
-         drivers/iio/imu/inv_mpu6050/inv-mpu6050 drivers/iio/imu/inv_mpu6050/inv-mpu6050-i2c; do
+         drivers/iio/imu/inv_mpu6050/inv-mpu6050 drivers/iio/imu/inv_mpu6050/inv-mpu6050-i2c drivers/iio/adc/ti-ads1015; do
     $BB insmod "$MODS/$m.ko" 2>/dev/null || { grep -q "^$(basename "$m" | tr - _) " /proc/modules || echo "insmod $m failed"; }
 done
-$BB insmod "$MODS/drivers/i2c/i2c-stub.ko" chip_addr=0x1e,0x68 || { echo "FAIL: insmod i2c-stub"; exit 1; }
+$BB insmod "$MODS/drivers/i2c/i2c-stub.ko" chip_addr=0x1e,0x48,0x68 || { echo "FAIL: insmod i2c-stub"; exit 1; }
 $BB insmod "$MODS/drivers/i2c/i2c-dev.ko" || echo "insmod i2c-dev failed"  # /dev/i2c-N for i2cset
 sleep 0.2
 BUS=
@@ -141,6 +146,110 @@ C=$(cat /tmp/alloc-c 2>/dev/null || echo -2)
 echo "allocations: A (14 s, unbind and bind) $A, C (4 s) $C"
 check "the allocation counter counts (start-up allocates)" test "$A" -gt 0
 check "no allocation in the loop, the loss and the reopen included (A = C)" test "$A" = "$C"
+
+# ---- The note's circuit: bridge:ADC,STRAP;iio:ACC --------------------------------------------
+# The ADC: ti-ads1015 at 0x48 (no ID register to preload). One conversion register serves every
+# channel, so all three bridges read the same: raw 1100 (12 bits left-justified, big-endian on
+# the wire: the word 0xc044 as i2cset stores it) = 1.100 V at the default 2.048 V range, 76 mV
+# above the configured 1.024 V zero-field voltage. A stub cannot flip with the strap, so
+# Vset = Vreset: the field is 0 (heading invalid, mag_out_of_range) and the set/reset offset is
+# the whole 76 mV, 118.75 mG at 0.64 V/G on each axis -- the real driver's volts, through the
+# real sequencer.
+$BB i2cset -f -y "$BUS" 0x48 0x00 0xc044 w
+echo ads1015 0x48 > "/sys/bus/i2c/devices/i2c-$BUS/new_device"
+sleep 0.5
+ADS=
+for d in /sys/bus/iio/devices/iio:device*; do [ "$(cat "$d/name")" = ads1015 ] && ADS=$d; done
+check "ads1015 (ti-ads1015) probed on i2c-stub" test -n "$ADS"
+if [ -n "$ADS" ]; then
+    echo "ads1015: in_voltage0_raw $(cat "$ADS/in_voltage0_raw"), in_voltage0_scale $(cat "$ADS/in_voltage0_scale") mV," \
+         "in_voltage0-voltage1_raw $(cat "$ADS/in_voltage0-voltage1_raw")"
+    check "ads1015: the stub's conversion register reads raw 1100" test "$(cat "$ADS/in_voltage2_raw")" = 1100
+fi
+# The strap's chip: the test GPIO module (8 lines, toggles counted).
+$BB insmod "$GPIO_KO" || echo "insmod $GPIO_KO failed"
+sleep 0.2
+# libgpiod's own view of it (gpiodetect, Debian gpiod): "gpiochip0 [strapdown-test-gpio] (8 lines)".
+gpiodetect > "$OUT/gpiodetect.txt" 2>&1
+cat "$OUT/gpiodetect.txt"
+CHIP=$($BB awk '/\[strapdown-test-gpio\] \(8 lines\)/ { print $1 }' "$OUT/gpiodetect.txt")
+check "the test GPIO chip is a character device (/dev/$CHIP)" test -n "$CHIP" -a -c "/dev/$CHIP"
+TOGGLES=/sys/module/strapdown_test_gpio/parameters/toggles
+toggles() { tr ',' ' ' < "$TOGGLES" | $BB awk -v n="$1" '{ print $(n + 1) }'; }
+if [ -n "$CHIP" ] && [ -n "$ADS" ]; then
+    # 50 Hz frames, a set/reset cycle every 5th: 10 cycles/s, 20 strap edges/s on one line.
+    printf '[frame]\nrate_Hz = 50.0\n[set_reset]\ncycle_every_frames = 5\n[mag]\nstuck_count = 1000\n[acc]\nstuck_count = 1000\n' \
+        > /tmp/bridge.toml
+    SENSORS="bridge:ads1015,$CHIP:3;iio:mpu6050"
+    feeder &
+    FEEDER=$!
+    # B: one strap line (3), edges are the pulses: SET = 1, RESET = 0.
+    STRAPDOWN_ALLOC_COUNT_FILE=/tmp/alloc-b $ALLOC "$BIN" run --config /tmp/bridge.toml --sensors "$SENSORS" \
+        --duration 8 --can-log /tmp/can-b.log > "$OUT/run-bridge-b.txt" 2>&1
+    rc=$?
+    cat "$OUT/run-bridge-b.txt"
+    check "bridge run exits 0" test "$rc" = 0
+    T3=$(toggles 3)
+    echo "test chip: line 3 toggled $T3 times; lines: $(cat "$TOGGLES")"
+    # The node's own counts against the chip's: every pulse it reports reached the line.
+    $BB awk -v t="$T3" '/^strapdown run: [0-9]+ frames/ { frames = $3 }
+        /^  strap: SET pulses/ { gsub("[,;]", ""); set = $4; reset = $7; errors = $10; cycles = $13; strap_faults = $16; adc_faults = $19 }
+        /set\/reset offset/ { for (i = 1; i <= NF; i++) if ($i == "offset") { ox = $(i + 1); oy = $(i + 2); oz = $(i + 3) } }
+        END {
+          expected = frames / 5
+          printf "frames %d, set/reset cycles %d (expected %.1f), SET %d RESET %d pulses, chip toggles %d, write errors %d, " \
+                 "strap faults %d, ADC faults %d, offset %s %s %s mG (expected 118.75)\n",
+                 frames, cycles, expected, set, reset, t, errors, strap_faults, adc_faults, ox, oy, oz
+          ok = frames > 50 && set + reset == t && reset == cycles && set >= cycles && set <= cycles + 1 &&
+               cycles >= expected - 1 && cycles <= expected + 1 && errors == 0 && strap_faults == 0 && adc_faults == 0
+          okoff = ox > 116 && ox < 121.5 && oy > 116 && oy < 121.5 && oz > 116 && oz < 121.5
+          exit ok ? (okoff ? 0 : 2) : 1 }' "$OUT/run-bridge-b.txt"
+    r=$?
+    check "bridge: strap pulses counted by the chip at the configured rate (a cycle every 5 frames, 2 edges each)" \
+        test "$r" != 1
+    check "bridge: the ads1015's volts through the real driver as the set/reset offset (118.75 mG each axis)" test "$r" = 0
+    # C: its allocation twin, shorter: the same count means the loop (pulses, conversions) allocated nothing.
+    STRAPDOWN_ALLOC_COUNT_FILE=/tmp/alloc-bc $ALLOC "$BIN" run --config /tmp/bridge.toml --sensors "$SENSORS" \
+        --duration 3 --can-log /tmp/can-bc.log > "$OUT/run-bridge-c.txt" 2>&1
+    B=$(cat /tmp/alloc-b 2>/dev/null || echo -1)
+    BC=$(cat /tmp/alloc-bc 2>/dev/null || echo -2)
+    echo "bridge allocations: B (8 s) $B, C (3 s) $BC"
+    check "bridge: no allocation in the loop (B = C)" test "$B" = "$BC"
+    # Two lines: SET on 4, RESET on 5, each pulsed high and back (active 1).
+    printf '[bridge]\nstrap_set_line = 4\nstrap_reset_line = 5\nstrap_set_level = 1\nstrap_reset_level = 1\n' >> /tmp/bridge.toml
+    B4=$(toggles 4); B5=$(toggles 5)
+    "$BIN" run --config /tmp/bridge.toml --sensors "bridge:ads1015,$CHIP:4/5;iio:mpu6050" --duration 3 \
+        --can-log /tmp/can-bd.log > "$OUT/run-bridge-d.txt" 2>&1
+    rc=$?
+    grep "strap" "$OUT/run-bridge-d.txt"
+    D4=$(( $(toggles 4) - B4 )); D5=$(( $(toggles 5) - B5 ))
+    DSET=$(sed -n 's/^  strap: SET pulses \([0-9]*\), RESET pulses \([0-9]*\),.*/\1/p' "$OUT/run-bridge-d.txt")
+    DRESET=$(sed -n 's/^  strap: SET pulses \([0-9]*\), RESET pulses \([0-9]*\),.*/\2/p' "$OUT/run-bridge-d.txt")
+    echo "two lines: SET line toggled $D4 ($DSET pulses), RESET line $D5 ($DRESET pulses)"
+    check "bridge, two lines: each pulse is two edges on its own line" \
+        test "$rc" = 0 -a -n "$DSET" -a "$D4" = "$(( 2 * ${DSET:-0} ))" -a "$D5" = "$(( 2 * ${DRESET:-0} ))" -a "${DRESET:-0}" -gt 10
+    kill $FEEDER 2>/dev/null
+    # Faults: a line that does not exist, and one another process holds (gpioset keeps it).
+    sed -i '/^\[bridge\]/,$d' /tmp/bridge.toml
+    "$BIN" run --config /tmp/bridge.toml --sensors "bridge:ads1015,$CHIP:9;iio:mpu6050" --duration 1 > "$OUT/run-bridge-e.txt" 2>&1
+    rc=$?
+    cat "$OUT/run-bridge-e.txt"
+    check "bridge: a line the chip does not have is exit 2 naming chip and line" \
+        sh -c "test $rc = 2 && grep -q 'GPIO chip $CHIP .*no SET/RESET line 9' '$OUT/run-bridge-e.txt'"
+    if command -v gpioset >/dev/null; then
+        gpioset --mode=signal "$CHIP" 6=1 &
+        HOLDER=$!
+        sleep 0.5
+        "$BIN" run --config /tmp/bridge.toml --sensors "bridge:ads1015,$CHIP:6;iio:mpu6050" --duration 1 > "$OUT/run-bridge-f.txt" 2>&1
+        rc=$?
+        kill $HOLDER 2>/dev/null
+        cat "$OUT/run-bridge-f.txt"
+        check "bridge: a busy line is exit 2 naming chip, line and its holder" \
+            sh -c "test $rc = 2 && grep -q 'line 6 of GPIO chip $CHIP.*busy: already requested by .gpioset.' '$OUT/run-bridge-f.txt'"
+    else
+        check "gpioset (Debian gpiod) is installed for the busy-line check" false
+    fi
+fi
 
 echo "$failures failure(s)"
 [ "$failures" = 0 ]

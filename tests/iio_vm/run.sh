@@ -2,6 +2,7 @@
 # The IIO guest test (tests/iio_vm/iio_vm_guest.sh) from the host: the guest kernel's modules
 # extracted once into BUILD_DIR/iio-vm (apt-get download of the guest's linux-image package,
 # the one tools/vcan-vm.sh boots), then one guest boot for every check.
+# The test GPIO chip for the bridge's strap is built against the guest kernel's headers.
 #   tests/iio_vm/run.sh BUILD_DIR   (needs BUILD_DIR/bin/strapdown and BUILD_DIR/tests/liballoc_counter.so)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -20,6 +21,24 @@ if [ ! -e "$mods/.ok" ]; then
   rm -rf "$work/x" "$work"/*.deb
   touch "$mods/.ok"
 fi
+# The bridge circuit's strap needs a GPIO chip the guest kernel lacks: a test chip module
+# (tests/iio_vm/strapdown_test_gpio/), built here against the guest kernel's headers
+# (linux-headers-VERSION, installed by tools/install-deps.sh), a few seconds.
+kver=${kpkg#linux-image-}
+headers=/usr/src/linux-headers-$kver
+gpio_build=$work/strapdown_test_gpio
+if [ ! -d "$headers" ]; then
+  echo "FAIL: no $headers: the guest kernel's headers are needed to build the test GPIO chip (apt-get install" \
+       "linux-headers-$kver, or tools/install-deps.sh test)" >&2
+  exit 1
+fi
+src=tests/iio_vm/strapdown_test_gpio
+if [ ! -e "$gpio_build/strapdown_test_gpio.ko" ] || [ "$src/strapdown_test_gpio.c" -nt "$gpio_build/strapdown_test_gpio.ko" ]; then
+  rm -rf "$gpio_build" && mkdir -p "$gpio_build" && cp "$src/strapdown_test_gpio.c" "$src/Kbuild" "$gpio_build/"
+  make -s -C "$headers" M="$gpio_build" modules >"$gpio_build/make.log" 2>&1 ||
+    { cat "$gpio_build/make.log" >&2; echo "FAIL: the test GPIO chip module did not build against $headers" >&2; exit 1; }
+fi
 out=$(mktemp -d "${TMPDIR:-/tmp}/strapdown-iio-vm.XXXXXX")
 trap 'rm -rf "$out"' EXIT
-tools/vcan-vm.sh --out "$out" -- /bin/sh tests/iio_vm/iio_vm_guest.sh "$build" "$mods" "$out" "$build/tests/liballoc_counter.so"
+tools/vcan-vm.sh --out "$out" -- /bin/sh tests/iio_vm/iio_vm_guest.sh "$build" "$mods" "$out" "$build/tests/liballoc_counter.so" \
+  "$gpio_build/strapdown_test_gpio.ko"
