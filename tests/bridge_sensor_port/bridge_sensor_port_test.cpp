@@ -360,3 +360,17 @@ TEST(BridgeCommands, BridgeSourceAndKeysComeFromTheConfigToo) {
   EXPECT_EQ(status, 2) << out;
   EXPECT_THAT(out, HasSubstr("ADC: no IIO device 'ads1115'"));
 }
+
+TEST(BridgeCommands, IioListShowsAnAdcsVoltageChannelsAndThatItCanBeTheBridgeAdc) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_ads1015(tree, 0);
+  tree.set(0, "in_voltage2_scale", "0.5");
+  tree.add_mpu6050(1);
+  std::string out;
+  EXPECT_EQ(run_strapdown("iio list --sysfs-root " + tree.root(), &out), 0) << out;
+  EXPECT_THAT(out, HasSubstr("voltage channels: voltage0 (1 mV/LSB) voltage0-voltage1 (1 mV/LSB)"));
+  EXPECT_THAT(out, HasSubstr("voltage2 (0.5 mV/LSB)"));
+  EXPECT_THAT(out, HasSubstr("usable as: bridge ADC\n"));
+  EXPECT_THAT(out, HasSubstr("usable as: ACC, GYRO\n")) << "no voltage channels, no bridge ADC";
+}

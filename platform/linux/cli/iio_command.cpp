@@ -1,7 +1,9 @@
 // strapdown iio list: every IIO device, what it offers and whether the node can use it.
 // strapdown record: IIO sensors into a sensors.csv in the replay contract (docs/hardware.md).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <dirent.h>
 #include <sstream>
 
 #include "platform/linux/cli/commands.hpp"
@@ -68,7 +70,40 @@ int iio_list(const IioListArgs& a) {
                   channel.mount_file.empty() ? "none given: identity" : channel.mount_file.c_str());
       roles += (roles.empty() ? "" : ", ") + std::string(k.role);
     }
-    std::printf("  usable as: %s\n", roles.empty() ? "nothing (no magn, accel or anglvel x/y/z channels)" : roles.c_str());
+    // Voltage channels: the bridge circuit's ADC (bridge:ADC; [bridge] x/y/z_channel name them).
+    std::vector<std::string> voltages;
+    if (DIR* dir = ::opendir(d.path.c_str())) {
+      while (const dirent* e = ::readdir(dir)) {
+        const std::string file = e->d_name;
+        const std::string prefix = "in_voltage", suffix = "_raw";
+        if (file.size() > prefix.size() + suffix.size() && file.rfind(prefix, 0) == 0 &&
+            file.compare(file.size() - suffix.size(), suffix.size(), suffix) == 0) {
+          voltages.push_back(file.substr(3, file.size() - 3 - suffix.size()));
+        }
+      }
+      ::closedir(dir);
+    }
+    std::sort(voltages.begin(), voltages.end());
+    if (!voltages.empty()) {
+      std::printf("  voltage channels:");
+      int scaled = 0;  // the bridge port turns a channel into volts only with a scale
+      for (const std::string& v : voltages) {
+        double scale = 0.0;
+        const bool own = iio_read_number((d.path + "/in_" + v + "_scale").c_str(), scale) == 0;
+        if (!own && iio_read_number((d.path + "/in_voltage_scale").c_str(), scale) != 0) {
+          std::printf(" %s (no scale)", v.c_str());
+        } else {
+          std::printf(" %s (%g mV/LSB)", v.c_str(), scale);
+          ++scaled;
+        }
+      }
+      std::printf("\n");
+      // Three bridges, three channels.
+      if (scaled >= 3) roles += (roles.empty() ? "" : ", ") + std::string("bridge ADC");
+    }
+    std::printf("  usable as: %s\n", roles.empty() ? "nothing (no magn, accel or anglvel x/y/z channels, nor three "
+                                                     "voltage channels with a scale)"
+                                                   : roles.c_str());
   }
   return kExitOk;
 }
