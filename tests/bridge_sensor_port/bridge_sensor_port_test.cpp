@@ -344,7 +344,7 @@ TEST(BridgeCommands, RunWithAStrapChipThatCannotBeOpenedExitsTwoNamingChipAndLin
                                        " --sensors 'bridge:ads1015,gpiochip-strapdown-none:3;iio:mpu6050' --duration 1",
                                    &out);
   EXPECT_EQ(status, 2) << out;
-  EXPECT_THAT(out, HasSubstr("strap: no GPIO chip 'gpiochip-strapdown-none'"));
+  EXPECT_THAT(out, HasSubstr("strap: no GPIO chip 'gpiochip-strapdown-none' for the strap's line 3"));
   EXPECT_THAT(out, HasSubstr("chips present:"));
 }
 

@@ -66,7 +66,7 @@ TEST(GpioStrap, AChipThatIsNotThereIsAnErrorNamingItAndTheChipsPresent) {
   spec.chip = "gpiochip-strapdown-none";
   spec.set_line = 3;
   EXPECT_FALSE(strap.open(spec));
-  EXPECT_THAT(strap.error(), HasSubstr("no GPIO chip 'gpiochip-strapdown-none'"));
+  EXPECT_THAT(strap.error(), HasSubstr("no GPIO chip 'gpiochip-strapdown-none' for the strap's line 3"));
   EXPECT_THAT(strap.error(), HasSubstr("chips present: "));
   EXPECT_FALSE(strap.pulse(StrapPulse::kSet)) << "an unopened strap is a strap fault, not a crash";
   if (!host_has_a_gpio_chip()) {

@@ -93,7 +93,11 @@ bool GpioStrap::open(const GpioStrapSpec& spec) {
     if (e == EACCES || e == EPERM) {
       error_ = "strap: " + permission_hint(spec.chip);
     } else {
-      error_ = "strap: no GPIO chip '" + spec.chip + "' (" + std::strerror(e) + "; chips present: " + chips_present() + ")";
+      const std::string lines = spec.reset_line < 0 ? "line " + std::to_string(spec.set_line)
+                                                     : "lines " + std::to_string(spec.set_line) + "/" +
+                                                           std::to_string(spec.reset_line);
+      error_ = "strap: no GPIO chip '" + spec.chip + "' for the strap's " + lines + " (" + std::strerror(e) +
+               "; chips present: " + chips_present() + ")";
     }
     return false;
   }
