@@ -236,6 +236,14 @@ if [ -n "$CHIP" ] && [ -n "$ADS" ]; then
     cat "$OUT/run-bridge-e.txt"
     check "bridge: a line the chip does not have is exit 2 naming chip and line" \
         sh -c "test $rc = 2 && grep -q 'GPIO chip $CHIP .*no SET/RESET line 9' '$OUT/run-bridge-e.txt'"
+    # Not permitted: /dev/gpiochipN is root's (0600) without the udev rule of docs/hardware.md.
+    echo "/dev/$CHIP: $(ls -l "/dev/$CHIP")"
+    (cd /tmp && setpriv --reuid=65534 --regid=65534 --clear-groups "$BIN" run --config /tmp/bridge.toml \
+        --sensors "bridge:ads1015,$CHIP:3;iio:mpu6050" --duration 1 --can-log /tmp/can-bg.log) > "$OUT/run-bridge-g.txt" 2>&1
+    rc=$?
+    cat "$OUT/run-bridge-g.txt"
+    check "bridge: a chip the user may not open is exit 2 naming it and the udev rule" \
+        sh -c "test $rc = 2 && grep -q \"permission denied opening GPIO chip '$CHIP'.*udev rule\" '$OUT/run-bridge-g.txt'"
     if command -v gpioset >/dev/null; then
         gpioset --mode=signal "$CHIP" 6=1 &
         HOLDER=$!
