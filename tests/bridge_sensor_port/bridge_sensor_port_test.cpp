@@ -289,6 +289,20 @@ TEST(BridgeSensorPort, MissingAdcNamesItAndListsTheDevicesPresent) {
   EXPECT_THAT(port.error(), HasSubstr("mpu6050 (0-0068)"));
 }
 
+TEST(BridgeSensorPort, AStuckCheckOnTheConstantTemperatureIsRefusedNamingTheKey) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_ads1015(tree, 0);
+  tree.add_mpu6050(1);
+  NodeConfig config = config_at(tree);
+  config.temp.stuck_count = 10;
+  FakeBridgeStrap strap(tree, 0, config.bridge);
+  SimClock clock;
+  BridgeSensorPort port(config, clock, strap);
+  EXPECT_FALSE(port.open("ads1015", tilt()));
+  EXPECT_THAT(port.error(), HasSubstr("'temp.stuck_count' must be 0"));
+}
+
 TEST(BridgeSensorPort, MissingChannelNamesTheKey) {
   TempDir dir;
   FakeIioTree tree(dir.file("sys"));

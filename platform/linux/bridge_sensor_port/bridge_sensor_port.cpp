@@ -117,6 +117,13 @@ bool BridgeSensorPort::open(const std::string& adc_selector, const IioSensorsSpe
     error_ = "bridge: the tilt sensor comes from an IIO accelerometer: attitude.tilt_sensor must be \"accelerometer\"";
     return false;
   }
+  if (config_.temp.stuck_count > 0) {
+    // The samples carry a constant temperature (no channel for it yet): a stuck check on it
+    // would flag every sample after stuck_count frames.
+    error_ = "bridge: there is no temperature channel (the samples carry mag.reference_temp_C), so key "
+             "'temp.stuck_count' must be 0";
+    return false;
+  }
   std::string list_error;
   const std::vector<IioDeviceInfo> devices = list_iio_devices(config_.iio.sysfs_root, list_error);
   if (!list_error.empty()) {
