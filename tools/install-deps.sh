@@ -12,7 +12,7 @@ build_packages=(
 test_packages=(
   python3 python3-can python3-canmatrix can-utils iproute2
   qemu-system-x86 busybox-static cpio
-  gpiod kmod make
+  gpiod make
   clang libclang-rt-14-dev
   lintian systemd
 )
