@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <vector>
 
 #include "components/accel_monitor/accel_monitor.hpp"
 #include "components/attitude_heading/attitude_heading.hpp"
@@ -10,7 +11,9 @@
 #include "components/sensor_acquisition/sensor_acquisition.hpp"
 #include "components/set_reset_sequencer/set_reset_sequencer.hpp"
 #include "interfaces/frames.hpp"
+#include "libraries/geomagnetic_model/geomagnetic_model.hpp"
 #include "platform/linux/monotonic_clock.hpp"
+#include "platform/linux/sensors_csv.hpp"
 #include "platform/sim/sim_clock.hpp"
 
 using namespace strapdown;
@@ -171,6 +174,106 @@ void BM_WholePipelinePerFrame(benchmark::State& state) {
   benchmark::DoNotOptimize(node.latest());
 }
 BENCHMARK(BM_WholePipelinePerFrame);
+
+// What `strapdown replay` builds (platform/linux/cli/replay_command.cpp): a recording in physical
+// units (no sequencer), the geomagnetic model loaded, the configured position (none by default,
+// or one with --lat/--lon), a SimClock schedule set to each sample's time stamp, a MonotonicClock
+// timer for the budgets, and one sink every frame. The sink here does nothing: formatting the CSV
+// is replay's text cost (issue 13 item 2), not the pipeline's. The samples are precomputed (one
+// full heading circle, so the ring repeats without a jump), so only the node is measured.
+class NullSink final : public SolutionSinkPort {
+ public:
+  void publish(const AttitudeSolution& solution, const NodeStatus& /*status*/) override {
+    benchmark::DoNotOptimize(&solution);
+  }
+};
+
+constexpr std::int64_t kRingSamples = 3600;
+
+const std::vector<SensorSample>& recorded_ring(bool gyro) {
+  static const std::vector<SensorSample> plain = [] {
+    std::vector<SensorSample> ring;
+    for (std::int64_t i = 0; i < kRingSamples; ++i) ring.push_back(moving_sample(i));
+    return ring;
+  }();
+  static const std::vector<SensorSample> with_gyro = [] {
+    std::vector<SensorSample> ring = plain;
+    for (SensorSample& s : ring) {
+      s.gyro_present = true;
+      s.gyro_dps = {0.02, -0.01, 1.0};  // 0.1 deg per 10 ms sample about z, as the ring turns
+    }
+    return ring;
+  }();
+  return gyro ? with_gyro : plain;
+}
+
+// state.range(0): 0 no position (replay's default), 1 --lat 47.4 --lon 8.5 (declination, field
+// checks, a model evaluation once a minute). state.range(1): 1 the recording has gyro columns
+// (replay runs the AHRS).
+void BM_ReplayPipelinePerSample(benchmark::State& state) {
+  NodeConfig config;
+  if (state.range(0) != 0) {
+    config.position.source = PositionSource::kConfig;
+    config.position.lat_deg = 47.4;
+    config.position.lon_deg = 8.5;
+    config.position.decimal_year = 2027.0;
+  }
+  auto loaded = GeomagneticModel::load(config.geomagnetic.model_name, {STRAPDOWN_MAGNETIC_DIR});
+  if (!loaded.model) {
+    state.SkipWithError(loaded.error.c_str());
+    return;
+  }
+  const std::vector<SensorSample>& ring = recorded_ring(state.range(1) != 0);
+  StreamedSamplePort recording;
+  SimClock schedule;
+  MonotonicClock timer;
+  TopologyPorts ports;
+  ports.recording = &recording;
+  ports.schedule = &schedule;
+  ports.timer = &timer;
+  ports.geomagnetic_model = loaded.model.get();
+  NodeTopology node(config, ports);
+  NullSink sink;
+  node.add_sink(sink, 1);
+  std::int64_t i = 0;
+  for (auto _ : state) {
+    SensorSample s = ring[static_cast<std::size_t>(i % kRingSamples)];
+    s.time_ns = i * 10 * kNsPerMs;
+    recording.offer(s);
+    schedule.set_ns(s.time_ns);
+    node.executive().run_frame(s.time_ns);
+    ++i;
+  }
+  benchmark::DoNotOptimize(node.latest());
+}
+BENCHMARK(BM_ReplayPipelinePerSample)->Args({0, 0})->Args({1, 0})->Args({0, 1});
+
+// The floor the pipeline is compared with (issue 13: "<= 3x the bare equations"): the README's
+// equations alone on the same samples -- pitch, roll, eq. 2, heading, |F|, dip -- as
+// tools/replay_floor/replay_floor.c computes them: no calibration, filters, rates, validity or
+// executive.
+void BM_BareEquationsPerSample(benchmark::State& state) {
+  const std::vector<SensorSample>& ring = recorded_ring(false);
+  std::int64_t i = 0;
+  for (auto _ : state) {
+    const SensorSample& s = ring[static_cast<std::size_t>(i++ % kRingSamples)];
+    const double mx = s.mag_G.x(), my = s.mag_G.y(), mz = s.mag_G.z();
+    const double fx = s.acc_g.x(), fy = s.acc_g.y(), fz = s.acc_g.z();
+    const double pitch = std::atan2(fx, std::sqrt(fy * fy + fz * fz));
+    const double roll = std::atan2(-fy, -fz);
+    const double xh = mx * std::cos(pitch) + (my * std::sin(roll) + mz * std::cos(roll)) * std::sin(pitch);
+    const double yh = my * std::cos(roll) - mz * std::sin(roll);
+    const double down = -mx * std::sin(pitch) + (my * std::sin(roll) + mz * std::cos(roll)) * std::cos(pitch);
+    double heading = rad_to_deg(std::atan2(-yh, xh));
+    if (heading < 0) heading += 360.0;
+    const double field = std::sqrt(mx * mx + my * my + mz * mz);
+    const double dip = rad_to_deg(std::atan2(down, std::sqrt(xh * xh + yh * yh)));
+    benchmark::DoNotOptimize(heading);
+    benchmark::DoNotOptimize(field);
+    benchmark::DoNotOptimize(dip);
+  }
+}
+BENCHMARK(BM_BareEquationsPerSample);
 
 }  // namespace
 
