@@ -14,6 +14,7 @@
 #include "libraries/geomagnetic_model/geomagnetic_model.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/sensors_csv.hpp"
+#include "platform/linux/tsc_timer.hpp"
 #include "platform/sim/sim_clock.hpp"
 
 using namespace strapdown;
@@ -177,8 +178,8 @@ BENCHMARK(BM_WholePipelinePerFrame);
 
 // What `strapdown replay` builds (platform/linux/cli/replay_command.cpp): a recording in physical
 // units (no sequencer), the geomagnetic model loaded, the configured position (none by default,
-// or one with --lat/--lon), a SimClock schedule set to each sample's time stamp, a MonotonicClock
-// timer for the budgets, and one sink every frame. The sink here does nothing: formatting the CSV
+// or one with --lat/--lon), a SimClock schedule set to each sample's time stamp, replay's timer
+// for the budgets (TscTimer), and one sink every frame. The sink here does nothing: formatting the CSV
 // is replay's text cost (issue 13 item 2), not the pipeline's. The samples are precomputed (one
 // full heading circle, so the ring repeats without a jump), so only the node is measured.
 class NullSink final : public SolutionSinkPort {
@@ -226,7 +227,7 @@ void BM_ReplayPipelinePerSample(benchmark::State& state) {
   const std::vector<SensorSample>& ring = recorded_ring(state.range(1) != 0);
   StreamedSamplePort recording;
   SimClock schedule;
-  MonotonicClock timer;
+  TscTimer timer;
   TopologyPorts ports;
   ports.recording = &recording;
   ports.schedule = &schedule;

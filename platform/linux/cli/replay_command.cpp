@@ -8,10 +8,10 @@
 #include "platform/linux/cli/position_options.hpp"
 #include "platform/linux/cli/progress_bar.hpp"
 #include "platform/linux/cli/stop_signals.hpp"
-#include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/output_file.hpp"
 #include "platform/linux/sensors_csv.hpp"
 #include "platform/linux/solution_csv_sink.hpp"
+#include "platform/linux/tsc_timer.hpp"
 #include "platform/sim/sim_clock.hpp"
 
 namespace strapdown::cli {
@@ -90,7 +90,9 @@ int replay(const ReplayArgs& a) {
   }
   StreamedSamplePort recording;
   SimClock schedule;
-  MonotonicClock timer;
+  // The budgets' timer (the schedule is the recording's): the time-stamp counter, read N + 1
+  // times a frame as fast as the CPU allows (platform/linux/tsc_timer.hpp).
+  TscTimer timer;
   TopologyPorts ports;
   ports.recording = &recording;
   ports.schedule = &schedule;
