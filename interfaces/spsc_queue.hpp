@@ -60,6 +60,22 @@ class SpscQueue {
     return any;
   }
 
+  // pop_latest without the copy, for a stage that amends a message and passes it on: drops every
+  // message but the newest and returns that one in place (nullptr when empty); it stays queued,
+  // and the consumer's to read and change, until pop_front(). The producer never writes that
+  // slot meanwhile: it fills only slots past the newest, and a full kReplaceLatest queue
+  // overwrites its newest slot, which is not the oldest (hence Capacity >= 2).
+  T* front_latest() {
+    static_assert(Capacity >= 2, "a message held in place needs a second slot for the producer");
+    const std::size_t tail = tail_.load(std::memory_order_relaxed);
+    const std::size_t head = head_.load(std::memory_order_acquire);
+    if (head == tail) return nullptr;
+    if (head - tail > 1) tail_.store(head - 1, std::memory_order_release);
+    return &slots_[(head - 1) % Capacity];
+  }
+  // Releases the message front_latest() returned.
+  void pop_front() { tail_.store(tail_.load(std::memory_order_relaxed) + 1, std::memory_order_release); }
+
   std::size_t size() const {
     return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire);
   }

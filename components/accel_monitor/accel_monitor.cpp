@@ -11,10 +11,12 @@ AccelMonitor::AccelMonitor(const MonitorConfig& config, SolutionQueue& in, Solut
       hold_ns_(from_seconds(config.hold_time_s)) {}
 
 void AccelMonitor::run(const FrameContext& /*frame*/) {
-  AttitudeSolution solution;
-  if (!in_.pop_latest(solution)) return;  // attitude_heading always publishes; nothing to gate
-  assess(solution);
-  out_.push(solution);
+  // Amended in place in the input queue and copied once, into the next.
+  AttitudeSolution* solution = in_.front_latest();
+  if (solution == nullptr) return;  // attitude_heading always publishes; nothing to gate
+  assess(*solution);
+  out_.push(*solution);
+  in_.pop_front();
 }
 
 void AccelMonitor::assess(AttitudeSolution& s) {

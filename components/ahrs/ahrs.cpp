@@ -63,10 +63,12 @@ Ahrs::Ahrs(const AhrsConfig& ahrs, const AttitudeConfig& attitude, const Monitor
 }
 
 void Ahrs::run(const FrameContext& /*frame*/) {
-  AttitudeSolution solution;
-  if (!in_.pop_latest(solution)) return;
-  process(solution);
-  out_.push(solution);
+  // Amended in place in the input queue and copied once, into the next.
+  AttitudeSolution* solution = in_.front_latest();
+  if (solution == nullptr) return;
+  process(*solution);
+  out_.push(*solution);
+  in_.pop_front();
 }
 
 Eigen::Quaterniond Ahrs::attitude() const {

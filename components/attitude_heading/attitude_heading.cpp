@@ -44,13 +44,16 @@ AttitudeHeading::AttitudeHeading(const AttitudeConfig& config, const Calibration
       dip_rate_(config.dip_rate_window_s, config.max_sample_gap_s) {}
 
 void AttitudeHeading::run(const FrameContext& frame) {
-  SensorSample sample;
-  if (!in_.pop_latest(sample)) {
-    sample.time_ns = frame.frame_time_ns;
-    sample.flags = flag::kNoSample;
+  if (const SensorSample* sample = in_.front_latest(); sample != nullptr) {
+    out_.push(solve(*sample));  // read in place: no copy of the sample
+    in_.pop_front();
+  } else {
+    SensorSample missing;
+    missing.time_ns = frame.frame_time_ns;
+    missing.flags = flag::kNoSample;
     ++counters_.no_sample;
+    out_.push(solve(missing));
   }
-  out_.push(solve(sample));
   ++counters_.solved;
 }
 

@@ -37,10 +37,12 @@ GeomagneticMonitor::GeomagneticMonitor(const GeomagneticConfig& config, const Mo
       acc_is_specific_force_(attitude.tilt_sensor == TiltSensorKind::kAccelerometer) {}
 
 void GeomagneticMonitor::run(const FrameContext& /*frame*/) {
-  AttitudeSolution solution;
-  if (!in_.pop_latest(solution)) return;  // attitude_heading always publishes
-  assess(solution);
-  out_.push(solution);
+  // Amended in place in the input queue and copied once, into the next.
+  AttitudeSolution* solution = in_.front_latest();
+  if (solution == nullptr) return;  // attitude_heading always publishes
+  assess(*solution);
+  out_.push(*solution);
+  in_.pop_front();
 }
 
 bool GeomagneticMonitor::needs_evaluation(const PositionFix& fix, TimeNs time_ns) const {

@@ -12,9 +12,9 @@ bool OutputPublisher::add_sink(SolutionSinkPort& sink, int divisor) {
 }
 
 void OutputPublisher::run(const FrameContext& frame) {
-  AttitudeSolution solution;
-  if (in_.pop_latest(solution)) {
-    latest_ = solution;
+  if (const AttitudeSolution* solution = in_.front_latest(); solution != nullptr) {
+    latest_ = *solution;  // the one copy: it is re-sent, flagged, when nothing new comes
+    in_.pop_front();
     have_latest_ = true;
   } else if (have_latest_) {
     // Nothing new reached us: say so rather than repeat the old solution as valid.

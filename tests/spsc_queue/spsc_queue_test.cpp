@@ -66,3 +66,34 @@ TEST(SpscQueue, WrapsAroundItsStorageIndefinitely) {
   }
   EXPECT_EQ(q.overflow_count(), 0u);
 }
+
+TEST(SpscQueue, FrontLatestGivesTheNewestInPlaceUntilPopFront) {
+  SpscQueue<int, 4> q;
+  EXPECT_EQ(q.front_latest(), nullptr);
+  q.push(1);
+  q.push(2);
+  q.push(3);
+  int* newest = q.front_latest();
+  ASSERT_NE(newest, nullptr);
+  EXPECT_EQ(*newest, 3);  // the older two are dropped, as pop_latest drops them
+  EXPECT_EQ(q.size(), 1u);
+  *newest = 30;           // amended in place
+  EXPECT_EQ(*q.front_latest(), 30);
+  q.pop_front();
+  EXPECT_TRUE(q.empty());
+  EXPECT_EQ(q.front_latest(), nullptr);
+}
+
+TEST(SpscQueue, AFullReplaceLatestQueueNeverOverwritesTheMessageHeldInPlace) {
+  SpscQueue<int, 2, OverflowPolicy::kReplaceLatest> q;
+  q.push(1);
+  int* held = q.front_latest();
+  ASSERT_NE(held, nullptr);
+  EXPECT_TRUE(q.push(2));
+  EXPECT_FALSE(q.push(3));  // full: replaces 2, the newest, not the held 1
+  EXPECT_EQ(*held, 1);
+  q.pop_front();
+  int v = 0;
+  ASSERT_TRUE(q.pop(v));
+  EXPECT_EQ(v, 3);
+}
