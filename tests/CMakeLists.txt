@@ -72,7 +72,7 @@ endif()
 # docs/performance.md from a full run (tools/benchmarks.sh).
 add_executable(pipeline_benchmark benchmarks/pipeline_benchmark.cpp)
 target_include_directories(pipeline_benchmark PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(pipeline_benchmark PRIVATE node_topology strapdown_sim strapdown_linux benchmark::benchmark)
+target_link_libraries(pipeline_benchmark PRIVATE node_topology strapdown_sim strapdown_linux strapdown_cli benchmark::benchmark)
 target_compile_definitions(pipeline_benchmark PRIVATE STRAPDOWN_MAGNETIC_DIR="${CMAKE_BINARY_DIR}/magnetic")
 add_dependencies(pipeline_benchmark geomagnetic_models)
 add_test(NAME pipeline_benchmark_runs COMMAND pipeline_benchmark --benchmark_min_time=0.001)

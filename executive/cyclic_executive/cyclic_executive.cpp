@@ -20,11 +20,13 @@ bool CyclicExecutive::add_task(std::string_view name, Runnable& task, double bud
 void CyclicExecutive::run_frame(TimeNs frame_time_ns) {
   FrameContext frame{frame_index_, frame_time_ns, to_seconds(period_ns_)};
   // One timer read per task boundary: a task's end is the next one's start (the loop's few
-  // instructions in between are counted to the next task). Skipped tasks cost no read.
-  TimeNs start_ns = timer_.now_ns();
+  // instructions in between are counted to the next task). Skipped tasks cost no read, nor do
+  // the frames that set_timing_every leaves untimed.
+  const bool timed = timing_every_ == 1 || frame_index_ % timing_every_ == 0;
+  TimeNs start_ns = timed ? timer_.now_ns() : 0;
   for (std::size_t i = 0; i < task_count_; ++i) {
     Task& t = tasks_[i];
-    if (frame_index_ % static_cast<std::uint64_t>(t.divisor) != 0) continue;
+    if (t.divisor != 1 && frame_index_ % static_cast<std::uint64_t>(t.divisor) != 0) continue;
     t.runnable->run(frame);
     // A task waiting on the hardware asks to be woken: sleep on the schedule clock (the core is
     // free meanwhile) and resume it before any later task, which may need what it produces. A
@@ -43,13 +45,15 @@ void CyclicExecutive::run_frame(TimeNs frame_time_ns) {
       t.runnable->run(frame);
     }
     t.stats.wake_ups += static_cast<std::uint64_t>(wake_ups);
+    ++t.stats.runs;
+    if (!timed) continue;
     // The elapsed time includes the sleeps: it is how long the task held the frame.
     const TimeNs end_ns = timer_.now_ns();
     const double elapsed_us = static_cast<double>(end_ns - start_ns) * 1e-3;
     start_ns = end_ns;
     t.stats.last_us = elapsed_us;
     if (elapsed_us > t.stats.max_us) t.stats.max_us = elapsed_us;
-    ++t.stats.runs;
+    ++t.stats.timed_runs;
     if (elapsed_us > t.stats.budget_us) {
       ++t.stats.overruns;
       ++overrun_count_;

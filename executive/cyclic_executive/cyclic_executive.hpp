@@ -18,6 +18,7 @@ struct TaskStats {
   double last_us = 0.0;
   double max_us = 0.0;
   std::uint64_t runs = 0;
+  std::uint64_t timed_runs = 0;            // of them timed against the budget (all, unless sampled)
   std::uint32_t overruns = 0;
   std::uint64_t wake_ups = 0;              // times the task was resumed after a requested wake-up
   std::uint32_t wake_up_limit_count = 0;   // frames it asked for more than kMaxWakeUps (an overrun)
@@ -35,6 +36,13 @@ class CyclicExecutive {
 
   // Start-up only. `divisor`: the task runs on frames whose index is a multiple of it.
   bool add_task(std::string_view name, Runnable& task, double budget_us, int divisor = 1);
+  // Start-up only. Times the tasks against their budgets on every `frames`-th frame only
+  // (last_us, max_us, budget overruns from those; every frame runs every task all the same).
+  // 1, the default, times every frame: the live node. `replay`, whose timings are of the
+  // replaying computer and reach no output, samples: a timer read costs as much as a
+  // component's work (docs/performance.md). Values < 1 are taken as 1.
+  void set_timing_every(int frames) { timing_every_ = frames < 1 ? 1 : static_cast<std::uint64_t>(frames); }
+  std::uint64_t timing_every() const { return timing_every_; }
 
   // Runs one frame scheduled at frame_time_ns (replay calls this at each recorded time stamp).
   // A task that asks for a wake-up (Runnable::wake_up_ns) is resumed at that time, after a sleep
@@ -77,6 +85,7 @@ class CyclicExecutive {
   std::array<Task, kMaxTasks> tasks_{};
   std::size_t task_count_ = 0;
   std::uint64_t frame_index_ = 0;
+  std::uint64_t timing_every_ = 1;
   bool scheduled_ = false;          // run_realtime has run: next_ns_ holds the next frame's start
   TimeNs next_ns_ = 0;
   TimeNs previous_start_ns_ = 0;

@@ -13,6 +13,7 @@
 #include "interfaces/frames.hpp"
 #include "libraries/geomagnetic_model/geomagnetic_model.hpp"
 #include "platform/linux/monotonic_clock.hpp"
+#include "platform/linux/cli/commands.hpp"
 #include "platform/linux/sensors_csv.hpp"
 #include "platform/linux/tsc_timer.hpp"
 #include "platform/sim/sim_clock.hpp"
@@ -179,7 +180,7 @@ BENCHMARK(BM_WholePipelinePerFrame);
 // What `strapdown replay` builds (platform/linux/cli/replay_command.cpp): a recording in physical
 // units (no sequencer), the geomagnetic model loaded, the configured position (none by default,
 // or one with --lat/--lon), a SimClock schedule set to each sample's time stamp, replay's timer
-// for the budgets (TscTimer), and one sink every frame. The sink here does nothing: formatting the CSV
+// for the budgets (TscTimer, every kReplayBudgetTimingEvery-th frame), and one sink every frame. The sink here does nothing: formatting the CSV
 // is replay's text cost (issue 13 item 2), not the pipeline's. The samples are precomputed (one
 // full heading circle, so the ring repeats without a jump), so only the node is measured.
 class NullSink final : public SolutionSinkPort {
@@ -232,6 +233,7 @@ void BM_ReplayPipelinePerSample(benchmark::State& state) {
   ports.recording = &recording;
   ports.schedule = &schedule;
   ports.timer = &timer;
+  ports.budget_timing_every = cli::kReplayBudgetTimingEvery;
   ports.geomagnetic_model = loaded.model.get();
   NodeTopology node(config, ports);
   NullSink sink;

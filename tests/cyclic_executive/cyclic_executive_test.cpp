@@ -367,3 +367,31 @@ TEST(CyclicExecutive, WithSharedStampsEachTaskIsStillTimedAlone) {
   EXPECT_DOUBLE_EQ(e.stats(0).last_us, 3000.0);
   EXPECT_DOUBLE_EQ(e.stats(1).last_us, 1000.0);
 }
+
+TEST(CyclicExecutive, SampledTimingReadsTheTimerOnlyOnEveryNthFrameAndRunsEveryTaskEveryFrame) {
+  SimClock clock;
+  CountingClock timer;
+  std::vector<std::string> log;
+  Probe a("a", log), b("b", log);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("a", a, 100);
+  e.add_task("b", b, 100);
+  e.set_timing_every(4);
+  for (int i = 0; i < 8; ++i) e.run_frame(i * 10 * kNsPerMs);
+  EXPECT_EQ(timer.reads, 2 * 3);  // frames 0 and 4: three boundaries each
+  EXPECT_EQ(log.size(), 16u);
+  EXPECT_EQ(e.stats(0).runs, 8u);
+  EXPECT_EQ(e.stats(0).timed_runs, 2u);
+}
+
+TEST(CyclicExecutive, ASampledFrameStillCountsAnOverBudgetTask) {
+  SimClock clock, timer;
+  std::vector<std::string> log;
+  Probe slow("s", log, &timer, 600 * kNsPerUs);
+  CyclicExecutive e(clock, timer, 100.0);
+  e.add_task("slow", slow, 500);
+  e.set_timing_every(3);
+  for (int i = 0; i < 6; ++i) e.run_frame(i * 10 * kNsPerMs);
+  EXPECT_EQ(e.stats(0).overruns, 2u);  // frames 0 and 3 are timed
+  EXPECT_NEAR(e.stats(0).max_us, 600.0, 1e-9);
+}

@@ -66,6 +66,7 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
       collector_(*this),
       publisher_(ahrs_queue_, status_, calibration_over_can_ ? &published_solution_tap_ : nullptr),
       executive_(*ports.schedule, *ports.timer, config_.frame.rate_Hz) {
+  executive_.set_timing_every(ports.budget_timing_every);
   const BudgetConfig& b = config_.budget;
   if (ports.calibration_store != nullptr) {
     executive_.add_task("calibration_store", *ports.calibration_store, b.calibration_store_us);

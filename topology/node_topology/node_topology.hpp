@@ -67,6 +67,9 @@ struct TopologyPorts {
   CanTopologyPorts can;
   // The service manager (systemd's notify protocol); null: no heartbeat task.
   ServicePort* service = nullptr;
+  // The executive times the tasks against their budgets on every Nth frame (CyclicExecutive::
+  // set_timing_every): 1, every frame, for the live node; replay samples.
+  int budget_timing_every = 1;
 };
 
 // Every part's telemetry in one place (each component's Counters, the executive's, the queues'):

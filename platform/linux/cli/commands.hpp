@@ -17,6 +17,10 @@ inline constexpr int kExitRejected = 1;
 inline constexpr int kExitBadInput = 2;
 inline constexpr int kExitOutputLost = 3;
 
+// `replay` times its tasks against their budgets on every 16th frame (6 times a second of a
+// 100 Hz recording; replay_command.cpp says why), and the benchmark of its pipeline likewise.
+inline constexpr int kReplayBudgetTimingEvery = 16;
+
 // Each add_* registers a subcommand and returns a function that runs it after parsing.
 using Command = std::function<int()>;
 Command add_simulate(CLI::App& app);

@@ -90,13 +90,16 @@ int replay(const ReplayArgs& a) {
   }
   StreamedSamplePort recording;
   SimClock schedule;
-  // The budgets' timer (the schedule is the recording's): the time-stamp counter, read N + 1
-  // times a frame as fast as the CPU allows (platform/linux/tsc_timer.hpp).
+  // The budgets' timer (the schedule is the recording's): the time-stamp counter, the cheapest
+  // read there is (platform/linux/tsc_timer.hpp), on every kReplayBudgetTimingEvery-th frame: what is
+  // timed is the replaying computer, which reaches no output, and N + 1 reads on every frame
+  // would cost as much as the pipeline itself.
   TscTimer timer;
   TopologyPorts ports;
   ports.recording = &recording;
   ports.schedule = &schedule;
   ports.timer = &timer;
+  ports.budget_timing_every = kReplayBudgetTimingEvery;
   ports.geomagnetic_model = model.get();
   std::optional<FileStorage> calibration_file;
   std::optional<CalibrationStore> calibration;
