@@ -16,6 +16,14 @@ inline double rad_to_deg(double rad) { return rad * kDegPerRad; }
 
 // [0, 360)
 inline double wrap_360(double deg) {
+  // Within one turn fmod is exact and returns deg itself: skip it (the same bits, a third of the
+  // cost). -360 itself takes the general path (fmod gives -0 there, which is kept).
+  if (deg >= 0.0 && deg < 360.0) return deg;
+  if (deg > -360.0 && deg < 0.0) {
+    double w = deg + 360.0;
+    if (w >= 360.0) w -= 360.0;
+    return w;
+  }
   double w = std::fmod(deg, 360.0);
   if (w < 0.0) w += 360.0;
   if (w >= 360.0) w -= 360.0;  // fmod of -tiny + 360 rounds to 360

@@ -22,7 +22,12 @@ const Eigen::Vector3d& VectorLowPass::update(TimeNs time_ns, const Eigen::Vector
     started_ = true;
     stage1_ = stage2_ = x;
   } else {
-    const double a = -std::expm1(-to_seconds(time_ns - last_ns_) / tau_s_);  // 1 - e^(-dt/tau)
+    const TimeNs dt_ns = time_ns - last_ns_;
+    if (dt_ns != gain_dt_ns_) {
+      gain_dt_ns_ = dt_ns;
+      gain_ = -std::expm1(-to_seconds(dt_ns) / tau_s_);  // 1 - e^(-dt/tau)
+    }
+    const double a = gain_;
     stage1_ += a * (x - stage1_);
     stage2_ += a * (stage1_ - stage2_);
   }

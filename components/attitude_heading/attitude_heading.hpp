@@ -48,6 +48,8 @@ class SlopeEstimator {
   double s0_ = 0, s1_ = 0, s2_ = 0;  // sums of w, w x, w x^2 (x = t - t_newest, seconds)
   Vector sy_ = Vector::Zero();       // sum of w y (y = value - value_newest)
   Vector sxy_ = Vector::Zero();      // sum of w x y
+  TimeNs decay_dt_ns_ = -1;          // the step decay_ was computed for (none yet)
+  double decay_ = 0.0;
 };
 
 // Heading rate, deg/s: the slope of the unwrapped heading (changes taken across 0/360).
@@ -63,13 +65,20 @@ void SlopeEstimator<N>::update(TimeNs time_ns, const Vector& change) {
     sxy_.setZero();
     return;
   }
-  const double dt = to_seconds(time_ns - last_ns_);
+  const TimeNs dt_ns = time_ns - last_ns_;
+  const double dt = to_seconds(dt_ns);
   // Move the origin to the new sample (x -> x - dt, y -> y - change), then age every weight.
   sxy_ = sxy_ - change * s1_ - dt * sy_ + (dt * s0_) * change;
   s2_ = s2_ - 2.0 * dt * s1_ + dt * dt * s0_;
   s1_ -= dt * s0_;
   sy_ -= s0_ * change;
-  const double decay = std::exp(-dt / tau_s_);
+  // The weights' decay over this step: the same step as the last one (a recording at a fixed
+  // rate) reuses the exp it already computed, bit for bit.
+  if (dt_ns != decay_dt_ns_) {
+    decay_dt_ns_ = dt_ns;
+    decay_ = std::exp(-dt / tau_s_);
+  }
+  const double decay = decay_;
   s0_ = decay * s0_ + 1.0;  // the new sample: weight 1 at x = 0, y = 0
   s1_ *= decay;
   s2_ *= decay;
@@ -120,6 +129,8 @@ class VectorLowPass {
   TimeNs max_gap_ns_;
   bool started_ = false;
   TimeNs last_ns_ = 0;
+  TimeNs gain_dt_ns_ = -1;  // the step gain_ was computed for (none yet): a fixed rate reuses it
+  double gain_ = 0.0;
   Eigen::Vector3d stage1_{0, 0, 0};
   Eigen::Vector3d stage2_{0, 0, 0};
 };

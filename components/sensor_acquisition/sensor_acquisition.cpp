@@ -189,8 +189,9 @@ void SensorAcquisition::validate_physical(SensorSample& s) {
     if (std::abs(s.tilt_pitch_deg) > 90.0 || std::abs(s.tilt_roll_deg) > 180.0) s.flags |= flag::kAccOutOfRange;
   }
   // A NaN compares false, so the range checks below cannot clear what the checks above found.
-  if (s.mag_G.allFinite() && (s.mag_G.norm() > mag_.max_field_G || s.mag_G.norm() < mag_.min_field_G)) {
-    s.flags |= flag::kMagOutOfRange;
+  if (s.mag_G.allFinite()) {
+    const double field_G = s.mag_G.norm();
+    if (field_G > mag_.max_field_G || field_G < mag_.min_field_G) s.flags |= flag::kMagOutOfRange;
   }
   if (!tilt_direct && s.acc_g.allFinite() && s.acc_g.norm() > acc_.max_g) s.flags |= flag::kAccOutOfRange;
   // A recording with gyro columns carries a gyro whatever the config says; one without has none.
