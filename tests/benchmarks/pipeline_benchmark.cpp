@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include "components/accel_monitor/accel_monitor.hpp"
@@ -198,11 +199,25 @@ const std::vector<SensorSample>& recorded_ring(bool gyro) {
     for (std::int64_t i = 0; i < kRingSamples; ++i) ring.push_back(moving_sample(i));
     return ring;
   }();
+  // With a gyro the AHRS runs its full update only while it may trust gravity and the compass (not
+  // turning): a steady heading, pitch and roll rocking +/-2 deg over the ring's 36 s, and the
+  // rates that motion gives (Euler kinematics, small angles), never twice the same (a repeating
+  // gyro is a stuck one).
   static const std::vector<SensorSample> with_gyro = [] {
-    std::vector<SensorSample> ring = plain;
-    for (SensorSample& s : ring) {
+    std::vector<SensorSample> ring;
+    const double w = 2.0 * std::numbers::pi / static_cast<double>(kRingSamples);  // rad per sample
+    for (std::int64_t i = 0; i < kRingSamples; ++i) {
+      const double phase = w * static_cast<double>(i);
+      const double pitch_deg = 2.0 * std::sin(phase), roll_deg = 2.0 * std::cos(phase);
+      const Eigen::Matrix3d c = body_from_ned(deg_to_rad(30.0), deg_to_rad(pitch_deg), deg_to_rad(roll_deg));
+      SensorSample s;
+      s.mag_G = c * field_ned(0.5, 60.0, 0.0);
+      s.acc_g = c * Eigen::Vector3d(0, 0, -1);
       s.gyro_present = true;
-      s.gyro_dps = {0.02, -0.01, 1.0};  // 0.1 deg per 10 ms sample about z, as the ring turns
+      const double rate_dps = 2.0 * w * 100.0;  // d/dt of 2 sin(phase) at 100 samples/s
+      const double jitter = 1e-4 * static_cast<double>(i % 7);
+      s.gyro_dps = {-rate_dps * std::sin(phase) + jitter, rate_dps * std::cos(phase) - jitter, jitter};
+      ring.push_back(s);
     }
     return ring;
   }();
@@ -248,6 +263,9 @@ void BM_ReplayPipelinePerSample(benchmark::State& state) {
     ++i;
   }
   benchmark::DoNotOptimize(node.latest());
+  // What the AHRS made of it (with gyro columns): aligned, and the heading slaved (mode 2).
+  state.counters["ahrs_aligned"] = node.ahrs().attitude_aligned() ? 1 : 0;
+  state.counters["heading_mode"] = static_cast<double>(node.latest().heading_mode);
 }
 BENCHMARK(BM_ReplayPipelinePerSample)->Args({0, 0})->Args({1, 0})->Args({0, 1});
 
