@@ -22,7 +22,12 @@ const Eigen::Vector3d& VectorLowPass::update(TimeNs time_ns, const Eigen::Vector
     started_ = true;
     stage1_ = stage2_ = x;
   } else {
-    const double a = -std::expm1(-to_seconds(time_ns - last_ns_) / tau_s_);  // 1 - e^(-dt/tau)
+    const TimeNs dt_ns = time_ns - last_ns_;
+    if (dt_ns != gain_dt_ns_) {
+      gain_dt_ns_ = dt_ns;
+      gain_ = -std::expm1(-to_seconds(dt_ns) / tau_s_);  // 1 - e^(-dt/tau)
+    }
+    const double a = gain_;
     stage1_ += a * (x - stage1_);
     stage2_ += a * (stage1_ - stage2_);
   }
@@ -44,13 +49,16 @@ AttitudeHeading::AttitudeHeading(const AttitudeConfig& config, const Calibration
       dip_rate_(config.dip_rate_window_s, config.max_sample_gap_s) {}
 
 void AttitudeHeading::run(const FrameContext& frame) {
-  SensorSample sample;
-  if (!in_.pop_latest(sample)) {
-    sample.time_ns = frame.frame_time_ns;
-    sample.flags = flag::kNoSample;
+  if (const SensorSample* sample = in_.front_latest(); sample != nullptr) {
+    out_.push(solve(*sample));  // read in place: no copy of the sample
+    in_.pop_front();
+  } else {
+    SensorSample missing;
+    missing.time_ns = frame.frame_time_ns;
+    missing.flags = flag::kNoSample;
     ++counters_.no_sample;
+    out_.push(solve(missing));
   }
-  out_.push(solve(sample));
   ++counters_.solved;
 }
 

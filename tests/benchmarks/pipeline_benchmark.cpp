@@ -3,6 +3,8 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <numbers>
+#include <vector>
 
 #include "components/accel_monitor/accel_monitor.hpp"
 #include "components/attitude_heading/attitude_heading.hpp"
@@ -10,7 +12,11 @@
 #include "components/sensor_acquisition/sensor_acquisition.hpp"
 #include "components/set_reset_sequencer/set_reset_sequencer.hpp"
 #include "interfaces/frames.hpp"
+#include "libraries/geomagnetic_model/geomagnetic_model.hpp"
 #include "platform/linux/monotonic_clock.hpp"
+#include "platform/linux/cli/commands.hpp"
+#include "platform/linux/sensors_csv.hpp"
+#include "platform/linux/tsc_timer.hpp"
 #include "platform/sim/sim_clock.hpp"
 
 using namespace strapdown;
@@ -171,6 +177,124 @@ void BM_WholePipelinePerFrame(benchmark::State& state) {
   benchmark::DoNotOptimize(node.latest());
 }
 BENCHMARK(BM_WholePipelinePerFrame);
+
+// What `strapdown replay` builds (platform/linux/cli/replay_command.cpp): a recording in physical
+// units (no sequencer), the geomagnetic model loaded, the configured position (none by default,
+// or one with --lat/--lon), a SimClock schedule set to each sample's time stamp, replay's timer
+// for the budgets (TscTimer, every kReplayBudgetTimingEvery-th frame), and one sink every frame. The sink here does nothing: formatting the CSV
+// is replay's text cost (issue 13 item 2), not the pipeline's. The samples are precomputed (one
+// full heading circle, so the ring repeats without a jump), so only the node is measured.
+class NullSink final : public SolutionSinkPort {
+ public:
+  void publish(const AttitudeSolution& solution, const NodeStatus& /*status*/) override {
+    benchmark::DoNotOptimize(&solution);
+  }
+};
+
+constexpr std::int64_t kRingSamples = 3600;
+
+const std::vector<SensorSample>& recorded_ring(bool gyro) {
+  static const std::vector<SensorSample> plain = [] {
+    std::vector<SensorSample> ring;
+    for (std::int64_t i = 0; i < kRingSamples; ++i) ring.push_back(moving_sample(i));
+    return ring;
+  }();
+  // With a gyro the AHRS runs its full update only while it may trust gravity and the compass (not
+  // turning): a steady heading, pitch and roll rocking +/-2 deg over the ring's 36 s, and the
+  // rates that motion gives (Euler kinematics, small angles), never twice the same (a repeating
+  // gyro is a stuck one).
+  static const std::vector<SensorSample> with_gyro = [] {
+    std::vector<SensorSample> ring;
+    const double w = 2.0 * std::numbers::pi / static_cast<double>(kRingSamples);  // rad per sample
+    for (std::int64_t i = 0; i < kRingSamples; ++i) {
+      const double phase = w * static_cast<double>(i);
+      const double pitch_deg = 2.0 * std::sin(phase), roll_deg = 2.0 * std::cos(phase);
+      const Eigen::Matrix3d c = body_from_ned(deg_to_rad(30.0), deg_to_rad(pitch_deg), deg_to_rad(roll_deg));
+      SensorSample s;
+      s.mag_G = c * field_ned(0.5, 60.0, 0.0);
+      s.acc_g = c * Eigen::Vector3d(0, 0, -1);
+      s.gyro_present = true;
+      const double rate_dps = 2.0 * w * 100.0;  // d/dt of 2 sin(phase) at 100 samples/s
+      const double jitter = 1e-4 * static_cast<double>(i % 7);
+      s.gyro_dps = {-rate_dps * std::sin(phase) + jitter, rate_dps * std::cos(phase) - jitter, jitter};
+      ring.push_back(s);
+    }
+    return ring;
+  }();
+  return gyro ? with_gyro : plain;
+}
+
+// state.range(0): 0 no position (replay's default), 1 --lat 47.4 --lon 8.5 (declination, field
+// checks, a model evaluation once a minute). state.range(1): 1 the recording has gyro columns
+// (replay runs the AHRS).
+void BM_ReplayPipelinePerSample(benchmark::State& state) {
+  NodeConfig config;
+  if (state.range(0) != 0) {
+    config.position.source = PositionSource::kConfig;
+    config.position.lat_deg = 47.4;
+    config.position.lon_deg = 8.5;
+    config.position.decimal_year = 2027.0;
+  }
+  auto loaded = GeomagneticModel::load(config.geomagnetic.model_name, {STRAPDOWN_MAGNETIC_DIR});
+  if (!loaded.model) {
+    state.SkipWithError(loaded.error.c_str());
+    return;
+  }
+  const std::vector<SensorSample>& ring = recorded_ring(state.range(1) != 0);
+  StreamedSamplePort recording;
+  SimClock schedule;
+  TscTimer timer;
+  TopologyPorts ports;
+  ports.recording = &recording;
+  ports.schedule = &schedule;
+  ports.timer = &timer;
+  ports.budget_timing_every = cli::kReplayBudgetTimingEvery;
+  ports.geomagnetic_model = loaded.model.get();
+  NodeTopology node(config, ports);
+  NullSink sink;
+  node.add_sink(sink, 1);
+  std::int64_t i = 0;
+  for (auto _ : state) {
+    SensorSample s = ring[static_cast<std::size_t>(i % kRingSamples)];
+    s.time_ns = i * 10 * kNsPerMs;
+    recording.offer(s);
+    schedule.set_ns(s.time_ns);
+    node.executive().run_frame(s.time_ns);
+    ++i;
+  }
+  benchmark::DoNotOptimize(node.latest());
+  // What the AHRS made of it (with gyro columns): aligned, and the heading slaved (mode 2).
+  state.counters["ahrs_aligned"] = node.ahrs().attitude_aligned() ? 1 : 0;
+  state.counters["heading_mode"] = static_cast<double>(node.latest().heading_mode);
+}
+BENCHMARK(BM_ReplayPipelinePerSample)->Args({0, 0})->Args({1, 0})->Args({0, 1});
+
+// The floor the pipeline is compared with (issue 13: "<= 3x the bare equations"): the README's
+// equations alone on the same samples -- pitch, roll, eq. 2, heading, |F|, dip -- as
+// tools/replay_floor/replay_floor.c computes them: no calibration, filters, rates, validity or
+// executive.
+void BM_BareEquationsPerSample(benchmark::State& state) {
+  const std::vector<SensorSample>& ring = recorded_ring(false);
+  std::int64_t i = 0;
+  for (auto _ : state) {
+    const SensorSample& s = ring[static_cast<std::size_t>(i++ % kRingSamples)];
+    const double mx = s.mag_G.x(), my = s.mag_G.y(), mz = s.mag_G.z();
+    const double fx = s.acc_g.x(), fy = s.acc_g.y(), fz = s.acc_g.z();
+    const double pitch = std::atan2(fx, std::sqrt(fy * fy + fz * fz));
+    const double roll = std::atan2(-fy, -fz);
+    const double xh = mx * std::cos(pitch) + (my * std::sin(roll) + mz * std::cos(roll)) * std::sin(pitch);
+    const double yh = my * std::cos(roll) - mz * std::sin(roll);
+    const double down = -mx * std::sin(pitch) + (my * std::sin(roll) + mz * std::cos(roll)) * std::cos(pitch);
+    double heading = rad_to_deg(std::atan2(-yh, xh));
+    if (heading < 0) heading += 360.0;
+    const double field = std::sqrt(mx * mx + my * my + mz * mz);
+    const double dip = rad_to_deg(std::atan2(down, std::sqrt(xh * xh + yh * yh)));
+    benchmark::DoNotOptimize(heading);
+    benchmark::DoNotOptimize(field);
+    benchmark::DoNotOptimize(dip);
+  }
+}
+BENCHMARK(BM_BareEquationsPerSample);
 
 }  // namespace
 

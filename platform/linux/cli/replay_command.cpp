@@ -8,10 +8,10 @@
 #include "platform/linux/cli/position_options.hpp"
 #include "platform/linux/cli/progress_bar.hpp"
 #include "platform/linux/cli/stop_signals.hpp"
-#include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/output_file.hpp"
 #include "platform/linux/sensors_csv.hpp"
 #include "platform/linux/solution_csv_sink.hpp"
+#include "platform/linux/tsc_timer.hpp"
 #include "platform/sim/sim_clock.hpp"
 
 namespace strapdown::cli {
@@ -90,11 +90,16 @@ int replay(const ReplayArgs& a) {
   }
   StreamedSamplePort recording;
   SimClock schedule;
-  MonotonicClock timer;
+  // The budgets' timer (the schedule is the recording's): the time-stamp counter, the cheapest
+  // read there is (platform/linux/tsc_timer.hpp), on every kReplayBudgetTimingEvery-th frame: what is
+  // timed is the replaying computer, which reaches no output, and N + 1 reads on every frame
+  // would cost as much as the pipeline itself.
+  TscTimer timer;
   TopologyPorts ports;
   ports.recording = &recording;
   ports.schedule = &schedule;
   ports.timer = &timer;
+  ports.budget_timing_every = kReplayBudgetTimingEvery;
   ports.geomagnetic_model = model.get();
   std::optional<FileStorage> calibration_file;
   std::optional<CalibrationStore> calibration;
