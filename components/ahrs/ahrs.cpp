@@ -52,6 +52,7 @@ constexpr double kAlignGravityGapLimit_s = 10.0;
 constexpr double kFieldRotationWindow_s = 6.0;
 constexpr double kFieldRotationTolerance_rad = 1.0 * kRadPerDeg;
 constexpr double kFieldRotationHardIronShare = 0.1;
+constexpr int kFieldWindowsMissedToRealign = 2;
 constexpr double kInitialTiltSigma_rad = 5.0 * kRadPerDeg;
 // Until the heading is snapped to the compass its error is not a small angle; carried as one
 // (sigma 180 deg) it leaks into the tilt through every correction. It is held modest instead:
@@ -142,6 +143,7 @@ void Ahrs::restart(const AttitudeSolution& s) {
   // acc_norm_slow_g_ is kept: it describes the flight, not the filter, and one vibrating sample
   // would be a poor start for a 10 s mean.
   rotation_window_s_ = -1.0;
+  field_windows_missed_ = 0;
   turn_rate_lp_rad_s_ = 0.0;
   tilt_rate_lp_rad_s_.setZero();
   aligned_s_ = 0.0;
@@ -273,6 +275,7 @@ void Ahrs::process(AttitudeSolution& s) {
                         s.mag_cal_G.allFinite() && s.mag_cal_G.norm() > 1e-9;
   if (!field_ok || !attitude_aligned_) {
     rotation_window_s_ = -1.0;  // start a new window at the next good sample
+    field_windows_missed_ = 0;
   } else {
     if (rotation_window_s_ < 0.0) {
       rotation_window_s_ = 0.0;
@@ -290,7 +293,12 @@ void Ahrs::process(AttitudeSolution& s) {
           std::acos(std::clamp(window_first_G_.normalized().dot(window_second_G_.normalized()), -1.0, 1.0));
       const double turned = Eigen::AngleAxisd(window_rotation_).angle();
       rotation_window_s_ = -1.0;
-      if (miss > kFieldRotationTolerance_rad + kFieldRotationHardIronShare * turned) {
+      // One window that misses is as likely a step in the field (a load switched on near the
+      // sensor: it then stays put in the body, and the next window agrees) as a wrong bias, which
+      // misses window after window. Two in a row: the gyro (its bias estimate) is what is wrong.
+      const bool missed = miss > kFieldRotationTolerance_rad + kFieldRotationHardIronShare * turned;
+      field_windows_missed_ = missed ? field_windows_missed_ + 1 : 0;
+      if (field_windows_missed_ >= kFieldWindowsMissedToRealign) {
         ++counters_.gyro_field_disagreements;
         restart(s);
         fallback(s);

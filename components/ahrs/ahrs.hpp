@@ -68,6 +68,7 @@ class Ahrs final : public Runnable {
   double acc_norm_lp_g_ = 1.0;       // low-passed |f|: vibration must not move the weight
   double acc_norm_slow_g_ = 1.0;     // |f| over ~10 s: a bank held while aligning (kept across restarts)
   double rotation_window_s_ = -1.0;      // time into the gyro/field window; < 0: none open
+  int field_windows_missed_ = 0;         // consecutive windows where the gyro and the field disagreed
   Eigen::Quaterniond window_rotation_ = Eigen::Quaterniond::Identity();  // gyro rotation over it
   Eigen::Vector3d window_first_G_{0, 0, 0};   // sum of the field carried back, first half
   Eigen::Vector3d window_second_G_{0, 0, 0};  // and second half

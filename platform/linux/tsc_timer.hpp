@@ -91,7 +91,8 @@ class TscTimer final : public ClockPort {
   // CPUID 0x80000007, EDX bit 8: the counter runs at a constant rate in every power state.
   static bool invariant_tsc() {
     unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
-    if (__get_cpuid_max(0x80000000u, nullptr) < 0x80000007u) return false;
+    // unsigned in GCC's <cpuid.h>, int in Clang's: compared as unsigned in both.
+    if (static_cast<unsigned>(__get_cpuid_max(0x80000000u, nullptr)) < 0x80000007u) return false;
     __get_cpuid(0x80000007u, &eax, &ebx, &ecx, &edx);
     return (edx & (1u << 8)) != 0;
   }

@@ -649,7 +649,31 @@ TEST(Ahrs, AGyroBiasTheFilterGotWrongIsCaughtByTheMagnetometerAndTheFilterRealig
       std::printf("z bias step of %.1f deg/s: caught and realigning after %.2f s\n", step_dps, caught_after_s);
       EXPECT_GE(ahrs.counters().gyro_field_disagreements, 1u);
       EXPECT_GT(caught_after_s, 0.0);
-      EXPECT_LE(caught_after_s, 13.0);  // within two 6 s windows
+      EXPECT_LE(caught_after_s, 19.0);  // two 6 s windows in a row, the first may have begun before the step
     }
   }
+}
+
+// The other reason the field and the gyro can disagree: the field itself stepped (a load switched
+// on near the sensor, uncalibrated so nothing flags it). The step lands in one window; the field
+// then stays put in the body and the next window agrees. The gyro's attitude is kept.
+TEST(Ahrs, AStepInTheFieldIsNotTakenForAWrongGyroBias) {
+  NodeConfig config;
+  SolutionQueue in, out;
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+  double t = 0.0;
+  AttitudeSolution s;
+  for (; t < 30.0; t += 0.01) {
+    s = level_solution(t, {0, 0, 0});
+    ahrs.process(s);
+  }
+  ASSERT_TRUE(ahrs.attitude_aligned());
+  for (const double start = t; t < start + 40.0; t += 0.01) {
+    s = level_solution(t, {0, 0, 0});
+    if (t > start + 3.0) s.mag_cal_G += Eigen::Vector3d(0.15, 0.0, 0.0);  // 150 mG, body-fixed
+    ahrs.process(s);
+    ASSERT_TRUE(ahrs.attitude_aligned()) << t - start;
+    ASSERT_TRUE(s.attitude_valid && (s.flags & flag::kAhrs)) << t - start;
+  }
+  EXPECT_EQ(ahrs.counters().gyro_field_disagreements, 0u);
 }

@@ -151,8 +151,9 @@ int compare(std::FILE* out) {
   return 0;
 }
 
-// A 100 kt standard-rate 360 deg turn, then a magnetic disturbance (a 150 mG field for 30 s,
-// which the geomagnetic monitor flags against WMM2025): compass-only and AHRS (the chosen filter)
+// A 100 kt standard-rate 360 deg turn, then a magnetic disturbance (a 150 mG field for 30 s; the
+// simulated head is uncalibrated, so the geomagnetic monitor's disturbance check is inactive and
+// nothing flags it -- README.md says so under the figure): compass-only and AHRS (the chosen filter)
 // on the same sensor data. The flight: near Wellington, NZ (dip -66 deg), on 1 July 2026.
 int series(std::FILE* out) {
   sim::ProfileOptions p = turn(100.0);
