@@ -79,8 +79,12 @@ void check_ranges(const NodeConfig& c) {
   FUZZ_CHECK(c.attitude.tilt_sensor == TiltSensorKind::kAccelerometer || c.attitude.tilt_sensor == TiltSensorKind::kTwoAxis,
              "tilt_sensor %d", static_cast<int>(c.attitude.tilt_sensor));
   IN_RANGE(c.attitude.pitch_limit_deg, 10.0, 89.9);
-  IN_RANGE(c.attitude.heading_rate_window_s, 0.02, 5.0);
-  FUZZ_CHECK(c.attitude.heading_rate_window_s * c.frame.rate_Hz <= 1000.0, "heading-rate window over 1000 samples");
+  // The rate windows are O(1) running sums since issue 10 (no 1000-entry ring): up to 60 s, and at
+  // least three samples at the frame rate (a slope, not a two-point difference).
+  IN_RANGE(c.attitude.heading_rate_window_s, 0.01, 60.0);
+  IN_RANGE(c.attitude.dip_rate_window_s, 0.01, 60.0);
+  FUZZ_CHECK(c.attitude.heading_rate_window_s * c.frame.rate_Hz >= 3.0, "heading-rate window under 3 samples");
+  FUZZ_CHECK(c.attitude.dip_rate_window_s * c.frame.rate_Hz >= 3.0, "dip-rate window under 3 samples");
   IN_RANGE(c.monitor.accel_threshold_g, 0.001, 1.0);
   IN_RANGE(c.monitor.turn_rate_threshold_deg_s, 0.01, 100.0);
   IN_RANGE(c.monitor.hold_time_s, 0.0, 600.0);
