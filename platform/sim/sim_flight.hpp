@@ -25,7 +25,8 @@ struct FlightSample {
 // config) the node checks the field against it (mag_disturbance, blackout).
 template <typename OnSample, typename Configure>
 void fly(const NodeConfig& config, const ProfileOptions& profile, double duration_s, OnSample&& on_sample,
-         Configure&& configure, const GeomagneticModel* model = nullptr) {
+         Configure&& configure, const GeomagneticModel* model = nullptr,
+         const CalibrationSource* calibration = nullptr) {
   const Trajectory trajectory(profile);
   SimClock clock;
   SimClock timer;
@@ -35,6 +36,7 @@ void fly(const NodeConfig& config, const ProfileOptions& profile, double duratio
   ports.schedule = &clock;
   ports.timer = &timer;
   ports.geomagnetic_model = model;
+  ports.calibration = calibration;  // null: identity, reported as uncalibrated
   NodeTopology node(config, ports);
   struct Sink final : SolutionSinkPort {
     void publish(const AttitudeSolution& s, const NodeStatus&) override {

@@ -151,9 +151,10 @@ int compare(std::FILE* out) {
   return 0;
 }
 
-// A 100 kt standard-rate 360 deg turn, then a magnetic disturbance (a 150 mG field for 30 s; the
-// simulated head is uncalibrated, so the geomagnetic monitor's disturbance check is inactive and
-// nothing flags it -- README.md says so under the figure): compass-only and AHRS (the chosen filter)
+// A 100 kt standard-rate 360 deg turn, then a magnetic disturbance (a 150 mG field for 30 s,
+// which the geomagnetic monitor flags against WMM2025 -- the head is calibrated: the simulated
+// sensor has no iron, so its calibration is the identity, stored as a calibration; without one
+// the disturbance check is off): compass-only and AHRS (the chosen filter)
 // on the same sensor data. The flight: near Wellington, NZ (dip -66 deg), on 1 July 2026.
 int series(std::FILE* out) {
   sim::ProfileOptions p = turn(100.0);
@@ -173,6 +174,12 @@ int series(std::FILE* out) {
   base.sim.dip_deg = field.inclination_deg;
   base.sim.declination_deg = field.declination_deg;
   const double disturbance_from = 200.0, disturbance_to = 230.0;
+  // The simulated head has no iron: its calibration is the identity, but a stored one.
+  struct Calibrated final : CalibrationSource {
+    Calibrated() { table.calibrated = true; }
+    const Calibration& active() const override { return table; }
+    Calibration table;
+  } calibrated;
   std::fprintf(out, "mode,time_s,truth_roll_deg,roll_deg,attitude_valid,truth_heading_deg,heading_deg,heading_valid,"
                     "heading_mode\n");
   for (bool gyro : {false, true}) {
@@ -192,7 +199,7 @@ int series(std::FILE* out) {
           const bool on = t >= disturbance_from && t < disturbance_to;
           sensor.faults().extra_field_G = on ? Eigen::Vector3d(0.15, 0.0, 0.0) : Eigen::Vector3d::Zero();
         },
-        loaded.model.get());
+        loaded.model.get(), &calibrated);
   }
   return 0;
 }
