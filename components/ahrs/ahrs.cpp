@@ -161,6 +161,38 @@ void Ahrs::fallback(AttitudeSolution& s) const {
   s.flags |= flag::kAhrsAligning;
 }
 
+// Every field sample of a window is carried back by the gyro into the body frame of the window's
+// start; the mean of the first half and of the second must agree (noise averages, no filter lag).
+// One window that misses is as likely a step in the field (a load switched on near the sensor: it
+// then stays put in the body, and the next window agrees) as a wrong bias, which misses window
+// after window. Two in a row: the gyro (its bias estimate) is what is wrong. Only while aligned,
+// and only on a field the compass chain calls good (`field_usable`).
+bool Ahrs::gyro_disagrees_with_field(const Eigen::Vector3d& field_G, const Eigen::Vector3d& rate_rad_s, double dt_s,
+                                     bool field_usable) {
+  if (!field_usable || !attitude_aligned_) {
+    rotation_window_s_ = -1.0;  // start a new window at the next good sample
+    field_windows_missed_ = 0;
+    return false;
+  }
+  if (rotation_window_s_ < 0.0) {
+    rotation_window_s_ = 0.0;
+    window_rotation_ = Eigen::Quaterniond::Identity();
+    window_first_G_.setZero();
+    window_second_G_.setZero();
+  } else {
+    ahrs::rotate_body(window_rotation_, rate_rad_s * dt_s);
+    rotation_window_s_ += dt_s;
+  }
+  (rotation_window_s_ < 0.5 * kFieldRotationWindow_s ? window_first_G_ : window_second_G_) += window_rotation_ * field_G;
+  if (rotation_window_s_ < kFieldRotationWindow_s) return false;
+  const double miss = std::acos(std::clamp(window_first_G_.normalized().dot(window_second_G_.normalized()), -1.0, 1.0));
+  const double turned = Eigen::AngleAxisd(window_rotation_).angle();
+  rotation_window_s_ = -1.0;
+  const bool missed = miss > kFieldRotationTolerance_rad + kFieldRotationHardIronShare * turned;
+  field_windows_missed_ = missed ? field_windows_missed_ + 1 : 0;
+  return field_windows_missed_ >= kFieldWindowsMissedToRealign;
+}
+
 void Ahrs::process(AttitudeSolution& s) {
   if (!s.gyro_present) {
     s.heading_mode = s.heading_valid ? HeadingMode::kMagnetic : HeadingMode::kNone;
@@ -268,43 +300,14 @@ void Ahrs::process(AttitudeSolution& s) {
     }
     in.gravity_weight = 0.0;
   }
-  // The gyro against the magnetometer (aligned): a bias the filter got wrong shows here. Every field
-  // sample of the window is carried back by the gyro into the body frame of the window's start; the
-  // mean of the first half and the mean of the second must agree (noise averages, no filter lag).
-  const bool field_ok = (s.flags & (flag::kMagFaults | flag::kMagDisturbance | flag::kBlackout)) == 0 &&
-                        s.mag_cal_G.allFinite() && s.mag_cal_G.norm() > 1e-9;
-  if (!field_ok || !attitude_aligned_) {
-    rotation_window_s_ = -1.0;  // start a new window at the next good sample
-    field_windows_missed_ = 0;
-  } else {
-    if (rotation_window_s_ < 0.0) {
-      rotation_window_s_ = 0.0;
-      window_rotation_ = Eigen::Quaterniond::Identity();
-      window_first_G_.setZero();
-      window_second_G_.setZero();
-    } else {
-      ahrs::rotate_body(window_rotation_, rate * dt_s);
-      rotation_window_s_ += dt_s;
-    }
-    const Eigen::Vector3d carried_back = window_rotation_ * s.mag_cal_G;
-    (rotation_window_s_ < 0.5 * kFieldRotationWindow_s ? window_first_G_ : window_second_G_) += carried_back;
-    if (rotation_window_s_ >= kFieldRotationWindow_s) {
-      const double miss =
-          std::acos(std::clamp(window_first_G_.normalized().dot(window_second_G_.normalized()), -1.0, 1.0));
-      const double turned = Eigen::AngleAxisd(window_rotation_).angle();
-      rotation_window_s_ = -1.0;
-      // One window that misses is as likely a step in the field (a load switched on near the
-      // sensor: it then stays put in the body, and the next window agrees) as a wrong bias, which
-      // misses window after window. Two in a row: the gyro (its bias estimate) is what is wrong.
-      const bool missed = miss > kFieldRotationTolerance_rad + kFieldRotationHardIronShare * turned;
-      field_windows_missed_ = missed ? field_windows_missed_ + 1 : 0;
-      if (field_windows_missed_ >= kFieldWindowsMissedToRealign) {
-        ++counters_.gyro_field_disagreements;
-        restart(s);
-        fallback(s);
-        return;
-      }
-    }
+  // The gyro against the magnetometer: a bias the filter got wrong shows here.
+  const bool magnetometer_ok = (s.flags & (flag::kMagFaults | flag::kMagDisturbance | flag::kBlackout)) == 0 &&
+                               s.mag_cal_G.allFinite();
+  if (gyro_disagrees_with_field(s.mag_cal_G, rate, dt_s, magnetometer_ok && s.mag_cal_G.norm() > 1e-9)) {
+    ++counters_.gyro_field_disagreements;
+    restart(s);
+    fallback(s);
+    return;
   }
 
   // Heading: slaved while the magnetometer is trustworthy -- no sensor fault, the compass chain's
@@ -320,8 +323,6 @@ void Ahrs::process(AttitudeSolution& s) {
           : (heading_aligned_ ? 0.0 : deg_to_rad(config_.gyro_bias_initial_dps));
   const bool turning =
       std::abs(turn_rate_lp_rad_s_) > deg_to_rad(config_.turn_rate_tolerance_deg_s) + 3.0 * vertical_bias_sigma;
-  const bool magnetometer_ok = (s.flags & (flag::kMagFaults | flag::kMagDisturbance | flag::kBlackout)) == 0 &&
-                               s.mag_cal_G.allFinite();
   if (!magnetometer_ok || turning || !acc_usable || w_norm < 0.5 || gravity_rejected) {
     slaving_quiet_s_ = 0.0;
   } else {

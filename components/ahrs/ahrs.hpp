@@ -51,6 +51,9 @@ class Ahrs final : public Runnable {
   void filter_update(const ahrs::FilterInput& in);
   void snap_heading(double heading_rad);
   bool filter_converged() const;
+  // The gyro/field consistency window (process() has the why): true when the filter must realign.
+  bool gyro_disagrees_with_field(const Eigen::Vector3d& field_G, const Eigen::Vector3d& rate_rad_s, double dt_s,
+                                 bool field_usable);
 
   const CalibrationSource* calibration_;
   SolutionQueue& in_;

@@ -32,6 +32,17 @@ AttitudeSolution level_solution(double t_s, const Eigen::Vector3d& gyro_dps, boo
 
 double sigma_deg(double variance) { return rad_to_deg(std::sqrt(variance)); }
 
+// 30 s level and still at 100 Hz: aligned and slaved. Returns the time reached; `s` is the last
+// solution.
+double align_level(Ahrs& ahrs, AttitudeSolution& s) {
+  double t = 0.0;
+  for (; t < 30.0; t += 0.01) {
+    s = level_solution(t, {0, 0, 0});
+    ahrs.process(s);
+  }
+  return t;
+}
+
 }  // namespace
 
 TEST(AhrsFilters, EulerAnglesSurviveTheQuaternionRoundTrip) {
@@ -129,12 +140,8 @@ TEST(Ahrs, AlignsThenSlavesThenRunsFreeAndGoesInvalidAfterTheFreeLimit) {
   config.ahrs.free_heading_limit_s = 20.0;
   SolutionQueue in, out;
   Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
-  double t = 0.0;
   AttitudeSolution s;
-  for (; t < 30.0; t += 0.01) {
-    s = level_solution(t, {0, 0, 0});
-    ahrs.process(s);
-  }
+  double t = align_level(ahrs, s);
   ASSERT_TRUE(ahrs.attitude_aligned());
   ASSERT_TRUE(ahrs.heading_aligned());
   EXPECT_EQ(s.heading_mode, HeadingMode::kSlaved);
@@ -629,12 +636,8 @@ TEST(Ahrs, AGyroBiasTheFilterGotWrongIsCaughtByTheMagnetometerAndTheFilterRealig
     NodeConfig config;
     SolutionQueue in, out;
     Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
-    double t = 0.0;
     AttitudeSolution s;
-    for (; t < 30.0; t += 0.01) {
-      s = level_solution(t, {0, 0, 0});
-      ahrs.process(s);
-    }
+    double t = align_level(ahrs, s);
     ASSERT_TRUE(ahrs.attitude_aligned());
     double caught_after_s = -1.0;
     for (const double start = t; t < start + 20.0; t += 0.01) {
@@ -661,12 +664,8 @@ TEST(Ahrs, AStepInTheFieldIsNotTakenForAWrongGyroBias) {
   NodeConfig config;
   SolutionQueue in, out;
   Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
-  double t = 0.0;
   AttitudeSolution s;
-  for (; t < 30.0; t += 0.01) {
-    s = level_solution(t, {0, 0, 0});
-    ahrs.process(s);
-  }
+  double t = align_level(ahrs, s);
   ASSERT_TRUE(ahrs.attitude_aligned());
   for (const double start = t; t < start + 40.0; t += 0.01) {
     s = level_solution(t, {0, 0, 0});
