@@ -53,6 +53,21 @@ constexpr double kFieldRotationWindow_s = 6.0;
 constexpr double kFieldRotationTolerance_rad = 1.0 * kRadPerDeg;
 constexpr double kFieldRotationHardIronShare = 0.1;
 constexpr int kFieldWindowsMissedToRealign = 2;
+// The gyro bias seen by the magnetometer (MEKF): over each window the field carried back by the
+// bias-corrected gyro into the window's first body frame must stay put; a bias estimate db short
+// of the truth makes it drift at db x u. Its least-squares slope is a measurement of the two bias
+// axes across the field, with a sigma from the window's own scatter (the sensor's noise, whatever
+// it is), an allowance for hard iron the calibration did not remove (it turns with the body: 2 %
+// of the field times the slope of the gyro's own rotation) and a floor (residual soft iron,
+// temperature). Without it the bias across the field is learned only from gravity -- and a
+// sustained acceleration the accelerometer cannot tell from a tilt (a speed change: 0.08 g reads
+// as 4.7 deg of pitch) is learned as a bias: measured, the cruise profile aligned with 0.23 deg/s
+// of pitch bias and published a valid attitude 9.9 deg off and a valid free heading 20 deg off.
+// Only with a calibration: uncorrected hard iron turns with the body and reads as a rate.
+constexpr double kFieldDriftWindow_s = 5.0;
+constexpr double kFieldDriftIronShare = 0.02;
+constexpr double kFieldDriftFloor_rad_s = 0.01 * kRadPerDeg;
+constexpr double kFieldDriftChi2Gate = 16.0;  // 4 sigma: a step or a disturbance in the window
 constexpr double kInitialTiltSigma_rad = 5.0 * kRadPerDeg;
 // Until the heading is snapped to the compass its error is not a small angle; carried as one
 // (sigma 180 deg) it leaks into the tilt through every correction. It is held modest instead:
@@ -144,6 +159,8 @@ void Ahrs::restart(const AttitudeSolution& s) {
   // would be a poor start for a 10 s mean.
   rotation_window_s_ = -1.0;
   field_windows_missed_ = 0;
+  drift_.t_s = -1.0;
+  refused_drift_sigma_rad_s_ = -1.0;
   turn_rate_lp_rad_s_ = 0.0;
   tilt_rate_lp_rad_s_.setZero();
   aligned_s_ = 0.0;
@@ -191,6 +208,72 @@ bool Ahrs::gyro_disagrees_with_field(const Eigen::Vector3d& field_G, const Eigen
   const bool missed = miss > kFieldRotationTolerance_rad + kFieldRotationHardIronShare * turned;
   field_windows_missed_ = missed ? field_windows_missed_ + 1 : 0;
   return field_windows_missed_ >= kFieldWindowsMissedToRealign;
+}
+
+void Ahrs::field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vector3d& rate_rad_s, double dt_s,
+                              bool field_usable, bool calibrated) {
+  DriftSums& w = drift_;
+  if (!field_usable || !calibrated || config_.filter != AhrsFilterKind::kMekf) {
+    w.t_s = -1.0;  // start a new window at the next good sample
+    refused_drift_sigma_rad_s_ = -1.0;
+    return;
+  }
+  if (w.t_s < 0.0) {
+    w = DriftSums{};
+    w.t_s = 0.0;
+  } else {
+    ahrs::rotate_body(w.rotation, rate_rad_s * dt_s);
+    w.theta_rad += rate_rad_s * dt_s;
+    w.t_s += dt_s;
+  }
+  const Eigen::Vector3d c = w.rotation * field_G;
+  w.n += 1.0;
+  w.st += w.t_s;
+  w.stt += w.t_s * w.t_s;
+  w.sc += c;
+  w.stc += w.t_s * c;
+  w.scc += c.squaredNorm();
+  w.stheta += w.theta_rad;
+  w.sttheta += w.t_s * w.theta_rad;
+  if (w.t_s < kFieldDriftWindow_s) return;
+
+  w.t_s = -1.0;
+  const double den = w.n * w.stt - w.st * w.st;  // n * sum (t - mean t)^2
+  const double field_G_mean = (w.sc / w.n).norm();
+  if (w.n < 10.0 || den <= 0.0 || field_G_mean < 1e-6) return;
+  const Eigen::Vector3d slope_G_s = (w.n * w.stc - w.st * w.sc) / den;
+  const Eigen::Vector3d intercept_G = (w.sc - slope_G_s * w.st) / w.n;
+  const double residual_G2 = std::max(0.0, w.scc - intercept_G.dot(w.sc) - slope_G_s.dot(w.stc));
+  const double slope_var_G2_s2 = residual_G2 / (3.0 * (w.n - 2.0)) * w.n / den;
+  const Eigen::Vector3d rotation_slope_rad_s = (w.n * w.sttheta - w.st * w.stheta) / den;
+  const double iron_rad_s = kFieldDriftIronShare * rotation_slope_rad_s.norm();
+  const double sigma_rad_s = std::sqrt(slope_var_G2_s2 / (field_G_mean * field_G_mean) + iron_rad_s * iron_rad_s +
+                                       kFieldDriftFloor_rad_s * kFieldDriftFloor_rad_s);
+  // Into the body frame of now (the window's sums are in the frame of its start).
+  const Eigen::Quaterniond to_now = w.rotation.conjugate();
+  const Eigen::Vector3d unit_field = (to_now * (w.sc / w.n)).normalized();
+  const Eigen::Vector3d drift_rad_s = to_now * slope_G_s / field_G_mean;
+  bool accepted = mekf_.update_bias_from_field_drift(unit_field, drift_rad_s, sigma_rad_s, kFieldDriftChi2Gate);
+  if (!accepted && refused_drift_sigma_rad_s_ > 0.0) {
+    // Refused twice, and both windows drift alike: not a step in the field (after a step the next
+    // window stays put) but a bias the filter is sure of and wrong about -- learned from an
+    // acceleration it took for gravity. Its bias variance is raised to what the drift says, and
+    // the measurement used.
+    const double agree = std::hypot(sigma_rad_s, refused_drift_sigma_rad_s_);
+    if ((drift_rad_s - refused_drift_rad_s_).norm() < 3.0 * agree) {
+      mekf_.inflate_bias(drift_rad_s.norm());
+      accepted = mekf_.update_bias_from_field_drift(unit_field, drift_rad_s, sigma_rad_s, kFieldDriftChi2Gate);
+      if (accepted) ++counters_.field_drift_reopened;
+    }
+  }
+  if (accepted) {
+    ++counters_.field_drift_updates;
+    refused_drift_sigma_rad_s_ = -1.0;
+  } else {
+    ++counters_.field_drift_refused;
+    refused_drift_rad_s_ = drift_rad_s;
+    refused_drift_sigma_rad_s_ = sigma_rad_s;
+  }
 }
 
 void Ahrs::process(AttitudeSolution& s) {
@@ -343,6 +426,8 @@ void Ahrs::process(AttitudeSolution& s) {
   in.have_heading = slaving;
   in.heading_rad = heading_meas_rad;
   filter_update(in);
+  field_drift_update(s.mag_cal_G, rate, dt_s, magnetometer_ok && s.mag_cal_G.norm() > 1e-9,
+                     (s.flags & flag::kUncalibrated) == 0);
   if (trusted && attitude_aligned_ && !heading_aligned_) {
     snap_heading(heading_meas_rad);
     heading_aligned_ = true;

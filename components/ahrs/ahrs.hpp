@@ -27,6 +27,9 @@ class Ahrs final : public Runnable {
     std::uint32_t free_limit_events = 0;  // times the heading ran free past its limit
     std::uint32_t gravity_rejected_samples = 0;  // gravity directions refused by the innovation gate
     std::uint32_t gyro_field_disagreements = 0;  // the gyro turned the field elsewhere than measured: realigned
+    std::uint32_t field_drift_updates = 0;       // MEKF bias updates from the field's rotation
+    std::uint32_t field_drift_refused = 0;       // windows whose drift failed the gate (the field moved)
+    std::uint32_t field_drift_reopened = 0;      // two alike in a row: the bias variance raised and used
   };
 
   // Its config: [ahrs], [attitude] (pitch limit), [monitor] (the hold before slaving again).
@@ -54,6 +57,10 @@ class Ahrs final : public Runnable {
   // The gyro/field consistency window (process() has the why): true when the filter must realign.
   bool gyro_disagrees_with_field(const Eigen::Vector3d& field_G, const Eigen::Vector3d& rate_rad_s, double dt_s,
                                  bool field_usable);
+  // The gyro bias observed through the field's rotation (MEKF only; process() and README.md have
+  // the why): one least-squares window of the field carried back by the gyro, then an update.
+  void field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vector3d& rate_rad_s, double dt_s,
+                          bool field_usable, bool calibrated);
 
   const CalibrationSource* calibration_;
   SolutionQueue& in_;
@@ -75,6 +82,18 @@ class Ahrs final : public Runnable {
   Eigen::Quaterniond window_rotation_ = Eigen::Quaterniond::Identity();  // gyro rotation over it
   Eigen::Vector3d window_first_G_{0, 0, 0};   // sum of the field carried back, first half
   Eigen::Vector3d window_second_G_{0, 0, 0};  // and second half
+  // The field-drift window: running sums for the least-squares slope of the field carried back
+  // (c, gauss) and of the gyro's rotation vector (theta, rad) against time t (s) since its start.
+  struct DriftSums {
+    double t_s = -1.0;  // time into the window; < 0: none open
+    Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+    Eigen::Vector3d theta_rad{0, 0, 0};
+    double n = 0, st = 0, stt = 0, scc = 0;
+    Eigen::Vector3d sc{0, 0, 0}, stc{0, 0, 0}, stheta{0, 0, 0}, sttheta{0, 0, 0};
+  };
+  DriftSums drift_{};
+  Eigen::Vector3d refused_drift_rad_s_{0, 0, 0};  // the last window's drift, when the gate refused it
+  double refused_drift_sigma_rad_s_ = -1.0;      // its sigma; < 0: the last window was not refused
   double turn_rate_lp_rad_s_ = 0.0;  // low-passed rate about the vertical: turns, not gust yaw
   Eigen::Vector3d tilt_rate_lp_rad_s_{0, 0, 0};  // low-passed rate across the vertical: rolling, pitching
   double aligned_s_ = 0.0;           // gravity-aided time since the last (re)start

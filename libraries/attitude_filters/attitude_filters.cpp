@@ -133,6 +133,28 @@ void MekfFilter::update(const FilterInput& in) {
   }
 }
 
+bool MekfFilter::update_bias_from_field_drift(const Eigen::Vector3d& unit_field, const Eigen::Vector3d& drift_rad_s,
+                                              double sigma_rad_s, double chi2_gate) {
+  // Along the field the drift says nothing (a rotation about u leaves u where it is).
+  const Eigen::Vector3d r = drift_rad_s - unit_field * unit_field.dot(drift_rad_s);
+  Eigen::Matrix<double, 3, 6> h = Eigen::Matrix<double, 3, 6>::Zero();
+  h.rightCols<3>() = -skew(unit_field);
+  const Eigen::Matrix<double, 6, 3> pht = p_ * h.transpose();
+  Eigen::Matrix3d s = h * pht;
+  s.diagonal().array() += sigma_rad_s * sigma_rad_s;
+  const Eigen::Matrix3d s_inv = s.inverse();
+  if (!(r.dot(s_inv * r) <= chi2_gate)) return false;
+  const Eigen::Matrix<double, 6, 3> k = pht * s_inv;
+  inject(k * r);
+  p_ -= k * pht.transpose();
+  p_ = 0.5 * (p_ + p_.transpose()).eval();
+  return true;
+}
+
+void MekfFilter::inflate_bias(double sigma_rad_s) {
+  p_.bottomRightCorner<3, 3>().diagonal().array() += sigma_rad_s * sigma_rad_s;
+}
+
 double MekfFilter::tilt_sigma_rad() const {
   const Eigen::Vector3d down = down_in_body(q_);
   const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - down * down.transpose();

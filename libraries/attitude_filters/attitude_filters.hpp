@@ -93,6 +93,15 @@ class MekfFilter {
   void update(const FilterInput& in);
   // Heading snapped to an observation (first alignment), its variance set to sigma^2.
   void set_heading(double heading_rad, double sigma_rad);
+  // Bias observed through the field's rotation (components/ahrs/README.md): the field carried back
+  // by the bias-corrected gyro drifts, in the body, at drift = db x u when the bias estimate is db
+  // short of the truth (u the unit field). z = drift, h = 0, H = [0, -[u x]], R = sigma^2 I: only
+  // the two axes across the field are seen. Refused (false, nothing changed) when the normalised
+  // innovation r^T S^-1 r exceeds chi2_gate: the field itself moved (a disturbance, a step).
+  bool update_bias_from_field_drift(const Eigen::Vector3d& unit_field, const Eigen::Vector3d& drift_rad_s,
+                                    double sigma_rad_s, double chi2_gate);
+  // The bias variance raised by sigma^2 on every axis: the filter was shown overconfident.
+  void inflate_bias(double sigma_rad_s);
   const Eigen::Quaterniond& attitude() const { return q_; }
   const Eigen::Vector3d& bias() const { return bias_; }
   const Matrix6& covariance() const { return p_; }

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 
 #include "components/ahrs/ahrs.hpp"
 #include "libraries/heading_math/heading_math.hpp"
@@ -117,6 +118,25 @@ TEST(AhrsFilters, MekfCovarianceGrowsWhileFreeAndShrinksWithAGravityObservation)
   EXPECT_LT(mekf.tilt_sigma_rad(), 0.5 * free);
   std::printf("tilt sigma: start %.3f deg, 60 s free %.3f deg, 30 s aided %.3f deg\n", sigma_deg(start * start),
               sigma_deg(free * free), sigma_deg(mekf.tilt_sigma_rad() * mekf.tilt_sigma_rad()));
+}
+
+// drift = db x u: a bias estimate 0.3 deg/s short about body y, the field along north-down, drifts
+// the field at 0.3 deg/s about y; one update moves the bias there (the axis across the field) and
+// leaves the axis along the field alone. A drift the covariance cannot explain is refused.
+TEST(AhrsFilters, MekfLearnsTheBiasAcrossTheFieldFromItsDriftAndRefusesADriftItCannotExplain) {
+  ahrs::MekfFilter mekf;
+  mekf.reset(Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), deg_to_rad(0.1), deg_to_rad(0.1), deg_to_rad(1.0));
+  const Eigen::Vector3d u = Eigen::Vector3d(0.5, 0.0, std::sqrt(0.75));  // dip 60 deg, heading north
+  const Eigen::Vector3d true_error = deg_to_rad(0.3) * Eigen::Vector3d::UnitY();
+  ASSERT_TRUE(mekf.update_bias_from_field_drift(u, true_error.cross(u), deg_to_rad(0.01), 16.0));
+  EXPECT_NEAR(rad_to_deg(mekf.bias().y()), 0.3, 0.01);
+  EXPECT_NEAR(u.dot(mekf.bias()), 0.0, 1e-9);  // nothing learned along the field
+
+  ahrs::MekfFilter sure;  // bias known to 0.01 deg/s: a 1 deg/s drift is the field moving
+  sure.reset(Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), deg_to_rad(0.1), deg_to_rad(0.1), deg_to_rad(0.01));
+  const Eigen::Vector3d far = deg_to_rad(1.0) * Eigen::Vector3d::UnitY();
+  EXPECT_FALSE(sure.update_bias_from_field_drift(u, far.cross(u), deg_to_rad(0.01), 16.0));
+  EXPECT_EQ(sure.bias(), Eigen::Vector3d::Zero());
 }
 
 TEST(Ahrs, WithoutAGyroTheCompassSolutionPassesThroughAsMagneticOrNone) {
@@ -675,4 +695,107 @@ TEST(Ahrs, AStepInTheFieldIsNotTakenForAWrongGyroBias) {
     ASSERT_TRUE(s.attitude_valid && (s.flags & flag::kAhrs)) << t - start;
   }
   EXPECT_EQ(ahrs.counters().gyro_field_disagreements, 0u);
+}
+
+// ---- The gyro bias seen by a calibrated magnetometer ------------------------------------------
+
+namespace {
+// The simulated head has no iron: its calibration is the identity, but a stored one.
+struct StoredIdentity final : CalibrationSource {
+  StoredIdentity() { table.calibrated = true; }
+  const Calibration& active() const override { return table; }
+  Calibration table;
+};
+
+struct CruiseAudit {
+  long samples = 0, attitude_valid = 0, heading_valid = 0;
+  double worst_attitude_deg = 0.0, worst_heading_deg = 0.0;
+};
+
+CruiseAudit audit_calibrated(const NodeConfig& config, const sim::ProfileOptions& p, double from_s, double end_s,
+                             const CalibrationSource* calibration) {
+  CruiseAudit a;
+  sim::fly(
+      config, p, end_s,
+      [&](const sim::FlightSample& x) {
+        const AttitudeSolution& s = x.solution;
+        if (to_seconds(s.time_ns) < from_s) return;
+        ++a.samples;
+        if (s.attitude_valid) {
+          ++a.attitude_valid;
+          a.worst_attitude_deg = std::max({a.worst_attitude_deg, std::abs(wrap_180(s.roll_deg - x.truth.roll_deg)),
+                                           std::abs(s.pitch_deg - x.truth.pitch_deg)});
+        }
+        if (s.heading_valid) {
+          ++a.heading_valid;
+          a.worst_heading_deg =
+              std::max(a.worst_heading_deg, std::abs(wrap_180(s.heading_mag_deg - x.truth_heading_mag_deg)));
+        }
+      },
+      [](sim::SimSensorPort&, double) {}, nullptr, calibration);
+  return a;
+}
+}  // namespace
+
+// Speed changes of +/-10 kt over 40 s (0.08 g along the axis: 4.7 deg of pitch to the
+// accelerometer) with gusts, flown from start-up. From gravity alone the filter learned the
+// acceleration as a pitch bias while aligning: measured before the field-drift update, a valid
+// attitude up to 9.9 deg off and a valid free heading 20 deg off. A calibrated magnetometer sees
+// that the body does not rotate; what is left is the accelerometer's share of the tilt.
+TEST(AhrsFlight, SpeedChangesAreNotLearnedAsABiasWhenTheMagnetometerIsCalibrated) {
+  NodeConfig config;
+  config.gyro.present = true;
+  sim::ProfileOptions p;
+  p.kind = sim::ProfileKind::kCruise;
+  const StoredIdentity calibrated;
+  const CruiseAudit with = audit_calibrated(config, p, 20.0, 200.0, &calibrated);
+  const CruiseAudit without = audit_calibrated(config, p, 20.0, 200.0, nullptr);
+  std::printf("cruise, speed changes +/-10 kt: calibrated attitude valid %.1f %% worst %.2f deg, heading valid %.1f %% "
+              "worst %.2f deg; uncalibrated (no field-drift update) attitude worst %.2f deg, heading worst %.2f deg\n",
+              100.0 * with.attitude_valid / with.samples, with.worst_attitude_deg,
+              100.0 * with.heading_valid / with.samples, with.worst_heading_deg, without.worst_attitude_deg,
+              without.worst_heading_deg);
+  // The accelerometer's own apparent tilt at the peak acceleration: the filter may follow part of
+  // it (nothing without airspeed tells it apart) but must not amplify it, as the learned bias did.
+  const double peak_along_g = p.speed_change_kt * 0.514444 * (2.0 * std::numbers::pi / p.speed_change_period_s) / 9.80665;
+  const double accelerometer_tilt_deg = rad_to_deg(std::atan(peak_along_g));
+  ASSERT_GT(with.attitude_valid, with.samples * 9 / 10);
+  ASSERT_GT(with.heading_valid, with.samples * 7 / 10);
+  EXPECT_LE(with.worst_heading_deg, 2.0);  // the issue's AHRS heading target
+  EXPECT_LT(with.worst_attitude_deg, accelerometer_tilt_deg) << accelerometer_tilt_deg;
+  // The same flight uncalibrated is the old behaviour (no update): the measurement above is the
+  // update's doing, not the flight's.
+  EXPECT_GT(without.worst_attitude_deg, 2.0 * with.worst_attitude_deg);
+}
+
+// Calibrated, the update runs through turns too (its allowance grows with the rotation): the
+// issue-10 turn targets still hold -- bank and pitch within 1 deg, heading within 2 deg.
+TEST(AhrsFlight, TheFieldDriftUpdateKeepsTheTurnTargets) {
+  const StoredIdentity calibrated;
+  std::printf("%6s %6s %7s %6s %5s %10s %10s %10s\n", "kt", "turn", "rate", "dip", "mems", "valid %", "att deg", "hdg deg");
+  struct Case {
+    double kt, turn_dps, rate_Hz, dip_deg;
+    bool mems;
+  };
+  for (const Case& c : {Case{60, 3, 100, 60, false}, Case{100, 3, 100, 60, false}, Case{160, 3, 100, 75, false},
+                        Case{100, -3, 100, -64, false}, Case{100, 3, 285.7, 60, true}}) {
+    NodeConfig config;
+    config.gyro.present = true;
+    config.frame.rate_Hz = c.rate_Hz;
+    config.sim.dip_deg = c.dip_deg;
+    if (c.mems) {
+      config.sim.mag_noise_G = 0.007;
+      config.sim.acc_noise_g = 0.003;
+    }
+    const sim::ProfileOptions p = turn_360(c.kt);
+    sim::ProfileOptions q = p;
+    q.turn_rate_deg_s = c.turn_dps;
+    const sim::TurnTimeline tl = *sim::Trajectory(q).turn_timeline();
+    const CruiseAudit a = audit_calibrated(config, q, 30.0, tl.roll_out_end_s + 10.0, &calibrated);
+    std::printf("%6.0f %6.1f %7.1f %6.0f %5d %10.2f %10.3f %10.3f\n", c.kt, c.turn_dps, c.rate_Hz, c.dip_deg, c.mems,
+                100.0 * a.attitude_valid / a.samples, a.worst_attitude_deg, a.worst_heading_deg);
+    EXPECT_EQ(a.attitude_valid, a.samples);
+    EXPECT_LE(a.worst_attitude_deg, 1.0);
+    EXPECT_LE(a.worst_heading_deg, 2.0);
+  }
 }
