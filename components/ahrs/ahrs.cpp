@@ -227,6 +227,10 @@ void Ahrs::field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vecto
     w.t_s += dt_s;
   }
   const Eigen::Vector3d c = w.rotation * field_G;
+  // The least-squares slope of c, the integral of a rate, weighs the rate at t by t (T - t).
+  const double weight = w.t_s * std::max(0.0, kFieldDriftWindow_s - w.t_s);
+  w.bias_weighted += weight * mekf_.bias();
+  w.bias_weight += weight;
   w.n += 1.0;
   w.st += w.t_s;
   w.stt += w.t_s * w.t_s;
@@ -252,7 +256,10 @@ void Ahrs::field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vecto
   // Into the body frame of now (the window's sums are in the frame of its start).
   const Eigen::Quaterniond to_now = w.rotation.conjugate();
   const Eigen::Vector3d unit_field = (to_now * (w.sc / w.n)).normalized();
-  const Eigen::Vector3d drift_rad_s = to_now * slope_G_s / field_G_mean;
+  // The drift is the bias error against the estimate the window was carried back with, which
+  // moves while aligning: referred to the estimate of now.
+  const Eigen::Vector3d window_bias = w.bias_weight > 0.0 ? Eigen::Vector3d(w.bias_weighted / w.bias_weight) : mekf_.bias();
+  const Eigen::Vector3d drift_rad_s = to_now * slope_G_s / field_G_mean + (window_bias - mekf_.bias()).cross(unit_field);
   bool accepted = mekf_.update_bias_from_field_drift(unit_field, drift_rad_s, sigma_rad_s, kFieldDriftChi2Gate);
   if (!accepted && refused_drift_sigma_rad_s_ > 0.0) {
     // Refused twice, and both windows drift alike: not a step in the field (after a step the next

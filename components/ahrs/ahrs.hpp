@@ -90,6 +90,9 @@ class Ahrs final : public Runnable {
     Eigen::Vector3d theta_rad{0, 0, 0};
     double n = 0, st = 0, stt = 0, scc = 0;
     Eigen::Vector3d sc{0, 0, 0}, stc{0, 0, 0}, stheta{0, 0, 0}, sttheta{0, 0, 0};
+    // The bias estimate over the window, weighted as the slope weighs the rate it integrates.
+    Eigen::Vector3d bias_weighted{0, 0, 0};
+    double bias_weight = 0.0;
   };
   DriftSums drift_{};
   Eigen::Vector3d refused_drift_rad_s_{0, 0, 0};  // the last window's drift, when the gate refused it

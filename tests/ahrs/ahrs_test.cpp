@@ -783,9 +783,12 @@ TEST(AhrsFlight, TheFieldDriftUpdateKeepsTheTurnTargets) {
     config.gyro.present = true;
     config.frame.rate_Hz = c.rate_Hz;
     config.sim.dip_deg = c.dip_deg;
-    if (c.mems) {
+    if (c.mems) {  // as `simulate --sensor-errors mems`
       config.sim.mag_noise_G = 0.007;
       config.sim.acc_noise_g = 0.003;
+      config.sim.gyro_bias_dps = {0.5, -0.4, 0.3};
+      config.sim.gyro_scale_error = 0.005;
+      config.sim.gyro_misalignment_deg = 0.2;
     }
     const sim::ProfileOptions p = turn_360(c.kt);
     sim::ProfileOptions q = p;
