@@ -68,6 +68,11 @@ constexpr double kFieldDriftWindow_s = 5.0;
 constexpr double kFieldDriftIronShare = 0.02;
 constexpr double kFieldDriftFloor_rad_s = 0.01 * kRadPerDeg;
 constexpr double kFieldDriftChi2Gate = 16.0;  // 4 sigma: a step or a disturbance in the window
+// While aligning, a rate about the vertical within 1 deg/s + 3 sigma of the vertical bias is not
+// taken for a turn. The sigma is the MEKF's own (the field drift measures it within seconds) but
+// not below this floor: turbulence's yaw (moderate: about 1 deg/s after the 1 s low-pass) must
+// not keep the filter from ever aligning, while a standard-rate turn (3 deg/s) stays a turn.
+constexpr double kAligningTurnSigmaFloor_rad_s = 0.5 * kRadPerDeg;
 constexpr double kInitialTiltSigma_rad = 5.0 * kRadPerDeg;
 // Until the heading is snapped to the compass its error is not a small angle; carried as one
 // (sigma 180 deg) it leaks into the tilt through every correction. It is held modest instead:
@@ -338,13 +343,29 @@ void Ahrs::process(AttitudeSolution& s) {
   const Eigen::Vector3d horizontal_rate = rate - predicted_down * predicted_down.dot(rate);
   tilt_rate_lp_rad_s_ += lowpass_alpha(dt_s, kTiltRateTau_s) * (horizontal_rate - tilt_rate_lp_rad_s_);
   const double w_norm = std::clamp(1.0 - std::abs(acc_norm_lp_g_ - 1.0) / config_.accel_tolerance_g, 0.0, 1.0);
-  // Turning: from the gyro's rate about the vertical. While aligning the bias is not known yet and
-  // would read as a turn, so the tolerance is widened by three sigma of the turn-on bias and the
-  // compass chain's turn gate must be quiet too.
+  // Until the slaving (or the field drift) has measured the bias about the vertical, a rate the
+  // bias could explain is not a turn (else an unknown bias would keep the heading from ever being
+  // slaved, and the filter from ever aligning).
+  const double vertical_bias_sigma =
+      config_.filter == AhrsFilterKind::kMekf
+          ? std::sqrt(std::max(0.0, predicted_down.dot(mekf_.covariance().bottomRightCorner<3, 3>() * predicted_down)))
+          : (heading_aligned_ ? 0.0 : deg_to_rad(config_.gyro_bias_initial_dps));
+  // Turning: from the gyro's rate about the vertical. While aligning the bias may not be known yet
+  // and would read as a turn, so the tolerance is widened by three sigma of the vertical bias (the
+  // MEKF's own when a calibrated magnetometer measures it -- within seconds, and a turn flown then
+  // must not align the filter to "wings level": measured, a turn 20 s after start-up in light
+  // turbulence was published valid 4.4 deg off; otherwise the turn-on sigma) and the compass
+  // chain's turn gate must be quiet too.
   double w_turn = 1.0;
   if (!have_airspeed) {
-    const double tolerance_rad_s = deg_to_rad(config_.turn_rate_tolerance_deg_s) +
-                                   (attitude_aligned_ ? 0.0 : 3.0 * deg_to_rad(config_.gyro_bias_initial_dps));
+    const double initial_rad_s = deg_to_rad(config_.gyro_bias_initial_dps);
+    const bool field_measures_bias = config_.filter == AhrsFilterKind::kMekf && (s.flags & flag::kUncalibrated) == 0;
+    const double aligning_sigma_rad_s =
+        field_measures_bias
+            ? std::clamp(vertical_bias_sigma, std::min(kAligningTurnSigmaFloor_rad_s, initial_rad_s), initial_rad_s)
+            : initial_rad_s;
+    const double tolerance_rad_s =
+        deg_to_rad(config_.turn_rate_tolerance_deg_s) + (attitude_aligned_ ? 0.0 : 3.0 * aligning_sigma_rad_s);
     w_turn = std::clamp(1.0 - std::abs(turn_rate_lp_rad_s_) / tolerance_rad_s, 0.0, 1.0);
     // ... nor a steady excess of |f|: in a steady bank the compass heading's rate can dip under the
     // turn gate (its tilt error swings with the heading), and |f| = 1/cos(bank) stays up -- where
@@ -405,12 +426,6 @@ void Ahrs::process(AttitudeSolution& s) {
   // filter's, not the accelerometer's: so the compass chain's acceleration and turn gates (which
   // guard the accelerometer's tilt) are replaced by the AHRS's own: not turning, the gravity
   // reference good, both for the hold time. Free otherwise.
-  // Until the slaving has measured the bias about the vertical, a rate the bias could explain is
-  // not a turn (else an unknown bias would keep the heading from ever being slaved).
-  const double vertical_bias_sigma =
-      config_.filter == AhrsFilterKind::kMekf
-          ? std::sqrt(std::max(0.0, predicted_down.dot(mekf_.covariance().bottomRightCorner<3, 3>() * predicted_down)))
-          : (heading_aligned_ ? 0.0 : deg_to_rad(config_.gyro_bias_initial_dps));
   const bool turning =
       std::abs(turn_rate_lp_rad_s_) > deg_to_rad(config_.turn_rate_tolerance_deg_s) + 3.0 * vertical_bias_sigma;
   if (!magnetometer_ok || turning || !acc_usable || w_norm < 0.5 || gravity_rejected) {

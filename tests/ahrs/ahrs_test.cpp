@@ -613,7 +613,15 @@ TEST(AhrsFlight, RollInsFromAShortStraightLegKeepBankAndPitchWithin1DegAtAnyRoll
 // compass chain's gates come and go) too. Whatever the AHRS calls valid is right. (While it
 // aligns, the compass chain's own attitude is published, with its documented roll-in limit: the
 // first ~0.5 s of a roll-in, up to ~2.5 deg of bank, pass before its turn gate closes.)
+// Calibrated too: the field drift then measures the vertical bias within seconds, and the turn
+// must be seen as one while aligning (measured before that: rough, 4.4 deg off while valid).
 TEST(AhrsFlight, ATurnFlownWhileAligningIsNeverShownAsAValidWrongAttitude) {
+  struct StoredIdentityCalibration final : CalibrationSource {
+    StoredIdentityCalibration() { table.calibrated = true; }
+    const Calibration& active() const override { return table; }
+    Calibration table;
+  } stored_identity;
+  for (const bool calibrated : {false, true})
   for (const bool rough : {false, true}) {
     NodeConfig config;
     config.gyro.present = true;
@@ -629,18 +637,23 @@ TEST(AhrsFlight, ATurnFlownWhileAligningIsNeverShownAsAValidWrongAttitude) {
     long valid_after_turn = 0;
     double worst_ahrs = 0.0, worst_compass = 0.0;
     const sim::TurnTimeline tl = *sim::Trajectory(p).turn_timeline();
-    sim::fly(config, p, tl.roll_out_end_s + 90.0, [&](const sim::FlightSample& x) {
-      const AttitudeSolution& s = x.solution;
-      if (!s.attitude_valid) return;
-      const double error = std::max(std::abs(wrap_180(s.roll_deg - x.truth.roll_deg)), std::abs(s.pitch_deg - x.truth.pitch_deg));
-      double& worst = (s.flags & flag::kAhrs) ? worst_ahrs : worst_compass;
-      worst = std::max(worst, error);
-      if (to_seconds(s.time_ns) > tl.roll_out_end_s && (s.flags & flag::kAhrs)) ++valid_after_turn;
-    });
-    std::printf("turn %s%.0f s after start: worst error on AHRS-valid samples %.3f deg (compass chain's %.3f), AHRS valid "
-                "after the roll-out %ld samples\n",
-                rough ? "in light turbulence + 0.3 g vibration, " : "", p.straight_s, worst_ahrs, worst_compass, valid_after_turn);
-    EXPECT_LE(worst_ahrs, 1.0) << (rough ? "rough" : "smooth");
+    sim::fly(
+        config, p, tl.roll_out_end_s + 90.0,
+        [&](const sim::FlightSample& x) {
+          const AttitudeSolution& s = x.solution;
+          if (!s.attitude_valid) return;
+          const double error =
+              std::max(std::abs(wrap_180(s.roll_deg - x.truth.roll_deg)), std::abs(s.pitch_deg - x.truth.pitch_deg));
+          double& worst = (s.flags & flag::kAhrs) ? worst_ahrs : worst_compass;
+          worst = std::max(worst, error);
+          if (to_seconds(s.time_ns) > tl.roll_out_end_s && (s.flags & flag::kAhrs)) ++valid_after_turn;
+        },
+        [](sim::SimSensorPort&, double) {}, nullptr, calibrated ? &stored_identity : nullptr);
+    std::printf("turn %s%.0f s after start%s: worst error on AHRS-valid samples %.3f deg (compass chain's %.3f), AHRS "
+                "valid after the roll-out %ld samples\n",
+                rough ? "in light turbulence + 0.3 g vibration, " : "", p.straight_s, calibrated ? ", calibrated" : "",
+                worst_ahrs, worst_compass, valid_after_turn);
+    EXPECT_LE(worst_ahrs, 1.0) << (rough ? "rough" : "smooth") << (calibrated ? ", calibrated" : "");
     EXPECT_LE(worst_compass, 2.6) << (rough ? "rough" : "smooth");
     EXPECT_GT(valid_after_turn, 1000) << "aligned again after the roll-out";
   }
