@@ -221,6 +221,10 @@ bool SensorsCsvReader::parse_header(std::string_view line) {
     std::string_view name = trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
     if (!unquote(name)) return fail_at_cell(cell, "unbalanced quotes in a column name: " + quoted(name));
     int known = -1;
+    if (read_flags_ && name == "flags") {
+      if (flags_cell_ != kNone) return fail_at_cell(cell, "duplicated column 'flags': which one is meant?");
+      flags_cell_ = cell;
+    }
     for (std::size_t k = 0; k < kSensorsCsvColumnCount; ++k) {
       if (kSensorsCsvColumns[k].name != name) continue;
       if (cell_of_column_[k] != kNone) {
@@ -263,6 +267,7 @@ bool SensorsCsvReader::parse_header(std::string_view line) {
 
 bool SensorsCsvReader::parse_row(std::string_view line, SensorSample& out) {
   out = SensorSample{};
+  FlagWord recorded_flags = 0;
   double time_s = 0.0;
   std::string_view time_cell;
   std::size_t cell = 0;
@@ -278,6 +283,16 @@ bool SensorsCsvReader::parse_row(std::string_view line, SensorSample& out) {
                   " cells, the header (line " + std::to_string(header_line_) + ") has " + std::to_string(header_cells_));
     }
     const int column = column_of_cell_[cell];
+    if (cell == flags_cell_) {
+      // A flag word: a whole number of 32 bits, nothing else (a fraction is not a set of bits).
+      const std::string_view text = trim(std::string_view(p, static_cast<std::size_t>(cell_end - p)));
+      std::uint64_t word = 0;
+      const auto [last, ec] = std::from_chars(text.data(), text.data() + text.size(), word);
+      if (text.empty() || ec != std::errc() || last != text.data() + text.size() || word > 0xFFFFFFFFu) {
+        return fail_at_cell(cell, "not a flag word (a whole number 0..4294967295): " + quoted(text));
+      }
+      recorded_flags = static_cast<FlagWord>(word);
+    }
     if (column >= 0) {
       std::string_view text = trim(std::string_view(p, static_cast<std::size_t>(cell_end - p)));
       if (!text.empty() && (text.front() == '"' || text.back() == '"') && !unquote(text)) {
@@ -318,6 +333,7 @@ bool SensorsCsvReader::parse_row(std::string_view line, SensorSample& out) {
                 " does not increase");
   }
   last_time_ns_ = out.time_ns;
+  out.flags = recorded_flags;
   ++rows_;
   return true;
 }

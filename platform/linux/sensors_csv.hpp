@@ -1,5 +1,6 @@
 // sensors.csv: the recorded-sensor contract.
-//   Comma-separated; a header row of named columns in any order; extra columns ignored.
+//   Comma-separated; a header row of named columns in any order; extra columns ignored (`flags`
+//   too, unless read_recorded_flags asks for it).
 //   Required: time_s, mag_x_G, mag_y_G, mag_z_G, acc_x_g, acc_y_g, acc_z_g, temp_C
 //   (with a 2-axis tilt sensor: tilt_pitch_deg, tilt_roll_deg instead of acc_*).
 //   Optional: gyro_x_dps, gyro_y_dps, gyro_z_dps, a rate gyro (body FRD, right-handed, deg/s), all
@@ -71,6 +72,12 @@ class SensorsCsvReader {
   // After the header: whether it has this known column (an optional one absent leaves the
   // samples' default, e.g. no gyro fitted).
   bool has_column(std::string_view name) const;
+  // Opt-in (before the header is read): a `flags` column, as `strapdown simulate` writes it (what
+  // acquisition flagged when the file was recorded), is read into each sample's flags. Off by
+  // default: replay re-validates the samples itself. `calibrate` needs it to leave samples that
+  // were saturated at the ADC out of the fit -- the values in the file cannot show it.
+  void read_recorded_flags(bool on) { read_flags_ = on; }
+  bool has_recorded_flags() const { return have_header_ && flags_cell_ != static_cast<std::size_t>(-1); }
   std::uint64_t bytes_consumed() const { return bytes_consumed_; }
   // The file's size when it is a regular file (for progress), otherwise nullopt.
   std::optional<std::uint64_t> size_bytes() const { return size_bytes_; }
@@ -102,6 +109,8 @@ class SensorsCsvReader {
   std::size_t header_cells_ = 0;
   std::vector<int> column_of_cell_;  // per header cell: index into kSensorsCsvColumns, or -1
   std::vector<std::size_t> cell_of_column_;  // per known column: its cell, or npos
+  bool read_flags_ = false;
+  std::size_t flags_cell_ = static_cast<std::size_t>(-1);  // the `flags` cell, or npos
   std::uint64_t rows_ = 0;
   TimeNs last_time_ns_ = 0;
   std::string error_;

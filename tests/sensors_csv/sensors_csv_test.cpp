@@ -295,3 +295,28 @@ TEST(SensorsCsv, WriterWithAGyroAppendsTheThreeRatesThatReadBackBitExact) {
   EXPECT_EQ(r.samples[0].gyro_dps, s.gyro_dps);
   EXPECT_EQ(r.samples[0].mag_G, s.mag_G);
 }
+
+TEST(SensorsCsv, RecordedFlagsAreReadOnlyWhenAskedFor) {
+  const std::string text = "time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,flags\n0,0.2,0,0.4,0,0,-1,20,2049\n";
+  SensorSample s;
+  SensorsCsvReader plain(TiltSensorKind::kAccelerometer);
+  plain.open_text(text);
+  ASSERT_EQ(plain.next(s), SensorsCsvReader::Status::kSample);
+  EXPECT_EQ(s.flags, 0u);  // replay validates the samples itself
+  EXPECT_FALSE(plain.has_recorded_flags());
+  SensorsCsvReader with_flags(TiltSensorKind::kAccelerometer);
+  with_flags.read_recorded_flags(true);
+  with_flags.open_text(text);
+  ASSERT_EQ(with_flags.next(s), SensorsCsvReader::Status::kSample);
+  EXPECT_EQ(s.flags, 2049u);
+  EXPECT_TRUE(with_flags.has_recorded_flags());
+}
+
+TEST(SensorsCsv, ARecordedFlagWordThatIsNotAWholeNumberNamesTheLine) {
+  SensorsCsvReader reader(TiltSensorKind::kAccelerometer);
+  reader.read_recorded_flags(true);
+  reader.open_text("time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C,flags\n0,0.2,0,0.4,0,0,-1,20,1.5\n");
+  SensorSample s;
+  EXPECT_EQ(reader.next(s), SensorsCsvReader::Status::kError);
+  EXPECT_THAT(reader.error(), HasSubstr("line 2, column 9: not a flag word"));
+}
