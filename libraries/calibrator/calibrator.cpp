@@ -397,60 +397,134 @@ FitResult fit_level(std::span<const HeldSample> s, const CalibratorOptions& o, F
   return r;
 }
 
+// The accelerometer is a gravity reference only while the unit is not accelerated: a hand moving
+// it adds its own acceleration, which tilts "down" by atan(a / g) (0.1 g is 5.7 deg). |f| = 1 g
+// is necessary for a gravity reference, not sufficient, so the fit is also robust to what passes.
+constexpr double kAlignmentGravityTolerance_g = 0.05;
+// Tukey's biweight (95 % efficiency on Gaussian residuals) after Huber passes: Huber is convex,
+// so a bad start cannot pull it into a wrong minimum; Tukey then gives gross outliers no weight.
+constexpr double kHuber = 1.345;
+constexpr double kTukey = 4.685;
+constexpr int kHuberPasses = 3;
+constexpr int kReweightPasses = 12;
+// The residual scale is never taken below this (sin of the dip): noise-free data would otherwise
+// be weighted by their rounding errors.
+constexpr double kMinDipScale = 2e-4;
+// Below this share of the samples agreeing on one dip the data set is not a tumble in a steady
+// field with a gravity reference, whatever rotation comes out.
+constexpr double kMinInlierShare = 0.6;
+
+double median_of(std::vector<double> v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
 // Gauss-Newton on (rotation, sin dip): residual_i = d_i . (R u_i) - s, with u_i the unit
 // calibrated field and d_i the unit "down" from the accelerometer. Perturbing R by a small
 // rotation w gives d . ((I + [w]x) R u) = d . (R u) + w . ((R u) x d), so the Jacobian row is
-// [((R u) x d)^T, -1].
+// [((R u) x d)^T, -1]. Iteratively reweighted (Huber, then Tukey, scale from the median absolute
+// residual): a magnetic disturbance during part of the tumble, or a hand's acceleration that the
+// 1 g gate let through, changes the dip of those samples only, and a plain least-squares fit
+// turns them into a rotation.
 FitResult fit_alignment(std::span<const HeldSample> s, FitResult r) {
   FitQuality& q = r.quality;
-  spread(s, q);
-  if (s.size() < kMinAlignmentSamples) {
-    return reject(r, FitRejection::kTooFewSamples, format("too few samples (%.0f < %.0f): tumble the unit through more orientations",
-                            static_cast<double>(s.size()), static_cast<double>(kMinAlignmentSamples)));
+  const Calibration& base = r.record.table;
+  std::vector<Vec3> u, d;
+  std::vector<HeldSample> used;
+  u.reserve(s.size());
+  d.reserve(s.size());
+  used.reserve(s.size());
+  for (const HeldSample& h : s) {
+    const Vec3 f = base.apply_acc(h.acc_g);
+    if (std::abs(f.norm() - 1.0) > kAlignmentGravityTolerance_g) continue;
+    used.push_back(h);
+    u.push_back((base.soft_iron * (h.mag_G - base.hard_iron_G)).normalized());
+    d.push_back(-f.normalized());
+  }
+  const std::size_t accelerated = s.size() - used.size();
+  q.left_out_count = accelerated;
+  spread(used.empty() ? s : std::span<const HeldSample>(used), q);
+  if (used.size() < kMinAlignmentSamples) {
+    return reject(r, FitRejection::kTooFewSamples,
+                  format("too few samples (%.0f < %.0f, %.0f left out: not at 1 g +/- 0.05 g, the unit was accelerated): tumble "
+                         "the unit slowly through more orientations",
+                         static_cast<double>(used.size()), static_cast<double>(kMinAlignmentSamples), static_cast<double>(accelerated)));
   }
   if (q.pitch_span_deg < 60.0 || q.roll_span_deg < 60.0) {
     return reject(r, FitRejection::kLowCoverage, format("too little tilt for alignment (pitch span %.0f deg, roll span %.0f deg): tumble the unit "
                             "nose up and down and wings left and right, beyond +/-30 deg",
                             q.pitch_span_deg, q.roll_span_deg));
   }
-  const Calibration& base = r.record.table;
-  std::vector<Vec3> u, d;
-  u.reserve(s.size());
-  d.reserve(s.size());
-  for (const HeldSample& h : s) {
-    u.push_back((base.soft_iron * (h.mag_G - base.hard_iron_G)).normalized());
-    d.push_back(-base.apply_acc(h.acc_g).normalized());
+  // Without the iron correction the field directions are wrong by up to asin(|hard iron| / |B|),
+  // in a pattern that follows the attitude, and the fit takes it for a rotation.
+  if (r.record.method != CalibrationMethod::kEllipsoid && r.record.method != CalibrationMethod::kManual) {
+    return reject(r, FitRejection::kImplausible, "alignment needs the hard/soft-iron calibration first: run --method ellipsoid on the tumble "
+                                                "into the same store, then --method alignment");
   }
+  const std::size_t n = u.size();
   Mat3 rot = Mat3::Identity();
   double sin_dip = 0.0;
-  for (std::size_t i = 0; i < u.size(); ++i) sin_dip += d[i].dot(u[i]);
-  sin_dip /= static_cast<double>(u.size());
-  double rms = 0.0;
-  for (int iteration = 0; iteration < 20; ++iteration) {
-    Eigen::Matrix4d jtj = Eigen::Matrix4d::Zero();
-    Eigen::Vector4d jtr = Eigen::Vector4d::Zero();
-    double sum_sq = 0.0;
-    for (std::size_t i = 0; i < u.size(); ++i) {
-      const Vec3 v = rot * u[i];
-      const double residual = d[i].dot(v) - sin_dip;
-      Eigen::Vector4d row;
-      row << v.cross(d[i]), -1.0;
-      jtj += row * row.transpose();
-      jtr += row * residual;
-      sum_sq += residual * residual;
+  for (std::size_t i = 0; i < n; ++i) sin_dip += d[i].dot(u[i]);
+  sin_dip /= static_cast<double>(n);
+  std::vector<double> weight(n, 1.0), residual(n, 0.0), spread_of(n, 0.0);
+  double scale = 0.0;
+  int iterations = 0;
+  for (int pass = 0; pass <= kReweightPasses; ++pass) {
+    for (int iteration = 0; iteration < 20; ++iteration) {
+      Eigen::Matrix4d jtj = Eigen::Matrix4d::Zero();
+      Eigen::Vector4d jtr = Eigen::Vector4d::Zero();
+      for (std::size_t i = 0; i < n; ++i) {
+        if (weight[i] <= 0.0) continue;
+        const Vec3 v = rot * u[i];
+        Eigen::Vector4d row;
+        row << v.cross(d[i]), -1.0;
+        jtj += weight[i] * row * row.transpose();
+        jtr += weight[i] * row * (d[i].dot(v) - sin_dip);
+      }
+      const Eigen::Vector4d step = jtj.ldlt().solve(-jtr);
+      const Vec3 w = step.head<3>();
+      if (!step.allFinite()) return reject(r, FitRejection::kImplausible, "alignment did not converge: tumble the unit through more orientations");
+      if (w.norm() > 1e-12) rot = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * rot;
+      sin_dip += step[3];
+      ++iterations;
+      if (w.norm() < 1e-10) break;
     }
-    rms = std::sqrt(sum_sq / static_cast<double>(u.size()));
-    const Eigen::Vector4d step = jtj.ldlt().solve(-jtr);
-    const Vec3 w = step.head<3>();
-    if (!step.allFinite()) return reject(r, FitRejection::kImplausible, "alignment did not converge: tumble the unit through more orientations");
-    if (w.norm() > 1e-12) rot = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * rot;
-    sin_dip += step[3];
-    q.iterations = iteration + 1;
-    if (w.norm() < 1e-10) break;
+    for (std::size_t i = 0; i < n; ++i) {
+      residual[i] = d[i].dot(rot * u[i]) - sin_dip;
+      spread_of[i] = std::abs(residual[i]);
+    }
+    if (pass == kReweightPasses) break;
+    scale = std::max(1.4826 * median_of(spread_of), kMinDipScale);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double z = residual[i] / scale;
+      if (pass < kHuberPasses) {
+        weight[i] = std::abs(z) <= kHuber ? 1.0 : kHuber / std::abs(z);
+      } else {
+        weight[i] = std::abs(z) < kTukey ? std::pow(1.0 - (z / kTukey) * (z / kTukey), 2) : 0.0;
+      }
+    }
   }
-  q.sample_count = s.size();
+  // The dip's consistency over the samples that agree (Tukey weight > 0), and how many do.
+  double sum_sq = 0.0;
+  std::size_t inliers = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (weight[i] <= 0.0) continue;
+    sum_sq += residual[i] * residual[i];
+    ++inliers;
+  }
+  const double rms = inliers > 0 ? std::sqrt(sum_sq / static_cast<double>(inliers)) : INFINITY;
+  q.iterations = iterations;
+  q.sample_count = inliers;
+  q.left_out_count = accelerated + (n - inliers);
   q.rms_residual_mG = rms * 1e3 * (r.record.field_G > 0 ? r.record.field_G : 1.0);  // dip residual as field, mG
   const double angle_deg = rad_to_deg(Eigen::AngleAxisd(rot).angle());
+  q.misalignment_deg = angle_deg;
+  if (static_cast<double>(inliers) < kMinInlierShare * static_cast<double>(n)) {
+    return reject(r, FitRejection::kImplausible, format("the dip agrees on only %.0f of %.0f samples: the field changed during the tumble "
+                            "(steel or a current nearby) or the unit was accelerated; tumble it slowly, away from steel, and repeat",
+                            static_cast<double>(inliers), static_cast<double>(n)));
+  }
   if (angle_deg > 10.0) {
     return reject(r, FitRejection::kImplausible, format("misalignment of %.1f deg is implausible for a mounted unit: check the sensor axes", angle_deg));
   }
@@ -510,6 +584,7 @@ void Calibrator::restart(const CalibratorOptions& options) {
   last_accept_ns_ = 0;
   non_finite_ = 0;
   faulty_ = 0;
+  saturated_ = 0;
   first_non_finite_s_ = 0.0;
   previous_count_ = 0;
   second_difference_sq_.setZero();
@@ -529,7 +604,18 @@ CollectionState Calibrator::add(const SensorSample& sample) {
     if (count_ == kCapacity) state_ = CollectionState::kFull;
     return state_;
   }
-  if ((sample.flags & (flag::kMagFaults | flag::kAccFaults)) != 0) {
+  // A conversion at an ADC rail is not the field: the set or the reset reading was clipped, so
+  // (Vset - Vreset) / 2 is wrong by up to the clipped part -- an outlier of tens of mG that the
+  // fit cannot tell from a disturbance. Left out and counted; the coverage is what is left.
+  if ((sample.flags & (flag::kMagSaturated | flag::kAccSaturated)) != 0) {
+    ++saturated_;
+    previous_count_ = 0;
+    return state_;
+  }
+  // |field| beyond mag.max_field_G is not a fault here: before calibration the raw field is the
+  // Earth's plus the installation's, and hard iron the size of the Earth field takes it past
+  // 1 G. The fit itself judges it (fitted field 150..950 mG, hard iron <= 1 G).
+  if ((sample.flags & ((flag::kMagFaults & ~flag::kMagOutOfRange) | flag::kAccFaults)) != 0) {
     ++faulty_;
     previous_count_ = 0;  // no second difference across a fault
     return state_;

@@ -66,6 +66,8 @@ struct FitQuality {
   double roll_span_deg = 0.0;
   double planarity = 0.0;          // sqrt(smallest / largest variance) of the field samples
   int iterations = 0;              // Levenberg-Marquardt
+  double misalignment_deg = 0.0;   // alignment: the angle of the fitted rotation (also when rejected)
+  std::size_t left_out_count = 0;  // alignment: samples not used (accelerated, or outliers of the dip)
 };
 
 // Why a fit was rejected, for a caller that forwards it (calibration over CAN answers it as its
@@ -116,7 +118,9 @@ class Calibrator {
   // Noise per axis from every good sample offered (held or not): the rms second difference
   // m[i] - 2 m[i-1] + m[i-2] over sqrt(6), which a slow tumble's motion does not reach.
   double measured_noise_mG() const;
-  std::size_t faulty_count() const { return faulty_; }
+  std::size_t faulty_count() const { return faulty_; }  // flagged faulty (other than saturated), left out
+  // Flagged saturated by acquisition (a magnetometer or accelerometer count at an ADC rail), left out.
+  std::size_t saturated_count() const { return saturated_; }
   std::string stop_reason() const;
   std::span<const HeldSample> samples() const { return {held_.data(), count_}; }
 
@@ -132,6 +136,7 @@ class Calibrator {
   TimeNs last_accept_ns_ = 0;
   std::size_t non_finite_ = 0;
   std::size_t faulty_ = 0;
+  std::size_t saturated_ = 0;
   Eigen::Vector3d previous_[2]{{0, 0, 0}, {0, 0, 0}};  // the last two good fields offered
   std::size_t previous_count_ = 0;
   Eigen::Vector3d second_difference_sq_{0, 0, 0};

@@ -138,3 +138,37 @@ TEST(CalibrateCommand, AnExplicitResidualLimitStillRefusesAFitAboveIt) {
                           " --max-rms-mG 0.01", &out), 1) << out;
   EXPECT_THAT(out, HasSubstr("(--max-rms-mG)"));
 }
+
+TEST(CalibrateCommand, HardIronNearTheEarthFieldOnTheDefaultAdcIsAcceptedWithTheSaturatedSamplesLeftOut) {
+  // The default 12-bit +/-800 mG head (the note's design): 400 mG on x plus the 500 mG field
+  // clips at a rail. Those samples are flagged in the file's flags column; calibrate leaves them
+  // out and says how many (it refused this tumble at 13.4 mG when it ignored the column).
+  TempDir dir;
+  std::string out;
+  ASSERT_EQ(run_strapdown("simulate --profile tumble --duration 120 --hard-iron-mG 400,-350,250 --output " + dir.file("tumble.csv"),
+                          &out), 0) << out;
+  ASSERT_EQ(run_strapdown("calibrate --input " + dir.file("tumble.csv") + " --output " + dir.file("cal.bin") +
+                          " --expected-field-G 0.5", &out), 0) << out;
+  EXPECT_THAT(out, HasSubstr("ACCEPTED: written to"));
+  EXPECT_THAT(out, ::testing::ContainsRegex("left out [1-9][0-9]* samples flagged saturated"));
+  EXPECT_THAT(out, HasSubstr("hard iron              400.0 -350.1 249.8 mG"));
+}
+
+TEST(CalibrateCommand, AFileWithoutAFlagsColumnSaysSaturationCannotBeSeen) {
+  TempDir dir;
+  std::string out;
+  ASSERT_EQ(run_strapdown("simulate --profile tumble --duration 60 --output " + dir.file("tumble.csv"), &out), 0) << out;
+  // The same file without its flags column (the last one): what a foreign recorder writes.
+  const std::vector<Row> rows = read_csv(dir.file("tumble.csv"));
+  {
+    std::ofstream f(dir.file("plain.csv"));
+    f << "time_s,mag_x_G,mag_y_G,mag_z_G,acc_x_g,acc_y_g,acc_z_g,temp_C\n";
+    f.precision(17);
+    for (const Row& r : rows) {
+      f << r.at("time_s") << ',' << r.at("mag_x_G") << ',' << r.at("mag_y_G") << ',' << r.at("mag_z_G") << ',' << r.at("acc_x_g")
+        << ',' << r.at("acc_y_g") << ',' << r.at("acc_z_g") << ',' << r.at("temp_C") << '\n';
+    }
+  }
+  run_strapdown("calibrate --input " + dir.file("plain.csv") + " --output " + dir.file("cal.bin"), &out);
+  EXPECT_THAT(out, HasSubstr("no flags column: samples saturated at an ADC rail cannot be told apart"));
+}

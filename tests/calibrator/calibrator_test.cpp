@@ -435,3 +435,133 @@ TEST(Calibrator, AlignmentOfAFactoryAlignedMemsImuFindsItsTwoDegreesNotNineteen)
   ASSERT_TRUE(aligned.accepted) << aligned.reason;
   EXPECT_NEAR(angle_deg, 2.0, 0.3);
 }
+
+
+// ---- What real hand-held data has and the simulated tumble has not (issue 10 item 5) ----
+
+namespace {
+// The hand jerks the unit sideways for 2 s of every 8 s: a horizontal acceleration of `peak_g`
+// (half a sine), which leaves |f| near 1 g at small peaks and tilts "down" by atan(a / g).
+Flight with_hand_jerks(Flight f, double peak_g) {
+  for (SensorSample& s : f.samples) {
+    const double phase_s = std::fmod(to_seconds(s.time_ns), 8.0);
+    if (phase_s >= 2.0) continue;
+    const Eigen::Vector3d down = -s.acc_g.normalized();
+    const Eigen::Vector3d horizontal = (Eigen::Vector3d::UnitX() - down * down.x()).normalized();
+    s.acc_g += peak_g * std::sin(M_PI * phase_s / 2.0) * horizontal;
+  }
+  return f;
+}
+}  // namespace
+
+TEST(Calibrator, HandJerksDuringTheTumbleNoLongerMakeAFalseMisalignment) {
+  // 0.4 g jerks on a quarter of the tumble: plain least squares found 4.97 deg for the true 2 deg
+  // (and refused the data for its dip); the 1 g gate and the robust weights find the 2 deg.
+  const NodeConfig config = mems_misaligned_config(2.0);
+  const Flight tumble = fly(config, profile(sim::ProfileKind::kTumble), 180.0);
+  const FitResult iron = calibrate(tumble, CalibrationMethod::kEllipsoid, 0.5);
+  ASSERT_TRUE(iron.accepted) << iron.reason;
+  const FitResult aligned = align(with_hand_jerks(tumble, 0.4), iron.record);
+  std::printf("hand jerks 0.4 g: alignment %s, %.2f deg, %zu samples left out\n", aligned.accepted ? "accepted" : "rejected",
+              aligned.quality.misalignment_deg, aligned.quality.left_out_count);
+  ASSERT_TRUE(aligned.accepted) << aligned.reason;
+  EXPECT_NEAR(aligned.quality.misalignment_deg, 2.0, 0.3);
+  EXPECT_GT(aligned.quality.left_out_count, 0u);
+}
+
+TEST(Calibrator, AFieldDisturbanceDuringPartOfTheTumbleIsOutvotedByTheRestOfIt) {
+  // 300 mG near the unit for 30 s of 180 s: least squares made 3.53 deg of it and refused the
+  // data; the samples of the disturbed dip get no weight.
+  const NodeConfig config = mems_misaligned_config(2.0);
+  const Flight tumble = fly(config, profile(sim::ProfileKind::kTumble), 180.0);
+  const FitResult iron = calibrate(tumble, CalibrationMethod::kEllipsoid, 0.5);
+  ASSERT_TRUE(iron.accepted) << iron.reason;
+  Flight disturbed = tumble;
+  for (SensorSample& s : disturbed.samples) {
+    const double t = to_seconds(s.time_ns);
+    if (t > 60.0 && t < 90.0) s.mag_G += Eigen::Vector3d(0.18, 0.18, -0.15);
+  }
+  const FitResult aligned = align(disturbed, iron.record);
+  std::printf("300 mG for 30 s: alignment %s, %.2f deg, %zu samples left out\n", aligned.accepted ? "accepted" : "rejected",
+              aligned.quality.misalignment_deg, aligned.quality.left_out_count);
+  ASSERT_TRUE(aligned.accepted) << aligned.reason;
+  EXPECT_NEAR(aligned.quality.misalignment_deg, 2.0, 0.3);
+}
+
+TEST(Calibrator, ATrueTwentyFiveDegreeMisalignmentIsStillRefusedAsImplausible) {
+  const NodeConfig config = mems_misaligned_config(25.0);
+  const Flight tumble = fly(config, profile(sim::ProfileKind::kTumble), 180.0);
+  const FitResult iron = calibrate(tumble, CalibrationMethod::kEllipsoid, 0.5);
+  ASSERT_TRUE(iron.accepted) << iron.reason;
+  const FitResult aligned = align(tumble, iron.record);
+  EXPECT_FALSE(aligned.accepted);
+  EXPECT_NEAR(aligned.quality.misalignment_deg, 25.0, 0.5);  // found, and refused for its size
+  EXPECT_THAT(aligned.reason, HasSubstr("deg is implausible for a mounted unit"));
+  EXPECT_THAT(aligned.reason, HasSubstr("implausible"));
+}
+
+TEST(Calibrator, AlignmentWithoutAnIronCalibrationIsRefusedAskingForTheEllipsoidFirst) {
+  // Uncorrected iron bends every field direction with the attitude, and the fit takes it for a
+  // rotation: the refusal says what to run first.
+  const NodeConfig config = mems_misaligned_config(2.0);
+  const Flight tumble = fly(config, profile(sim::ProfileKind::kTumble), 180.0);
+  const FitResult aligned = align(tumble, CalibrationRecord{});
+  EXPECT_FALSE(aligned.accepted);
+  EXPECT_THAT(aligned.reason, HasSubstr("run --method ellipsoid"));
+}
+
+TEST(Calibrator, ADipThatDisagreesOnMostOfTheTumbleIsRefused) {
+  // Hand jerks of 0.15 g (|f| within the 1 g gate) through the whole tumble: no majority agrees.
+  const NodeConfig config = mems_misaligned_config(2.0);
+  const Flight tumble = fly(config, profile(sim::ProfileKind::kTumble), 180.0);
+  const FitResult iron = calibrate(tumble, CalibrationMethod::kEllipsoid, 0.5);
+  ASSERT_TRUE(iron.accepted) << iron.reason;
+  Flight shaken = tumble;
+  for (SensorSample& s : shaken.samples) {
+    const double t = to_seconds(s.time_ns);
+    const Eigen::Vector3d down = -s.acc_g.normalized();
+    const Eigen::Vector3d horizontal = (Eigen::Vector3d::UnitY() - down * down.y()).normalized();
+    s.acc_g += 0.15 * std::sin(2.0 * M_PI * t / 3.1) * horizontal;
+  }
+  const FitResult aligned = align(shaken, iron.record);
+  std::printf("shaken throughout: %s (%s)\n", aligned.accepted ? "accepted" : "rejected", aligned.reason.c_str());
+  EXPECT_FALSE(aligned.accepted);
+}
+
+// ---- Saturated conversions (issue 10 item 5: 400/-350/250 mG of hard iron on the default ADC) ----
+
+TEST(Calibrator, SamplesAcquisitionFlagsSaturatedAreLeftOutCountedAndTheFitIsAccepted) {
+  // The default head: 12 bits over +/-800 mG (the note's design). 400 mG of hard iron on x plus
+  // a 500 mG field reaches 900 mG: a quarter of the tumble clips at a rail.
+  NodeConfig config;
+  config.sim.hard_iron_G = {kHardIron_G.x(), kHardIron_G.y(), kHardIron_G.z()};
+  const Flight tumble = fly(config, profile(sim::ProfileKind::kTumble), 120.0);
+  CalibratorOptions o;
+  o.expected_field_G = 0.5;
+  auto c = std::make_unique<Calibrator>(o);
+  std::size_t flagged = 0;
+  for (const SensorSample& s : tumble.samples) {
+    flagged += (s.flags & flag::kMagSaturated) != 0 ? 1 : 0;
+    c->add(s);
+  }
+  ASSERT_GT(flagged, tumble.samples.size() / 10);  // the case is real: the rails are reached
+  EXPECT_EQ(c->saturated_count(), flagged);
+  const FitResult r = c->fit(CalibrationRecord{});
+  std::printf("default ADC, 400/-350/250 mG: %zu saturated left out, residual %.2f mG, coverage %.0f %%\n", c->saturated_count(),
+              r.quality.rms_residual_mG, r.quality.coverage_pct);
+  ASSERT_TRUE(r.accepted) << r.reason;
+  EXPECT_LT(1e3 * (r.record.table.hard_iron_G - kHardIron_G).cwiseAbs().maxCoeff(), 2.0);
+
+  // The cause of the old refusal: the same samples with their flags dropped (what calibrate read
+  // from a file before it read the flags column) put the clipped fields into the fit.
+  auto blind = std::make_unique<Calibrator>(o);
+  for (SensorSample s : tumble.samples) {
+    s.flags = 0;
+    blind->add(s);
+  }
+  const FitResult refused = blind->fit(CalibrationRecord{});
+  std::printf("the same with the flags dropped: residual %.2f mG, %s\n", refused.quality.rms_residual_mG,
+              refused.accepted ? "accepted" : "rejected");
+  EXPECT_FALSE(refused.accepted);
+  EXPECT_EQ(refused.rejection, FitRejection::kHighResidual);
+}

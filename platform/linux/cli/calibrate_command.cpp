@@ -136,6 +136,10 @@ void print_quality(const FitQuality& q, CalibrationMethod method) {
   std::printf("  coverage               %.0f %%%s\n", q.coverage_pct, method == CalibrationMethod::kPlanar ? " of headings" : " of the sphere");
   std::printf("  pitch / roll span      %.0f / %.0f deg\n", q.pitch_span_deg, q.roll_span_deg);
   if (method == CalibrationMethod::kEllipsoid) std::printf("  LM iterations          %d\n", q.iterations);
+  if (method == CalibrationMethod::kAlignment) {
+    std::printf("  misalignment           %.2f deg; %zu samples left out (accelerated, or outliers of the dip)\n",
+                q.misalignment_deg, q.left_out_count);
+  }
 }
 
 // The calibrator's own progress (coverage, samples held) with the rate and the time left in the
@@ -173,6 +177,9 @@ int calibrate(const CalibrateArgs& a) {
     return kExitBadInput;
   }
   SensorsCsvReader reader(config->attitude.tilt_sensor);
+  // What acquisition flagged when the file was recorded (a `flags` column): a conversion clipped at
+  // an ADC rail looks like any other field in the file, only the flag tells.
+  reader.read_recorded_flags(true);
   if (!reader.open(a.input)) {
     std::fprintf(stderr, "strapdown calibrate: %s\n", reader.error().c_str());
     return kExitBadInput;
@@ -208,7 +215,12 @@ int calibrate(const CalibrateArgs& a) {
   std::printf("collected %zu samples from %zu rows; coverage %.0f %%; %s\n", calibrator->sample_count(), done,
               calibrator->coverage_pct(),
               calibrator->state() == CollectionState::kCollecting ? "end of file" : calibrator->stop_reason().c_str());
+  if (calibrator->saturated_count() > 0) {
+    std::printf("left out %zu samples flagged saturated (a count at an ADC rail: the field is clipped)\n",
+                calibrator->saturated_count());
+  }
   if (calibrator->faulty_count() > 0) std::printf("skipped %zu samples flagged faulty\n", calibrator->faulty_count());
+  if (!reader.has_recorded_flags()) std::printf("no flags column: samples saturated at an ADC rail cannot be told apart\n");
 
   FileStorage storage(a.output);
   CalibrationStore store(storage, config->calibration.sensor_id);
