@@ -172,3 +172,33 @@ TEST(CalibrateCommand, AFileWithoutAFlagsColumnSaysSaturationCannotBeSeen) {
   run_strapdown("calibrate --input " + dir.file("plain.csv") + " --output " + dir.file("cal.bin"), &out);
   EXPECT_THAT(out, HasSubstr("no flags column: samples saturated at an ADC rail cannot be told apart"));
 }
+
+// The alignment fit needs the iron correction first; with none in the store, `--method alignment`
+// fits the ellipsoid from the same tumble itself and commits both (a user with one tumble and one
+// command gets both parts). The tilted heading is then as right as after the two-step procedure.
+TEST(CalibrateCommand, AlignmentOnAStoreWithoutIronFitsTheEllipsoidFromTheSameTumbleFirst) {
+  TempDir dir;
+  const std::string config = write_config(dir);
+  std::string out;
+  ASSERT_EQ(run_strapdown("simulate --profile tumble --duration 120 --config " + config + kInstalled + " --output " +
+                          dir.file("tumble.csv"), &out), 0) << out;
+  ASSERT_EQ(run_strapdown("calibrate --method alignment --input " + dir.file("tumble.csv") + " --output " +
+                          dir.file("cal.bin") + " --expected-field-G 0.5 --config " + config, &out), 0) << out;
+  EXPECT_THAT(out, HasSubstr("no hard/soft-iron calibration in"));
+  EXPECT_THAT(out, HasSubstr("method ellipsoid"));
+  EXPECT_THAT(out, HasSubstr("method alignment"));
+  EXPECT_THAT(out, HasSubstr("ACCEPTED: written to"));
+  EXPECT_THAT(out, ::testing::ContainsRegex("hard iron +400\\.0 -350\\.0 (249\\.[89]|250\\.[01]) mG"));  // within 0.2 mG
+  ASSERT_EQ(run_strapdown("simulate --profile tilt-sweep --tilt-limit-deg 45 --duration 60 --config " + config + kInstalled +
+                          " --output " + dir.file("sweep.csv") + " --truth " + dir.file("truth.csv"), &out), 0) << out;
+  ASSERT_EQ(run_strapdown("replay --input " + dir.file("sweep.csv") + " --output " + dir.file("cal.csv") + " --config " +
+                          config + " --calibration " + dir.file("cal.bin"), &out), 0) << out;
+  EXPECT_LT(heading_rms(dir.file("cal.csv"), dir.file("truth.csv")), 0.5);
+
+  // A tumble the iron fit refuses (a level swing: no coverage) is refused, and nothing is written.
+  ASSERT_EQ(run_strapdown("simulate --profile swing --duration 70 --output " + dir.file("swing.csv"), &out), 0) << out;
+  EXPECT_EQ(run_strapdown("calibrate --method alignment --input " + dir.file("swing.csv") + " --output " +
+                          dir.file("cal2.bin"), &out), 1);
+  EXPECT_THAT(out, HasSubstr("REJECTED"));
+  EXPECT_EQ(run_strapdown("calibration check " + dir.file("cal2.bin"), &out), 1);
+}

@@ -184,7 +184,22 @@ int calibrate(const CalibrateArgs& a) {
     std::fprintf(stderr, "strapdown calibrate: %s\n", reader.error().c_str());
     return kExitBadInput;
   }
+  FileStorage storage(a.output);
+  CalibrationStore store(storage, config->calibration.sensor_id);
+  store.load();  // the new fit replaces only its own part of the current calibration
+  CalibrationRecord base = store.active_record();
+  if (!store.has_active_slot()) base = CalibrationRecord{};
   auto calibrator = std::make_unique<Calibrator>(options);  // ~60 kB: not on the stack
+  // The alignment fit needs the field corrected for hard and soft iron first. Without that part in
+  // the store, the same tumble serves both: the ellipsoid is fitted from it first (one read of the
+  // file, two collections), then the alignment on top of it, and both are committed together.
+  std::unique_ptr<Calibrator> iron;
+  if (options.method == CalibrationMethod::kAlignment && base.method != CalibrationMethod::kEllipsoid &&
+      base.method != CalibrationMethod::kManual) {
+    CalibratorOptions ellipsoid = options;
+    ellipsoid.method = CalibrationMethod::kEllipsoid;
+    iron = std::make_unique<Calibrator>(ellipsoid);
+  }
   const bool tty = !a.quiet && ::isatty(::fileno(stderr)) != 0;
   std::timespec started{};
   clock_gettime(CLOCK_MONOTONIC, &started);
@@ -194,8 +209,9 @@ int calibrate(const CalibrateArgs& a) {
   while (StopSignals::received() == 0 && (status = reader.next(s)) == SensorsCsvReader::Status::kSample) {
     ++done;
     const CollectionState state = calibrator->add(s);
+    const CollectionState iron_state = iron ? iron->add(s) : CollectionState::kFull;
     if (tty && done % 200 == 0) progress(*calibrator, reader, started);
-    if (state != CollectionState::kCollecting) break;
+    if (state != CollectionState::kCollecting && iron_state != CollectionState::kCollecting) break;
   }
   if (StopSignals::received() != 0) {
     if (tty) std::fputc('\n', stderr);
@@ -222,11 +238,19 @@ int calibrate(const CalibrateArgs& a) {
   if (calibrator->faulty_count() > 0) std::printf("skipped %zu samples flagged faulty\n", calibrator->faulty_count());
   if (!reader.has_recorded_flags()) std::printf("no flags column: samples saturated at an ADC rail cannot be told apart\n");
 
-  FileStorage storage(a.output);
-  CalibrationStore store(storage, config->calibration.sensor_id);
-  store.load();  // the new fit replaces only its own part of the current calibration
-  CalibrationRecord base = store.active_record();
-  if (!store.has_active_slot()) base = CalibrationRecord{};
+  if (iron) {
+    const FitResult iron_result = iron->fit(base);
+    std::printf("no hard/soft-iron calibration in %s: fitted first from the same tumble\nmethod %s\n", a.output.c_str(),
+                calibration_method_name(CalibrationMethod::kEllipsoid));
+    print_quality(iron_result.quality, CalibrationMethod::kEllipsoid);
+    if (!iron_result.accepted) {
+      std::printf("REJECTED: %s\n", iron_result.reason.c_str());
+      std::fprintf(stderr, "strapdown calibrate: rejected: the hard/soft-iron fit the alignment needs: %s\n",
+                   iron_result.reason.c_str());
+      return kExitRejected;
+    }
+    base = iron_result.record;
+  }
   const FitResult result = calibrator->fit(base);
   std::printf("method %s\n", calibration_method_name(options.method));
   print_quality(result.quality, options.method);
