@@ -35,4 +35,7 @@ add_dependencies(can_frames can_frame_tables)
 strapdown_library(compass_swing)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-strapdown_library(deviation_card DEPENDS compass_swing PkgConfig::CAIRO)
+# cairo's headers only: the library is opened with dlopen when a card is drawn (deviation_card.cpp
+# says why), so it is not a link dependency of every strapdown process.
+strapdown_library(deviation_card DEPENDS compass_swing ${CMAKE_DL_LIBS})
+target_include_directories(deviation_card PRIVATE ${CAIRO_INCLUDE_DIRS})

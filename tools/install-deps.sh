@@ -6,7 +6,7 @@ set -euo pipefail
 build_packages=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libgeographiclib-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev libtomlplusplus-dev libsocketcan-dev zlib1g-dev libsystemd-dev
+  libcli11-dev libtomlplusplus-dev libsocketcan-dev zlib1g-dev
   libcairo2-dev libgpiod-dev
 )
 test_packages=(

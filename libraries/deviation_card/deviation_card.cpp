@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cairo-pdf.h>
 #include <cairo.h>
+#include <dlfcn.h>
+
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -13,6 +15,49 @@
 
 namespace strapdown {
 namespace {
+
+// cairo is opened when a card is drawn, not linked: linked, the dynamic loader maps libcairo and
+// the dozen libraries it pulls in (pixman, X11, xcb, freetype, fontconfig, png...) into every
+// `strapdown` process, and their relocated and touched pages made up ~1.9 MB of the running
+// node's 9.4 MB resident set (issue 13: <= 8 MB), for a command an installer runs once. These
+// pointers have the names of the functions they stand for, so the drawing code below reads as
+// plain cairo; the names are looked up here before the global declarations in <cairo.h>.
+#define STRAPDOWN_CAIRO_FUNCTIONS(X)                                                                    \
+  X(cairo_arc) X(cairo_create) X(cairo_destroy) X(cairo_image_surface_create) X(cairo_line_to)         \
+  X(cairo_move_to) X(cairo_paint) X(cairo_pdf_surface_create) X(cairo_rectangle) X(cairo_scale)       \
+  X(cairo_select_font_face) X(cairo_set_font_size) X(cairo_set_line_width) X(cairo_set_source_rgb)    \
+  X(cairo_show_page) X(cairo_show_text) X(cairo_status) X(cairo_status_to_string) X(cairo_stroke)     \
+  X(cairo_surface_destroy) X(cairo_surface_finish) X(cairo_surface_status) X(cairo_surface_write_to_png)
+#define STRAPDOWN_CAIRO_POINTER(name) decltype(&::name) name = nullptr;
+STRAPDOWN_CAIRO_FUNCTIONS(STRAPDOWN_CAIRO_POINTER)
+#undef STRAPDOWN_CAIRO_POINTER
+
+// Opens libcairo (Debian's libcairo2, a dependency of the package) once; false and `error` set
+// when it or one of its functions is missing.
+bool load_cairo(std::string& error) {
+  static void* library = nullptr;
+  if (library != nullptr) return true;
+  void* handle = dlopen("libcairo.so.2", RTLD_NOW | RTLD_LOCAL);
+  if (handle == nullptr) {
+    const char* why = dlerror();
+    error = std::string("cannot draw the deviation card: ") + (why != nullptr ? why : "libcairo.so.2 not found");
+    return false;
+  }
+  const char* missing = nullptr;
+#define STRAPDOWN_CAIRO_LOOKUP(name)                                    \
+  name = reinterpret_cast<decltype(&::name)>(dlsym(handle, #name)); \
+  if (name == nullptr && missing == nullptr) missing = #name;
+  STRAPDOWN_CAIRO_FUNCTIONS(STRAPDOWN_CAIRO_LOOKUP)
+#undef STRAPDOWN_CAIRO_LOOKUP
+  if (missing != nullptr) {
+    error = std::string("cannot draw the deviation card: libcairo.so.2 has no ") + missing;
+    dlclose(handle);
+    return false;
+  }
+  library = handle;
+  return true;
+}
+#undef STRAPDOWN_CAIRO_FUNCTIONS
 
 // Residual at a magnetic heading: the measured one when a point is within 1 deg, else linear
 // between the neighbouring points round the rose (a card row between two swing headings).
@@ -102,6 +147,7 @@ bool DeviationCard::write_png(const std::string& path, std::string& error) const
 bool DeviationCard::write_pdf(const std::string& path, std::string& error) const { return write(path, true, error); }
 
 bool DeviationCard::write(const std::string& path, bool pdf, std::string& error) const {
+  if (!load_cairo(error)) return false;
   const std::string temporary = path + ".tmp";
   constexpr double kPngScale = 2.0;  // 840 x 1190 pixels: legible printed at A5
   std::unique_ptr<cairo_surface_t, SurfaceCloser> surface(

@@ -34,10 +34,9 @@ target_link_libraries(strapdown_cli PUBLIC can_publisher can_node_services can_p
 target_compile_definitions(strapdown_cli PRIVATE STRAPDOWN_DBC_DIR="${PROJECT_SOURCE_DIR}/dbc")
 add_subdirectory(service)
 
-# Running as a service (issue 14): systemd notify protocol, real-time scheduling and memory locking.
-pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+# Running as a service (issue 14): systemd notify protocol (its own, without libsystemd:
+# systemd_notifier.hpp says why), real-time scheduling and memory locking.
 target_sources(strapdown_linux PRIVATE systemd_notifier.cpp realtime.cpp)
-target_link_libraries(strapdown_linux PUBLIC PkgConfig::LIBSYSTEMD)
 
 # Real sensors (issue 12): Linux IIO devices through sysfs, `strapdown iio list` and `strapdown record`.
 target_sources(strapdown_linux PRIVATE iio_sensor_port/iio_sensor_port.cpp)

@@ -93,7 +93,7 @@ TEST(OperationalLoopAllocation, ApplyingTheSwingsDeviationCoefficientsAllocatesN
 }
 
 TEST(OperationalLoopAllocation, SystemdKeepAlivesFromTheLoopAllocateNothing) {
-  // A real notify socket, as systemd provides it: sd_notify must not allocate in the loop.
+  // A real notify socket, as systemd provides it: a keep-alive must not allocate in the loop.
   const std::string socket_path = std::string(::testing::TempDir()) + "/alloc-notify-" + std::to_string(getpid());
   const int listener = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   sockaddr_un addr{};
@@ -103,7 +103,7 @@ TEST(OperationalLoopAllocation, SystemdKeepAlivesFromTheLoopAllocateNothing) {
   setenv("NOTIFY_SOCKET", socket_path.c_str(), 1);
   setenv("WATCHDOG_USEC", "1000000", 1);
   setenv("WATCHDOG_PID", std::to_string(getpid()).c_str(), 1);
-  SystemdNotifier notifier;  // sd_notify reads NOTIFY_SOCKET at every call: unset at the end
+  SystemdNotifier notifier;  // reads NOTIFY_SOCKET here, once; unset at the end
   ASSERT_TRUE(notifier.supervised());
   ASSERT_EQ(notifier.keep_alive_interval_ns(), 500 * kNsPerMs);
 

@@ -48,7 +48,8 @@ check_root "$work/install" "cmake --install"
 deb=$(ls "$work"/deb/strapdown_*.deb)
 dpkg-deb -x "$deb" "$work/debroot"
 check_root "$work/debroot" ".deb"
-[[ $(dpkg-deb -f "$deb" Depends) == *libsystemd0* ]] || fail ".deb does not depend on libsystemd0"
+# cairo is opened with dlopen (libraries/deviation_card), so dpkg-shlibdeps cannot find it: named by hand.
+[[ $(dpkg-deb -f "$deb" Depends) == *libcairo2* ]] || fail ".deb does not depend on libcairo2"
 dpkg-deb --ctrl-tarfile "$deb" | tar -xO ./conffiles | grep -qx /etc/strapdown/strapdown.toml || fail "config is not a conffile"
 report=$(lintian --tag-display-limit 0 "$deb" 2>&1 | grep -v 'running with root privileges' || true)
 if grep -qE '^(E|W):' <<<"$report"; then fail "lintian: $report"; fi
