@@ -44,6 +44,30 @@ class SpscQueue {
     return true;
   }
 
+  // push without the copy, for a producer that builds its message in place (a 280-byte solution
+  // copied into the queue was a measurable part of a frame: docs/performance.md): claim() gives
+  // the slot push() would write -- on a full queue the newest message's, which is replaced --
+  // and commit() publishes it, returning what push() would (false, and counted, when it replaced
+  // one). The slot holds an old message until the producer writes it: it must write all of it.
+  // Only for kReplaceLatest, where a push always lands. One claim, then one commit.
+  T& claim() {
+    static_assert(Policy == OverflowPolicy::kReplaceLatest, "under kDropNewest a full queue has no slot to claim");
+    const std::size_t head = head_.load(std::memory_order_relaxed);
+    const std::size_t tail = tail_.load(std::memory_order_acquire);
+    // Decided here, not at commit(): a consumer on another thread may pop in between, and the
+    // slot written is the one claimed.
+    claim_replaces_ = head - tail == Capacity;
+    return slots_[(claim_replaces_ ? head - 1 : head) % Capacity];
+  }
+  bool commit() {
+    if (claim_replaces_) {
+      overflow_count_.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    }
+    head_.store(head_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
+    return true;
+  }
+
   bool pop(T& out) {
     const std::size_t tail = tail_.load(std::memory_order_relaxed);
     const std::size_t head = head_.load(std::memory_order_acquire);
@@ -87,6 +111,7 @@ class SpscQueue {
   std::atomic<std::size_t> head_{0};  // next slot to write (producer)
   std::atomic<std::size_t> tail_{0};  // next slot to read (consumer)
   std::atomic<std::uint32_t> overflow_count_{0};
+  bool claim_replaces_ = false;  // producer's: the claimed slot replaces the newest message
 };
 
 }  // namespace strapdown

@@ -49,22 +49,31 @@ AttitudeHeading::AttitudeHeading(const AttitudeConfig& config, const Calibration
       dip_rate_(config.dip_rate_window_s, config.max_sample_gap_s) {}
 
 void AttitudeHeading::run(const FrameContext& frame) {
+  // Read in place and solved in place: no copy of the sample, nor of the solution.
+  AttitudeSolution& out = out_.claim();
   if (const SensorSample* sample = in_.front_latest(); sample != nullptr) {
-    out_.push(solve(*sample));  // read in place: no copy of the sample
+    solve(*sample, out);
     in_.pop_front();
   } else {
     SensorSample missing;
     missing.time_ns = frame.frame_time_ns;
     missing.flags = flag::kNoSample;
     ++counters_.no_sample;
-    out_.push(solve(missing));
+    solve(missing, out);
   }
+  out_.commit();
   ++counters_.solved;
 }
 
 AttitudeSolution AttitudeHeading::solve(const SensorSample& sample) {
-  const Calibration& cal = calibration_.active();
   AttitudeSolution s;
+  solve(sample, s);
+  return s;
+}
+
+void AttitudeHeading::solve(const SensorSample& sample, AttitudeSolution& s) {
+  const Calibration& cal = calibration_.active();
+  s = AttitudeSolution{};  // a queue slot holds an older solution: every field from its default
   s.time_ns = sample.time_ns;
   s.temp_C = sample.temp_C;
   s.gyro_present = sample.gyro_present;
@@ -150,7 +159,6 @@ AttitudeSolution AttitudeHeading::solve(const SensorSample& sample) {
   s.heading_true_deg = s.heading_mag_deg;
   s.heading_valid = false;        // decided by accel_monitor, which sees every gate
   s.heading_true_valid = false;
-  return s;
 }
 
 }  // namespace strapdown

@@ -141,8 +141,10 @@ class AttitudeHeading final : public Runnable {
                   SolutionQueue& out);
   void run(const FrameContext& frame) override;
 
-  // One sample to one solution, without the queues (used by run, tests and tools).
+  // One sample to one solution, without the queues (used by tests and tools).
   AttitudeSolution solve(const SensorSample& sample);
+  // The same into `s`, every field written (run() builds it in its queue slot: no copy).
+  void solve(const SensorSample& sample, AttitudeSolution& s);
 
   // Telemetry (the one shape every component has).
   struct Counters {

@@ -33,7 +33,9 @@ void OutputPublisher::run(const FrameContext& frame) {
   status_.flags = latest_.flags;
   if (tap_ != nullptr) tap_->push(latest_);
   for (std::size_t i = 0; i < sink_count_; ++i) {
-    if (frame.frame_index % static_cast<std::uint64_t>(sinks_[i].divisor) == 0) {
+    // No integer division for a sink of every frame (replay's; a 64-bit div is tens of cycles).
+    const int divisor = sinks_[i].divisor;
+    if (divisor == 1 || frame.frame_index % static_cast<std::uint64_t>(divisor) == 0) {
       sinks_[i].port->publish(latest_, status_);
     }
   }

@@ -70,7 +70,9 @@ double SensorAcquisition::temp_C(std::int32_t counts) const {
 }
 
 void SensorAcquisition::run(const FrameContext& frame) {
-  SensorSample sample;
+  // Built in its queue slot (no copy into the queue); a physical port writes the whole sample
+  // when it returns true (interfaces/physical_sample_port.hpp).
+  SensorSample& sample = out_.claim();
   bool have = false;
   if (raw_in_ != nullptr) {
     SetResetMeasurement m;
@@ -91,7 +93,7 @@ void SensorAcquisition::run(const FrameContext& frame) {
   } else {
     last_ = sample;
   }
-  out_.push(sample);
+  out_.commit();
   if (raw_tap_ != nullptr) raw_tap_->push(sample);
 }
 

@@ -97,3 +97,38 @@ TEST(SpscQueue, AFullReplaceLatestQueueNeverOverwritesTheMessageHeldInPlace) {
   ASSERT_TRUE(q.pop(v));
   EXPECT_EQ(v, 3);
 }
+
+TEST(SpscQueue, AClaimedSlotIsPublishedByCommitLikeAPush) {
+  SpscQueue<int, 2, OverflowPolicy::kReplaceLatest> q;
+  q.claim() = 1;
+  EXPECT_TRUE(q.empty());  // nothing is visible before the commit
+  EXPECT_TRUE(q.commit());
+  q.claim() = 2;
+  EXPECT_TRUE(q.commit());
+  q.claim() = 3;             // full: the claimed slot is the newest message's
+  EXPECT_FALSE(q.commit());  // replaced, and counted, as push() does
+  EXPECT_EQ(q.overflow_count(), 1u);
+  EXPECT_EQ(q.size(), 2u);
+  int v = 0;
+  ASSERT_TRUE(q.pop(v));
+  EXPECT_EQ(v, 1);
+  ASSERT_TRUE(q.pop(v));
+  EXPECT_EQ(v, 3);
+  EXPECT_TRUE(q.empty());
+}
+
+TEST(SpscQueue, AClaimOnAFullQueueNeverTouchesTheMessageHeldInPlace) {
+  SpscQueue<int, 2, OverflowPolicy::kReplaceLatest> q;
+  q.push(1);
+  int* held = q.front_latest();
+  ASSERT_NE(held, nullptr);
+  q.claim() = 2;
+  EXPECT_TRUE(q.commit());
+  q.claim() = 3;
+  EXPECT_FALSE(q.commit());
+  EXPECT_EQ(*held, 1);
+  q.pop_front();
+  int v = 0;
+  ASSERT_TRUE(q.pop(v));
+  EXPECT_EQ(v, 3);
+}
