@@ -34,6 +34,9 @@ SensorAcquisition::SensorAcquisition(const MagConfig& mag, const AccConfig& acc,
       dps_per_count_(gyro_dps_per_count(gyro)),
       gyro_max_count_(static_cast<std::int32_t>((1LL << (gyro.adc_bits - 1)) - 1)),
       gyro_min_count_(static_cast<std::int32_t>(-(1LL << (gyro.adc_bits - 1)))),
+      mag_max_(mag.max_field_G),
+      mag_min_(mag.min_field_G),
+      acc_max_(acc.max_g),
       mag_stuck_{StuckDetector(mag.stuck_count), StuckDetector(mag.stuck_count),
                  StuckDetector(mag.stuck_count)},
       acc_stuck_{StuckDetector(acc.stuck_count), StuckDetector(acc.stuck_count),
@@ -148,8 +151,9 @@ SensorSample SensorAcquisition::from_counts(const SetResetMeasurement& m) {
     s.flags |= flag::kAccStuck;
   }
   if (temp_stuck_.update(a.temp_counts)) s.flags |= flag::kTempInvalid;
-  if (s.mag_G.norm() > mag_.max_field_G || s.mag_G.norm() < mag_.min_field_G) s.flags |= flag::kMagOutOfRange;
-  if (tilt_sensor_ == TiltSensorKind::kAccelerometer && s.acc_g.norm() > acc_.max_g) {
+  const double field_sq = s.mag_G.squaredNorm();
+  if (mag_max_.above(field_sq) || mag_min_.below(field_sq)) s.flags |= flag::kMagOutOfRange;
+  if (tilt_sensor_ == TiltSensorKind::kAccelerometer && acc_max_.above(s.acc_g.squaredNorm())) {
     s.flags |= flag::kAccOutOfRange;
   }
   if (s.temp_C < temp_.min_C || s.temp_C > temp_.max_C) s.flags |= flag::kTempInvalid;
@@ -192,10 +196,10 @@ void SensorAcquisition::validate_physical(SensorSample& s) {
   }
   // A NaN compares false, so the range checks below cannot clear what the checks above found.
   if (s.mag_G.allFinite()) {
-    const double field_G = s.mag_G.norm();
-    if (field_G > mag_.max_field_G || field_G < mag_.min_field_G) s.flags |= flag::kMagOutOfRange;
+    const double field_sq = s.mag_G.squaredNorm();
+    if (mag_max_.above(field_sq) || mag_min_.below(field_sq)) s.flags |= flag::kMagOutOfRange;
   }
-  if (!tilt_direct && s.acc_g.allFinite() && s.acc_g.norm() > acc_.max_g) s.flags |= flag::kAccOutOfRange;
+  if (!tilt_direct && s.acc_g.allFinite() && acc_max_.above(s.acc_g.squaredNorm())) s.flags |= flag::kAccOutOfRange;
   // A recording with gyro columns carries a gyro whatever the config says; one without has none.
   if (s.gyro_present) {
     if (!s.gyro_dps.allFinite()) s.flags |= flag::kGyroNotFinite;

@@ -4,7 +4,9 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "libraries/node_config/node_config.hpp"
 #include "interfaces/messages.hpp"
@@ -31,6 +33,42 @@ class StuckDetector {
   int repeats_ = 0;
   double last_ = 0.0;
   bool have_last_ = false;
+};
+
+// A vector's length against a limit, decided on its squared length with the very answer of
+// comparing the square root (Eigen's norm() is sqrt(squaredNorm())): sqrt is correctly rounded
+// and never decreasing, so "sqrt(x) > limit" holds exactly from some x on, and "sqrt(x) >= limit"
+// from another; both are found once, here, so the per-sample range checks wait on no square
+// root. A limit that is not finite and >= 0 is compared through sqrt, as before.
+class NormLimit {
+ public:
+  explicit NormLimit(double limit) : limit_(limit) {
+    exact_ = std::isfinite(limit) && limit >= 0.0 && std::isfinite(4.0 * limit * limit);
+    if (!exact_) return;
+    above_from_ = first_square([limit](double x) { return std::sqrt(x) > limit; });
+    at_least_from_ = first_square([limit](double x) { return std::sqrt(x) >= limit; });
+  }
+  // sqrt(squared_norm) > limit, and sqrt(squared_norm) < limit (NaN: false, as the comparison).
+  bool above(double squared_norm) const {
+    return exact_ ? squared_norm >= above_from_ : std::sqrt(squared_norm) > limit_;
+  }
+  bool below(double squared_norm) const {
+    return exact_ ? squared_norm < at_least_from_ : std::sqrt(squared_norm) < limit_;
+  }
+
+ private:
+  // The smallest x >= 0 for which `holds` (true from some x on) is true; a few steps from limit^2.
+  template <typename Holds>
+  double first_square(Holds holds) const {
+    double x = limit_ * limit_;
+    while (x > 0.0 && holds(std::nextafter(x, 0.0))) x = std::nextafter(x, 0.0);
+    while (!holds(x)) x = std::nextafter(x, std::numeric_limits<double>::infinity());
+    return x;
+  }
+  double limit_;
+  bool exact_ = false;
+  double above_from_ = 0.0;
+  double at_least_from_ = 0.0;
 };
 
 class SensorAcquisition final : public Runnable {
@@ -81,6 +119,7 @@ class SensorAcquisition final : public Runnable {
   double dps_per_count_;
   std::int32_t gyro_max_count_, gyro_min_count_;
 
+  NormLimit mag_max_, mag_min_, acc_max_;
   std::array<StuckDetector, 3> mag_stuck_;
   std::array<StuckDetector, 3> acc_stuck_;
   std::array<StuckDetector, 3> gyro_stuck_;

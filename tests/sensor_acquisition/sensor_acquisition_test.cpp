@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <vector>
 
 using namespace strapdown;
 
@@ -255,3 +257,22 @@ TEST(SensorAcquisition, RecordedGyroNanIsNotFiniteAndAbsentGyroColumnsMeanNoGyro
   EXPECT_FALSE(s.flags & flag::kGyroOutOfRange);
   EXPECT_FALSE(r.feed({0.2, 0, 0.4}).flags & flag::kGyroFaults);  // no gyro columns: no gyro
 }
+
+TEST(SensorAcquisition, ItsRangeChecksOnTheSquaredLengthGiveTheAnswerOfTheSquareRoot) {
+  // Every double within 200 ulps of each limit's square, and of the squares of its neighbours,
+  // plus 0, NaN and infinity: above/below agree with comparing sqrt, the check they replace.
+  for (const double limit : {0.0, 1e-3, 0.1, 0.3, 1.0, 1.1, 2.0, 3.0, 8.0, 16.0, 100.0, 1e150}) {
+    const NormLimit check(limit);
+    std::vector<double> xs = {0.0, std::nan(""), std::numeric_limits<double>::infinity(), 1e-300, 1e300};
+    for (const double l : {std::nextafter(limit, 0.0), limit, std::nextafter(limit, 1e308)}) {
+      double x = l * l;
+      for (int i = 0; i < 200; ++i) x = std::nextafter(x, 0.0);
+      for (int i = 0; i < 400; ++i, x = std::nextafter(x, 1e308)) xs.push_back(x);
+    }
+    for (const double x : xs) {
+      EXPECT_EQ(check.above(x), std::sqrt(x) > limit) << "limit " << limit << ", x " << x;
+      EXPECT_EQ(check.below(x), std::sqrt(x) < limit) << "limit " << limit << ", x " << x;
+    }
+  }
+}
+
