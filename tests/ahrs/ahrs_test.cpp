@@ -549,6 +549,23 @@ struct ValidityAudit {
   double worst_attitude_error_deg = 0.0;
 };
 
+// A node with the simulated gyro at this rate and dip; with `mems`, the sensor errors of
+// `simulate --sensor-errors mems`.
+NodeConfig gyro_flight_config(double rate_Hz, double dip_deg, bool mems) {
+  NodeConfig config;
+  config.gyro.present = true;
+  config.frame.rate_Hz = rate_Hz;
+  config.sim.dip_deg = dip_deg;
+  if (mems) {
+    config.sim.mag_noise_G = 0.007;
+    config.sim.acc_noise_g = 0.003;
+    config.sim.gyro_bias_dps = {0.5, -0.4, 0.3};
+    config.sim.gyro_scale_error = 0.005;
+    config.sim.gyro_misalignment_deg = 0.2;
+  }
+  return config;
+}
+
 ValidityAudit audit_turn(const NodeConfig& config, const sim::ProfileOptions& p, double from_s, double end_s) {
   ValidityAudit a;
   sim::fly(config, p, end_s, [&](const sim::FlightSample& x) {
@@ -579,17 +596,7 @@ TEST(AhrsFlight, RollInsFromAShortStraightLegKeepBankAndPitchWithin1DegAtAnyRoll
   for (const Case& c : {Case{100, 3, 5, 100, 60, false}, Case{100, 3, 2, 100, 60, false}, Case{100, 3, 15, 100, 60, false},
                         Case{60, 1.5, 5, 100, 60, false}, Case{160, 6, 5, 100, 75, false}, Case{100, -3, 5, 285.7, -66, true},
                         Case{100, 3, 5, 400, 60, true}, Case{100, 3, 5, 10, 60, false}}) {
-    NodeConfig config;
-    config.gyro.present = true;
-    config.frame.rate_Hz = c.rate_Hz;
-    config.sim.dip_deg = c.dip_deg;
-    if (c.mems) {  // as `simulate --sensor-errors mems`
-      config.sim.mag_noise_G = 0.007;
-      config.sim.acc_noise_g = 0.003;
-      config.sim.gyro_bias_dps = {0.5, -0.4, 0.3};
-      config.sim.gyro_scale_error = 0.005;
-      config.sim.gyro_misalignment_deg = 0.2;
-    }
+    const NodeConfig config = gyro_flight_config(c.rate_Hz, c.dip_deg, c.mems);
     sim::ProfileOptions p;
     p.kind = sim::ProfileKind::kTurn;
     p.speed_kt = c.kt;
@@ -792,17 +799,7 @@ TEST(AhrsFlight, TheFieldDriftUpdateKeepsTheTurnTargets) {
   };
   for (const Case& c : {Case{60, 3, 100, 60, false}, Case{100, 3, 100, 60, false}, Case{160, 3, 100, 75, false},
                         Case{100, -3, 100, -64, false}, Case{100, 3, 285.7, 60, true}}) {
-    NodeConfig config;
-    config.gyro.present = true;
-    config.frame.rate_Hz = c.rate_Hz;
-    config.sim.dip_deg = c.dip_deg;
-    if (c.mems) {  // as `simulate --sensor-errors mems`
-      config.sim.mag_noise_G = 0.007;
-      config.sim.acc_noise_g = 0.003;
-      config.sim.gyro_bias_dps = {0.5, -0.4, 0.3};
-      config.sim.gyro_scale_error = 0.005;
-      config.sim.gyro_misalignment_deg = 0.2;
-    }
+    const NodeConfig config = gyro_flight_config(c.rate_Hz, c.dip_deg, c.mems);
     const sim::ProfileOptions p = turn_360(c.kt);
     sim::ProfileOptions q = p;
     q.turn_rate_deg_s = c.turn_dps;
