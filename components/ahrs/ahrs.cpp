@@ -67,6 +67,11 @@ constexpr int kFieldWindowsMissedToRealign = 2;
 constexpr double kFieldDriftWindow_s = 5.0;
 constexpr double kFieldDriftIronShare = 0.02;
 constexpr double kFieldDriftFloor_rad_s = 0.01 * kRadPerDeg;
+// A MEMS gyro's scale factor and axis misalignment (0.5 %: the simulator's MEMS preset) turn the
+// carried-back field by that share of the rotation; a window that turns further than 45 deg from
+// its start (hand-held motion, aerobatics -- a rate-one turn is 15 deg) is not used.
+constexpr double kFieldDriftGyroScaleShare = 0.005;
+constexpr double kFieldDriftMaxExcursion_rad = 45.0 * kRadPerDeg;
 constexpr double kFieldDriftChi2Gate = 16.0;  // 4 sigma: a step or a disturbance in the window
 // While aligning, a rate about the vertical within 1 deg/s + 3 sigma of the vertical bias is not
 // taken for a turn. The sigma is the MEKF's own (the field drift measures it within seconds) but
@@ -229,6 +234,7 @@ void Ahrs::field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vecto
   } else {
     ahrs::rotate_body(w.rotation, rate_rad_s * dt_s);
     w.theta_rad += rate_rad_s * dt_s;
+    w.excursion_rad = std::max(w.excursion_rad, w.theta_rad.norm());
     w.t_s += dt_s;
   }
   const Eigen::Vector3d c = w.rotation * field_G;
@@ -246,6 +252,11 @@ void Ahrs::field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vecto
   w.sttheta += w.t_s * w.theta_rad;
   if (w.t_s < kFieldDriftWindow_s) return;
 
+  if (w.excursion_rad > kFieldDriftMaxExcursion_rad) {  // hand-held or aerobatic: no measurement worth having
+    w.t_s = -1.0;
+    refused_drift_sigma_rad_s_ = -1.0;
+    return;
+  }
   w.t_s = -1.0;
   const double den = w.n * w.stt - w.st * w.st;  // n * sum (t - mean t)^2
   const double field_G_mean = (w.sc / w.n).norm();
@@ -256,8 +267,11 @@ void Ahrs::field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vecto
   const double slope_var_G2_s2 = residual_G2 / (3.0 * (w.n - 2.0)) * w.n / den;
   const Eigen::Vector3d rotation_slope_rad_s = (w.n * w.sttheta - w.st * w.stheta) / den;
   const double iron_rad_s = kFieldDriftIronShare * rotation_slope_rad_s.norm();
+  // The gyro's own scale and axis errors carry the field back wrong in proportion to the rotation
+  // (its excursion: a rocking that comes back cancels, and vibration is no rotation at all).
+  const double scale_rad_s = kFieldDriftGyroScaleShare * w.excursion_rad / kFieldDriftWindow_s;
   const double sigma_rad_s = std::sqrt(slope_var_G2_s2 / (field_G_mean * field_G_mean) + iron_rad_s * iron_rad_s +
-                                       kFieldDriftFloor_rad_s * kFieldDriftFloor_rad_s);
+                                       scale_rad_s * scale_rad_s + kFieldDriftFloor_rad_s * kFieldDriftFloor_rad_s);
   // Into the body frame of now (the window's sums are in the frame of its start).
   const Eigen::Quaterniond to_now = w.rotation.conjugate();
   const Eigen::Vector3d unit_field = (to_now * (w.sc / w.n)).normalized();

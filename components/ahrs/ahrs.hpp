@@ -88,6 +88,7 @@ class Ahrs final : public Runnable {
     double t_s = -1.0;  // time into the window; < 0: none open
     Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
     Eigen::Vector3d theta_rad{0, 0, 0};
+    double excursion_rad = 0.0;  // the furthest |theta| from the window's start
     double n = 0, st = 0, stt = 0, scc = 0;
     Eigen::Vector3d sc{0, 0, 0}, stc{0, 0, 0}, stheta{0, 0, 0}, sttheta{0, 0, 0};
     // The bias estimate over the window, weighted as the slope weighs the rate it integrates.
