@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "components/ahrs/ahrs.hpp"
 #include "libraries/geomagnetic_model/geomagnetic_model.hpp"
 #include "libraries/node_config/node_config.hpp"
 
@@ -37,6 +38,10 @@ Command add_swing(CLI::App& app);
 
 // Loads --config (or the defaults); on error prints every problem and returns nullopt.
 std::optional<NodeConfig> load_config_or_report(const std::string& path);
+// One line of what the AHRS did (alignments, gravity refused, the gyro/field checks): how an
+// installer sees that a filter aligned once and stayed there, or kept starting over. Empty when
+// the AHRS never ran (no gyro).
+std::string ahrs_summary(const Ahrs::Counters& c);
 
 // Start-up of the geomagnetic part: a zero position.decimal_year becomes today's date, and the
 // configured model is loaded (once). On error prints it, prefixed by `command`, and returns null.

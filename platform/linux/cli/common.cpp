@@ -6,6 +6,17 @@
 
 namespace strapdown::cli {
 
+std::string ahrs_summary(const Ahrs::Counters& c) {
+  if (c.alignments == 0) return "";
+  char line[400];
+  std::snprintf(line, sizeof line,
+                "AHRS: %u alignments (%u after a gyro/field disagreement, %u gaps), %u gyro-fault samples, %u gravity "
+                "directions refused; field-drift bias updates %u, refused %u, reopened %u",
+                c.alignments, c.gyro_field_disagreements, c.gaps, c.gyro_fault_samples, c.gravity_rejected_samples,
+                c.field_drift_updates, c.field_drift_refused, c.field_drift_reopened);
+  return line;
+}
+
 std::optional<NodeConfig> load_config_or_report(const std::string& path) {
   if (path.empty()) return NodeConfig{};
   const ConfigResult result = load_config_file(path);

@@ -173,6 +173,8 @@ int replay(const ReplayArgs& a) {
                  static_cast<unsigned long long>(reader.rows()), pct(o.heading_invalid, o.published),
                  pct(o.attitude_invalid, o.published), pct(m.accel_gate, m.assessed), pct(m.turn_gate, m.assessed),
                  pct(m.held_off, m.assessed));
+    const std::string ahrs = ahrs_summary(c.ahrs);
+    if (!ahrs.empty()) std::fprintf(stderr, "strapdown replay: %s\n", ahrs.c_str());
   }
   return kExitOk;
 }

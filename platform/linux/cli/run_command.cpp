@@ -290,6 +290,8 @@ int run(const RunArgs& a) {
               "turn %.1f %%, hold-off %.1f %% of %llu solutions\n",
               pct(o.heading_invalid, o.published), pct(o.attitude_invalid, o.published), pct(m.accel_gate, m.assessed),
               pct(m.turn_gate, m.assessed), pct(m.held_off, m.assessed), static_cast<unsigned long long>(m.assessed));
+  const std::string ahrs = ahrs_summary(counters.ahrs);
+  if (!ahrs.empty()) std::printf("  %s\n", ahrs.c_str());
   std::printf("  output: %llu frames published, %llu without a new solution (sent invalid)\n",
               static_cast<unsigned long long>(counters.output.published),
               static_cast<unsigned long long>(counters.output.stale));
