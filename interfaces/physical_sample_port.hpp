@@ -9,9 +9,7 @@ namespace strapdown {
 class PhysicalSamplePort {
  public:
   virtual ~PhysicalSamplePort() = default;
-  // The sample for the current frame, written whole into `out` (which may hold an older sample:
-  // sensor_acquisition reads into its queue slot); false when there is none (a gap is then
-  // flagged) and `out` is not to be used.
+  // The sample for the current frame; false when there is none (a gap is then flagged).
   virtual bool read(SensorSample& out) = 0;
 };
 

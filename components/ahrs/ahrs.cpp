@@ -221,9 +221,9 @@ bool Ahrs::gyro_disagrees_with_field(const Eigen::Vector3d& field_G, const Eigen
 }
 
 void Ahrs::field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vector3d& rate_rad_s, double dt_s,
-                              bool field_usable, bool calibrated) {
+                              bool field_usable) {
   DriftSums& w = drift_;
-  if (!field_usable || !calibrated || config_.filter != AhrsFilterKind::kMekf) {
+  if (!field_usable) {
     w.t_s = -1.0;  // start a new window at the next good sample
     refused_drift_sigma_rad_s_ = -1.0;
     return;
@@ -357,6 +357,9 @@ void Ahrs::process(AttitudeSolution& s) {
   const Eigen::Vector3d horizontal_rate = rate - predicted_down * predicted_down.dot(rate);
   tilt_rate_lp_rad_s_ += lowpass_alpha(dt_s, kTiltRateTau_s) * (horizontal_rate - tilt_rate_lp_rad_s_);
   const double w_norm = std::clamp(1.0 - std::abs(acc_norm_lp_g_ - 1.0) / config_.accel_tolerance_g, 0.0, 1.0);
+  // The field measures the gyro bias (field_drift_update) only through the MEKF and only when the
+  // magnetometer is calibrated: uncorrected hard iron turns with the body and reads as a rate.
+  const bool field_measures_bias = config_.filter == AhrsFilterKind::kMekf && (s.flags & flag::kUncalibrated) == 0;
   // Until the slaving (or the field drift) has measured the bias about the vertical, a rate the
   // bias could explain is not a turn (else an unknown bias would keep the heading from ever being
   // slaved, and the filter from ever aligning).
@@ -373,7 +376,6 @@ void Ahrs::process(AttitudeSolution& s) {
   double w_turn = 1.0;
   if (!have_airspeed) {
     const double initial_rad_s = deg_to_rad(config_.gyro_bias_initial_dps);
-    const bool field_measures_bias = config_.filter == AhrsFilterKind::kMekf && (s.flags & flag::kUncalibrated) == 0;
     const double aligning_sigma_rad_s =
         field_measures_bias
             ? std::clamp(vertical_bias_sigma, std::min(kAligningTurnSigmaFloor_rad_s, initial_rad_s), initial_rad_s)
@@ -462,8 +464,7 @@ void Ahrs::process(AttitudeSolution& s) {
   in.have_heading = slaving;
   in.heading_rad = heading_meas_rad;
   filter_update(in);
-  field_drift_update(s.mag_cal_G, rate, dt_s, magnetometer_ok && s.mag_cal_G.norm() > 1e-9,
-                     (s.flags & flag::kUncalibrated) == 0);
+  field_drift_update(s.mag_cal_G, rate, dt_s, field_measures_bias && magnetometer_ok && s.mag_cal_G.norm() > 1e-9);
   if (trusted && attitude_aligned_ && !heading_aligned_) {
     snap_heading(heading_meas_rad);
     heading_aligned_ = true;

@@ -57,10 +57,11 @@ class Ahrs final : public Runnable {
   // The gyro/field consistency window (process() has the why): true when the filter must realign.
   bool gyro_disagrees_with_field(const Eigen::Vector3d& field_G, const Eigen::Vector3d& rate_rad_s, double dt_s,
                                  bool field_usable);
-  // The gyro bias observed through the field's rotation (MEKF only; process() and README.md have
-  // the why): one least-squares window of the field carried back by the gyro, then an update.
+  // The gyro bias observed through the field's rotation (process() and README.md have the why):
+  // one least-squares window of the field carried back by the gyro, then an MEKF update.
+  // `field_usable`: the MEKF, a calibrated magnetometer, and the compass chain's field good.
   void field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vector3d& rate_rad_s, double dt_s,
-                          bool field_usable, bool calibrated);
+                          bool field_usable);
 
   const CalibrationSource* calibration_;
   SolutionQueue& in_;

@@ -73,8 +73,7 @@ double SensorAcquisition::temp_C(std::int32_t counts) const {
 }
 
 void SensorAcquisition::run(const FrameContext& frame) {
-  // Built in its queue slot (no copy into the queue); a physical port writes the whole sample
-  // when it returns true (interfaces/physical_sample_port.hpp).
+  // Built in its queue slot (no copy into the queue).
   SensorSample& sample = out_.claim();
   bool have = false;
   if (raw_in_ != nullptr) {
@@ -83,9 +82,14 @@ void SensorAcquisition::run(const FrameContext& frame) {
       sample = from_counts(m);
       have = true;
     }
-  } else if (physical_in_ != nullptr && physical_in_->read(sample)) {
-    validate_physical(sample);
-    have = true;
+  } else if (physical_in_ != nullptr) {
+    // The slot holds an older sample: every field from its default, as a fresh sample had, so a
+    // port that leaves a field alone cannot pass an old value on.
+    sample = SensorSample{};
+    if (physical_in_->read(sample)) {
+      validate_physical(sample);
+      have = true;
+    }
   }
   if (!have) {
     // Never let the previous values pass as new: re-send them flagged as missing.

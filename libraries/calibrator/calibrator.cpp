@@ -458,7 +458,7 @@ FitResult fit_alignment(std::span<const HeldSample> s, FitResult r) {
   }
   // Without the iron correction the field directions are wrong by up to asin(|hard iron| / |B|),
   // in a pattern that follows the attitude, and the fit takes it for a rotation.
-  if (r.record.method != CalibrationMethod::kEllipsoid && r.record.method != CalibrationMethod::kManual) {
+  if (!has_iron_calibration(r.record)) {
     return reject(r, FitRejection::kImplausible, "alignment needs the hard/soft-iron calibration first: run --method ellipsoid on the tumble "
                                                 "into the same store, then --method alignment");
   }

@@ -97,6 +97,13 @@ inline constexpr std::size_t kCoverageCells = 96;  // 8 equal-area bands x 12 se
 // Share of the kCoverageCells cells on the unit sphere hit by at least one direction.
 double sphere_coverage_pct(std::span<const Eigen::Vector3d> directions);
 FitResult fit(std::span<const HeldSample> samples, const CalibratorOptions& options, const CalibrationRecord& base);
+
+// Whether a record carries a hard/soft-iron correction (an ellipsoid fit or a manual entry): what
+// the alignment fit needs under it, since uncorrected iron bends the field directions with the
+// attitude and the fit would take that for a rotation.
+inline bool has_iron_calibration(const CalibrationRecord& record) {
+  return record.method == CalibrationMethod::kEllipsoid || record.method == CalibrationMethod::kManual;
+}
 }  // namespace calibration_fit
 
 class Calibrator {

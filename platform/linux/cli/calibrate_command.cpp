@@ -194,8 +194,7 @@ int calibrate(const CalibrateArgs& a) {
   // the store, the same tumble serves both: the ellipsoid is fitted from it first (one read of the
   // file, two collections), then the alignment on top of it, and both are committed together.
   std::unique_ptr<Calibrator> iron;
-  if (options.method == CalibrationMethod::kAlignment && base.method != CalibrationMethod::kEllipsoid &&
-      base.method != CalibrationMethod::kManual) {
+  if (options.method == CalibrationMethod::kAlignment && !calibration_fit::has_iron_calibration(base)) {
     CalibratorOptions ellipsoid = options;
     ellipsoid.method = CalibrationMethod::kEllipsoid;
     iron = std::make_unique<Calibrator>(ellipsoid);
