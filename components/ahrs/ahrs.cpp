@@ -63,9 +63,14 @@ constexpr int kFieldWindowsMissedToRealign = 2;
 // sustained acceleration the accelerometer cannot tell from a tilt (a speed change: 0.08 g reads
 // as 4.7 deg of pitch) is learned as a bias: measured, the cruise profile aligned with 0.23 deg/s
 // of pitch bias and published a valid attitude 9.9 deg off and a valid free heading 20 deg off.
-// Only with a calibration: uncorrected hard iron turns with the body and reads as a rate.
+// Without a calibration the iron is unknown: hard iron up to the size of the Earth's field (what
+// the calibrator accepts) turns with the body and reads as a rate of up to the rotation itself, so
+// the allowance is the whole rotation's slope and only windows that stay within 5 deg of their
+// start are used (straight flight, gusts, rest -- where the learned-acceleration bias builds up);
+// a turn's window says nothing about the bias there.
 constexpr double kFieldDriftWindow_s = 5.0;
 constexpr double kFieldDriftIronShare = 0.02;
+constexpr double kFieldDriftUncalibratedIronShare = 1.0;
 constexpr double kFieldDriftFloor_rad_s = 0.01 * kRadPerDeg;
 // A MEMS gyro's scale factor and axis misalignment (0.5 %: the simulator's MEMS preset) turn the
 // carried-back field by that share of the rotation; a window that turns further than 45 deg from
@@ -221,7 +226,7 @@ bool Ahrs::gyro_disagrees_with_field(const Eigen::Vector3d& field_G, const Eigen
 }
 
 void Ahrs::field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vector3d& rate_rad_s, double dt_s,
-                              bool field_usable) {
+                              bool field_usable, bool calibrated) {
   DriftSums& w = drift_;
   if (!field_usable) {
     w.t_s = -1.0;  // start a new window at the next good sample
@@ -252,6 +257,8 @@ void Ahrs::field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vecto
   w.sttheta += w.t_s * w.theta_rad;
   if (w.t_s < kFieldDriftWindow_s) return;
 
+  const double iron_share = calibrated ? kFieldDriftIronShare : kFieldDriftUncalibratedIronShare;
+  const double floor_rad_s = calibrated ? kFieldDriftFloor_rad_s : 0.03 * kRadPerDeg;
   if (w.excursion_rad > kFieldDriftMaxExcursion_rad) {  // hand-held or aerobatic: no measurement worth having
     w.t_s = -1.0;
     refused_drift_sigma_rad_s_ = -1.0;
@@ -266,12 +273,20 @@ void Ahrs::field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vecto
   const double residual_G2 = std::max(0.0, w.scc - intercept_G.dot(w.sc) - slope_G_s.dot(w.stc));
   const double slope_var_G2_s2 = residual_G2 / (3.0 * (w.n - 2.0)) * w.n / den;
   const Eigen::Vector3d rotation_slope_rad_s = (w.n * w.sttheta - w.st * w.stheta) / den;
-  const double iron_rad_s = kFieldDriftIronShare * rotation_slope_rad_s.norm();
+  // Iron turns with the body: to first order its share of the rotation's slope, to second order
+  // (a rotation that does not come back) half the excursion squared over the window.
+  const double iron_rad_s =
+      iron_share * (rotation_slope_rad_s.norm() + 0.5 * w.excursion_rad * w.excursion_rad / kFieldDriftWindow_s);
   // The gyro's own scale and axis errors carry the field back wrong in proportion to the rotation
   // (its excursion: a rocking that comes back cancels, and vibration is no rotation at all).
   const double scale_rad_s = kFieldDriftGyroScaleShare * w.excursion_rad / kFieldDriftWindow_s;
-  const double sigma_rad_s = std::sqrt(slope_var_G2_s2 / (field_G_mean * field_G_mean) + iron_rad_s * iron_rad_s +
-                                       scale_rad_s * scale_rad_s + kFieldDriftFloor_rad_s * kFieldDriftFloor_rad_s);
+  // The gyro's own noise carries the field back along a random walk, whose least-squares slope over
+  // T has variance 6 q / (5 T) (q the noise density squared); its residuals are correlated, so the
+  // window's scatter does not show it.
+  const double walk_rad_s = deg_to_rad(config_.gyro_noise_dps_rt_Hz) * std::sqrt(6.0 / (5.0 * kFieldDriftWindow_s));
+  const double sigma_rad_s =
+      std::sqrt(slope_var_G2_s2 / (field_G_mean * field_G_mean) + iron_rad_s * iron_rad_s + scale_rad_s * scale_rad_s +
+                walk_rad_s * walk_rad_s + floor_rad_s * floor_rad_s);
   // Into the body frame of now (the window's sums are in the frame of its start).
   const Eigen::Quaterniond to_now = w.rotation.conjugate();
   const Eigen::Vector3d unit_field = (to_now * (w.sc / w.n)).normalized();
@@ -359,7 +374,9 @@ void Ahrs::process(AttitudeSolution& s) {
   const double w_norm = std::clamp(1.0 - std::abs(acc_norm_lp_g_ - 1.0) / config_.accel_tolerance_g, 0.0, 1.0);
   // The field measures the gyro bias (field_drift_update) only through the MEKF and only when the
   // magnetometer is calibrated: uncorrected hard iron turns with the body and reads as a rate.
-  const bool field_measures_bias = config_.filter == AhrsFilterKind::kMekf && (s.flags & flag::kUncalibrated) == 0;
+  const bool calibrated = (s.flags & flag::kUncalibrated) == 0;
+  const bool field_drift_on = config_.filter == AhrsFilterKind::kMekf;
+  const bool field_measures_bias = field_drift_on && calibrated;
   // Until the slaving (or the field drift) has measured the bias about the vertical, a rate the
   // bias could explain is not a turn (else an unknown bias would keep the heading from ever being
   // slaved, and the filter from ever aligning).
@@ -464,7 +481,7 @@ void Ahrs::process(AttitudeSolution& s) {
   in.have_heading = slaving;
   in.heading_rad = heading_meas_rad;
   filter_update(in);
-  field_drift_update(s.mag_cal_G, rate, dt_s, field_measures_bias && magnetometer_ok && s.mag_cal_G.norm() > 1e-9);
+  field_drift_update(s.mag_cal_G, rate, dt_s, field_drift_on && (calibrated || attitude_aligned_) && magnetometer_ok && s.mag_cal_G.norm() > 1e-9, calibrated);
   if (trusted && attitude_aligned_ && !heading_aligned_) {
     snap_heading(heading_meas_rad);
     heading_aligned_ = true;

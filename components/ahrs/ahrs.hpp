@@ -61,7 +61,7 @@ class Ahrs final : public Runnable {
   // one least-squares window of the field carried back by the gyro, then an MEKF update.
   // `field_usable`: the MEKF, a calibrated magnetometer, and the compass chain's field good.
   void field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vector3d& rate_rad_s, double dt_s,
-                          bool field_usable);
+                          bool field_usable, bool calibrated);
 
   const CalibrationSource* calibration_;
   SolutionQueue& in_;

@@ -771,7 +771,7 @@ TEST(AhrsFlight, SpeedChangesAreNotLearnedAsABiasWhenTheMagnetometerIsCalibrated
   const CruiseAudit with = audit_calibrated(config, p, 20.0, 200.0, &calibrated);
   const CruiseAudit without = audit_calibrated(config, p, 20.0, 200.0, nullptr);
   std::printf("cruise, speed changes +/-10 kt: calibrated attitude valid %.1f %% worst %.2f deg, heading valid %.1f %% "
-              "worst %.2f deg; uncalibrated (no field-drift update) attitude worst %.2f deg, heading worst %.2f deg\n",
+              "worst %.2f deg; uncalibrated attitude worst %.2f deg, heading worst %.2f deg\n",
               100.0 * with.attitude_valid / with.samples, with.worst_attitude_deg,
               100.0 * with.heading_valid / with.samples, with.worst_heading_deg, without.worst_attitude_deg,
               without.worst_heading_deg);
@@ -783,9 +783,13 @@ TEST(AhrsFlight, SpeedChangesAreNotLearnedAsABiasWhenTheMagnetometerIsCalibrated
   ASSERT_GT(with.heading_valid, with.samples * 7 / 10);
   EXPECT_LE(with.worst_heading_deg, 2.0);  // the AHRS heading target
   EXPECT_LT(with.worst_attitude_deg, accelerometer_tilt_deg) << accelerometer_tilt_deg;
-  // The same flight uncalibrated is the old behaviour (no update): the measurement above is the
-  // update's doing, not the flight's.
+  // Uncalibrated the update waits for the alignment (its allowance for unknown iron is the whole
+  // rotation, and a turn flown while aligning must stay a turn), so the alignment's own error from
+  // the speed change stays (a known limit: the attitude above is the calibrated update's doing)...
   EXPECT_GT(without.worst_attitude_deg, 2.0 * with.worst_attitude_deg);
+  // ... but once aligned it measures the bias learned from the acceleration: the free heading's
+  // worst error was 19.9 deg without it (measured; still valid and wrong -- the known limit above).
+  EXPECT_LT(without.worst_heading_deg, 12.0);
 }
 
 // Calibrated, the update runs through turns too (its allowance grows with the rotation): the
