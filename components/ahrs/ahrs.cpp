@@ -83,6 +83,11 @@ constexpr double kFieldDriftChi2Gate = 16.0;  // 4 sigma: a step or a disturbanc
 // not below this floor: turbulence's yaw (moderate: about 1 deg/s after the 1 s low-pass) must
 // not keep the filter from ever aligning, while a standard-rate turn (3 deg/s) stays a turn.
 constexpr double kAligningTurnSigmaFloor_rad_s = 0.5 * kRadPerDeg;
+// The compass against the gyro-carried heading: low-passed (1 s: a MEMS compass's 2-3 deg of
+// heading noise per sample averages down) and refused beyond 5 deg plus three sigma of the
+// filter's own heading.
+constexpr double kCompassDisagreeTau_s = 1.0;
+constexpr double kCompassDisagreeGate_rad = 5.0 * kRadPerDeg;
 constexpr double kInitialTiltSigma_rad = 5.0 * kRadPerDeg;
 // Until the heading is snapped to the compass its error is not a small angle; carried as one
 // (sigma 180 deg) it leaks into the tilt through every correction. It is held modest instead:
@@ -185,6 +190,8 @@ void Ahrs::restart(const AttitudeSolution& s) {
   attitude_free_s_ = 0.0;
   gate_rejected_s_ = 0.0;
   slaving_quiet_s_ = 0.0;
+  compass_disagree_started_ = false;
+  compass_disagrees_ = false;
   free_limit_reported_ = false;
 }
 
@@ -466,7 +473,7 @@ void Ahrs::process(AttitudeSolution& s) {
   } else {
     slaving_quiet_s_ += dt_s;
   }
-  const bool trusted = magnetometer_ok && slaving_quiet_s_ >= hold_time_s_;
+  bool trusted = magnetometer_ok && slaving_quiet_s_ >= hold_time_s_;
   double heading_meas_rad = 0.0;
   if (trusted) {
     const ahrs::Euler e = ahrs::euler_from(q_before);
@@ -476,6 +483,33 @@ void Ahrs::process(AttitudeSolution& s) {
       heading_deg = calibration_->active().deviation.corrected_deg(heading_deg);
     }
     heading_meas_rad = deg_to_rad(heading_deg);
+  }
+  // The compass against the gyro-carried heading. After a turn (or any time free) the gyro has
+  // carried the heading to within what its bias can have drifted (the MEKF's heading sigma); a
+  // compass further off than that is not the heading -- uncorrected iron deviates it by heading
+  // (measured: 137 mG of uncalibrated hard iron, 30 deg after a standard-rate turn, and slaving to
+  // it pulled the bank 3.6 deg through the filter's correlations), or the field is disturbed
+  // where the monitor cannot see it. It is not slaved to; uncalibrated, the heading is invalid
+  // while it disagrees (the node knows now that the compass deviates and not by how much).
+  if (trusted && attitude_aligned_ && heading_aligned_) {
+    const double innovation_rad = ahrs::wrap_pi(heading_meas_rad - ahrs::euler_from(q_before).heading_rad);
+    if (!compass_disagree_started_) {
+      compass_disagree_lp_rad_ = innovation_rad;
+      compass_disagree_started_ = true;
+    } else {
+      compass_disagree_lp_rad_ += lowpass_alpha(dt_s, kCompassDisagreeTau_s) * (innovation_rad - compass_disagree_lp_rad_);
+    }
+    const double heading_sigma_rad =
+        config_.filter == AhrsFilterKind::kMekf
+            ? std::sqrt(std::max(0.0, predicted_down.dot(mekf_.covariance().topLeftCorner<3, 3>() * predicted_down)))
+            : 0.0;
+    const bool disagrees = std::abs(compass_disagree_lp_rad_) > kCompassDisagreeGate_rad + 3.0 * heading_sigma_rad;
+    if (disagrees && !compass_disagrees_) ++counters_.compass_disagreements;
+    compass_disagrees_ = disagrees;
+    if (disagrees) trusted = false;
+  } else if (!trusted) {
+    compass_disagree_started_ = false;
+    compass_disagrees_ = false;
   }
   const bool slaving = trusted && attitude_aligned_ && heading_aligned_;
   in.have_heading = slaving;
@@ -508,7 +542,9 @@ void Ahrs::process(AttitudeSolution& s) {
   const bool free_too_long = heading_free_s_ > config_.free_heading_limit_s;
   if (free_too_long && !free_limit_reported_) ++counters_.free_limit_events;
   free_limit_reported_ = free_too_long;
-  s.heading_valid = s.attitude_valid && heading_aligned_ && !free_too_long && std::abs(s.pitch_deg) <= pitch_limit_deg_;
+  const bool deviating_compass = compass_disagrees_ && !calibrated;
+  s.heading_valid = s.attitude_valid && heading_aligned_ && !free_too_long && !deviating_compass &&
+                    std::abs(s.pitch_deg) <= pitch_limit_deg_;
   s.heading_true_valid = s.heading_valid && (s.flags & flag::kNoPosition) == 0;
   s.flags |= flag::kAhrs;
   if (heading_aligned_ && heading_free_s_ > 0.0) s.flags |= flag::kHeadingFree;

@@ -30,6 +30,7 @@ class Ahrs final : public Runnable {
     std::uint32_t field_drift_updates = 0;       // MEKF bias updates from the field's rotation
     std::uint32_t field_drift_refused = 0;       // windows whose drift failed the gate (the field moved)
     std::uint32_t field_drift_reopened = 0;      // two alike in a row: the bias variance raised and used
+    std::uint32_t compass_disagreements = 0;     // the compass left the gyro-carried heading: slaving refused
   };
 
   // Its config: [ahrs], [attitude] (pitch limit), [monitor] (the hold before slaving again).
@@ -108,6 +109,9 @@ class Ahrs final : public Runnable {
   double attitude_free_s_ = 0.0;     // time without a usable gravity reference
   double gate_rejected_s_ = 0.0;
   double slaving_quiet_s_ = 0.0;     // time the slaving conditions have held without a break
+  double compass_disagree_lp_rad_ = 0.0;  // compass heading - filter heading, low-passed, while trusted
+  bool compass_disagree_started_ = false;  // the low-pass has a first sample since it was last trusted
+  bool compass_disagrees_ = false;
   bool free_limit_reported_ = false;
   Counters counters_{};
 };

@@ -816,3 +816,40 @@ TEST(AhrsFlight, TheFieldDriftUpdateKeepsTheTurnTargets) {
     EXPECT_LE(a.worst_heading_deg, 2.0);
   }
 }
+
+// Uncalibrated hard iron deviates the compass by heading. Through a standard-rate turn the gyro
+// carries the heading; after the roll-out the compass is 30 deg elsewhere (measured with 137 mG
+// at dip 67). Slaving to it pulled the bank 3.6 deg through the filter's correlations and
+// published the heading valid 31 deg off. The compass that leaves the gyro-carried heading by more
+// than the gyro can have drifted is not slaved to, and without a calibration the heading is
+// invalid while it disagrees. (Before the turn the deviation is invisible: nothing to compare.)
+TEST(AhrsFlight, ACompassThatLeavesTheGyroCarriedHeadingAfterATurnIsNotSlavedToAndUncalibratedNotValid) {
+  NodeConfig config;
+  config.gyro.present = true;
+  config.sim.hard_iron_G = {0.100, -0.080, 0.050};
+  sim::ProfileOptions p;
+  p.kind = sim::ProfileKind::kTurn;
+  const sim::TurnTimeline tl = *sim::Trajectory(p).turn_timeline();
+  const double end_s = tl.roll_out_end_s + 40.0;
+  long after = 0, heading_valid_after = 0;
+  double worst_attitude_deg = 0.0;
+  sim::fly(config, p, end_s, [&](const sim::FlightSample& x) {
+    const AttitudeSolution& s = x.solution;
+    const double t = to_seconds(s.time_ns);
+    if (t < 20.0) return;
+    if (s.attitude_valid) {
+      worst_attitude_deg = std::max({worst_attitude_deg, std::abs(wrap_180(s.roll_deg - x.truth.roll_deg)),
+                                     std::abs(s.pitch_deg - x.truth.pitch_deg)});
+    }
+    if (t > tl.roll_out_end_s + 5.0) {  // the hold after the roll-out, then the 1 s low-pass
+      ++after;
+      if (s.heading_valid) ++heading_valid_after;
+    }
+  });
+  std::printf("hard iron 137 mG uncalibrated, standard-rate turn: worst attitude %.2f deg, heading valid after the "
+              "roll-out %ld of %ld\n",
+              worst_attitude_deg, heading_valid_after, after);
+  ASSERT_GT(after, 0);
+  EXPECT_LE(worst_attitude_deg, 1.0);
+  EXPECT_EQ(heading_valid_after, 0);
+}
