@@ -26,6 +26,9 @@ constexpr double kTurnRateTau_s = 1.0;
 // before the rate about the vertical says "turn".
 constexpr double kTiltRateTau_s = 1.0;
 constexpr double kTiltRateTolerance_dps = 1.0;
+constexpr double kSustainedTurnTau_s = 10.0;
+constexpr double kSustainedTurnTolerance_dps = 0.6;
+constexpr double kAligningCompassTurn_dps = 0.5;
 // Mahony gains (1/s): fast while aligning, then slow enough that short accelerations the weights
 // miss move the attitude little (tau = 1 / kp = 5 s); bias integrators critically damped on tilt
 // (sqrt(ki) = 0.1 rad/s) and near it on heading (0.045 rad/s).
@@ -196,6 +199,11 @@ void Ahrs::restart(const AttitudeSolution& s) {
 }
 
 void Ahrs::fallback(AttitudeSolution& s) const {
+  if (aligning_turn_hold_s_ > 0.0) {  // the gyro and the compass agree on a turn: not a gravity reference
+    s.attitude_valid = false;
+    s.heading_valid = false;
+    s.heading_true_valid = false;
+  }
   s.heading_mode = s.heading_valid ? HeadingMode::kMagnetic : HeadingMode::kNone;
   s.flags |= flag::kAhrsAligning;
 }
@@ -376,6 +384,10 @@ void Ahrs::process(AttitudeSolution& s) {
     acc_norm_slow_g_ += lowpass_alpha(dt_s, kAccNormSlowTau_s) * (acc_lp_g_.norm() - acc_norm_slow_g_);
   }
   turn_rate_lp_rad_s_ += lowpass_alpha(dt_s, kTurnRateTau_s) * (predicted_down.dot(rate) - turn_rate_lp_rad_s_);
+  sustained_turn_lp_rad_s_ += lowpass_alpha(dt_s, kSustainedTurnTau_s) * (predicted_down.dot(rate) - sustained_turn_lp_rad_s_);
+  if (std::isfinite(s.heading_rate_deg_s)) {
+    compass_turn_lp_deg_s_ += lowpass_alpha(dt_s, kSustainedTurnTau_s) * (s.heading_rate_deg_s - compass_turn_lp_deg_s_);
+  }
   const Eigen::Vector3d horizontal_rate = rate - predicted_down * predicted_down.dot(rate);
   tilt_rate_lp_rad_s_ += lowpass_alpha(dt_s, kTiltRateTau_s) * (horizontal_rate - tilt_rate_lp_rad_s_);
   const double w_norm = std::clamp(1.0 - std::abs(acc_norm_lp_g_ - 1.0) / config_.accel_tolerance_g, 0.0, 1.0);
@@ -398,6 +410,7 @@ void Ahrs::process(AttitudeSolution& s) {
   // turbulence was published valid 4.4 deg off; otherwise the turn-on sigma) and the compass
   // chain's turn gate must be quiet too.
   double w_turn = 1.0;
+  bool turn_seen_while_aligning = false;
   if (!have_airspeed) {
     const double initial_rad_s = deg_to_rad(config_.gyro_bias_initial_dps);
     const double aligning_sigma_rad_s =
@@ -418,7 +431,34 @@ void Ahrs::process(AttitudeSolution& s) {
     // at once. (Pitching -- a pull-up -- is an acceleration too.)
     // Not while aligning: there the averaged accelerometer is the only vertical there is.
     if (attitude_aligned_) w_turn *= std::clamp(1.0 - tilt_rate_lp_rad_s_.norm() / deg_to_rad(kTiltRateTolerance_dps), 0.0, 1.0);
+    // A gentle turn held: the centripetal acceleration is V * rate, and at 160 kt 1 deg/s banks
+    // 8.3 deg, which the accelerometer reads as level -- accepted at the 1 s tolerance's partial
+    // weight for two minutes it pulled the bank 10 deg off (measured). Over 10 s gust yaw averages
+    // out and a turn does not: the weight falls to 0 at 0.6 deg/s plus three sigma of the
+    // vertical bias (aligned; lower, the gyro's own drift without gravity for minutes costs more
+    // than the half-weighted centripetal error of a 0.5 deg/s turn) ...
+    // Both the gyro and the compass must say it, the same way: a bias the filter got wrong turns
+    // the gyro's vertical rate and not the compass (taken for a turn it kept gravity out while the
+    // attitude ran away: measured, 32 deg), and turbulence's noise on the compass heading does
+    // not turn the gyro.
+    const double gyro_turn_dps = rad_to_deg(sustained_turn_lp_rad_s_);
+    const double confirmed_turn_dps =
+        compass_turn_lp_deg_s_ * gyro_turn_dps > 0.0 ? std::min(std::abs(compass_turn_lp_deg_s_), std::abs(gyro_turn_dps)) : 0.0;
+    if (attitude_aligned_) {
+      w_turn *= std::clamp(1.0 - confirmed_turn_dps / (kSustainedTurnTolerance_dps + 3.0 * rad_to_deg(vertical_bias_sigma)),
+                           0.0, 1.0);
+    } else if (confirmed_turn_dps > kAligningCompassTurn_dps) {
+      // ... and while aligning (the bias unknown) a turn both confirm is a turn, whatever the
+      // gyro's unknown bias. Aligned in a 1.5 deg/s turn the filter took the bank for level
+      // and the turn for a bias: valid and 22 deg off (measured). The compass-only solution
+      // published meanwhile is invalid too (below): its own turn gate does not see a turn this
+      // gentle at a high dip, and it was published valid with the bank 4.7 deg off.
+      w_turn = 0.0;
+      turn_seen_while_aligning = true;
+    }
   }
+
+  aligning_turn_hold_s_ = turn_seen_while_aligning ? hold_time_s_ : std::max(0.0, aligning_turn_hold_s_ - dt_s);
 
   ahrs::FilterInput in;
   in.gyro_rad_s = gyro_rad_s;

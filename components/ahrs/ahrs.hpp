@@ -102,6 +102,9 @@ class Ahrs final : public Runnable {
   double refused_drift_sigma_rad_s_ = -1.0;      // its sigma; < 0: the last window was not refused
   double turn_rate_lp_rad_s_ = 0.0;  // low-passed rate about the vertical: turns, not gust yaw
   Eigen::Vector3d tilt_rate_lp_rad_s_{0, 0, 0};  // low-passed rate across the vertical: rolling, pitching
+  double sustained_turn_lp_rad_s_ = 0.0;  // the rate about the vertical over 10 s: a gentle turn, not gust yaw
+  double compass_turn_lp_deg_s_ = 0.0;    // the compass chain's heading rate over 10 s (while aligning)
+  double aligning_turn_hold_s_ = 0.0;     // > 0: a turn seen while aligning, the fallback invalid
   double aligned_s_ = 0.0;           // gravity-aided time since the last (re)start
   bool attitude_aligned_ = false;
   bool heading_aligned_ = false;

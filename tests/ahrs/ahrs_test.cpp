@@ -853,3 +853,47 @@ TEST(AhrsFlight, ACompassThatLeavesTheGyroCarriedHeadingAfterATurnIsNotSlavedToA
   EXPECT_LE(worst_attitude_deg, 1.0);
   EXPECT_EQ(heading_valid_after, 0);
 }
+
+// Gentle turns held for minutes: at 160 kt 1 deg/s banks 8.3 deg, at 60 kt 1.5 deg/s banks 4.7
+// deg, and the accelerometer reads either bank as level. Below the 1 s turn tolerance gravity was
+// accepted at part weight and pulled the bank 10 deg off over two minutes (aligned before the
+// turn); a turn entered 5 s after start-up was aligned through, the turn learned as a bias, and
+// the attitude published valid 22 deg off and the heading 135 deg off (measured). A turn the gyro
+// and the compass both see over 10 s keeps gravity out, and while aligning the compass-only
+// solution is invalid through it. (Known limit, not tested here: a 0.5 deg/s turn at 90-140 kt,
+// bank 2.3-3.5 deg, is still partly levelled -- 2.9 deg and 4.5 deg worst, as before; keeping
+// gravity out for two minutes costs more in gyro drift without a calibration.)
+TEST(AhrsFlight, GentleTurnsHeldForMinutesAreNotLevelledByTheAccelerometer) {
+  struct Case {
+    double kt, turn_dps, straight_s, rate_Hz, dip_deg;
+    bool mems;
+  };
+  std::printf("%6s %6s %9s %7s %6s %5s %10s %10s %10s\n", "kt", "turn", "straight", "rate", "dip", "mems", "valid %",
+              "att deg", "hdg deg");
+  for (const Case& c : {Case{160, -1, 20, 400, -50, true}, Case{60, 1.5, 5, 100, -75, true}, Case{120, 1, 40, 100, 67, false},
+                        Case{160, 1, 40, 100, 67, false}}) {
+    const NodeConfig config = gyro_flight_config(c.rate_Hz, c.dip_deg, c.mems);
+    sim::ProfileOptions p;
+    p.kind = sim::ProfileKind::kTurn;
+    p.speed_kt = c.kt;
+    p.turn_rate_deg_s = c.turn_dps;
+    p.straight_s = c.straight_s;
+    p.turn_s = 120.0;
+    p.roll_rate_deg_s = 5.0;
+    const sim::TurnTimeline tl = *sim::Trajectory(p).turn_timeline();
+    const CruiseAudit a = audit_calibrated(config, p, 5.0, tl.roll_out_end_s + 30.0, nullptr);
+    std::printf("%6.0f %6.1f %9.0f %7.1f %6.0f %5d %10.2f %10.3f %10.3f\n", c.kt, c.turn_dps, c.straight_s, c.rate_Hz,
+                c.dip_deg, c.mems, 100.0 * a.attitude_valid / a.samples, a.worst_attitude_deg, a.worst_heading_deg);
+    ASSERT_GT(a.attitude_valid, 0);
+    if (c.straight_s >= 20.0) {  // aligned before the turn: the AHRS turn targets
+      EXPECT_LE(a.worst_attitude_deg, 1.0) << c.kt << " kt, " << c.turn_dps << " deg/s";
+      EXPECT_LE(a.worst_heading_deg, 2.0) << c.kt << " kt, " << c.turn_dps << " deg/s";
+    } else {
+      // Entered 5 s after start-up: nothing valid through the turn; what is valid (the straight
+      // flight before and after it, compass-only until aligned) within 2 deg (measured 1.55 deg,
+      // the compass chain's first seconds of the roll-in; 23 deg before).
+      EXPECT_LE(a.worst_attitude_deg, 2.0) << c.kt << " kt, " << c.turn_dps << " deg/s";
+      EXPECT_LE(a.worst_heading_deg, 3.0) << c.kt << " kt, " << c.turn_dps << " deg/s";
+    }
+  }
+}
