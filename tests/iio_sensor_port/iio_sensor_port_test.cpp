@@ -307,6 +307,134 @@ TEST(IioSensorPort, DeviceVanishingMidRunIsInvalidNextFrameCountedAndReopenedWhe
   EXPECT_TRUE(port.sensor_ok(IioSensorPort::Role::kMag));
 }
 
+namespace {
+
+// The magnetometer lost at frame 1 and bound again as `back_as` (another number); frames of 10 ms,
+// reopen period 1 s. Returns the first frame whose field is valid again (0: never).
+std::uint64_t frames_until_mag_valid_again(FakeIioTree& tree, IioSensorPort& port, SimClock& clock, int back_as,
+                                           const std::string& address = "0-001e") {
+  auto frame = [&](std::uint64_t i) {
+    clock.set_ns(static_cast<TimeNs>(i) * 10 * kNsPerMs);
+    SensorSample s;
+    port.read(s);
+    return s;
+  };
+  EXPECT_TRUE(frame(0).mag_G.allFinite());
+  tree.remove_device(0);
+  EXPECT_FALSE(frame(1).mag_G.allFinite()) << "the very next frame has no field";
+  for (std::uint64_t i = 2; i < 150; ++i) frame(i);
+  tree.add_hmc5883l(back_as, address);
+  for (std::uint64_t i = 150; i < 400; ++i) {
+    if (frame(i).mag_G.allFinite()) return i;
+  }
+  return 0;
+}
+
+}  // namespace
+
+TEST(IioSensorPort, DeviceBackUnderAnotherNumberIsFoundAgainByItsName) {
+  // Unbound, and bound again after another device took iio:device0 meanwhile: the kernel gives
+  // the magnetometer iio:device2. The node looks for `hmc5883l`, not for iio:device0.
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  NodeConfig config = config_at(tree);
+  config.iio.reopen_period_s = 1.0;
+  SimClock clock;
+  IioSensorPort port(config, clock);
+  ASSERT_TRUE(port.open(spec("hmc5883l", "mpu6050"))) << port.error();
+  EXPECT_STREQ(port.current_device(IioSensorPort::Role::kMag), "iio:device0");
+  EXPECT_EQ(frames_until_mag_valid_again(tree, port, clock, 2), 201u) << "the second attempt finds it";
+  EXPECT_EQ(port.counters().devices_lost, 1u);
+  EXPECT_EQ(port.counters().reopen_attempts, 2u);
+  EXPECT_EQ(port.counters().reopened, 1u);
+  EXPECT_EQ(port.counters().renumbered, 1u);
+  EXPECT_STREQ(port.current_device(IioSensorPort::Role::kMag), "iio:device2");
+  // The readings are the new device's: a change of its registers shows in the next frame.
+  tree.set_raw(2, "magn", 0, 0, -545);  // 0.5 G down along the chip's Z (up): +0.5 G on FRD z
+  SensorSample s;
+  port.read(s);
+  expect_near(s.mag_G, 0.0, 0.0, 545 * 9.174e-4, 1e-12);
+  EXPECT_TRUE(s.acc_g.allFinite());
+}
+
+TEST(IioSensorPort, DeviceBackUnderAnotherNumberIsFoundAgainAtItsBusPlaceOrPath) {
+  for (const std::string& how : {std::string("name@place"), std::string("path")}) {
+    SCOPED_TRACE(how);
+    TempDir dir;
+    FakeIioTree tree(dir.file("sys"));
+    tree.add_hmc5883l(0, "0-001e");
+    tree.add_mpu6050(1);
+    tree.add_hmc5883l(3, "1-001e");  // a second chip of the name on another bus
+    NodeConfig config = config_at(tree);
+    config.iio.reopen_period_s = 1.0;
+    SimClock clock;
+    IioSensorPort port(config, clock);
+    const std::string selector = how == "path" ? tree.folder(0) : "hmc5883l@0-001e";
+    ASSERT_TRUE(port.open(spec(selector, "mpu6050"))) << port.error();
+    tree.set_raw(3, "magn", 0, 0, 0);  // the other chip reads nothing useful: a mix-up would show
+    EXPECT_EQ(frames_until_mag_valid_again(tree, port, clock, 4, "0-001e"), 201u);
+    EXPECT_STREQ(port.current_device(IioSensorPort::Role::kMag), "iio:device4") << "not iio:device3 on bus 1";
+    EXPECT_EQ(port.counters().reopened, 1u);
+    EXPECT_EQ(port.counters().renumbered, 1u);
+  }
+}
+
+TEST(IioSensorPort, NameThatComesBackTwiceIsNotGuessedBetween) {
+  // Lost, and it comes back together with a second chip of the same name (another bus): which one
+  // is ours is not known, so the sensor stays lost (counted attempts) rather than read the wrong
+  // chip. Once the stranger is gone, the one left is found.
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0, "0-001e");
+  tree.add_mpu6050(1);
+  NodeConfig config = config_at(tree);
+  config.iio.reopen_period_s = 1.0;
+  SimClock clock;
+  IioSensorPort port(config, clock);
+  ASSERT_TRUE(port.open(spec("hmc5883l", "mpu6050"))) << port.error();
+  auto frame = [&](std::uint64_t i) {
+    clock.set_ns(static_cast<TimeNs>(i) * 10 * kNsPerMs);
+    SensorSample s;
+    port.read(s);
+    return s;
+  };
+  frame(0);
+  tree.remove_device(0);
+  frame(1);
+  tree.add_hmc5883l(2, "0-001e");
+  tree.add_hmc5883l(3, "1-001e");
+  for (std::uint64_t i = 2; i < 400; ++i) EXPECT_FALSE(frame(i).mag_G.allFinite()) << i;
+  EXPECT_EQ(port.counters().reopen_attempts, 3u);
+  EXPECT_EQ(port.counters().reopened, 0u);
+  tree.remove_device(3);
+  EXPECT_TRUE(frame(401).mag_G.allFinite()) << "the attempt at 4.01 s: one hmc5883l again";
+  EXPECT_STREQ(port.current_device(IioSensorPort::Role::kMag), "iio:device2");
+}
+
+TEST(IioSensorPort, SelectorByNumberIsLookedForAtThatNumberOnly) {
+  // iio:deviceN is what the user asked for: a chip of that name under another number is not it.
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_hmc5883l(0);
+  tree.add_mpu6050(1);
+  NodeConfig config = config_at(tree);
+  config.iio.reopen_period_s = 1.0;
+  SimClock clock;
+  IioSensorPort port(config, clock);
+  ASSERT_TRUE(port.open(spec("iio:device0", "mpu6050"))) << port.error();
+  EXPECT_EQ(frames_until_mag_valid_again(tree, port, clock, 2), 0u);
+  EXPECT_EQ(port.counters().reopened, 0u);
+  tree.remove_device(2);
+  tree.add_hmc5883l(0);
+  SensorSample s;
+  clock.set_ns(5 * kNsPerSecond);
+  port.read(s);
+  EXPECT_TRUE(s.mag_G.allFinite()) << "back at iio:device0";
+  EXPECT_EQ(port.counters().renumbered, 0u);
+}
+
 TEST(IioSensorPort, ReadErrorInTheLoopIsCountedWithItsErrno) {
   TempDir dir;
   FakeIioTree tree(dir.file("sys"));

@@ -261,6 +261,14 @@ TEST(OperationalLoopAllocation, IioSensorsAllocateNothingPerFrameNorWhenADeviceI
   EXPECT_EQ(allocations_during([&] { frames(150); }), 0) << "and the reopen that works";
   EXPECT_EQ(iio.counters().reopened, 1u);
   EXPECT_TRUE(iio.sensor_ok(IioSensorPort::Role::kMag));
+  // Lost again and back under another number: the listing that finds it allocates nothing either.
+  tree.remove_device(0);
+  frames(10);
+  tree.add_hmc5883l(5);
+  EXPECT_EQ(allocations_during([&] { frames(150); }), 0) << "a reopen under another iio:deviceN";
+  EXPECT_EQ(iio.counters().reopened, 2u);
+  EXPECT_EQ(iio.counters().renumbered, 1u);
+  EXPECT_STREQ(iio.current_device(IioSensorPort::Role::kMag), "iio:device5");
   std::filesystem::remove_all(root);
 }
 

@@ -66,6 +66,38 @@ bool parse_integer(const char* text, long long& out) {
   return true;
 }
 
+// The same, for an attribute named relative to an open device folder (the reopen path).
+int read_small_file_at(int folder_fd, const char* name, char* buffer, std::size_t size) {
+  const int fd = ::openat(folder_fd, name, O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return errno;
+  const ssize_t n = ::pread(fd, buffer, size - 1, 0);
+  const int read_errno = errno;
+  ::close(fd);
+  if (n < 0) return read_errno;
+  if (n == 0) return ENODATA;
+  buffer[n] = '\0';
+  return 0;
+}
+
+// The attribute's name: the tail of a path built at start-up (no copy).
+const char* file_name(const std::string& path) {
+  const std::size_t slash = path.rfind('/');
+  return slash == std::string::npos ? path.c_str() : path.c_str() + slash + 1;
+}
+
+int read_number_at(int folder_fd, const std::string& path, double& out) {
+  char buffer[64];
+  const int e = read_small_file_at(folder_fd, file_name(path), buffer, sizeof buffer);
+  if (e != 0) return e;
+  return parse_double(buffer, out) ? 0 : EINVAL;
+}
+
+void copy_id(std::array<char, IioDeviceLocator::kIdCapacity>& to, const char* id) {
+  std::size_t i = 0;
+  for (; id[i] != '\0' && i + 1 < to.size(); ++i) to[i] = id[i];
+  to[i] = '\0';
+}
+
 int read_number(const std::string& path, double& out) {
   char buffer[64];
   const int e = read_small_file(path.c_str(), buffer, sizeof buffer);
@@ -247,6 +279,76 @@ std::optional<IioDeviceInfo> find_iio_device(const std::vector<IioDeviceInfo>& d
   return std::nullopt;
 }
 
+void IioDeviceLocator::prepare(const std::string& sysfs_root, const std::string& selector, const IioDeviceInfo& found) {
+  devices_folder_ = iio_devices_folder(sysfs_root);
+  id_ = found.id;
+  name_ = found.name;
+  place_.clear();
+  const bool by_path = !selector.empty() && selector[0] == '/';
+  const bool by_place = selector.find('@') != std::string::npos;
+  if (selector.rfind("iio:device", 0) == 0) {
+    by_ = By::kNumber;
+  } else if (by_path || by_place) {
+    const std::size_t slash = found.real_path.rfind('/');
+    place_ = slash == std::string::npos ? found.real_path : found.real_path.substr(0, slash);
+    by_ = By::kNameAtPlace;
+  } else {
+    by_ = By::kName;
+  }
+}
+
+bool IioDeviceLocator::matches(int folder_fd, const char* id, const struct stat* place) const {
+  if (by_ == By::kNumber) return std::strcmp(id, id_.c_str()) == 0;
+  char name[128];
+  if (read_small_file_at(folder_fd, "name", name, sizeof name) != 0) return false;
+  std::size_t n = std::strlen(name);
+  while (n > 0 && (name[n - 1] == '\n' || name[n - 1] == ' ')) name[--n] = '\0';
+  if (std::strcmp(name, name_.c_str()) != 0) return false;
+  if (by_ == By::kName) return true;
+  // The same place: the device folder's parent is the bus device the user named (compared by
+  // inode, so no path is built).
+  struct stat parent{};
+  return place != nullptr && ::fstatat(folder_fd, "..", &parent, 0) == 0 && parent.st_dev == place->st_dev &&
+         parent.st_ino == place->st_ino;
+}
+
+int IioDeviceLocator::open_matching(std::array<char, kIdCapacity>& id_out) {
+  struct stat place{};
+  const bool have_place = by_ == By::kNameAtPlace && ::stat(place_.c_str(), &place) == 0;
+  if (by_ == By::kNameAtPlace && !have_place) return -1;  // the bus device itself is gone
+  const int list_fd = ::open(devices_folder_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (list_fd < 0) return -1;
+  int found_fd = -1;
+  int matched = 0;
+  for (;;) {
+    const ssize_t n = ::getdents64(list_fd, entries_.data(), entries_.size());
+    if (n <= 0) break;
+    for (ssize_t at = 0; at < n;) {
+      const auto* entry = reinterpret_cast<const struct dirent64*>(entries_.data() + at);
+      at += entry->d_reclen;
+      if (std::strncmp(entry->d_name, "iio:device", 10) != 0) continue;  // triggers live here too
+      const int fd = ::openat(list_fd, entry->d_name, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+      if (fd < 0) continue;  // vanished while listed
+      if (!matches(fd, entry->d_name, have_place ? &place : nullptr)) {
+        ::close(fd);
+        continue;
+      }
+      if (++matched == 1) {
+        found_fd = fd;
+        copy_id(id_out, entry->d_name);
+      } else {
+        ::close(fd);  // a name now shared: which one is ours is not known
+      }
+    }
+  }
+  ::close(list_fd);
+  if (matched != 1) {
+    if (found_fd >= 0) ::close(found_fd);
+    return -1;
+  }
+  return found_fd;
+}
+
 bool iio_magn_scale_is_centigauss_quirk(const std::string& device_name) {
   // drivers/iio/magnetometer/hmc5843*: its scale tables are the datasheet's gains in gauss/LSB
   // divided by 100 (e.g. 9.174e-6 where the HMC5883L's default gain is 1/1090 = 9.174e-4 G/LSB).
@@ -406,13 +508,34 @@ bool IioSensorPort::open_sensor(Sensor& s, const std::vector<IioDeviceInfo>& dev
   if (s.role == Role::kGyro) unit = 180.0 / M_PI;                // rad/s -> deg/s
   s.to_body = unit * frd_from_iio() * row_major(rotation) * s.channel.mount;
   for (int axis = 0; axis < 3; ++axis) s.scale_per_lsb[axis] = s.channel.scale[axis] * s.channel.quirk_factor;
+  s.locator.prepare(config_.iio.sysfs_root, selector, *device);
+  copy_id(s.current_id, device->id.c_str());
   s.configured = true;
-  return open_files(s, true);
+  const int folder_fd = ::open(device->path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (folder_fd < 0) {
+    error_ = read_error_text(device->path, errno);
+    return false;
+  }
+  const bool opened = open_files(s, folder_fd, true);
+  ::close(folder_fd);
+  return opened;
 }
 
-bool IioSensorPort::open_files(Sensor& s, bool report) {
+bool IioSensorPort::reopen(Sensor& s) {
+  std::array<char, IioDeviceLocator::kIdCapacity> id{};
+  const int folder_fd = s.locator.open_matching(id);
+  if (folder_fd < 0) return false;
+  const bool opened = open_files(s, folder_fd, false);
+  ::close(folder_fd);
+  if (!opened) return false;
+  if (std::strcmp(id.data(), s.current_id.data()) != 0) ++counters_.renumbered;
+  s.current_id = id;
+  return true;
+}
+
+bool IioSensorPort::open_files(Sensor& s, int folder_fd, bool report) {
   for (int axis = 0; axis < 3; ++axis) {
-    s.fd[axis] = ::open(s.channel.raw_file[axis].c_str(), O_RDONLY | O_CLOEXEC);
+    s.fd[axis] = ::openat(folder_fd, file_name(s.channel.raw_file[axis]), O_RDONLY | O_CLOEXEC);
     if (s.fd[axis] < 0) {
       if (report) error_ = read_error_text(s.channel.raw_file[axis], errno);
       close_files(s);
@@ -422,7 +545,7 @@ bool IioSensorPort::open_files(Sensor& s, bool report) {
   // Scale and offset again: a driver that came back may have come back at its default range.
   for (int axis = 0; axis < 3; ++axis) {
     double scale = 0.0;
-    if (const int e = read_number(s.channel.scale_file[axis], scale); e != 0) {
+    if (const int e = read_number_at(folder_fd, s.channel.scale_file[axis], scale); e != 0) {
       if (report) error_ = read_error_text(s.channel.scale_file[axis], e);
       close_files(s);
       return false;
@@ -430,7 +553,7 @@ bool IioSensorPort::open_files(Sensor& s, bool report) {
     s.scale_per_lsb[axis] = scale * s.channel.quirk_factor;
     if (!s.channel.offset_file[axis].empty()) {
       double offset = 0.0;
-      if (const int e = read_number(s.channel.offset_file[axis], offset); e != 0) {
+      if (const int e = read_number_at(folder_fd, s.channel.offset_file[axis], offset); e != 0) {
         if (report) error_ = read_error_text(s.channel.offset_file[axis], e);
         close_files(s);
         return false;
@@ -483,10 +606,11 @@ bool IioSensorPort::read(SensorSample& out) {
   for (Sensor& s : sensors_) {
     if (!s.configured) continue;
     if (!s.ok && now_ns >= s.next_reopen_ns) {
-      // Looked for again at the same files: open() and pread() allocate nothing.
+      // Looked for again by the user's selector (it may be back under another number); the
+      // listing, open() and pread() allocate nothing.
       ++counters_.reopen_attempts;
       s.next_reopen_ns = now_ns + reopen_period_ns_;
-      if (open_files(s, false)) ++counters_.reopened;
+      if (reopen(s)) ++counters_.reopened;
     }
     Eigen::Vector3d v(nan, nan, nan);
     if (s.ok && !read_vector(s, v)) {

@@ -8,14 +8,17 @@
 // product. A device that fails at run time (EIO, ETIMEDOUT, ENODEV after an unbind, a read that
 // returns nothing) gives NaN on its axes in that frame (sensor_acquisition flags *_not_finite, so
 // the heading and attitude are invalid), is counted, and is opened again at the same paths once
-// per iio.reopen_period_s, without allocating.
+// per iio.reopen_period_s, without allocating -- looked for by the selector the user gave, so a
+// device the kernel numbers anew after an unbind/bind or a module reload is found again.
 #pragma once
 
 #include <Eigen/Core>
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <sys/stat.h>
 #include <vector>
 
 #include "interfaces/clock_port.hpp"
@@ -48,6 +51,36 @@ std::string iio_device_summary(const std::vector<IioDeviceInfo>& devices);
 // nullopt with `error` naming the selector and listing the devices present.
 std::optional<IioDeviceInfo> find_iio_device(const std::vector<IioDeviceInfo>& devices, const std::string& selector,
                                              std::string& error);
+
+// How a lost device is looked for again in the loop: what the user's selector meant, kept from
+// open(). A NAME is the one device of that name; NAME@BUS-ADDRESS and a path are that name at that
+// place on the bus (the device's parent folder: the I2C client stays while its driver is unbound
+// or reloaded); iio:deviceN is that number. Never the number the device had when it was found,
+// unless the user asked for it: after an unbind/bind or a module reload the kernel may give the
+// same chip another iio:deviceN.
+class IioDeviceLocator {
+ public:
+  enum class By { kNumber, kName, kNameAtPlace };
+  static constexpr std::size_t kIdCapacity = 32;  // "iio:device" and a number, NUL-terminated
+
+  // Allocates (start-up): the strings it compares with later.
+  void prepare(const std::string& sysfs_root, const std::string& selector, const IioDeviceInfo& found);
+  // The folder of the one device that matches, opened O_DIRECTORY (the caller closes it), its id
+  // in `id_out`; -1 when none matches or a name matches several. Allocates nothing: getdents64
+  // into the member buffer, openat/readlinkat/fstatat, the name read into a stack buffer.
+  int open_matching(std::array<char, kIdCapacity>& id_out);
+  By by() const { return by_; }
+
+ private:
+  bool matches(int folder_fd, const char* id, const struct stat* place) const;
+
+  By by_ = By::kNumber;
+  std::string devices_folder_;
+  std::string id_;     // kNumber
+  std::string name_;   // kName, kNameAtPlace
+  std::string place_;  // kNameAtPlace: the parent folder, links followed
+  std::array<char, 8192> entries_{};  // getdents64's buffer: sized once, reused each attempt
+};
 
 // What one device offers for one quantity: "magn" (gauss), "accel" (m/s^2), "anglvel" (rad/s).
 struct IioVectorChannel {
@@ -97,6 +130,7 @@ class IioSensorPort final : public PhysicalSamplePort {
     std::uint32_t devices_lost = 0;     // a working sensor began to fail
     std::uint32_t reopen_attempts = 0;  // tries to open a lost sensor again
     std::uint32_t reopened = 0;         // ... that worked: the sensor is back
+    std::uint32_t renumbered = 0;       // ... of which under another iio:deviceN than before
     int last_errno = 0;                 // of the last failed read (ENODATA: it read nothing)
   };
 
@@ -116,6 +150,8 @@ class IioSensorPort final : public PhysicalSamplePort {
   const Counters& counters() const { return counters_; }
   bool has_gyro() const { return sensors_[2].configured; }
   bool sensor_ok(Role role) const { return sensors_[static_cast<int>(role)].ok; }
+  // "iio:device3": where the sensor of `role` was last opened (it may have moved since start-up).
+  const char* current_device(Role role) const { return sensors_[static_cast<int>(role)].current_id.data(); }
   // One line per sensor: role, device, files, scale, matrices (the start-up message).
   std::vector<std::string> describe() const;
 
@@ -124,8 +160,10 @@ class IioSensorPort final : public PhysicalSamplePort {
     bool configured = false;
     bool ok = false;
     Role role = Role::kMag;
-    std::string device_id;
+    std::string device_id;    // as found at start-up (the messages)
     std::string device_name;
+    IioDeviceLocator locator;
+    std::array<char, IioDeviceLocator::kIdCapacity> current_id{};  // where it is now
     IioVectorChannel channel;
     std::array<int, 3> fd{-1, -1, -1};
     std::array<double, 3> scale_per_lsb{1, 1, 1};  // driver scale x quirk factor
@@ -135,7 +173,9 @@ class IioSensorPort final : public PhysicalSamplePort {
 
   bool open_sensor(Sensor& s, const std::vector<IioDeviceInfo>& devices, const std::string& selector,
                    const std::vector<double>& rotation, const char* rotation_key);
-  bool open_files(Sensor& s, bool report);
+  // The raw files and scale/offset, by their names, in the device folder `folder_fd`.
+  bool open_files(Sensor& s, int folder_fd, bool report);
+  bool reopen(Sensor& s);
   void close_files(Sensor& s);
   bool read_vector(Sensor& s, Eigen::Vector3d& out);
   bool check_plausible(const SensorSample& sample);
