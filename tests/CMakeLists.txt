@@ -182,7 +182,7 @@ set_tests_properties(service_install PROPERTIES LABELS "install" TIMEOUT 300)
 strapdown_test(iio_sensor_port DEPENDS strapdown_linux sensor_acquisition)
 add_dependencies(iio_sensor_port_test strapdown)
 # The note's circuit (issue 12 item 2): the bridge ADC on a fake tree, the GPIO strap (libgpiod).
-strapdown_test(bridge_sensor_port DEPENDS strapdown_linux set_reset_sequencer sensor_acquisition)
+strapdown_test(bridge_sensor_port DEPENDS strapdown_linux set_reset_sequencer sensor_acquisition sensor_chain)
 add_dependencies(bridge_sensor_port_test strapdown)
 strapdown_test(gpio_strap DEPENDS strapdown_linux)
 # The real hmc5883l and mpu6050 drivers on i2c-stub in the vcan guest (one boot for every check;

@@ -12,10 +12,12 @@
 #include "components/set_reset_sequencer/set_reset_sequencer.hpp"
 #include "interfaces/flags.hpp"
 #include "platform/linux/bridge_sensor_port/bridge_sensor_port.hpp"
+#include "platform/linux/sensors_csv.hpp"
 #include "platform/sim/sim_clock.hpp"
 #include "tests/support/csv_table.hpp"
 #include "tests/support/fake_bridge.hpp"
 #include "tests/support/fake_iio_tree.hpp"
+#include "topology/sensor_chain/sensor_chain.hpp"
 
 using namespace strapdown;
 using strapdown::testing::add_ads1015;
@@ -387,4 +389,98 @@ TEST(BridgeCommands, IioListShowsAnAdcsVoltageChannelsAndThatItCanBeTheBridgeAdc
   EXPECT_THAT(out, HasSubstr("voltage2 (0.5 mV/LSB)"));
   EXPECT_THAT(out, HasSubstr("usable as: bridge ADC\n"));
   EXPECT_THAT(out, HasSubstr("usable as: ACC, GYRO\n")) << "no voltage channels, no bridge ADC";
+}
+
+// `strapdown record --sensors bridge:`: the node's sequencer and acquisition (topology/sensor_chain)
+// between the port and the file, as the record command wires them. The strap here is the fake
+// one (the host has no GPIO chip), so the chain is driven in the process; the command line's own
+// refusals are checked through the binary below.
+TEST(BridgeRecording, RecordedFieldIsOffsetCancelledInTheReplayContractAndALostAdcIsNaN) {
+  constexpr std::size_t kFrames = 400, kLostAt = 300;  // 4 s at 100 Hz; the ADC unbound at 3 s
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_ads1015(tree, 0);
+  tree.add_mpu6050(1);
+  NodeConfig config = config_at(tree);
+  FakeBridgeStrap strap(tree, 0, config.bridge);
+  SimClock clock(kNsPerSecond);
+  BridgeSensorPort port(config, clock, strap);
+  ASSERT_TRUE(port.open("ads1015", tilt("mpu6050", "mpu6050"))) << port.error();
+  config.gyro.present = port.has_gyro();
+  SensorChain chain(config, port, clock);
+  const std::string file = dir.file("sensors.csv");
+  std::FILE* out = std::fopen(file.c_str(), "w");
+  ASSERT_NE(out, nullptr);
+  {
+    SensorsCsvWriter writer(out, port.has_gyro());
+    const TimeNs start_ns = clock.now_ns();
+    for (std::uint64_t i = 0; i < kFrames; ++i) {
+      if (i == kLostAt) tree.remove_device(0);
+      const TimeNs frame_ns = start_ns + static_cast<TimeNs>(i) * 10 * kNsPerMs;
+      clock.sleep_until_ns(frame_ns);
+      SensorSample s;
+      ASSERT_TRUE(chain.step_for_recording(FrameContext{i, frame_ns, 0.01}, s));
+      s.time_ns -= start_ns;
+      writer.write(s);
+    }
+  }
+  std::fclose(out);
+  const std::vector<strapdown::testing::Row> rows = strapdown::testing::read_csv(file);
+  ASSERT_EQ(rows.size(), kFrames);
+  ASSERT_TRUE(rows[0].count("gyro_z_dps")) << "gyro columns with a gyro, as iio: records them";
+  // Each bridge's own offset (30, -20, 50 mV: about 47, 31, 78 mG) is gone: the field alone.
+  for (std::size_t i = 0; i < kLostAt; ++i) {
+    EXPECT_NEAR(rows[i].at("mag_x_G"), 0.2, 1e-9) << i;
+    EXPECT_NEAR(rows[i].at("mag_y_G"), -0.05, 1e-9) << i;
+    EXPECT_NEAR(rows[i].at("mag_z_G"), 0.4, 1e-9) << i;
+    EXPECT_NEAR(rows[i].at("acc_z_g"), -1.0, 1e-3) << i;
+    EXPECT_EQ(static_cast<FlagWord>(rows[i].at("flags")) & flag::kMagFaults, 0u) << i;
+  }
+  EXPECT_EQ(chain.sequencer().counters().cycle_count, kLostAt);
+  // The ADC gone: no value, not the last one repeated (a replay would take it for new).
+  for (std::size_t i = kLostAt; i < kFrames; ++i) {
+    EXPECT_TRUE(std::isnan(rows[i].at("mag_x_G"))) << i;
+    EXPECT_TRUE(std::isnan(rows[i].at("acc_z_g"))) << i;
+    EXPECT_TRUE(std::isnan(rows[i].at("gyro_z_dps"))) << i;
+    EXPECT_NE(static_cast<FlagWord>(rows[i].at("flags")) & flag::kAdcFault, 0u) << i;
+  }
+  EXPECT_NEAR(rows[kFrames - 1].at("time_s") - rows[0].at("time_s"), (kFrames - 1) * 0.01, 2e-3);
+  std::string replay_out;
+  // The fake field holds still: the replay's stuck checks off, as in config_at().
+  std::ofstream(dir.file("replay.toml")) << "[mag]\nstuck_count = 0\n[acc]\nstuck_count = 0\n[gyro]\nstuck_count = 0\n";
+  ASSERT_EQ(run_strapdown("replay --config " + dir.file("replay.toml") + " --input " + file + " --output " +
+                              dir.file("solution.csv"),
+                          &replay_out),
+            0)
+      << replay_out;
+  const std::vector<strapdown::testing::Row> solution = strapdown::testing::read_csv(dir.file("solution.csv"));
+  ASSERT_EQ(solution.size(), kFrames);
+  EXPECT_EQ(solution[kLostAt - 1].at("heading_valid"), 1.0)
+      << "a level node in a steady field: a defended heading; flags " << solution[kLostAt - 1].at("flags");
+  for (std::size_t i = kLostAt; i < kFrames; ++i) {
+    EXPECT_EQ(solution[i].at("heading_valid"), 0.0) << "none without the ADC " << i;
+  }
+}
+
+TEST(BridgeCommands, RecordWithAMissingAdcOrAStrapThatCannotBeOpenedExitsTwoWritingNothing) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  tree.add_mpu6050(1);
+  std::string out;
+  EXPECT_EQ(run_strapdown("record --sysfs-root " + tree.root() +
+                              " --sensors 'bridge:ads1015,gpiochip0:3;iio:mpu6050' --duration 1 --output " +
+                              dir.file("s.csv"),
+                          &out),
+            2)
+      << out;
+  EXPECT_THAT(out, HasSubstr("strapdown record: ADC: no IIO device 'ads1015'"));
+  add_ads1015(tree, 0);
+  EXPECT_EQ(run_strapdown("record --sysfs-root " + tree.root() +
+                              " --sensors 'bridge:ads1015,gpiochip-strapdown-none:3;iio:mpu6050' --duration 1 "
+                              "--output " + dir.file("s.csv"),
+                          &out),
+            2)
+      << out;
+  EXPECT_THAT(out, HasSubstr("strapdown record: strap: no GPIO chip 'gpiochip-strapdown-none'"));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("s.csv")));
 }

@@ -1,18 +1,23 @@
 // strapdown iio list: every IIO device, what it offers and whether the node can use it.
-// strapdown record: IIO sensors into a sensors.csv in the replay contract (docs/hardware.md).
+// strapdown record: IIO sensors, or the note's circuit through the node's set/reset sequencer, into
+// a sensors.csv in the replay contract (docs/hardware.md).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <dirent.h>
+#include <optional>
 #include <sstream>
 
 #include "platform/linux/cli/commands.hpp"
 #include "platform/linux/cli/number_checks.hpp"
 #include "platform/linux/cli/stop_signals.hpp"
+#include "platform/linux/bridge_sensor_port/bridge_sensor_port.hpp"
+#include "platform/linux/gpio_strap/gpio_strap.hpp"
 #include "platform/linux/iio_sensor_port/iio_sensor_port.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/output_file.hpp"
 #include "platform/linux/sensors_csv.hpp"
+#include "topology/sensor_chain/sensor_chain.hpp"
 
 namespace strapdown::cli {
 namespace {
@@ -123,14 +128,22 @@ int record(const RecordArgs& a) {
   NodeConfig config = *loaded;
   if (!a.sysfs_root.empty()) config.iio.sysfs_root = a.sysfs_root;
   const std::string sensors = a.sensors.empty() ? config.sensors.source : a.sensors;
-  if (sensors.rfind("iio:", 0) != 0) {
-    std::fprintf(stderr, "strapdown record: --sensors must be iio:MAG,ACC[,GYRO] (not '%s'); a simulated flight "
-                 "is recorded by `strapdown simulate`\n", sensors.c_str());
+  const bool iio = sensors.rfind("iio:", 0) == 0;
+  const bool bridge = sensors.rfind("bridge:", 0) == 0;
+  if (!iio && !bridge) {
+    std::fprintf(stderr, "strapdown record: --sensors must be iio:MAG,ACC[,GYRO] or bridge:ADC[,STRAP][;iio:ACC[,GYRO]] "
+                 "(not '%s'); a simulated flight is recorded by `strapdown simulate`\n", sensors.c_str());
     return kExitBadInput;
   }
   std::string error;
-  const std::optional<IioSensorsSpec> spec = parse_iio_sensors(sensors.substr(4), error);
-  if (!spec) {
+  std::optional<IioSensorsSpec> spec;
+  std::optional<BridgeSensorsSpec> bridge_spec;
+  if (iio) {
+    spec = parse_iio_sensors(sensors.substr(4), error);
+  } else {
+    bridge_spec = parse_bridge_sensors(sensors.substr(7), config.bridge, error);
+  }
+  if (!spec && !bridge_spec) {
     std::fprintf(stderr, "strapdown record: %s\n", error.c_str());
     return kExitBadInput;
   }
@@ -146,33 +159,77 @@ int record(const RecordArgs& a) {
     return kExitBadInput;
   }
   MonotonicClock clock;
-  IioSensorPort port(config, clock);
-  if (!port.open(*spec)) {
-    std::fprintf(stderr, "strapdown record: %s\n", port.error().c_str());
-    return kExitBadInput;
+  std::optional<IioSensorPort> iio_port;
+  GpioStrap strap;
+  std::optional<BridgeSensorPort> bridge_port;
+  std::optional<SensorChain> chain;
+  bool with_gyro = false;
+  if (iio) {
+    iio_port.emplace(config, clock);
+    if (!iio_port->open(*spec)) {
+      std::fprintf(stderr, "strapdown record: %s\n", iio_port->error().c_str());
+      return kExitBadInput;
+    }
+    for (const std::string& line : iio_port->describe()) std::fprintf(stderr, "strapdown record: %s\n", line.c_str());
+    with_gyro = iio_port->has_gyro();
+  } else {
+    // The note's circuit: the bridges' SET and RESET readings mean nothing alone (each carries
+    // the bridge's offset); the node's own sequencer and acquisition turn them into the field,
+    // as in `run`, so the file holds what `run` would have fed attitude_heading.
+    bridge_port.emplace(config, clock, strap);
+    if (!bridge_port->open(bridge_spec->adc, bridge_spec->tilt)) {
+      std::fprintf(stderr, "strapdown record: %s\n", bridge_port->error().c_str());
+      return kExitBadInput;
+    }
+    if (!strap.open(bridge_spec->strap)) {
+      std::fprintf(stderr, "strapdown record: %s\n", strap.error().c_str());
+      return kExitBadInput;
+    }
+    std::fprintf(stderr, "strapdown record: %s\n", strap.describe().c_str());
+    for (const std::string& line : bridge_port->describe()) std::fprintf(stderr, "strapdown record: %s\n", line.c_str());
+    with_gyro = bridge_port->has_gyro();
+    config.gyro.present = with_gyro;
+    chain.emplace(config, *bridge_port, clock);
   }
-  for (const std::string& line : port.describe()) std::fprintf(stderr, "strapdown record: %s\n", line.c_str());
   OutputFile out;
   if (!out.open(a.output, error)) {
     std::fprintf(stderr, "strapdown record: %s\n", error.c_str());
     return kExitBadInput;
   }
-  SensorsCsvWriter writer(out.get(), port.has_gyro());
+  SensorsCsvWriter writer(out.get(), with_gyro);
   // At the node's frame rate on CLOCK_MONOTONIC, time stamped from the first read: what `run`
   // would have seen, replayable as it was.
-  const TimeNs period_ns = from_seconds(1.0 / config.frame.rate_Hz);
+  const double period_s = 1.0 / config.frame.rate_Hz;
+  const TimeNs period_ns = from_seconds(period_s);
   const TimeNs start_ns = clock.now_ns();
   std::uint64_t i = 0;
+  std::uint64_t written = 0;
   for (; i < frames && StopSignals::received() == 0; ++i) {
-    clock.sleep_until_ns(start_ns + static_cast<TimeNs>(i) * period_ns);
+    const TimeNs frame_ns = start_ns + static_cast<TimeNs>(i) * period_ns;
+    clock.sleep_until_ns(frame_ns);
     SensorSample sample;
-    port.read(sample);
+    if (iio_port) {
+      iio_port->read(sample);
+    } else if (!chain->step_for_recording(FrameContext{i, frame_ns, period_s}, sample)) {
+      continue;  // acquisition always publishes; kept for the contract of step()
+    }
     sample.time_ns -= start_ns;
     writer.write(sample);
+    ++written;
   }
-  const IioSensorPort::Counters& c = port.counters();
-  std::fprintf(stderr, "strapdown record: %llu samples; read errors %u, devices lost %u, reopened %u\n",
-               static_cast<unsigned long long>(i), c.read_errors, c.devices_lost, c.reopened);
+  if (iio_port) {
+    const IioSensorPort::Counters& c = iio_port->counters();
+    std::fprintf(stderr, "strapdown record: %llu samples; read errors %u, devices lost %u, reopened %u\n",
+                 static_cast<unsigned long long>(written), c.read_errors, c.devices_lost, c.reopened);
+  } else {
+    const BridgeSensorPort::Counters& c = bridge_port->counters();
+    const SetResetSequencer::Counters& q = chain->sequencer().counters();
+    std::fprintf(stderr,
+                 "strapdown record: %llu samples; set/reset cycles %u, strap faults %u, ADC faults %u; ADC lost %u, "
+                 "reopened %u, clamped %u; SET pulses %u, RESET pulses %u\n",
+                 static_cast<unsigned long long>(written), q.cycle_count, q.strap_fault_count, q.adc_fault_count,
+                 c.adc_lost, c.adc_reopened, c.clamped, strap.counters().set_pulses, strap.counters().reset_pulses);
+  }
   if (StopSignals::received() != 0) {
     std::fprintf(stderr, "strapdown record: stopped by %s after %llu of %llu samples; %s\n",
                  StopSignals::name(StopSignals::received()), static_cast<unsigned long long>(i),
@@ -201,9 +258,11 @@ Command add_iio(CLI::App& app) {
 
 Command add_record(CLI::App& app) {
   auto args = std::make_shared<RecordArgs>();
-  CLI::App* sub = app.add_subcommand("record", "record IIO sensors into sensors.csv (the replay contract)");
+  CLI::App* sub = app.add_subcommand("record", "record IIO sensors or the note's circuit into sensors.csv (the replay contract)");
   sub->add_option("--config", args->config, "configuration file (TOML)");
-  sub->add_option("--sensors", args->sensors, "iio:MAG,ACC[,GYRO] (default sensors.source)");
+  sub->add_option("--sensors", args->sensors,
+                  "iio:MAG,ACC[,GYRO] or bridge:ADC[,STRAP][;iio:ACC[,GYRO]] (the note's circuit, through the node's "
+                  "set/reset sequencer; [bridge]) (default sensors.source)");
   sub->add_option("--output", args->output, "sensors.csv to write (atomically; - for standard output)")->required();
   sub->add_option("--duration", args->duration_s, "seconds to record")->required()->check(finite_in(0.0, 1e7));
   sub->add_option("--sysfs-root", args->sysfs_root, "sysfs mount point (default iio.sysfs_root, /sys)");
