@@ -277,6 +277,35 @@ TEST(BridgeSensorPort, AdcVanishingMidRunIsAnAdcFaultCountedAndReopenedWhenBack)
   expect_near(s.mag_G, Eigen::Vector3d(0.2, -0.05, 0.4), 1e-9);
 }
 
+TEST(BridgeSensorPort, AdcBackUnderAnotherNumberIsFoundAgainByItsSelector) {
+  // Unbound, and bound again as iio:device4 (another device took the number meanwhile): the ADC
+  // is looked for as the user named it (`ads1015@0-0048`), not at iio:device0.
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_ads1015(tree, 0);
+  tree.add_mpu6050(1);
+  add_ads1015(tree, 2, "1-0048");  // another ADC of that name on another bus: not ours
+  const NodeConfig config = config_at(tree);  // iio.reopen_period_s = 1
+  FakeBridgeStrap strap(tree, 0, config.bridge);
+  SimClock clock(kNsPerSecond);
+  BridgeSensorPort port(config, clock, strap);
+  ASSERT_TRUE(port.open("ads1015@0-0048", tilt())) << port.error();
+  Chain chain(config, port, clock);
+  for (int i = 0; i < 5; ++i) chain.frame();
+  tree.remove_device(0);
+  EXPECT_NE(chain.frame().flags & flag::kAdcFault, 0u);
+  for (int i = 0; i < 50; ++i) chain.frame();
+  add_ads1015(tree, 4, "0-0048");
+  strap.drive_adc(4);
+  SensorSample s;
+  for (int i = 0; i < 200; ++i) s = chain.frame();
+  EXPECT_EQ(port.counters().adc_reopened, 1u);
+  EXPECT_EQ(port.counters().adc_renumbered, 1u);
+  EXPECT_STREQ(port.adc_device(), "iio:device4");
+  EXPECT_EQ(s.flags & (flag::kAdcFault | flag::kStrapFault), 0u);
+  expect_near(s.mag_G, Eigen::Vector3d(0.2, -0.05, 0.4), 1e-9);
+}
+
 TEST(BridgeSensorPort, MissingAdcNamesItAndListsTheDevicesPresent) {
   TempDir dir;
   FakeIioTree tree(dir.file("sys"));

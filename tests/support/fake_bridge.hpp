@@ -38,6 +38,9 @@ class FakeBridgeStrap final : public StrapPort {
   bool fail = false;
   int set_pulses = 0, reset_pulses = 0;
 
+  // The ADC came back as iio:deviceN: the bridges now drive that device's files.
+  void drive_adc(int adc) { adc_ = adc; }
+
   bool pulse(StrapPulse pulse) override {
     if (fail) return false;
     const double sign = pulse == StrapPulse::kSet ? 1.0 : -1.0;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <fcntl.h>
 #include <sstream>
 #include <sys/stat.h>
@@ -161,7 +163,16 @@ bool BridgeSensorPort::open(const std::string& adc_selector, const IioSensorsSpe
                     : exists(device->path + "/in_voltage_offset") ? device->path + "/in_voltage_offset"
                                                                   : "";
   }
-  if (!open_adc(true)) {
+  adc_locator_.prepare(config_.iio.sysfs_root, adc_selector, *device);
+  std::snprintf(adc_current_id_.data(), adc_current_id_.size(), "%s", device->id.c_str());
+  const int folder_fd = ::open(device->path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (folder_fd < 0) {
+    error_ = "ADC " + adc_id_ + " (" + adc_name_ + "): " + iio_read_error_text(device->path, errno);
+    return false;
+  }
+  const bool opened = open_adc(folder_fd, true);
+  ::close(folder_fd);
+  if (!opened) {
     error_ = "ADC " + adc_id_ + " (" + adc_name_ + "): " + error_;
     return false;
   }
@@ -181,23 +192,35 @@ bool BridgeSensorPort::open(const std::string& adc_selector, const IioSensorsSpe
   return true;
 }
 
-bool BridgeSensorPort::open_adc(bool report) {
+bool BridgeSensorPort::reopen_adc() {
+  std::array<char, IioDeviceLocator::kIdCapacity> id{};
+  const int folder_fd = adc_locator_.open_matching(id);
+  if (folder_fd < 0) return false;
+  const bool opened = open_adc(folder_fd, false);
+  ::close(folder_fd);
+  if (!opened) return false;
+  if (std::strcmp(id.data(), adc_current_id_.data()) != 0) ++counters_.adc_renumbered;
+  adc_current_id_ = id;
+  return true;
+}
+
+bool BridgeSensorPort::open_adc(int folder_fd, bool report) {
   for (Channel& c : channels_) {
-    c.fd = ::open(c.raw_file.c_str(), O_RDONLY | O_CLOEXEC);
+    c.fd = ::openat(folder_fd, iio_file_name(c.raw_file), O_RDONLY | O_CLOEXEC);
     if (c.fd < 0) {
       if (report) error_ = iio_read_error_text(c.raw_file, errno);
       close_adc();
       return false;
     }
     // Scale and offset again on every open: a driver that came back is at its default range.
-    if (const int e = iio_read_number(c.scale_file.c_str(), c.scale_mV); e != 0) {
+    if (const int e = iio_read_number_at(folder_fd, c.scale_file, c.scale_mV); e != 0) {
       if (report) error_ = iio_read_error_text(c.scale_file, e);
       close_adc();
       return false;
     }
     c.offset_lsb = 0.0;
     if (!c.offset_file.empty()) {
-      if (const int e = iio_read_number(c.offset_file.c_str(), c.offset_lsb); e != 0) {
+      if (const int e = iio_read_number_at(folder_fd, c.offset_file, c.offset_lsb); e != 0) {
         if (report) error_ = iio_read_error_text(c.offset_file, e);
         close_adc();
         return false;
@@ -226,10 +249,11 @@ bool BridgeSensorPort::read_adc(AdcFrame& out) {
       ++counters_.adc_read_errors;
       return false;
     }
-    // Looked for again at the same files: open() and pread() allocate nothing.
+    // Looked for again by the user's selector (it may be back under another number); the
+    // listing, open() and pread() allocate nothing.
     ++counters_.adc_reopen_attempts;
     next_reopen_ns_ = now_ns + reopen_period_ns_;
-    if (!open_adc(false)) {
+    if (!reopen_adc()) {
       ++counters_.adc_read_errors;
       return false;
     }

@@ -50,6 +50,7 @@ class BridgeSensorPort final : public SensorPort {
     std::uint32_t adc_lost = 0;         // a working ADC began to fail
     std::uint32_t adc_reopen_attempts = 0;
     std::uint32_t adc_reopened = 0;
+    std::uint32_t adc_renumbered = 0;   // ... of those, under another iio:deviceN than before
     std::uint32_t clamped = 0;          // conversions with a bridge beyond the [mag] counts' range
     int last_errno = 0;
   };
@@ -74,6 +75,8 @@ class BridgeSensorPort final : public SensorPort {
   bool has_gyro() const { return tilt_.has_gyro(); }
   // The last conversion's voltages at the ADC, body x, y, z (V).
   const Eigen::Vector3d& last_volts() const { return last_volts_; }
+  // "iio:device4": where the ADC was last opened (it may have moved since start-up).
+  const char* adc_device() const { return adc_current_id_.data(); }
   std::vector<std::string> describe() const;
 
  private:
@@ -84,14 +87,18 @@ class BridgeSensorPort final : public SensorPort {
     double offset_lsb = 0.0;
     int fd = -1;
   };
-  bool open_adc(bool report);
+  // The channels' files, by name, in the ADC's device folder `folder_fd`.
+  bool open_adc(int folder_fd, bool report);
+  bool reopen_adc();
   void close_adc();
 
   NodeConfig config_;
   ClockPort& clock_;
   StrapPort& strap_;
   IioSensorPort tilt_;
-  std::string adc_id_, adc_name_;
+  std::string adc_id_, adc_name_;  // as found at start-up (the messages)
+  IioDeviceLocator adc_locator_;     // the ADC looked for again by the user's selector
+  std::array<char, IioDeviceLocator::kIdCapacity> adc_current_id_{};
   std::array<Channel, 3> channels_;
   bool adc_ok_ = false;
   TimeNs next_reopen_ns_ = 0;

@@ -181,6 +181,10 @@ int iio_read_number(const char* path, double& out) {
   if (e != 0) return e;
   return parse_double(buffer, out) ? 0 : EINVAL;
 }
+int iio_read_number_at(int folder_fd, const std::string& path, double& out) {
+  return read_number_at(folder_fd, path, out);
+}
+const char* iio_file_name(const std::string& path) { return file_name(path); }
 bool iio_parse_integer(const char* text, long long& out) { return parse_integer(text, out); }
 std::string iio_read_error_text(const std::string& path, int e) { return read_error_text(path, e); }
 

@@ -102,6 +102,12 @@ bool describe_iio_channel(const IioDeviceInfo& device, const char* type, IioVect
 // One attribute read into a stack buffer and parsed as a number: 0 or the errno of what failed
 // (ENODATA: it read nothing, EINVAL: not a number). Allocates nothing (the loop's reopen path).
 int iio_read_number(const char* path, double& out);
+// The same for the attribute named by the last part of `path`, in the open device folder
+// `folder_fd` (a device found again under another iio:deviceN: the name is kept, the folder is
+// new). Allocates nothing.
+int iio_read_number_at(int folder_fd, const std::string& path, double& out);
+// The last part of `path` (a pointer into it, no copy): the attribute's name.
+const char* iio_file_name(const std::string& path);
 // A whole decimal integer and trailing white space only (a *_raw value).
 bool iio_parse_integer(const char* text, long long& out);
 // The start-up message for a failed read of `path` (permission denied names the udev fix).
