@@ -9,8 +9,9 @@
 # reopened and valid again; and nothing of that allocates. Then the note's circuit (bridge:): the
 # real ti-ads1015 driver on the stub and the strap on a test GPIO chip (GPIO_CHIP_MODULE, built by
 # run.sh): strap pulses counted by the chip at the configured set/reset rate, the ADC's volts
-# through the real driver as the set/reset offset, a busy or missing line refused (exit 2), and
-# no allocation in the loop. Exit 0 when all pass.
+# through the real driver as the set/reset offset, `record` on the circuit (pulses on the chip,
+# the file replays), a busy or missing line refused (exit 2), and no allocation in the loop.
+# Exit 0 when all pass.
 set -u
 BUILD=$1
 MODS=$2
@@ -215,6 +216,26 @@ if [ -n "$CHIP" ] && [ -n "$ADS" ]; then
     BC=$(cat /tmp/alloc-bc 2>/dev/null || echo -2)
     echo "bridge allocations: B (8 s) $B, C (3 s) $BC"
     check "bridge: no allocation in the loop (B = C)" test "$B" = "$BC"
+    # E: `record` on the circuit, through the node's sequencer: the real line pulsed as in run
+    # (every pulse it reports reached the chip), 2 s at 50 Hz = 100 rows, and the file replays.
+    R3=$(toggles 3)
+    "$BIN" record --config /tmp/bridge.toml --sensors "$SENSORS" --duration 2 --output /tmp/bridge.csv \
+        > "$OUT/record-bridge.txt" 2>&1
+    rc=$?
+    cat "$OUT/record-bridge.txt"
+    RT=$(( $(toggles 3) - R3 ))
+    RSET=$(sed -n 's/.*SET pulses \([0-9]*\), RESET pulses \([0-9]*\).*/\1/p' "$OUT/record-bridge.txt")
+    RRESET=$(sed -n 's/.*SET pulses \([0-9]*\), RESET pulses \([0-9]*\).*/\2/p' "$OUT/record-bridge.txt")
+    ROWS=$($BB wc -l < /tmp/bridge.csv)
+    # The earlier runs left the line at SET; requesting it at the RESET level (so that the first
+    # SET is an edge) is one more edge than the pulses.
+    RP=$(( ${RSET:-0} + ${RRESET:-0} ))
+    echo "bridge record: $ROWS lines, SET $RSET RESET $RRESET pulses, line 3 toggled $RT times"
+    check "bridge record: exits 0, 100 rows, the chip saw every reported pulse, a cycle every 5 frames" \
+        test "$rc" = 0 -a "$ROWS" = 101 -a \( "$RT" = "$RP" -o "$RT" = "$(( RP + 1 ))" \) -a "${RRESET:-0}" -ge 19
+    "$BIN" replay --config /tmp/bridge.toml --input /tmp/bridge.csv --output /tmp/bridge-solution.csv \
+        > "$OUT/replay-bridge.txt" 2>&1
+    check "bridge record: the file replays" test $? = 0
     # Two lines: SET on 4, RESET on 5, each pulsed high and back (active 1).
     printf '[bridge]\nstrap_set_line = 4\nstrap_reset_line = 5\nstrap_set_level = 1\nstrap_reset_level = 1\n' >> /tmp/bridge.toml
     B4=$(toggles 4); B5=$(toggles 5)
