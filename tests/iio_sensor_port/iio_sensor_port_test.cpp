@@ -554,6 +554,7 @@ TEST(IioCommands, RunReadsTheDevicesAndSummarisesTheirFaults) {
       << out;
   EXPECT_THAT(out, HasSubstr("MAG iio:device0 (hmc5883l): in_magn_{x,y,z}_raw x scale 9.174e-06 x 100 (driver quirk)"));
   EXPECT_THAT(out, HasSubstr("IIO sensors: read errors 0 (sensor-frames without data), devices lost 0"));
+  EXPECT_THAT(out, HasSubstr("reopened 0 (under another iio:deviceN 0)"));
 }
 
 TEST(IioCommands, RecordWritesASensorsCsvThatReplayAccepts) {

@@ -219,8 +219,9 @@ int record(const RecordArgs& a) {
   }
   if (iio_port) {
     const IioSensorPort::Counters& c = iio_port->counters();
-    std::fprintf(stderr, "strapdown record: %llu samples; read errors %u, devices lost %u, reopened %u\n",
-                 static_cast<unsigned long long>(written), c.read_errors, c.devices_lost, c.reopened);
+    std::fprintf(stderr, "strapdown record: %llu samples; read errors %u, devices lost %u, reopened %u (under another "
+                 "iio:deviceN %u)\n",
+                 static_cast<unsigned long long>(written), c.read_errors, c.devices_lost, c.reopened, c.renumbered);
   } else {
     const BridgeSensorPort::Counters& c = bridge_port->counters();
     const SetResetSequencer::Counters& q = chain->sequencer().counters();

@@ -332,16 +332,16 @@ int run(const RunArgs& a) {
   if (iio_port) {
     const IioSensorPort::Counters& c = iio_port->counters();
     std::printf("  IIO sensors: read errors %u (sensor-frames without data), devices lost %u, reopen attempts %u, "
-                "reopened %u\n",
-                c.read_errors, c.devices_lost, c.reopen_attempts, c.reopened);
+                "reopened %u (under another iio:deviceN %u)\n",
+                c.read_errors, c.devices_lost, c.reopen_attempts, c.reopened, c.renumbered);
   }
   if (bridge_port) {
     const BridgeSensorPort::Counters& c = bridge_port->counters();
     const GpioStrap::Counters& p = strap.counters();
     std::printf("  bridge: conversions %u, ADC read errors %u, tilt read errors %u, ADC lost %u, reopen attempts %u, "
-                "reopened %u, clamped %u\n",
+                "reopened %u (under another iio:deviceN %u), clamped %u\n",
                 c.conversions, c.adc_read_errors, c.tilt_read_errors, c.adc_lost, c.adc_reopen_attempts,
-                c.adc_reopened, c.clamped);
+                c.adc_reopened, c.adc_renumbered, c.clamped);
     std::printf("  strap: SET pulses %u, RESET pulses %u, write errors %u; set/reset cycles %u, strap faults %u, "
                 "ADC faults %u\n",
                 p.set_pulses, p.reset_pulses, p.write_errors, counters.sequencer.cycle_count,
