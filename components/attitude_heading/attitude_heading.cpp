@@ -105,9 +105,10 @@ void AttitudeHeading::solve(const SensorSample& sample, AttitudeSolution& s) {
       tilt_filter_.reset();
     }
   }
-  const heading_math::Tilt tilt = heading_math::tilt_from_specific_force(tilt_vector);
-  s.pitch_deg = rad_to_deg(tilt.pitch_rad);
-  s.roll_deg = rad_to_deg(tilt.roll_rad);
+  // The angles, and eq. 2's sines and cosines from the vector's ratios (no sincos of the angles).
+  const heading_math::ForceTilt tilt = heading_math::tilt_and_trig_from_specific_force(tilt_vector);
+  s.pitch_deg = rad_to_deg(tilt.angles.pitch_rad);
+  s.roll_deg = rad_to_deg(tilt.angles.roll_rad);
   // Sensor-level validity only; in compass-only mode accel_monitor adds the gates and the hold.
   s.attitude_valid = (s.flags & flag::kAttitudeInvalidating) == 0 && std::isfinite(s.pitch_deg) &&
                      std::isfinite(s.roll_deg);
@@ -127,7 +128,7 @@ void AttitudeHeading::solve(const SensorSample& sample, AttitudeSolution& s) {
                                      : 0.0;
 
   if (std::abs(s.pitch_deg) > pitch_limit_deg_) s.flags |= flag::kPitchLimit;
-  const Eigen::Vector2d horizontal = heading_math::horizontal_field(m, tilt);
+  const Eigen::Vector2d horizontal = heading_math::horizontal_field(m, tilt.trig);
   double heading = heading_math::heading_deg(horizontal);
   // The compass swing's residual deviation, evaluated at the indicated heading (the only one
   // known here). Without a swing the heading is not touched at all: bit-identical to no swing.

@@ -10,11 +10,31 @@ Tilt tilt_from_specific_force(const Eigen::Vector3d& f) {
   return {std::atan2(f.x(), std::hypot(f.y(), f.z())), std::atan2(-f.y(), -f.z())};
 }
 
-Eigen::Vector2d horizontal_field(const Eigen::Vector3d& m, const Tilt& t) {
-  const double cth = std::cos(t.pitch_rad), sth = std::sin(t.pitch_rad);
-  const double cph = std::cos(t.roll_rad), sph = std::sin(t.roll_rad);
+ForceTilt tilt_and_trig_from_specific_force(const Eigen::Vector3d& f) {
+  const double across = std::hypot(f.y(), f.z());
+  ForceTilt t{{std::atan2(f.x(), across), std::atan2(-f.y(), -f.z())}, {}};
+  // Within 1e+-100 the squares neither underflow nor overflow, so the ratios keep full precision;
+  // the comparisons are false for NaN, and `across` > 0 keeps the roll's ratios defined.
+  const double length = std::sqrt(f.x() * f.x() + across * across);
+  if (across >= 1e-100 && length <= 1e100) {
+    t.trig = {f.x() / length, across / length, -f.y() / across, -f.z() / across};
+  } else {
+    t.trig = trig_of(t.angles);
+  }
+  return t;
+}
+
+TiltTrig trig_of(const Tilt& t) {
+  return {std::sin(t.pitch_rad), std::cos(t.pitch_rad), std::sin(t.roll_rad), std::cos(t.roll_rad)};
+}
+
+Eigen::Vector2d horizontal_field(const Eigen::Vector3d& m, const TiltTrig& t) {
+  const double cth = t.cos_pitch, sth = t.sin_pitch;
+  const double cph = t.cos_roll, sph = t.sin_roll;
   return {m.x() * cth + (m.y() * sph + m.z() * cph) * sth, m.y() * cph - m.z() * sph};
 }
+
+Eigen::Vector2d horizontal_field(const Eigen::Vector3d& m, const Tilt& t) { return horizontal_field(m, trig_of(t)); }
 
 double heading_deg(const Eigen::Vector2d& h) { return wrap_360(rad_to_deg(std::atan2(-h.y(), h.x()))); }
 

@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <random>
 
 #include "interfaces/frames.hpp"
@@ -69,6 +72,89 @@ TEST(AttitudeHeading, RecoversThousandsOfRandomAttitudesTo1e9Degrees) {
   EXPECT_LT(worst_heading, 1e-9);
   EXPECT_LT(worst_pitch, 1e-9);
   EXPECT_LT(worst_roll, 1e-9);
+}
+
+// The node's solve takes eq. 2's sines and cosines from the specific force's ratios instead of the
+// sincos of the angles atan2 made (heading_math::tilt_and_trig_from_specific_force): the angles are
+// the same bits, the sines and cosines within a few ulp, and the heading is as accurate against the
+// true attitude as the sincos of the angles made it.
+TEST(AttitudeHeading, TiltRatiosAreTheAnglesSinesAndCosinesToAFewUlp) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), log_g(-3.0, 3.0);
+  double worst_trig = 0;
+  int compared = 0;
+  for (int i = 0; i < 200000; ++i) {
+    Eigen::Vector3d f(unit(rng), unit(rng), unit(rng));
+    if (f.norm() < 1e-3) continue;
+    f *= std::pow(10.0, log_g(rng)) / f.norm();
+    const hm::ForceTilt t = hm::tilt_and_trig_from_specific_force(f);
+    const hm::Tilt angles = hm::tilt_from_specific_force(f);
+    ASSERT_EQ(t.angles.pitch_rad, angles.pitch_rad);
+    ASSERT_EQ(t.angles.roll_rad, angles.roll_rad);
+    const hm::TiltTrig by_angle = hm::trig_of(angles);
+    for (const auto& [ratio, sincos] : {std::pair{t.trig.sin_pitch, by_angle.sin_pitch}, {t.trig.cos_pitch, by_angle.cos_pitch},
+                                        {t.trig.sin_roll, by_angle.sin_roll}, {t.trig.cos_roll, by_angle.cos_roll}}) {
+      worst_trig = std::max(worst_trig, std::abs(ratio - sincos));
+    }
+    ++compared;
+  }
+  std::printf("tilt ratios against sincos of the angles, %d vectors: worst %.3g (1 ulp of 1: %.3g)\n", compared, worst_trig,
+              std::numeric_limits<double>::epsilon());
+  EXPECT_GT(compared, 190000);
+  EXPECT_LE(worst_trig, 4 * std::numeric_limits<double>::epsilon());
+}
+
+TEST(AttitudeHeading, HeadingFromTheTiltRatiosIsAsAccurateAsFromTheAnglesSincos) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> heading(0.0, 360.0), pitch(-85.0, 85.0), roll(-180.0, 180.0), dip(-80.0, 80.0);
+  double worst_ratio = 0, worst_sincos = 0, sum_sq_ratio = 0, sum_sq_sincos = 0;
+  constexpr int kAttitudes = 100000;
+  for (int i = 0; i < kAttitudes; ++i) {
+    const double h = heading(rng);
+    const SensorSample s = sample_at(h, pitch(rng), roll(rng), field_ned(0.5, dip(rng), 0.0));
+    const hm::ForceTilt t = hm::tilt_and_trig_from_specific_force(s.acc_g);
+    const double e_ratio = std::abs(wrap_180(hm::heading_deg(hm::horizontal_field(s.mag_G, t.trig)) - h));
+    const double e_sincos = std::abs(wrap_180(hm::heading_deg(hm::horizontal_field(s.mag_G, t.angles)) - h));
+    worst_ratio = std::max(worst_ratio, e_ratio);
+    worst_sincos = std::max(worst_sincos, e_sincos);
+    sum_sq_ratio += e_ratio * e_ratio;
+    sum_sq_sincos += e_sincos * e_sincos;
+  }
+  const double rms_ratio = std::sqrt(sum_sq_ratio / kAttitudes), rms_sincos = std::sqrt(sum_sq_sincos / kAttitudes);
+  std::printf("heading error against the true attitude, %d attitudes: ratios worst %.3g rms %.3g deg, sincos of the "
+              "angles worst %.3g rms %.3g deg\n",
+              kAttitudes, worst_ratio, rms_ratio, worst_sincos, rms_sincos);
+  // Both are rounding noise of the output (the attitude itself is built in doubles): measured, the
+  // ratios' worst is 1.5 ulp of a heading above 256 deg where the sincos path's is 1 ulp, and the rms
+  // differ by 0.5 %. Held to 2 ulp of 360 deg and the rms within 2 % of each other.
+  const double ulp_360 = std::nextafter(360.0, 0.0) - std::nextafter(std::nextafter(360.0, 0.0), 0.0);
+  EXPECT_LE(worst_ratio, 2 * ulp_360);
+  EXPECT_LE(worst_sincos, 2 * ulp_360);
+  EXPECT_LT(std::abs(rms_ratio - rms_sincos), 0.02 * rms_sincos);
+}
+
+// Where the ratios are not defined (on the vertical the roll is arbitrary; zero, NaN, infinite) or
+// would lose precision (squares that underflow or overflow), the sines and cosines are the angles'
+// own, bit for bit, as before the ratios.
+TEST(AttitudeHeading, TiltOnTheVerticalOrOutOfRangeUsesTheAnglesOwnSinesAndCosines) {
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  const auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
+  for (const Eigen::Vector3d& f : {Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(-2, 0, 0), Eigen::Vector3d(0, 0, 0),
+                                  Eigen::Vector3d(0.5, -0.0, 0.0), Eigen::Vector3d(nan, 0, -1), Eigen::Vector3d(0, nan, -1),
+                                  Eigen::Vector3d(inf, 0, -1), Eigen::Vector3d(0, -inf, -1), Eigen::Vector3d(0, 0, -inf),
+                                  Eigen::Vector3d(1e-120, 1e-120, -1e-120), Eigen::Vector3d(1e120, 1e120, -1e120),
+                                  Eigen::Vector3d(1e101, 0, -1)}) {
+    const hm::ForceTilt t = hm::tilt_and_trig_from_specific_force(f);
+    const hm::TiltTrig by_angle = hm::trig_of(hm::tilt_from_specific_force(f));
+    EXPECT_EQ(bits(t.trig.sin_pitch), bits(by_angle.sin_pitch)) << f.transpose();
+    EXPECT_EQ(bits(t.trig.cos_pitch), bits(by_angle.cos_pitch)) << f.transpose();
+    EXPECT_EQ(bits(t.trig.sin_roll), bits(by_angle.sin_roll)) << f.transpose();
+    EXPECT_EQ(bits(t.trig.cos_roll), bits(by_angle.cos_roll)) << f.transpose();
+  }
+  // Just inside the range the ratios are used, and are right.
+  const hm::ForceTilt t = hm::tilt_and_trig_from_specific_force({0, -1e-99, -1e-99});
+  EXPECT_NEAR(t.trig.sin_roll, std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(t.trig.cos_pitch, 1.0, 1e-15);
 }
 
 TEST(AttitudeHeading, HeadingIsAlwaysInZeroTo360) {
@@ -303,8 +389,8 @@ class TableSource final : public CalibrationSource {
 
 // The heading the node published before the compass swing existed: the geometry alone.
 double heading_without_swing(const SensorSample& s) {
-  const hm::Tilt tilt = hm::tilt_from_specific_force(s.acc_g);
-  return hm::heading_deg(hm::horizontal_field(s.mag_G, tilt));
+  const hm::ForceTilt tilt = hm::tilt_and_trig_from_specific_force(s.acc_g);
+  return hm::heading_deg(hm::horizontal_field(s.mag_G, tilt.trig));
 }
 }  // namespace
 
