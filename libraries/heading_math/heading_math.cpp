@@ -6,12 +6,23 @@
 
 namespace strapdown::heading_math {
 
+namespace {
+// sqrt(f_y^2 + f_z^2). hypot's care against overflow and underflow costs more than the rest of the
+// tilt's arithmetic; within 1e+-100 the squares can do neither, so there the square root of their
+// sum (correctly rounded, within 1 ulp of hypot), and hypot outside (and for NaN, where the
+// comparisons are false: hypot(NaN, inf) is inf).
+double across_of(const Eigen::Vector3d& f) {
+  const double sum_sq = f.y() * f.y() + f.z() * f.z();
+  return sum_sq >= 1e-200 && sum_sq <= 1e200 ? std::sqrt(sum_sq) : std::hypot(f.y(), f.z());
+}
+}  // namespace
+
 Tilt tilt_from_specific_force(const Eigen::Vector3d& f) {
-  return {std::atan2(f.x(), std::hypot(f.y(), f.z())), std::atan2(-f.y(), -f.z())};
+  return {std::atan2(f.x(), across_of(f)), std::atan2(-f.y(), -f.z())};
 }
 
 ForceTilt tilt_and_trig_from_specific_force(const Eigen::Vector3d& f) {
-  const double across = std::hypot(f.y(), f.z());
+  const double across = across_of(f);
   ForceTilt t{{std::atan2(f.x(), across), std::atan2(-f.y(), -f.z())}, {}};
   // Within 1e+-100 the squares neither underflow nor overflow, so the ratios keep full precision;
   // the comparisons are false for NaN, and `across` > 0 keeps the roll's ratios defined.

@@ -133,6 +133,31 @@ TEST(AttitudeHeading, HeadingFromTheTiltRatiosIsAsAccurateAsFromTheAnglesSincos)
   EXPECT_LT(std::abs(rms_ratio - rms_sincos), 0.02 * rms_sincos);
 }
 
+// sqrt(f_y^2 + f_z^2) instead of hypot where the squares can neither underflow nor overflow: the
+// pitch within 2 ulp of hypot's; outside that range (and for NaN or infinity) hypot's, bit for bit.
+TEST(AttitudeHeading, PitchFromTheSquareRootIsHypotsToTwoUlpAndHypotsOutsideItsRange) {
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), log_g(-3.0, 3.0);
+  double worst_ulp = 0;
+  for (int i = 0; i < 200000; ++i) {
+    Eigen::Vector3d f(unit(rng), unit(rng), unit(rng));
+    f *= std::pow(10.0, log_g(rng));
+    const double by_hypot = std::atan2(f.x(), std::hypot(f.y(), f.z()));
+    const double pitch = hm::tilt_from_specific_force(f).pitch_rad;
+    const double ulp = std::abs(std::nextafter(by_hypot, 10.0) - by_hypot);
+    worst_ulp = std::max(worst_ulp, std::abs(pitch - by_hypot) / ulp);
+  }
+  std::printf("pitch through sqrt against hypot, 200000 vectors: worst %.2f ulp\n", worst_ulp);
+  EXPECT_LE(worst_ulp, 2.0);
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  const auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
+  for (const Eigen::Vector3d& f : {Eigen::Vector3d(1, 1e-120, -1e-120), Eigen::Vector3d(1e300, 1e160, 1e160),
+                                   Eigen::Vector3d(0.5, nan, inf), Eigen::Vector3d(0.5, inf, -1), Eigen::Vector3d(0.5, 0, 0)}) {
+    EXPECT_EQ(bits(hm::tilt_from_specific_force(f).pitch_rad), bits(std::atan2(f.x(), std::hypot(f.y(), f.z()))))
+        << f.transpose();
+  }
+}
+
 // Where the ratios are not defined (on the vertical the roll is arbitrary; zero, NaN, infinite) or
 // would lose precision (squares that underflow or overflow), the sines and cosines are the angles'
 // own, bit for bit, as before the ratios.
