@@ -30,9 +30,10 @@ std::string permission_hint(const std::string& path) {
 }
 
 // One attribute into a stack buffer: no allocation, so the reopen path in the loop may use it.
-// Returns 0 or the errno of what failed (ENODATA for an empty read).
-int read_small_file(const char* path, char* buffer, std::size_t size) {
-  const int fd = ::open(path, O_RDONLY | O_CLOEXEC);
+// `name` relative to an open device folder (the reopen path), or AT_FDCWD and a path. Returns 0
+// or the errno of what failed (ENODATA for an empty read).
+int read_small_file_at(int folder_fd, const char* name, char* buffer, std::size_t size) {
+  const int fd = ::openat(folder_fd, name, O_RDONLY | O_CLOEXEC);
   if (fd < 0) return errno;
   const ssize_t n = ::pread(fd, buffer, size - 1, 0);
   const int read_errno = errno;
@@ -41,6 +42,10 @@ int read_small_file(const char* path, char* buffer, std::size_t size) {
   if (n == 0) return ENODATA;
   buffer[n] = '\0';
   return 0;
+}
+
+int read_small_file(const char* path, char* buffer, std::size_t size) {
+  return read_small_file_at(AT_FDCWD, path, buffer, size);
 }
 
 // A whole decimal number and nothing but trailing white space (sysfs ends lines with '\n').
@@ -66,18 +71,6 @@ bool parse_integer(const char* text, long long& out) {
   return true;
 }
 
-// The same, for an attribute named relative to an open device folder (the reopen path).
-int read_small_file_at(int folder_fd, const char* name, char* buffer, std::size_t size) {
-  const int fd = ::openat(folder_fd, name, O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return errno;
-  const ssize_t n = ::pread(fd, buffer, size - 1, 0);
-  const int read_errno = errno;
-  ::close(fd);
-  if (n < 0) return read_errno;
-  if (n == 0) return ENODATA;
-  buffer[n] = '\0';
-  return 0;
-}
 
 // The attribute's name: the tail of a path built at start-up (no copy).
 const char* file_name(const std::string& path) {
