@@ -29,6 +29,15 @@ constexpr double kTiltRateTolerance_dps = 1.0;
 constexpr double kSustainedTurnTau_s = 10.0;
 constexpr double kSustainedTurnTolerance_dps = 0.6;
 constexpr double kAligningCompassTurn_dps = 0.5;
+// 10 s, as the turn it must tell apart: shorter, a roll-in's bank (read as level by the
+// accelerometer) trips it before the turn is seen (tried at 3 s: three turn tests failed). A
+// filter running away at 1.5 deg/s is then 15 deg past the average when caught.
+constexpr double kLevelCheckTau_s = 10.0;
+constexpr double kLevelCheckLateral_rad = 10.0 * kRadPerDeg;
+// Along the axis a take-off run (0.25-0.3 g for half a minute: 14-17 deg over 10 s) and speed
+// changes are real accelerations: only a filter far gone is caught there.
+constexpr double kLevelCheckAlong_rad = 20.0 * kRadPerDeg;
+constexpr double kLevelCheckNorm_g = 0.05;
 // Mahony gains (1/s): fast while aligning, then slow enough that short accelerations the weights
 // miss move the attitude little (tau = 1 / kp = 5 s); bias integrators critically damped on tilt
 // (sqrt(ki) = 0.1 rad/s) and near it on heading (0.045 rad/s).
@@ -186,6 +195,7 @@ void Ahrs::restart(const AttitudeSolution& s) {
   refused_drift_sigma_rad_s_ = -1.0;
   turn_rate_lp_rad_s_ = 0.0;
   tilt_rate_lp_rad_s_.setZero();
+  gravity_nav_lp_ = Eigen::Vector3d(0, 0, 1);  // the filter starts from the accelerometer's tilt
   aligned_s_ = 0.0;
   attitude_aligned_ = false;
   heading_aligned_ = false;
@@ -411,6 +421,8 @@ void Ahrs::process(AttitudeSolution& s) {
   // chain's turn gate must be quiet too.
   double w_turn = 1.0;
   bool turn_seen_while_aligning = false;
+  double gyro_turn_dps = 0.0;       // the rate about the vertical over 10 s
+  double confirmed_turn_dps = 0.0;  // ... as far as the compass agrees
   if (!have_airspeed) {
     const double initial_rad_s = deg_to_rad(config_.gyro_bias_initial_dps);
     const double aligning_sigma_rad_s =
@@ -441,8 +453,8 @@ void Ahrs::process(AttitudeSolution& s) {
     // the gyro's vertical rate and not the compass (taken for a turn it kept gravity out while the
     // attitude ran away: measured, 32 deg), and turbulence's noise on the compass heading does
     // not turn the gyro.
-    const double gyro_turn_dps = rad_to_deg(sustained_turn_lp_rad_s_);
-    const double confirmed_turn_dps =
+    gyro_turn_dps = rad_to_deg(sustained_turn_lp_rad_s_);
+    confirmed_turn_dps =
         compass_turn_lp_deg_s_ * gyro_turn_dps > 0.0 ? std::min(std::abs(compass_turn_lp_deg_s_), std::abs(gyro_turn_dps)) : 0.0;
     if (attitude_aligned_) {
       w_turn *= std::clamp(1.0 - confirmed_turn_dps / (kSustainedTurnTolerance_dps + 3.0 * rad_to_deg(vertical_bias_sigma)),
@@ -499,6 +511,40 @@ void Ahrs::process(AttitudeSolution& s) {
     restart(s);
     fallback(s);
     return;
+  }
+
+  // The averaged accelerometer against the filter's level (aligned, no airspeed). Over 10 s gusts,
+  // rocking and speed changes average down; a turn does not (its centripetal acceleration), so
+  // a turn is left alone. Across the body's lateral axis 10 deg; along it 20 deg (a take-off
+  // run's or a speed change's acceleration is along it). Beyond that the filter, not the
+  // accelerometer, is what is wrong -- measured: aligned with the vertical bias 1.2 deg/s off (uncalibrated MEMS, 190
+  // mG of hard iron, a gusty cruise), gravity was kept out as a roll rate and a turn, and the
+  // attitude ran to 32 deg off, valid. It starts again.
+  if (acc_usable) {
+    const Eigen::Vector3d down_nav = q_before * (-acc_lp_g_.normalized());
+    gravity_nav_lp_ += lowpass_alpha(dt_s, kLevelCheckTau_s) * (down_nav - gravity_nav_lp_);
+  }
+  if (attitude_aligned_ && !have_airspeed && acc_usable && std::abs(acc_norm_slow_g_ - 1.0) < kLevelCheckNorm_g) {
+    // A turn: one the compass confirms, or one no vertical bias the filter still allows for
+    // explains (a steep turn's compass heading, compensated with the accelerometer's level, says
+    // little).
+    const bool turn_seen =
+        confirmed_turn_dps > kAligningCompassTurn_dps ||
+        std::abs(gyro_turn_dps) > kAligningCompassTurn_dps + 3.0 * rad_to_deg(vertical_bias_sigma);
+    const Eigen::Vector3d lateral_nav = q_before * Eigen::Vector3d::UnitY();
+    const Eigen::Vector3d forward_nav = q_before * Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d lateral_horizontal(lateral_nav.x(), lateral_nav.y(), 0.0);
+    const Eigen::Vector3d forward_horizontal(forward_nav.x(), forward_nav.y(), 0.0);
+    const bool off_lateral = lateral_horizontal.norm() > 0.5 && std::abs(gravity_nav_lp_.dot(lateral_horizontal.normalized())) >
+                                                                    std::sin(kLevelCheckLateral_rad);
+    const bool off_along = forward_horizontal.norm() > 0.5 && std::abs(gravity_nav_lp_.dot(forward_horizontal.normalized())) >
+                                                                  std::sin(kLevelCheckAlong_rad);
+    if (!turn_seen && (off_lateral || off_along)) {
+      ++counters_.level_disagreements;
+      restart(s);
+      fallback(s);
+      return;
+    }
   }
 
   // Heading: slaved while the magnetometer is trustworthy -- no sensor fault, the compass chain's

@@ -31,6 +31,7 @@ class Ahrs final : public Runnable {
     std::uint32_t field_drift_refused = 0;       // windows whose drift failed the gate (the field moved)
     std::uint32_t field_drift_reopened = 0;      // two alike in a row: the bias variance raised and used
     std::uint32_t compass_disagreements = 0;     // the compass left the gyro-carried heading: slaving refused
+    std::uint32_t level_disagreements = 0;       // the averaged accelerometer 10 deg off the filter's level: realigned
   };
 
   // Its config: [ahrs], [attitude] (pitch limit), [monitor] (the hold before slaving again).
@@ -105,6 +106,7 @@ class Ahrs final : public Runnable {
   double sustained_turn_lp_rad_s_ = 0.0;  // the rate about the vertical over 10 s: a gentle turn, not gust yaw
   double compass_turn_lp_deg_s_ = 0.0;    // the compass chain's heading rate over 10 s (while aligning)
   double aligning_turn_hold_s_ = 0.0;     // > 0: a turn seen while aligning, the fallback invalid
+  Eigen::Vector3d gravity_nav_lp_{0, 0, 1};  // the accelerometer's down in the filter's NED, over 10 s
   double aligned_s_ = 0.0;           // gravity-aided time since the last (re)start
   bool attitude_aligned_ = false;
   bool heading_aligned_ = false;

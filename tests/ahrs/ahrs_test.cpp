@@ -697,6 +697,41 @@ TEST(Ahrs, AGyroBiasTheFilterGotWrongIsCaughtByTheMagnetometerAndTheFilterRealig
   }
 }
 
+// A bias the filter got wrong where the magnetometer cannot say (here: its field flagged
+// disturbed) and the roll rate it makes keeps gravity out (above 1 deg/s the roll-rate weight is
+// 0): the attitude runs away on the gyro. The averaged accelerometer, 10 deg across the lateral
+// axis from the filter's level (over 10 s) with no turn seen, restarts the alignment; without a bias the
+// check stays quiet. (Measured on a flight: an uncalibrated MEMS head in a gusty cruise, valid
+// and 32 deg off before.)
+TEST(Ahrs, AFilterThatLeftTheAveragedLevelStartsAgain) {
+  for (const double step_dps : {0.0, 1.5}) {
+    NodeConfig config;
+    SolutionQueue in, out;
+    Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+    AttitudeSolution s;
+    double t = align_level(ahrs, s);
+    ASSERT_TRUE(ahrs.attitude_aligned());
+    double worst_valid_roll_deg = 0.0;
+    for (const double start = t; t < start + 40.0; t += 0.01) {
+      s = level_solution(t, {step_dps, 0, 0});  // the body does not roll
+      s.flags |= flag::kMagDisturbance;         // the field says nothing
+      ahrs.process(s);
+      if (s.attitude_valid) worst_valid_roll_deg = std::max(worst_valid_roll_deg, std::abs(s.roll_deg));
+    }
+    std::printf("x bias step %.1f deg/s, field unusable: %u restarts on the averaged level, worst valid roll %.2f deg\n",
+                step_dps, ahrs.counters().level_disagreements, worst_valid_roll_deg);
+    if (step_dps == 0.0) {
+      EXPECT_EQ(ahrs.counters().level_disagreements, 0u);
+      EXPECT_LT(worst_valid_roll_deg, 0.1);
+    } else {
+      EXPECT_GE(ahrs.counters().level_disagreements, 1u);
+      // Caught at 10 deg on the 10 s average, which lags a 1.5 deg/s runaway by 15 deg; without the
+      // check it ran on to 60 deg, valid.
+      EXPECT_LT(worst_valid_roll_deg, 25.0);
+    }
+  }
+}
+
 // The other reason the field and the gyro can disagree: the field itself stepped (a load switched
 // on near the sensor, uncalibrated so nothing flags it). The step lands in one window; the field
 // then stays put in the body and the next window agrees. The gyro's attitude is kept.

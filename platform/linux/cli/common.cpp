@@ -11,9 +11,9 @@ std::string ahrs_summary(const Ahrs::Counters& c) {
   char line[400];
   std::snprintf(line, sizeof line,
                 "AHRS: %u alignments (%u after a gyro/field disagreement, %u gaps), %u gyro-fault samples, %u gravity "
-                "directions refused; field-drift bias updates %u, refused %u, reopened %u; compass disagreements %u",
+                "directions refused; field-drift bias updates %u, refused %u, reopened %u; compass disagreements %u; realigned on the averaged level %u",
                 c.alignments, c.gyro_field_disagreements, c.gaps, c.gyro_fault_samples, c.gravity_rejected_samples,
-                c.field_drift_updates, c.field_drift_refused, c.field_drift_reopened, c.compass_disagreements);
+                c.field_drift_updates, c.field_drift_refused, c.field_drift_reopened, c.compass_disagreements, c.level_disagreements);
   return line;
 }
 
