@@ -28,7 +28,7 @@ constexpr double kTiltRateTau_s = 1.0;
 constexpr double kTiltRateTolerance_dps = 1.0;
 constexpr double kSustainedTurnTau_s = 10.0;
 constexpr double kSustainedTurnTolerance_dps = 0.6;
-constexpr double kAligningCompassTurn_dps = 0.5;
+constexpr double kConfirmedTurn_dps = 0.5;  // a turn the gyro and the compass both see over 10 s
 // 10 s, as the turn it must tell apart: shorter, a roll-in's bank (read as level by the
 // accelerometer) trips it before the turn is seen (tried at 3 s: three turn tests failed). A
 // filter running away at 1.5 deg/s is then 15 deg past the average when caught.
@@ -77,13 +77,14 @@ constexpr int kFieldWindowsMissedToRealign = 2;
 // of pitch bias and published a valid attitude 9.9 deg off and a valid free heading 20 deg off.
 // Without a calibration the iron is unknown: hard iron up to the size of the Earth's field (what
 // the calibrator accepts) turns with the body and reads as a rate of up to the rotation itself, so
-// the allowance is the whole rotation's slope and only windows that stay within 5 deg of their
-// start are used (straight flight, gusts, rest -- where the learned-acceleration bias builds up);
-// a turn's window says nothing about the bias there.
+// the allowance is the whole rotation (a turn's window then says next to nothing: straight
+// flight, gusts and rest are where it measures), the floor is higher, and the update waits for
+// the alignment (process()).
 constexpr double kFieldDriftWindow_s = 5.0;
 constexpr double kFieldDriftIronShare = 0.02;
 constexpr double kFieldDriftUncalibratedIronShare = 1.0;
 constexpr double kFieldDriftFloor_rad_s = 0.01 * kRadPerDeg;
+constexpr double kFieldDriftUncalibratedFloor_rad_s = 0.03 * kRadPerDeg;
 // A MEMS gyro's scale factor and axis misalignment (0.5 %: the simulator's MEMS preset) turn the
 // carried-back field by that share of the rotation; a window that turns further than 45 deg from
 // its start (hand-held motion, aerobatics -- a rate-one turn is 15 deg) is not used.
@@ -283,7 +284,7 @@ void Ahrs::field_drift_update(const Eigen::Vector3d& field_G, const Eigen::Vecto
   if (w.t_s < kFieldDriftWindow_s) return;
 
   const double iron_share = calibrated ? kFieldDriftIronShare : kFieldDriftUncalibratedIronShare;
-  const double floor_rad_s = calibrated ? kFieldDriftFloor_rad_s : 0.03 * kRadPerDeg;
+  const double floor_rad_s = calibrated ? kFieldDriftFloor_rad_s : kFieldDriftUncalibratedFloor_rad_s;
   if (w.excursion_rad > kFieldDriftMaxExcursion_rad) {  // hand-held or aerobatic: no measurement worth having
     w.t_s = -1.0;
     refused_drift_sigma_rad_s_ = -1.0;
@@ -401,18 +402,23 @@ void Ahrs::process(AttitudeSolution& s) {
   const Eigen::Vector3d horizontal_rate = rate - predicted_down * predicted_down.dot(rate);
   tilt_rate_lp_rad_s_ += lowpass_alpha(dt_s, kTiltRateTau_s) * (horizontal_rate - tilt_rate_lp_rad_s_);
   const double w_norm = std::clamp(1.0 - std::abs(acc_norm_lp_g_ - 1.0) / config_.accel_tolerance_g, 0.0, 1.0);
-  // The field measures the gyro bias (field_drift_update) only through the MEKF and only when the
-  // magnetometer is calibrated: uncorrected hard iron turns with the body and reads as a rate.
+  // The field measures the gyro bias (field_drift_update) through the MEKF: calibrated from
+  // start-up, uncalibrated once aligned (with the whole rotation as its allowance for iron) -- so
+  // only a calibrated field narrows the aligning turn tolerance below.
   const bool calibrated = (s.flags & flag::kUncalibrated) == 0;
   const bool field_drift_on = config_.filter == AhrsFilterKind::kMekf;
   const bool field_measures_bias = field_drift_on && calibrated;
   // Until the slaving (or the field drift) has measured the bias about the vertical, a rate the
   // bias could explain is not a turn (else an unknown bias would keep the heading from ever being
   // slaved, and the filter from ever aligning).
+  const ahrs::MekfFilter::Matrix6& covariance = mekf_.covariance();  // used only before this sample's update
+  // sigma about the vertical of the MEKF's angle (top left) or bias (bottom right) block
+  auto vertical_sigma = [&](const Eigen::Matrix3d& block) {
+    return std::sqrt(std::max(0.0, predicted_down.dot(block * predicted_down)));
+  };
   const double vertical_bias_sigma =
-      config_.filter == AhrsFilterKind::kMekf
-          ? std::sqrt(std::max(0.0, predicted_down.dot(mekf_.covariance().bottomRightCorner<3, 3>() * predicted_down)))
-          : (heading_aligned_ ? 0.0 : deg_to_rad(config_.gyro_bias_initial_dps));
+      config_.filter == AhrsFilterKind::kMekf ? vertical_sigma(covariance.bottomRightCorner<3, 3>())
+                                              : (heading_aligned_ ? 0.0 : deg_to_rad(config_.gyro_bias_initial_dps));
   // Turning: from the gyro's rate about the vertical. While aligning the bias may not be known yet
   // and would read as a turn, so the tolerance is widened by three sigma of the vertical bias (the
   // MEKF's own when a calibrated magnetometer measures it -- within seconds, and a turn flown then
@@ -459,7 +465,7 @@ void Ahrs::process(AttitudeSolution& s) {
     if (attitude_aligned_) {
       w_turn *= std::clamp(1.0 - confirmed_turn_dps / (kSustainedTurnTolerance_dps + 3.0 * rad_to_deg(vertical_bias_sigma)),
                            0.0, 1.0);
-    } else if (confirmed_turn_dps > kAligningCompassTurn_dps) {
+    } else if (confirmed_turn_dps > kConfirmedTurn_dps) {
       // ... and while aligning (the bias unknown) a turn both confirm is a turn, whatever the
       // gyro's unknown bias. Aligned in a 1.5 deg/s turn the filter took the bank for level
       // and the turn for a bias: valid and 22 deg off (measured). The compass-only solution
@@ -517,9 +523,9 @@ void Ahrs::process(AttitudeSolution& s) {
   // rocking and speed changes average down; a turn does not (its centripetal acceleration), so
   // a turn is left alone. Across the body's lateral axis 10 deg; along it 20 deg (a take-off
   // run's or a speed change's acceleration is along it). Beyond that the filter, not the
-  // accelerometer, is what is wrong -- measured: aligned with the vertical bias 1.2 deg/s off (uncalibrated MEMS, 190
-  // mG of hard iron, a gusty cruise), gravity was kept out as a roll rate and a turn, and the
-  // attitude ran to 32 deg off, valid. It starts again.
+  // accelerometer, is what is wrong -- measured: aligned with the vertical bias 1.2 deg/s off
+  // (uncalibrated MEMS, 190 mG of hard iron, a gusty cruise), gravity was kept out as a roll rate
+  // and a turn, and the attitude ran to 32 deg off, valid. It starts again.
   if (acc_usable) {
     const Eigen::Vector3d down_nav = q_before * (-acc_lp_g_.normalized());
     gravity_nav_lp_ += lowpass_alpha(dt_s, kLevelCheckTau_s) * (down_nav - gravity_nav_lp_);
@@ -529,8 +535,8 @@ void Ahrs::process(AttitudeSolution& s) {
     // explains (a steep turn's compass heading, compensated with the accelerometer's level, says
     // little).
     const bool turn_seen =
-        confirmed_turn_dps > kAligningCompassTurn_dps ||
-        std::abs(gyro_turn_dps) > kAligningCompassTurn_dps + 3.0 * rad_to_deg(vertical_bias_sigma);
+        confirmed_turn_dps > kConfirmedTurn_dps ||
+        std::abs(gyro_turn_dps) > kConfirmedTurn_dps + 3.0 * rad_to_deg(vertical_bias_sigma);
     const Eigen::Vector3d lateral_nav = q_before * Eigen::Vector3d::UnitY();
     const Eigen::Vector3d forward_nav = q_before * Eigen::Vector3d::UnitX();
     const Eigen::Vector3d lateral_horizontal(lateral_nav.x(), lateral_nav.y(), 0.0);
@@ -561,9 +567,9 @@ void Ahrs::process(AttitudeSolution& s) {
   }
   bool trusted = magnetometer_ok && slaving_quiet_s_ >= hold_time_s_;
   double heading_meas_rad = 0.0;
+  const ahrs::Euler euler_before = ahrs::euler_from(q_before);
   if (trusted) {
-    const ahrs::Euler e = ahrs::euler_from(q_before);
-    const heading_math::Tilt tilt{e.pitch_rad, e.roll_rad};
+    const heading_math::Tilt tilt{euler_before.pitch_rad, euler_before.roll_rad};
     double heading_deg = heading_math::heading_deg(heading_math::horizontal_field(s.mag_cal_G, tilt));
     if (calibration_ != nullptr && calibration_->active().deviation.any()) {
       heading_deg = calibration_->active().deviation.corrected_deg(heading_deg);
@@ -578,7 +584,7 @@ void Ahrs::process(AttitudeSolution& s) {
   // where the monitor cannot see it. It is not slaved to; uncalibrated, the heading is invalid
   // while it disagrees (the node knows now that the compass deviates and not by how much).
   if (trusted && attitude_aligned_ && heading_aligned_) {
-    const double innovation_rad = ahrs::wrap_pi(heading_meas_rad - ahrs::euler_from(q_before).heading_rad);
+    const double innovation_rad = ahrs::wrap_pi(heading_meas_rad - euler_before.heading_rad);
     if (!compass_disagree_started_) {
       compass_disagree_lp_rad_ = innovation_rad;
       compass_disagree_started_ = true;
@@ -586,9 +592,7 @@ void Ahrs::process(AttitudeSolution& s) {
       compass_disagree_lp_rad_ += lowpass_alpha(dt_s, kCompassDisagreeTau_s) * (innovation_rad - compass_disagree_lp_rad_);
     }
     const double heading_sigma_rad =
-        config_.filter == AhrsFilterKind::kMekf
-            ? std::sqrt(std::max(0.0, predicted_down.dot(mekf_.covariance().topLeftCorner<3, 3>() * predicted_down)))
-            : 0.0;
+        config_.filter == AhrsFilterKind::kMekf ? vertical_sigma(covariance.topLeftCorner<3, 3>()) : 0.0;
     const bool disagrees = std::abs(compass_disagree_lp_rad_) > kCompassDisagreeGate_rad + 3.0 * heading_sigma_rad;
     if (disagrees && !compass_disagrees_) ++counters_.compass_disagreements;
     compass_disagrees_ = disagrees;
@@ -601,7 +605,9 @@ void Ahrs::process(AttitudeSolution& s) {
   in.have_heading = slaving;
   in.heading_rad = heading_meas_rad;
   filter_update(in);
-  field_drift_update(s.mag_cal_G, rate, dt_s, field_drift_on && (calibrated || attitude_aligned_) && magnetometer_ok && s.mag_cal_G.norm() > 1e-9, calibrated);
+  const bool drift_field_usable =
+      field_drift_on && (calibrated || attitude_aligned_) && magnetometer_ok && s.mag_cal_G.norm() > 1e-9;
+  field_drift_update(s.mag_cal_G, rate, dt_s, drift_field_usable, calibrated);
   if (trusted && attitude_aligned_ && !heading_aligned_) {
     snap_heading(heading_meas_rad);
     heading_aligned_ = true;

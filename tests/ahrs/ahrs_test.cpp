@@ -44,6 +44,15 @@ double align_level(Ahrs& ahrs, AttitudeSolution& s) {
   return t;
 }
 
+// A default AHRS, aligned level (align_level) and ready to fly on from `t_s`.
+struct AlignedAhrs {
+  NodeConfig config;
+  SolutionQueue in, out;
+  Ahrs ahrs{config.ahrs, config.attitude, config.monitor, in, out};
+  AttitudeSolution s;
+  double t_s = align_level(ahrs, s);
+};
+
 }  // namespace
 
 TEST(AhrsFilters, EulerAnglesSurviveTheQuaternionRoundTrip) {
@@ -673,11 +682,10 @@ TEST(AhrsFlight, ATurnFlownWhileAligningIsNeverShownAsAValidWrongAttitude) {
 // realigns; the same flight without the step is not disturbed.
 TEST(Ahrs, AGyroBiasTheFilterGotWrongIsCaughtByTheMagnetometerAndTheFilterRealigns) {
   for (const double step_dps : {0.0, 2.5}) {
-    NodeConfig config;
-    SolutionQueue in, out;
-    Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
-    AttitudeSolution s;
-    double t = align_level(ahrs, s);
+    AlignedAhrs a;
+    Ahrs& ahrs = a.ahrs;
+    AttitudeSolution& s = a.s;
+    double t = a.t_s;
     ASSERT_TRUE(ahrs.attitude_aligned());
     double caught_after_s = -1.0;
     for (const double start = t; t < start + 20.0; t += 0.01) {
@@ -705,11 +713,10 @@ TEST(Ahrs, AGyroBiasTheFilterGotWrongIsCaughtByTheMagnetometerAndTheFilterRealig
 // and 32 deg off before.)
 TEST(Ahrs, AFilterThatLeftTheAveragedLevelStartsAgain) {
   for (const double step_dps : {0.0, 1.5}) {
-    NodeConfig config;
-    SolutionQueue in, out;
-    Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
-    AttitudeSolution s;
-    double t = align_level(ahrs, s);
+    AlignedAhrs a;
+    Ahrs& ahrs = a.ahrs;
+    AttitudeSolution& s = a.s;
+    double t = a.t_s;
     ASSERT_TRUE(ahrs.attitude_aligned());
     double worst_valid_roll_deg = 0.0;
     for (const double start = t; t < start + 40.0; t += 0.01) {
