@@ -136,7 +136,10 @@ struct AhrsConfig {                // components/ahrs: runs when a gyro is prese
   bool operator==(const AhrsConfig&) const = default;
 };
 
-struct SimConfig {                 // the built-in simulator (platform/sim)
+// The built-in simulator's settings (platform/sim, the [sim] section). The simulator is a sensor
+// port, not a component: only SimSensorPort (which copies this section) and the command line
+// read it; no component and not the topology is given it.
+struct SimConfig {
   double field_total_G = 0.5;      // Earth field strength
   double dip_deg = 60.0;           // inclination, down positive
   double declination_deg = 0.0;    // rotates the field's horizontal part east of true north
@@ -277,6 +280,9 @@ struct BridgeConfig {
   bool operator==(const BridgeConfig&) const = default;
 };
 
+// The whole file as parsed, held by the command line (and tests). The node is built from its
+// sections: each component is constructed from its own and copies it; the topology, the
+// sensor ports and the simulator keep only the sections they read, never a whole NodeConfig.
 struct NodeConfig {
   FrameConfig frame;
   BudgetConfig budget;

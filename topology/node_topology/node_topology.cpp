@@ -43,36 +43,35 @@ std::span<const std::uint32_t> NodeTopology::can_receive_ids(const NodeConfig& c
 }
 
 NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
-    : config_(config),
-      calibration_store_(ports.calibration_store),
+    : calibration_store_(ports.calibration_store),
       can_port_(ports.can.port),
-      can_profile_(can_profile_of(config_, ports)),
+      can_profile_(can_profile_of(config, ports)),
       calibration_over_can_(can_profile_ == can::Profile::kCanaerospace),
-      configured_position_(fix_from_config(config_.position)),
-      gps_(make_gps(calibration_over_can_ && ports.can.gps_position, config_, *ports.schedule)),
-      acquisition_(config_.mag, config_.acc, config_.temp, config_.attitude, ports.sensor != nullptr ? &measurement_queue_ : nullptr,
+      configured_position_(fix_from_config(config.position)),
+      gps_(make_gps(calibration_over_can_ && ports.can.gps_position, config, *ports.schedule)),
+      acquisition_(config.mag, config.acc, config.temp, config.attitude, ports.sensor != nullptr ? &measurement_queue_ : nullptr,
                    ports.sensor != nullptr ? nullptr : ports.recording, sample_queue_,
-                   calibration_over_can_ ? &raw_sample_tap_ : nullptr, config_.gyro),
-      attitude_(config_.attitude, ports.calibration_store != nullptr ? *ports.calibration_store
+                   calibration_over_can_ ? &raw_sample_tap_ : nullptr, config.gyro),
+      attitude_(config.attitude, ports.calibration_store != nullptr ? *ports.calibration_store
                          : ports.calibration != nullptr ? *ports.calibration : identity_calibration_,
                 sample_queue_, attitude_queue_),
-      geomagnetic_(config_.geomagnetic, config_.monitor, config_.attitude, ports.geomagnetic_model,
+      geomagnetic_(config.geomagnetic, config.monitor, config.attitude, ports.geomagnetic_model,
                    gps_ ? &*gps_ : ports.position != nullptr ? ports.position : &configured_position_,
                    attitude_queue_, geomagnetic_queue_),
-      monitor_(config_.monitor, geomagnetic_queue_, monitor_queue_),
-      ahrs_(config_.ahrs, config_.attitude, config_.monitor, monitor_queue_, ahrs_queue_,
+      monitor_(config.monitor, geomagnetic_queue_, monitor_queue_),
+      ahrs_(config.ahrs, config.attitude, config.monitor, monitor_queue_, ahrs_queue_,
             ports.calibration_store != nullptr ? static_cast<const CalibrationSource*>(ports.calibration_store)
             : ports.calibration != nullptr ? ports.calibration : &identity_calibration_),
       collector_(*this),
       publisher_(ahrs_queue_, status_, calibration_over_can_ ? &published_solution_tap_ : nullptr),
-      executive_(*ports.schedule, *ports.timer, config_.frame.rate_Hz) {
+      executive_(*ports.schedule, *ports.timer, config.frame.rate_Hz) {
   executive_.set_timing_every(ports.budget_timing_every);
-  const BudgetConfig& b = config_.budget;
+  const BudgetConfig& b = config.budget;
   if (ports.calibration_store != nullptr) {
     executive_.add_task("calibration_store", *ports.calibration_store, b.calibration_store_us);
   }
   if (ports.sensor != nullptr) {
-    sequencer_.emplace(config_.set_reset, config_.mag, *ports.sensor, *ports.schedule, measurement_queue_);
+    sequencer_.emplace(config.set_reset, config.mag, *ports.sensor, *ports.schedule, measurement_queue_);
     executive_.add_task("set_reset_sequencer", *sequencer_, b.set_reset_sequencer_us);
   }
   executive_.add_task("sensor_acquisition", acquisition_, b.sensor_acquisition_us);
@@ -92,9 +91,9 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
   // asked), the node services as a task; with CANaerospace also the GPS input and the
   // calibration service (its worker thread starts now, at start-up).
   const int divisor = std::max(1, ports.can.output_divisor);
-  const auto node_id = static_cast<std::uint8_t>(config_.can.node_id);
+  const auto node_id = static_cast<std::uint8_t>(config.can.node_id);
   can_publisher_.emplace(*can_profile_, node_id, *ports.can.port, *ports.schedule, executive_.period_ns() * divisor,
-                         config_.gyro.present);
+                         config.gyro.present);
   SolutionSinkPort* can_sink = &*can_publisher_;
   if (ports.can.measure_latency) can_sink = &latency_probe_.emplace(*can_publisher_, *ports.schedule);
   publisher_.add_sink(*can_sink, divisor);
@@ -102,7 +101,7 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
   executive_.add_task("can_node_services", *node_services_, b.can_node_services_us);
   if (!calibration_over_can_) return;
   if (gps_) node_services_->add_consumer(*gps_);
-  calibration_service_.emplace(config_.monitor, config_.attitude, node_id, published_solution_tap_, raw_sample_tap_,
+  calibration_service_.emplace(config.monitor, config.attitude, node_id, published_solution_tap_, raw_sample_tap_,
                                ports.calibration_store);
   node_services_->add_extension(*calibration_service_);
   executive_.add_task("can_calibration", *calibration_service_, b.can_calibration_us);

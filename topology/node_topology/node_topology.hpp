@@ -140,7 +140,8 @@ class NodeTopology {
     NodeTopology& node_;
   };
 
-  NodeConfig config_;
+  // No copy of the NodeConfig is kept: each component copies its own sections at construction,
+  // so the simulator's, the IIO ports' and the command line's settings never reach the node.
   CalibrationStore* calibration_store_;
   CanPort* can_port_;
   std::optional<can::Profile> can_profile_;  // set when the node has a CAN side
