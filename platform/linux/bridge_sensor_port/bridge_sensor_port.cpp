@@ -90,7 +90,10 @@ std::optional<BridgeSensorsSpec> parse_bridge_sensors(const std::string& text, c
 }
 
 BridgeSensorPort::BridgeSensorPort(const NodeConfig& config, ClockPort& clock, StrapPort& strap)
-    : config_(config),
+    : attitude_(config.attitude),
+      temp_(config.temp),
+      iio_(config.iio),
+      bridge_(config.bridge),
       clock_(clock),
       strap_(strap),
       tilt_(config, clock),
@@ -115,11 +118,11 @@ BridgeSensorPort::BridgeSensorPort(const NodeConfig& config, ClockPort& clock, S
 BridgeSensorPort::~BridgeSensorPort() { close_adc(); }
 
 bool BridgeSensorPort::open(const std::string& adc_selector, const IioSensorsSpec& tilt) {
-  if (config_.attitude.tilt_sensor != TiltSensorKind::kAccelerometer) {
+  if (attitude_.tilt_sensor != TiltSensorKind::kAccelerometer) {
     error_ = "bridge: the tilt sensor comes from an IIO accelerometer: attitude.tilt_sensor must be \"accelerometer\"";
     return false;
   }
-  if (config_.temp.stuck_count > 0) {
+  if (temp_.stuck_count > 0) {
     // The samples carry a constant temperature (no channel for it yet): a stuck check on it
     // would flag every sample after stuck_count frames.
     error_ = "bridge: there is no temperature channel (the samples carry mag.reference_temp_C), so key "
@@ -127,7 +130,7 @@ bool BridgeSensorPort::open(const std::string& adc_selector, const IioSensorsSpe
     return false;
   }
   std::string list_error;
-  const std::vector<IioDeviceInfo> devices = list_iio_devices(config_.iio.sysfs_root, list_error);
+  const std::vector<IioDeviceInfo> devices = list_iio_devices(iio_.sysfs_root, list_error);
   if (!list_error.empty()) {
     error_ = "ADC: " + list_error;
     return false;
@@ -140,7 +143,7 @@ bool BridgeSensorPort::open(const std::string& adc_selector, const IioSensorsSpe
   }
   adc_id_ = device->id;
   adc_name_ = device->name;
-  const std::string names[3] = {config_.bridge.x_channel, config_.bridge.y_channel, config_.bridge.z_channel};
+  const std::string names[3] = {bridge_.x_channel, bridge_.y_channel, bridge_.z_channel};
   for (int axis = 0; axis < 3; ++axis) {
     Channel& c = channels_[axis];
     c.name = names[axis];
@@ -163,7 +166,7 @@ bool BridgeSensorPort::open(const std::string& adc_selector, const IioSensorsSpe
                     : exists(device->path + "/in_voltage_offset") ? device->path + "/in_voltage_offset"
                                                                   : "";
   }
-  adc_locator_.prepare(config_.iio.sysfs_root, adc_selector, *device);
+  adc_locator_.prepare(iio_.sysfs_root, adc_selector, *device);
   std::snprintf(adc_current_id_.data(), adc_current_id_.size(), "%s", device->id.c_str());
   const int folder_fd = ::open(device->path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (folder_fd < 0) {
@@ -317,7 +320,7 @@ std::vector<std::string> BridgeSensorPort::describe() const {
     std::ostringstream line;
     line << "bridge " << kAxisNames[axis] << ": ADC " << adc_id_ << " (" << adc_name_ << ") in_" << c.name
          << "_raw x " << c.scale_mV << " mV, zero field at " << offset_V_[axis] << " V, "
-         << config_.bridge.sensitivity_V_per_G[axis] << " V/G";
+         << bridge_.sensitivity_V_per_G[axis] << " V/G";
     lines.push_back(line.str());
   }
   for (const std::string& l : tilt_.describe()) lines.push_back(l);

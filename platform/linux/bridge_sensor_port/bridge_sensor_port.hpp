@@ -92,7 +92,11 @@ class BridgeSensorPort final : public SensorPort {
   bool reopen_adc();
   void close_adc();
 
-  NodeConfig config_;
+  // The sections it reads after construction, copied; not the whole NodeConfig.
+  AttitudeConfig attitude_;
+  TempConfig temp_;
+  IioConfig iio_;
+  BridgeConfig bridge_;
   ClockPort& clock_;
   StrapPort& strap_;
   IioSensorPort tilt_;

@@ -430,7 +430,12 @@ std::optional<IioSensorsSpec> parse_iio_sensors(const std::string& list, std::st
 }
 
 IioSensorPort::IioSensorPort(const NodeConfig& config, ClockPort& clock)
-    : config_(config), clock_(clock), reopen_period_ns_(from_seconds(config.iio.reopen_period_s)) {
+    : iio_(config.iio),
+      mag_(config.mag),
+      acc_(config.acc),
+      gyro_(config.gyro),
+      clock_(clock),
+      reopen_period_ns_(from_seconds(config.iio.reopen_period_s)) {
   sensors_[0].role = Role::kMag;
   sensors_[1].role = Role::kAcc;
   sensors_[2].role = Role::kGyro;
@@ -442,19 +447,19 @@ IioSensorPort::~IioSensorPort() {
 
 bool IioSensorPort::open(const IioSensorsSpec& spec) {
   std::string list_error;
-  const std::vector<IioDeviceInfo> devices = list_iio_devices(config_.iio.sysfs_root, list_error);
+  const std::vector<IioDeviceInfo> devices = list_iio_devices(iio_.sysfs_root, list_error);
   if (!list_error.empty()) {
     error_ = list_error;
     return false;
   }
-  if ((!spec.mag.empty() && !open_sensor(sensors_[0], devices, spec.mag, config_.iio.mag_rotation, "iio.mag_rotation")) ||
-      !open_sensor(sensors_[1], devices, spec.acc, config_.iio.acc_rotation, "iio.acc_rotation")) {
+  if ((!spec.mag.empty() && !open_sensor(sensors_[0], devices, spec.mag, iio_.mag_rotation, "iio.mag_rotation")) ||
+      !open_sensor(sensors_[1], devices, spec.acc, iio_.acc_rotation, "iio.acc_rotation")) {
     return false;
   }
   if (!spec.gyro.empty()) {
-    if (!open_sensor(sensors_[2], devices, spec.gyro, config_.iio.gyro_rotation, "iio.gyro_rotation")) return false;
+    if (!open_sensor(sensors_[2], devices, spec.gyro, iio_.gyro_rotation, "iio.gyro_rotation")) return false;
     // One chip, one board position: its accelerometer and gyro cannot be rotated differently.
-    if (sensors_[2].device_id == sensors_[1].device_id && config_.iio.gyro_rotation != config_.iio.acc_rotation) {
+    if (sensors_[2].device_id == sensors_[1].device_id && iio_.gyro_rotation != iio_.acc_rotation) {
       error_ = "ACC and GYRO are one device (" + sensors_[1].device_id + " " + sensors_[1].device_name +
                "): 'iio.acc_rotation' and 'iio.gyro_rotation' must be the same";
       return false;
@@ -505,7 +510,7 @@ bool IioSensorPort::open_sensor(Sensor& s, const std::vector<IioDeviceInfo>& dev
   if (s.role == Role::kGyro) unit = 180.0 / M_PI;                // rad/s -> deg/s
   s.to_body = unit * frd_from_iio() * row_major(rotation) * s.channel.mount;
   for (int axis = 0; axis < 3; ++axis) s.scale_per_lsb[axis] = s.channel.scale[axis] * s.channel.quirk_factor;
-  s.locator.prepare(config_.iio.sysfs_root, selector, *device);
+  s.locator.prepare(iio_.sysfs_root, selector, *device);
   copy_id(s.current_id, device->id.c_str());
   s.configured = true;
   const int folder_fd = ::open(device->path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
@@ -636,9 +641,9 @@ bool IioSensorPort::check_plausible(const SensorSample& sample) {
   std::ostringstream out;
   const Sensor& mag = sensors_[0];
   const double field_G = sample.mag_G.norm();
-  if (mag.configured && !(field_G >= config_.mag.min_field_G && field_G <= config_.mag.max_field_G)) {
+  if (mag.configured && !(field_G >= mag_.min_field_G && field_G <= mag_.max_field_G)) {
     out << "MAG " << mag.device_id << " (" << mag.device_name << ") reads |B| = " << field_G
-        << " G after scaling, outside [" << config_.mag.min_field_G << ", " << config_.mag.max_field_G
+        << " G after scaling, outside [" << mag_.min_field_G << ", " << mag_.max_field_G
         << "] G (mag.min_field_G, mag.max_field_G): not the Earth's field. A wrong in_magn_scale (a driver "
            "whose unit is not gauss: the node knows only the hmc5843 family's 100x quirk), a magnet nearby, or "
            "a dead chip; `strapdown iio list` shows the scale";
@@ -647,9 +652,9 @@ bool IioSensorPort::check_plausible(const SensorSample& sample) {
   }
   const Sensor& acc = sensors_[1];
   const double force_g = sample.acc_g.norm();
-  if (!(force_g >= kMinStartupGravity_g && force_g <= config_.acc.max_g)) {
+  if (!(force_g >= kMinStartupGravity_g && force_g <= acc_.max_g)) {
     out << "ACC " << acc.device_id << " (" << acc.device_name << ") reads |f| = " << force_g
-        << " g after scaling, outside [" << kMinStartupGravity_g << ", " << config_.acc.max_g
+        << " g after scaling, outside [" << kMinStartupGravity_g << ", " << acc_.max_g
         << "] g (at rest it is 1 g): a wrong in_accel_scale (the ABI's unit is m/s^2) or a dead chip";
     error_ = out.str();
     return false;
@@ -657,9 +662,9 @@ bool IioSensorPort::check_plausible(const SensorSample& sample) {
   if (has_gyro()) {
     const Sensor& gyro = sensors_[2];
     const double rate_dps = sample.gyro_dps.cwiseAbs().maxCoeff();
-    if (!(rate_dps <= config_.gyro.max_dps)) {
+    if (!(rate_dps <= gyro_.max_dps)) {
       out << "GYRO " << gyro.device_id << " (" << gyro.device_name << ") reads " << rate_dps
-          << " deg/s on an axis after scaling, beyond gyro.max_dps = " << config_.gyro.max_dps
+          << " deg/s on an axis after scaling, beyond gyro.max_dps = " << gyro_.max_dps
           << ": a wrong in_anglvel_scale (the ABI's unit is rad/s) or a dead chip";
       error_ = out.str();
       return false;

@@ -186,7 +186,12 @@ class IioSensorPort final : public PhysicalSamplePort {
   bool read_vector(Sensor& s, Eigen::Vector3d& out);
   bool check_plausible(const SensorSample& sample);
 
-  NodeConfig config_;
+  // The sections it reads (the device lookup, the plausibility limits at start-up), copied; not
+  // the whole NodeConfig with every other section.
+  IioConfig iio_;
+  MagConfig mag_;
+  AccConfig acc_;
+  GyroConfig gyro_;
   ClockPort& clock_;
   std::array<Sensor, 3> sensors_;
   TimeNs reopen_period_ns_;
