@@ -10,6 +10,7 @@
 
 #include "platform/linux/cli/commands.hpp"
 #include "platform/linux/cli/number_checks.hpp"
+#include "platform/linux/cli/real_sensors.hpp"
 #include "platform/linux/cli/stop_signals.hpp"
 #include "platform/linux/bridge_sensor_port/bridge_sensor_port.hpp"
 #include "platform/linux/gpio_strap/gpio_strap.hpp"
@@ -166,27 +167,14 @@ int record(const RecordArgs& a) {
   bool with_gyro = false;
   if (iio) {
     iio_port.emplace(config, clock);
-    if (!iio_port->open(*spec)) {
-      std::fprintf(stderr, "strapdown record: %s\n", iio_port->error().c_str());
-      return kExitBadInput;
-    }
-    for (const std::string& line : iio_port->describe()) std::fprintf(stderr, "strapdown record: %s\n", line.c_str());
+    if (!open_iio_sensors(*iio_port, *spec, "record")) return kExitBadInput;
     with_gyro = iio_port->has_gyro();
   } else {
     // The note's circuit: the bridges' SET and RESET readings mean nothing alone (each carries
     // the bridge's offset); the node's own sequencer and acquisition turn them into the field,
     // as in `run`, so the file holds what `run` would have fed attitude_heading.
     bridge_port.emplace(config, clock, strap);
-    if (!bridge_port->open(bridge_spec->adc, bridge_spec->tilt)) {
-      std::fprintf(stderr, "strapdown record: %s\n", bridge_port->error().c_str());
-      return kExitBadInput;
-    }
-    if (!strap.open(bridge_spec->strap)) {
-      std::fprintf(stderr, "strapdown record: %s\n", strap.error().c_str());
-      return kExitBadInput;
-    }
-    std::fprintf(stderr, "strapdown record: %s\n", strap.describe().c_str());
-    for (const std::string& line : bridge_port->describe()) std::fprintf(stderr, "strapdown record: %s\n", line.c_str());
+    if (!open_bridge_sensors(*bridge_port, strap, *bridge_spec, "record")) return kExitBadInput;
     with_gyro = bridge_port->has_gyro();
     config.gyro.present = with_gyro;
     chain.emplace(config, *bridge_port, clock);

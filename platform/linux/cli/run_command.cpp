@@ -11,6 +11,7 @@
 #include "platform/linux/cli/commands.hpp"
 #include "platform/linux/cli/number_checks.hpp"
 #include "platform/linux/cli/position_options.hpp"
+#include "platform/linux/cli/real_sensors.hpp"
 #include "platform/linux/cli/sim_options.hpp"
 #include "platform/linux/console_sink.hpp"
 #include "platform/linux/file_storage.hpp"
@@ -153,11 +154,7 @@ int run(const RunArgs& a) {
       return kExitBadInput;
     }
     iio_port.emplace(config, clock);
-    if (!iio_port->open(*spec)) {
-      std::fprintf(stderr, "strapdown run: %s\n", iio_port->error().c_str());
-      return kExitBadInput;
-    }
-    for (const std::string& line : iio_port->describe()) std::fprintf(stderr, "strapdown run: %s\n", line.c_str());
+    if (!open_iio_sensors(*iio_port, *spec, "run")) return kExitBadInput;
     config.gyro.present = iio_port->has_gyro();
     ports.recording = &*iio_port;
   } else if (sensors.rfind("bridge:", 0) == 0) {
@@ -170,17 +167,7 @@ int run(const RunArgs& a) {
       return kExitBadInput;
     }
     bridge_port.emplace(config, clock, strap);
-    if (!bridge_port->open(spec->adc, spec->tilt)) {
-      std::fprintf(stderr, "strapdown run: %s\n", bridge_port->error().c_str());
-      return kExitBadInput;
-    }
-    // The strap is requested once the ADC is known to be there: the port only pulses it later.
-    if (!strap.open(spec->strap)) {
-      std::fprintf(stderr, "strapdown run: %s\n", strap.error().c_str());
-      return kExitBadInput;
-    }
-    std::fprintf(stderr, "strapdown run: %s\n", strap.describe().c_str());
-    for (const std::string& line : bridge_port->describe()) std::fprintf(stderr, "strapdown run: %s\n", line.c_str());
+    if (!open_bridge_sensors(*bridge_port, strap, *spec, "run")) return kExitBadInput;
     config.gyro.present = bridge_port->has_gyro();
     ports.sensor = &*bridge_port;
   } else {
