@@ -380,7 +380,7 @@ void Ahrs::process(AttitudeSolution& s) {
   const Eigen::Vector3d rate = gyro_rad_s - bias_rad_s();
   const Eigen::Quaterniond q_before = attitude();
   const Eigen::Vector3d predicted_down = ahrs::down_in_body(q_before);
-  const bool have_airspeed = config_.airspeed_kt > 0.0;
+  const bool have_airspeed = config_.airspeed_kt > 0.0 && attitude_aligned_;
   Eigen::Vector3d f_g = s.acc_g;
   if (have_airspeed) {
     const Eigen::Vector3d v_body(config_.airspeed_kt * kMsPerKt, 0.0, 0.0);
@@ -483,6 +483,10 @@ void Ahrs::process(AttitudeSolution& s) {
   in.dt_s = dt_s;
   in.gravity_weight = acc_usable ? w_norm * w_turn : 0.0;
   if (acc_usable) in.down_body = -acc_lp_g_.normalized();
+  if (have_airspeed && acc_usable) {
+    in.velocity_over_g_s = Eigen::Vector3d(config_.airspeed_kt * kMsPerKt / kStandardGravity_m_s2, 0.0, 0.0);
+    in.corrected_force_g = acc_lp_g_.norm();
+  }
   bool gravity_rejected = false;
   if (attitude_aligned_ && in.gravity_weight > 0.0) {
     const double tilt_sigma = config_.filter == AhrsFilterKind::kMekf ? mekf_.tilt_sigma_rad() : 0.0;

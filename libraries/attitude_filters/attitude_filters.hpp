@@ -18,6 +18,12 @@ struct FilterInput {
   // Gravity observation, used in proportion to its weight (0: none, 1: full trust).
   Eigen::Vector3d down_body{0, 0, 1};
   double gravity_weight = 0.0;
+  // With the airspeed known, the observation is corrected for the centripetal acceleration
+  // (w - b) x v, so it depends on the bias estimate too: d_meas = d_true - [v' x] db / |f|, with
+  // v' = v / g (s) the body velocity over gravity and |f| the corrected specific force (g). Zero:
+  // no correction made.
+  Eigen::Vector3d velocity_over_g_s{0, 0, 0};
+  double corrected_force_g = 1.0;
   // Heading observation (slaving), when the magnetometer is trustworthy.
   bool have_heading = false;
   double heading_rad = 0.0;

@@ -939,3 +939,41 @@ TEST(AhrsFlight, GentleTurnsHeldForMinutesAreNotLevelledByTheAccelerometer) {
     }
   }
 }
+
+// A gentle turn at cruise speed banks a few degrees, and the accelerometer reads that bank as
+// level: without the airspeed the filter can only weigh gravity down by the turn rate, and at
+// 0.5 deg/s and 140 kt (bank 3.7 deg) it was pulled 4.5 deg off (measured; the README's known
+// limit). With the true airspeed the centripetal acceleration (w - b) x v is taken out -- and
+// since that correction goes through the bias estimate, the gravity observation observes the bias
+// too (H_b = -[v/g x] / |f|). Measured before that term: a configured airspeed made the same turn
+// 12.7 deg off uncalibrated and 51.6 deg calibrated, valid. The correction starts once aligned:
+// before, the vertical bias is unknown, and V times it is a tilt the filter cannot tell apart.
+TEST(AhrsFlight, AKnownAirspeedKeepsTheBankOfAGentleTurnThatTheAccelerometerAloneLevels) {
+  struct Case {
+    double kt, turn_dps, rate_Hz, dip_deg;
+    bool mems;
+  };
+  std::printf("%6s %6s %7s %6s %5s %12s %12s %12s\n", "kt", "turn", "rate", "dip", "mems", "att no TAS", "att TAS",
+              "hdg TAS");
+  for (const Case& c : {Case{140, 0.5, 100, 60, false}, Case{90, -0.5, 100, 60, false}, Case{160, 1, 400, -67, true},
+                        Case{120, -3, 285.7, 67, true}}) {
+    NodeConfig config = gyro_flight_config(c.rate_Hz, c.dip_deg, c.mems);
+    sim::ProfileOptions p;
+    p.kind = sim::ProfileKind::kTurn;
+    p.speed_kt = c.kt;
+    p.turn_rate_deg_s = c.turn_dps;
+    p.straight_s = 40.0;
+    p.turn_s = 120.0;
+    p.roll_rate_deg_s = 5.0;
+    const sim::TurnTimeline tl = *sim::Trajectory(p).turn_timeline();
+    const CruiseAudit without = audit_calibrated(config, p, 20.0, tl.roll_out_end_s + 30.0, nullptr);
+    config.ahrs.airspeed_kt = c.kt;
+    const CruiseAudit with = audit_calibrated(config, p, 20.0, tl.roll_out_end_s + 30.0, nullptr);
+    std::printf("%6.0f %6.1f %7.1f %6.0f %5d %12.3f %12.3f %12.3f\n", c.kt, c.turn_dps, c.rate_Hz, c.dip_deg, c.mems,
+                without.worst_attitude_deg, with.worst_attitude_deg, with.worst_heading_deg);
+    EXPECT_EQ(with.attitude_valid, with.samples) << c.kt << " kt, " << c.turn_dps << " deg/s";
+    EXPECT_EQ(with.heading_valid, with.samples) << c.kt << " kt, " << c.turn_dps << " deg/s";
+    EXPECT_LE(with.worst_attitude_deg, 1.0) << c.kt << " kt, " << c.turn_dps << " deg/s";
+    EXPECT_LE(with.worst_heading_deg, 2.0) << c.kt << " kt, " << c.turn_dps << " deg/s";
+  }
+}
