@@ -100,4 +100,13 @@ struct AttitudeSolution {
   bool heading_true_valid = false; // true heading may be used
 };
 
+// The compass's own heading before the compass swing's deviation correction: the tilt-compensated
+// magnetic heading of attitude_heading as it would read with no swing stored. A swing measures
+// this one (measuring the corrected heading would fit the residual of the residual).
+struct CompassHeading {
+  TimeNs time_ns = 0;
+  double heading_deg = 0.0;  // [0, 360), meaningful only when computable
+  bool computable = false;   // a heading could be computed (no sensor fault, no missing sample, within the pitch limit)
+};
+
 }  // namespace strapdown

@@ -27,5 +27,8 @@ using RawSampleTapQueue = SpscQueue<SensorSample, 4, OverflowPolicy::kReplaceLat
 // output_publisher -> can_calibration_service: the solution as published this frame (what the
 // "at rest" check of a calibration start judges). Replace latest.
 using PublishedSolutionTapQueue = SpscQueue<AttitudeSolution, 4, OverflowPolicy::kReplaceLatest>;
+// attitude_heading -> can_calibration_service: the compass heading without the stored swing
+// deviation (what a compass swing over CAN averages at each point). Replace latest.
+using CompassHeadingTapQueue = SpscQueue<CompassHeading, 4, OverflowPolicy::kReplaceLatest>;
 
 }  // namespace strapdown

@@ -111,7 +111,7 @@ strapdown_test(can_position_input DEPENDS can_position_input can_node_services c
                strapdown_linux strapdown_sim)
 add_dependencies(can_position_input_test geomagnetic_models)
 strapdown_test(can_calibration_service DEPENDS can_calibration_service can_node_services can_publisher
-               calibration_store strapdown_sim)
+               calibration_store attitude_heading strapdown_sim)
 add_executable(can_table_dump can_dbc/can_table_dump.cpp)
 target_link_libraries(can_table_dump PRIVATE can_frames)
 add_test(NAME can_dbc_matches_canmatrix

@@ -36,10 +36,11 @@ const Eigen::Vector3d& VectorLowPass::update(TimeNs time_ns, const Eigen::Vector
 }
 
 AttitudeHeading::AttitudeHeading(const AttitudeConfig& config, const CalibrationSource& calibration,
-                                 SampleQueue& in, SolutionQueue& out)
+                                 SampleQueue& in, SolutionQueue& out, CompassHeadingTapQueue* heading_tap)
     : calibration_(calibration),
       in_(in),
       out_(out),
+      heading_tap_(heading_tap),
       tilt_sensor_(config.tilt_sensor),
       pitch_limit_deg_(config.pitch_limit_deg),
       mag_filter_(config.filter_tau_s, config.max_sample_gap_s),
@@ -61,6 +62,8 @@ void AttitudeHeading::run(const FrameContext& frame) {
     ++counters_.no_sample;
     solve(missing, out);
   }
+  // The tap gets this frame's heading as it was before the deviation correction (solve() keeps it).
+  if (heading_tap_ != nullptr) heading_tap_->push(uncorrected_);
   out_.commit();
   ++counters_.solved;
 }
@@ -130,11 +133,16 @@ void AttitudeHeading::solve(const SensorSample& sample, AttitudeSolution& s) {
   if (std::abs(s.pitch_deg) > pitch_limit_deg_) s.flags |= flag::kPitchLimit;
   const Eigen::Vector2d horizontal = heading_math::horizontal_field(m, tilt.trig);
   double heading = heading_math::heading_deg(horizontal);
+  // Kept before any deviation correction: a compass swing measures the compass without the swing.
+  const double uncorrected_deg = heading;
   // The compass swing's residual deviation, evaluated at the indicated heading (the only one
   // known here). Without a swing the heading is not touched at all: bit-identical to no swing.
   if (cal.deviation.any() && std::isfinite(heading)) heading = cal.deviation.corrected_deg(heading);
   const bool computable = std::isfinite(heading) && s.field_strength_G > 0.0 &&
                           (s.flags & (flag::kMagFaults | flag::kAccFaults | flag::kNoSample | flag::kPitchLimit)) == 0;
+  uncorrected_.time_ns = s.time_ns;
+  uncorrected_.heading_deg = computable ? uncorrected_deg : 0.0;
+  uncorrected_.computable = computable;
   if (computable) {
     s.heading_mag_deg = heading;
     s.heading_rate_deg_s = rate_.update(s.time_ns, heading);

@@ -137,14 +137,19 @@ class VectorLowPass {
 
 class AttitudeHeading final : public Runnable {
  public:
+  // heading_tap: when a compass swing over CAN is wired, every frame's heading before the
+  // deviation correction is copied there (null: not wired, nothing copied).
   AttitudeHeading(const AttitudeConfig& config, const CalibrationSource& calibration, SampleQueue& in,
-                  SolutionQueue& out);
+                  SolutionQueue& out, CompassHeadingTapQueue* heading_tap = nullptr);
   void run(const FrameContext& frame) override;
 
   // One sample to one solution, without the queues (used by tests and tools).
   AttitudeSolution solve(const SensorSample& sample);
   // The same into `s`, every field written (run() builds it in its queue slot: no copy).
   void solve(const SensorSample& sample, AttitudeSolution& s);
+
+  // The last solved sample's heading before the compass swing's deviation correction.
+  const CompassHeading& uncorrected_heading() const { return uncorrected_; }
 
   // Telemetry (the one shape every component has).
   struct Counters {
@@ -158,6 +163,8 @@ class AttitudeHeading final : public Runnable {
   const CalibrationSource& calibration_;
   SampleQueue& in_;
   SolutionQueue& out_;
+  CompassHeadingTapQueue* heading_tap_;
+  CompassHeading uncorrected_{};
   TiltSensorKind tilt_sensor_;
   double pitch_limit_deg_;
   VectorLowPass mag_filter_;

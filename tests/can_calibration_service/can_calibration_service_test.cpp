@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "components/can_calibration_service/can_calibration_service.hpp"
+#include "components/attitude_heading/attitude_heading.hpp"
 #include "libraries/can_frames/can_frames.hpp"
 #include "components/calibration_store/calibration_store.hpp"
 #include "components/can_node_services/can_node_services.hpp"
@@ -38,6 +39,7 @@ struct Rig {
   SensorSample sample;
   PublishedSolutionTapQueue solution_tap;
   RawSampleTapQueue sample_tap;
+  CompassHeadingTapQueue heading_tap;
   std::unique_ptr<CanCalibrationService> cal;
 
   Rig() {
@@ -45,7 +47,7 @@ struct Rig {
     solution.acc_g = {0, 0, -1};
     sample.flags = flag::kNoSample;
     store.load();
-    cal = std::make_unique<CanCalibrationService>(config.monitor, config.attitude, kNode, solution_tap, sample_tap, &store);
+    cal = std::make_unique<CanCalibrationService>(config.monitor, config.attitude, kNode, solution_tap, sample_tap, heading_tap, &store);
     services.add_extension(*cal);
   }
   // Sends one request, returns the response (dlc 0: none).
@@ -282,4 +284,249 @@ TEST(CanCalibrationService, ACommitTheStorageRefusesEndsInFailedAndKeepsTheOldCa
   EXPECT_EQ(result_of(rig.simple(kStatus)), Result::kCommitFailed);
   rig.store.run(FrameContext{});
   EXPECT_FALSE(rig.store.active().calibrated);
+}
+
+// ---- The compass swing over CAN (services 100 method 6, 105, 106; then 102, 103) ----
+namespace {
+// The node's heading chain in miniature for a swing: raw samples through attitude_heading, which
+// applies the store's calibration -- the deviation included -- to the published heading and taps
+// the heading before the deviation for the service. accel_monitor's verdict is the test's: valid
+// at rest, a turn gate while "moving".
+struct SwingRig : Rig {
+  SampleQueue samples_in;
+  SolutionQueue solutions_out;
+  AttitudeHeading attitude{config.attitude, store, samples_in, solutions_out, &heading_tap};
+  TimeNs t_ns = 1;
+  double last_sensed_deg = 0.0;
+
+  explicit SwingRig(bool calibrated = true) {
+    if (!calibrated) return;
+    CalibrationRecord record;
+    record.table.hard_iron_G = {0.08, -0.04, 0.025};  // oriented()'s iron: the compass then reads true
+    record.table.calibrated = true;
+    record.method = CalibrationMethod::kEllipsoid;
+    record.set_sensor("strapdown-0001");
+    EXPECT_EQ(store.commit(record), CommitResult::kOk);
+    store.run(FrameContext{});
+    EXPECT_TRUE(store.active().calibrated);
+  }
+  // One loop frame with the sensor reading this heading (0.01 s on).
+  void frame_at(double sensed_deg, bool moving = false) {
+    last_sensed_deg = sensed_deg;
+    samples_in.push(oriented(sensed_deg, 0, 0, t_ns));
+    attitude.run(FrameContext{0, t_ns, 0.01});
+    AttitudeSolution out;
+    solutions_out.pop_latest(out);
+    out.heading_valid = !moving;
+    if (moving) out.flags |= flag::kTurnGate;
+    solution = out;
+    solution_tap.push(out);
+    cal->run(FrameContext{});
+    t_ns += 10 * kNsPerMs;
+  }
+  // Towed round onto a heading at 30 deg/s (moving), then 3 s still.
+  void tow_to(double sensed_deg) {
+    const double step_deg = std::remainder(sensed_deg - last_sensed_deg, 360.0);
+    const int turning = static_cast<int>(std::ceil(std::abs(step_deg) / 0.3));
+    const double from_deg = last_sensed_deg;
+    for (int i = 1; i <= turning; ++i) frame_at(from_deg + step_deg * i / turning, /*moving=*/true);
+    for (int i = 0; i < 300; ++i) frame_at(sensed_deg);
+  }
+  CanFrame point(double heading_deg, double average_s) {
+    const auto h = static_cast<std::uint16_t>(std::lround(heading_deg * 100.0));
+    const auto a = static_cast<std::uint16_t>(std::lround(average_s * 10.0));
+    // USHORT2, big-endian as CANaerospace: SwingHeading 39|16 x0.01 deg, SwingAverageTime 55|16 x0.1 s
+    return ask({kNode, can::data_type::kUshort2, kSwingPoint, 0, static_cast<std::uint8_t>(h >> 8),
+                static_cast<std::uint8_t>(h & 0xFF), static_cast<std::uint8_t>(a >> 8), static_cast<std::uint8_t>(a & 0xFF)});
+  }
+  SwingStatus swing_query() { return decode_swing_status(simple(kSwingPoint).data.data()); }
+};
+
+// What the compass reads at a magnetic heading: 1.5 deg lubber line, 2 deg of fore-and-aft
+// iron, 1 deg of soft iron (the deviation as a function of the magnetic heading).
+double sensed_at(double magnetic_deg) {
+  const double m = magnetic_deg * M_PI / 180.0;
+  return magnetic_deg + 1.5 + 2.0 * std::sin(m) - 1.0 * std::cos(2 * m);
+}
+
+// Tows the aircraft onto the line, lets it settle 3 s, asks for the point and runs frames until
+// the node has averaged it; returns the state afterwards.
+State take_point(SwingRig& rig, double magnetic_deg, double average_s = 1.0) {
+  rig.tow_to(sensed_at(magnetic_deg));
+  const CanFrame r = rig.point(magnetic_deg, average_s);
+  EXPECT_EQ(result_of(r), Result::kOk);
+  EXPECT_EQ(r.data[1], kDataTypeSwingStatus);
+  for (int i = 0; i < 10000 && rig.cal->state() == State::kSwingMeasuring; ++i) rig.frame_at(sensed_at(magnetic_deg));
+  return rig.cal->state();
+}
+
+// A whole 12-point swing, fitted and committed; the store swapped. Returns the coefficients.
+DeviationCoefficients swing_and_commit(SwingRig& rig) {
+  EXPECT_EQ(result_of(rig.start(kMethodSwing)), Result::kOk);
+  for (int i = 0; i < 12; ++i) EXPECT_EQ(take_point(rig, 30.0 * i), State::kSwing);
+  EXPECT_EQ(result_of(rig.simple(kFinish)), Result::kOk);
+  EXPECT_EQ(rig.wait_while(State::kFitting), State::kFitted) << rig.cal->swing_fit().reason;
+  EXPECT_EQ(result_of(rig.simple(kCommit)), Result::kOk);
+  EXPECT_EQ(rig.wait_while(State::kCommitting), State::kCommitted);
+  rig.store.run(FrameContext{});
+  return rig.store.active().deviation;
+}
+}  // namespace
+
+TEST(CanCalibrationService, SwingWordRoundTripsThroughTheDbcLayout) {
+  SwingStatus st{State::kSwingMeasuring, 11, 123.45, 0.35};
+  std::uint8_t data[8] = {0xAA, 0xBB, 0xCC, 0xDD, 0, 0, 0, 0};
+  encode_swing_status(st, data);
+  EXPECT_EQ(data[3], 0xDD) << "the header bytes are not touched";
+  const SwingStatus back = decode_swing_status(data);
+  EXPECT_EQ(back.state, State::kSwingMeasuring);
+  EXPECT_EQ(back.points, 11u);
+  EXPECT_NEAR(back.indicated_deg, 123.45, 1e-9);
+  EXPECT_NEAR(back.spread_deg, 0.35, 1e-9);
+  // state in the high nibble of byte 4, points in the next 6 bits (SwingPointCount 35|6@0+)
+  EXPECT_EQ(data[4] >> 4, 10);
+  EXPECT_EQ(((data[4] & 0x0F) << 2) | (data[5] >> 6), 11);
+}
+
+TEST(CanCalibrationService, SwingStartNeedsAStoredCalibrationAndRest) {
+  SwingRig uncalibrated(false);
+  EXPECT_EQ(result_of(uncalibrated.start(kMethodSwing)), Result::kNotCalibrated);
+  EXPECT_EQ(uncalibrated.cal->state(), State::kIdle);
+  SwingRig rig;
+  rig.frame_at(10.0, /*moving=*/true);
+  EXPECT_EQ(result_of(rig.start(kMethodSwing)), Result::kNotAtRest) << "refused in flight";
+  EXPECT_EQ(rig.cal->state(), State::kIdle);
+  for (int i = 0; i < 100; ++i) rig.frame_at(10.0);
+  const CanFrame r = rig.start(kMethodSwing);
+  EXPECT_EQ(result_of(r), Result::kOk);
+  EXPECT_EQ(state_of(r), State::kSwing);
+  EXPECT_EQ(result_of(rig.start(2)), Result::kOutOfSequence) << "a calibration does not start over a swing";
+}
+
+TEST(CanCalibrationService, SwingPointIsTheAverageAtRestOfTheHeadingWithoutTheStoredDeviation) {
+  SwingRig rig;
+  // A deviation already stored: the published heading is corrected by it, the point must not be.
+  CalibrationRecord record = rig.store.active_record();
+  record.table.deviation.a_deg = 4.0;
+  ASSERT_EQ(rig.store.commit(record), CommitResult::kOk);
+  rig.store.run(FrameContext{});
+  for (int i = 0; i < 100; ++i) rig.frame_at(sensed_at(90.0));
+  ASSERT_EQ(result_of(rig.start(kMethodSwing)), Result::kOk);
+  EXPECT_EQ(take_point(rig, 90.0), State::kSwing);
+  const SwingStatus st = rig.swing_query();
+  EXPECT_EQ(st.points, 1u);
+  EXPECT_NEAR(st.indicated_deg, sensed_at(90.0), 0.02) << "the compass itself (the published heading is 4 deg less)";
+  EXPECT_NEAR(rig.solution.heading_mag_deg, sensed_at(90.0) - 4.0, 0.02);
+  EXPECT_LT(st.spread_deg, 0.05);
+  EXPECT_DOUBLE_EQ(rig.cal->swing_points().point(0).magnetic_deg, 90.0);
+  EXPECT_DOUBLE_EQ(rig.cal->swing_points().point(0).indicated_deg, st.indicated_deg) << "stored as reported";
+}
+
+TEST(CanCalibrationService, SwingPointAveragesANoisyHeadingOverItsTimeAndMovementRestartsTheWindow) {
+  SwingRig rig;
+  for (int i = 0; i < 300; ++i) rig.frame_at(200.0);
+  ASSERT_EQ(result_of(rig.start(kMethodSwing)), Result::kOk);
+  ASSERT_EQ(result_of(rig.point(200.0, 2.0)), Result::kOk);
+  // A 1 Hz +-0.2 deg square wave about 200.1 (slow enough to pass the 0.1 s filters, small
+  // enough to stay below the turn gate): 1.5 s of it at rest, a bump (the window starts again),
+  // then the node needs 2 s more -- two whole periods, whose mean is 200.1.
+  int frame = 0;
+  auto wave_deg = [&frame] { return 200.1 + ((frame / 50) % 2 ? 0.2 : -0.2); };
+  for (; frame < 150; ++frame) rig.frame_at(wave_deg());
+  rig.frame_at(wave_deg(), /*moving=*/true);
+  ++frame;
+  EXPECT_EQ(rig.cal->state(), State::kSwingMeasuring);
+  int after_bump = 0;
+  for (; rig.cal->state() == State::kSwingMeasuring && after_bump < 1000; ++frame, ++after_bump) rig.frame_at(wave_deg());
+  EXPECT_EQ(rig.cal->state(), State::kSwing);
+  EXPECT_NEAR(after_bump, 200, 2) << "2 s of rest after the bump, not 2 s since the request";
+  const SwingStatus st = rig.swing_query();
+  EXPECT_NEAR(st.indicated_deg, 200.1, 0.02) << "the mean";
+  EXPECT_GT(st.spread_deg, 0.1) << "the square wave is seen";
+  EXPECT_LT(st.spread_deg, 0.25);
+}
+
+TEST(CanCalibrationService, SwingPointIsRefusedWhileMovingOrInFlight) {
+  SwingRig rig;
+  for (int i = 0; i < 100; ++i) rig.frame_at(0.0);
+  ASSERT_EQ(result_of(rig.start(kMethodSwing)), Result::kOk);
+  rig.frame_at(0.0, /*moving=*/true);
+  EXPECT_EQ(result_of(rig.point(0.0, 1.0)), Result::kNotAtRest) << "refused at once";
+  EXPECT_EQ(rig.cal->state(), State::kSwing);
+  // Accepted at rest, then never still again: refused after the node's rest timeout.
+  rig.frame_at(0.0);
+  ASSERT_EQ(result_of(rig.point(0.0, 1.0)), Result::kOk);
+  const int timeout_frames = static_cast<int>(kSwingRestTimeout_s * 100);
+  for (int i = 0; i < timeout_frames - 10; ++i) rig.frame_at(std::fmod(i * 0.05, 360.0), /*moving=*/true);
+  EXPECT_EQ(rig.cal->state(), State::kSwingMeasuring);
+  for (int i = 0; i < 20; ++i) rig.frame_at(0.0, /*moving=*/true);
+  EXPECT_EQ(rig.cal->state(), State::kSwing);
+  const CanFrame q = rig.simple(kSwingPoint);
+  EXPECT_EQ(result_of(q), Result::kNotAtRest) << "the swing status says why";
+  EXPECT_EQ(decode_swing_status(q.data.data()).points, 0u);
+  EXPECT_GE(rig.cal->counters().refused, 1u);
+}
+
+TEST(CanCalibrationService, SwingFinishIsRefusedWithFewerThanEightPointsAndDropLastForgetsOne) {
+  SwingRig rig;
+  for (int i = 0; i < 100; ++i) rig.frame_at(0.0);
+  ASSERT_EQ(result_of(rig.start(kMethodSwing)), Result::kOk);
+  EXPECT_EQ(result_of(rig.simple(kSwingDropLast)), Result::kOutOfSequence) << "nothing to drop";
+  for (int i = 0; i < 8; ++i) ASSERT_EQ(take_point(rig, 45.0 * i), State::kSwing);
+  const CanFrame d = rig.simple(kSwingDropLast);
+  EXPECT_EQ(result_of(d), Result::kOk);
+  EXPECT_EQ(d.data[1], kDataTypeSwingStatus);
+  EXPECT_EQ(decode_swing_status(d.data.data()).points, 7u);
+  EXPECT_NEAR(decode_swing_status(d.data.data()).indicated_deg, sensed_at(270.0), 0.02) << "the last point is now 270's";
+  const CanFrame f = rig.simple(kFinish);
+  EXPECT_EQ(result_of(f), Result::kTooFewSwingPoints);
+  EXPECT_EQ(state_of(f), State::kSwing) << "nothing changed";
+  EXPECT_EQ(decode_status(f.data.data()).sample_count, 7u);
+  ASSERT_EQ(take_point(rig, 315.0), State::kSwing);
+  EXPECT_EQ(result_of(rig.simple(kFinish)), Result::kOk);
+  EXPECT_EQ(rig.wait_while(State::kFitting), State::kFitted) << rig.cal->swing_fit().reason;
+  EXPECT_EQ(result_of(rig.simple(kAbort)), Result::kOk);
+  EXPECT_EQ(rig.cal->state(), State::kIdle);
+  EXPECT_FALSE(rig.store.active().deviation.any()) << "an aborted swing stores nothing";
+}
+
+TEST(CanCalibrationService, SwingCommitStoresTheDeviationAndReSwingingConvergesInsteadOfFittingTheResidual) {
+  SwingRig rig;
+  for (int i = 0; i < 100; ++i) rig.frame_at(0.0);
+  const DeviationCoefficients first = swing_and_commit(rig);
+  EXPECT_NEAR(first.a_deg, 1.5, 0.2);
+  EXPECT_NEAR(first.b_deg, 2.0, 0.2);
+  EXPECT_NEAR(first.e_deg, -1.0, 0.2);
+  EXPECT_EQ(rig.store.active_record().swing_points, 12u);
+  EXPECT_LT(rig.store.active_record().swing_max_residual_deg, 0.2);
+  // The loop applies it: the published heading on the 120 line is 120 now.
+  rig.tow_to(sensed_at(120.0));
+  EXPECT_NEAR(rig.solution.heading_mag_deg, 120.0, 0.2);
+  // Swung again with the coefficients in use: the same compass, the same coefficients (a swing
+  // of the corrected heading would fit about zero and store that).
+  const DeviationCoefficients second = swing_and_commit(rig);
+  EXPECT_NEAR(second.a_deg, first.a_deg, 1e-6);
+  EXPECT_NEAR(second.b_deg, first.b_deg, 1e-6);
+  EXPECT_NEAR(second.c_deg, first.c_deg, 1e-6);
+  EXPECT_NEAR(second.d_deg, first.d_deg, 1e-6);
+  EXPECT_NEAR(second.e_deg, first.e_deg, 1e-6);
+  EXPECT_TRUE(rig.store.active().calibrated) << "the iron calibration is kept";
+  EXPECT_NEAR(rig.store.active().hard_iron_G.x(), 0.08, 1e-12);
+}
+
+TEST(CanCalibrationService, SwingRequestsOutOfSequenceOrMalformedChangeNothing) {
+  SwingRig rig;
+  for (int i = 0; i < 100; ++i) rig.frame_at(0.0);
+  EXPECT_EQ(result_of(rig.point(0.0, 1.0)), Result::kOutOfSequence) << "no swing started";
+  ASSERT_EQ(result_of(rig.start(kMethodSwing)), Result::kOk);
+  EXPECT_EQ(result_of(rig.point(360.0, 1.0)), Result::kMalformed) << "heading beyond 359.99";
+  EXPECT_EQ(result_of(rig.point(10.0, 0.0)), Result::kMalformed) << "no averaging time";
+  EXPECT_EQ(result_of(rig.ask({kNode, can::data_type::kUchar, kSwingPoint, 0, 1})), Result::kMalformed);
+  EXPECT_EQ(rig.cal->state(), State::kSwing);
+  ASSERT_EQ(result_of(rig.point(0.0, 1.0)), Result::kOk);
+  EXPECT_EQ(result_of(rig.point(30.0, 1.0)), Result::kOutOfSequence) << "one point at a time";
+  EXPECT_EQ(result_of(rig.simple(kFinish)), Result::kOutOfSequence) << "not while averaging";
+  EXPECT_EQ(result_of(rig.simple(kAbort)), Result::kOk);
+  EXPECT_EQ(rig.cal->state(), State::kIdle);
+  EXPECT_EQ(rig.cal->swing_points().size(), 0u);
 }

@@ -114,12 +114,24 @@ def main():
     req = load(files["canaerospace"]).frame_by_id(canmatrix.ArbitrationId(128))
     d = req.decode(bytes.fromhex("010A640002000000"))  # canmatrix wants the DBC length
     check(float(d["CalMethod"].phys_value) == 2, "calibration start request: CalMethod")
+    # The compass swing: a swing point request (270.00 deg, 5.0 s averaged) and the swing word of
+    # its response (state 9 swing, 5 points, the last at 123.45 deg, spread 0.35 deg).
+    d = req.decode(bytes.fromhex("010D690069780032"))
+    check(abs(float(d["SwingHeading"].phys_value) - 270.0) < 1e-9 and abs(float(d["SwingAverageTime"].phys_value) - 5.0) < 1e-9,
+          f"swing point request decodes as {({k: float(v.phys_value) for k, v in d.items()})}")
+    d = resp.decode(bytes.fromhex("01656900914C0E47"))
+    got = {k: round(float(v.phys_value), 6) for k, v in d.items()}
+    check(got == {"NodeId": 1, "DataType": 101, "ServiceCode": 105, "MessageCode": 0, "SwingState": 9,
+                  "SwingPointCount": 5, "SwingIndicated": 123.45, "SwingSpread": 0.35},
+          f"swing status response decodes as {got}")
     for frame in (req, resp):
         codes = frame.signal_by_name("ServiceCode").values
-        check(all(c in codes for c in (0, 5, 100, 101, 102, 103, 104)), f"{frame.name}: service codes undocumented")
-    states = resp.signal_by_name("CalState").values
-    check(sorted(states) == list(range(9)), f"CalState VAL_ {sorted(states)}")
-    check(sorted(req.signal_by_name("CalMethod").values) == [1, 2, 3, 5], "CalMethod VAL_")
+        check(all(c in codes for c in (0, 5, 100, 101, 102, 103, 104, 105, 106)), f"{frame.name}: service codes undocumented")
+    for name in ("CalState", "SwingState"):
+        states = resp.signal_by_name(name).values
+        check(sorted(states) == list(range(11)), f"{name} VAL_ {sorted(states)}")
+    check(sorted(req.signal_by_name("CalMethod").values) == [1, 2, 3, 5, 6], "CalMethod VAL_")
+    check(101 in resp.signal_by_name("DataType").values, "SWINGSTATUS data type undocumented")
     if failures:
         print("\n".join(["FAIL " + f for f in failures]))
         return 1

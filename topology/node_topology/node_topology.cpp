@@ -55,7 +55,7 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
                    calibration_over_can_ ? &raw_sample_tap_ : nullptr, config_.gyro),
       attitude_(config_.attitude, ports.calibration_store != nullptr ? *ports.calibration_store
                          : ports.calibration != nullptr ? *ports.calibration : identity_calibration_,
-                sample_queue_, attitude_queue_),
+                sample_queue_, attitude_queue_, calibration_over_can_ ? &compass_heading_tap_ : nullptr),
       geomagnetic_(config_.geomagnetic, config_.monitor, config_.attitude, ports.geomagnetic_model,
                    gps_ ? &*gps_ : ports.position != nullptr ? ports.position : &configured_position_,
                    attitude_queue_, geomagnetic_queue_),
@@ -103,7 +103,7 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
   if (!calibration_over_can_) return;
   if (gps_) node_services_->add_consumer(*gps_);
   calibration_service_.emplace(config_.monitor, config_.attitude, node_id, published_solution_tap_, raw_sample_tap_,
-                               ports.calibration_store);
+                               compass_heading_tap_, ports.calibration_store);
   node_services_->add_extension(*calibration_service_);
   executive_.add_task("can_calibration", *calibration_service_, b.can_calibration_us);
 }
@@ -118,7 +118,7 @@ NodeCounters NodeTopology::counters() const {
   c.queue_overflow_count = measurement_queue_.overflow_count() + sample_queue_.overflow_count() +
                            attitude_queue_.overflow_count() + geomagnetic_queue_.overflow_count() +
                            monitor_queue_.overflow_count() + ahrs_queue_.overflow_count() + raw_sample_tap_.overflow_count() +
-                           published_solution_tap_.overflow_count();
+                           published_solution_tap_.overflow_count() + compass_heading_tap_.overflow_count();
   if (sequencer_) c.sequencer = sequencer_->counters();
   c.acquisition = acquisition_.counters();
   c.attitude = attitude_.counters();

@@ -8,7 +8,8 @@
 //   attitude_heading -> geomagnetic_monitor -> accel_monitor -> ahrs -> [status] -> output_publisher -> sinks
 //                         (model + position port)                                  |
 //   with a CAN port: output_publisher -> can_publisher (-> CAN port), can_node_services (CAN port ->
-//   can_position_input, can_calibration_service <- taps of the raw sample and the published solution)
+//   can_position_input, can_calibration_service <- taps of the raw sample, the published solution and
+//   attitude_heading's compass heading before the swing deviation)
 #pragma once
 
 #include <cstdint>
@@ -154,6 +155,7 @@ class NodeTopology {
   SolutionQueue ahrs_queue_;
   RawSampleTapQueue raw_sample_tap_;
   PublishedSolutionTapQueue published_solution_tap_;
+  CompassHeadingTapQueue compass_heading_tap_;
   FixedPositionPort configured_position_;
   std::optional<CanPositionInput> gps_;      // before geomagnetic_, which reads it
   NodeStatus status_;
