@@ -459,3 +459,53 @@ TEST(OperationalLoopAllocation, CalibrationCollectingOverCanAllocatesNothing) {
   EXPECT_GT(collected, 50u) << "the counted loop really collected";
   EXPECT_GT(calibration.counters().requests, 50u) << "and answered status requests";
 }
+
+// The compass swing over CAN (issue 12): started at rest, points averaged in the loop from the
+// heading tap, status polls and drop-last answered; the fit and commit are the worker's.
+TEST(OperationalLoopAllocation, CompassSwingPointsOverCanAllocateNothing) {
+  NodeConfig config;
+  strapdown::testing::RamStorage ram;
+  CalibrationStore store(ram, config.calibration.sensor_id);
+  store.load();
+  CalibrationRecord record;
+  record.table.calibrated = true;  // a swing needs a stored calibration
+  record.set_sensor(config.calibration.sensor_id);
+  ASSERT_EQ(store.commit(record), CommitResult::kOk);
+  store.run({});
+  const std::string requests = std::string(::testing::TempDir()) + "/alloc-swing-in.log";
+  {
+    std::FILE* in = std::fopen(requests.c_str(), "w");
+    std::fprintf(in, "(0.000000) vcan0 080#01000000\n(3.000000) vcan0 080#010A640006\n");  // swing start at rest
+    // Every 4 s: a point on the 000 line (2.0 s averaged), status polls, then drop it again.
+    for (int k = 0; k < 6; ++k) {
+      const int t = 4 + 4 * k;
+      std::fprintf(in, "(%d.000000) vcan0 080#010D690000000014\n", t);
+      for (int i = 0; i < 12; ++i) std::fprintf(in, "(%d.%06d) vcan0 080#01006900\n", t + i / 4, (i % 4) * 250000);
+      if (k < 5) std::fprintf(in, "(%d.500000) vcan0 080#01006A00\n", t + 3);
+    }
+    std::fclose(in);
+  }
+  SimClock clock;
+  CandumpLogPort port(&clock);
+  std::string error;
+  ASSERT_TRUE(port.open_output("/dev/null", "vcan0", error)) << error;
+  ASSERT_TRUE(port.open_input(requests, error)) << error;
+  SimulatedNodeOptions options;
+  options.flight.kind = sim::ProfileKind::kStatic;
+  options.calibration_store = &store;
+  options.can.port = &port;
+  options.schedule = &clock;
+  SimulatedNode simulated(config, options);
+  NodeTopology& node = simulated.node;
+  const CanCalibrationService& calibration = *node.can_calibration();
+  node.executive().run_realtime(350);  // start-up, and the start request at 3 s
+  ASSERT_EQ(calibration.state(), cal_service::State::kSwing);
+  const long n = allocations_during([&] { node.executive().run_realtime(2500); });
+  std::printf("swing over CAN: %zu point held, %u requests, %u refused, %ld allocations\n",
+              calibration.swing_points().size(), calibration.counters().requests, calibration.counters().refused, n);
+  EXPECT_EQ(n, 0);
+  EXPECT_EQ(calibration.state(), cal_service::State::kSwing);
+  EXPECT_EQ(calibration.swing_points().size(), 1u) << "the last point taken, the five before dropped";
+  EXPECT_EQ(calibration.counters().refused, 0u) << "every point averaged, every drop accepted";
+  EXPECT_GT(calibration.counters().requests, 70u);
+}
