@@ -5,11 +5,15 @@
 // five deviation coefficients (libraries/compass_swing), prints the deviation card (text, and PNG
 // and PDF on request: libraries/deviation_card) and commits the coefficients to the calibration
 // store, where the node applies them. Sensors as `run`: the built-in simulator or a recording.
+// With --can IFACE --node N the same procedure runs on a node over CAN (calibrate_can_client):
+// the node averages its own heading and fits and stores the coefficients; this side guides and
+// prints the card.
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <unistd.h>
@@ -20,6 +24,7 @@
 #include "libraries/compass_swing/compass_swing.hpp"
 #include "libraries/deviation_card/deviation_card.hpp"
 #include "libraries/motion_gates/motion_gates.hpp"
+#include "platform/linux/cli/calibrate_can_client.hpp"
 #include "platform/linux/cli/commands.hpp"
 #include "platform/linux/cli/sim_options.hpp"
 #include "platform/linux/cli/stop_signals.hpp"
@@ -45,6 +50,9 @@ struct SwingArgs {
   std::string card_png;
   std::string card_pdf;
   bool no_store = false;
+  std::string can;               // a node over CAN on this interface (empty: this process's node)
+  int node = 0;
+  double answer_timeout_s = 1.0;
   SimOptions sim;
 };
 
@@ -292,7 +300,87 @@ Answer read_answer(std::FILE* in, double proposed_deg, long& line_number) {
   }
 }
 
+// Where the points are measured and the result stored: this process's node, or one over CAN.
+class SwingBench {
+ public:
+  virtual ~SwingBench() = default;
+  virtual Measurement measure(double magnetic_deg) = 0;
+  virtual void drop_last() {}
+  // The fewest points the bench fits beyond the fit's own rule (a node over CAN wants 8).
+  virtual std::size_t min_points() const { return 0; }
+  virtual int store(const SwingFit& fit, std::int64_t now_unix_s) = 0;  // exit code
+};
+
+class LocalBench final : public SwingBench {
+ public:
+  LocalBench(SwingSource& source, const NodeConfig& config, double average_s, double rest_timeout_s)
+      : source_(source), gates_(config.monitor), specific_force_(config.attitude.tilt_sensor != TiltSensorKind::kTwoAxis),
+        average_s_(average_s), rest_timeout_s_(rest_timeout_s) {}
+  Measurement measure(double magnetic_deg) override {
+    source_.place(magnetic_deg);
+    return strapdown::cli::measure(source_, gates_, specific_force_, average_s_, rest_timeout_s_);
+  }
+  int store(const SwingFit& fit, std::int64_t now_unix_s) override { return store_fn(fit, now_unix_s); }
+  std::function<int(const SwingFit&, std::int64_t)> store_fn;
+
+ private:
+  SwingSource& source_;
+  MotionGates gates_;
+  bool specific_force_;
+  double average_s_, rest_timeout_s_;
+};
+
+class CanBench final : public SwingBench {
+ public:
+  explicit CanBench(CanSwingClient& client) : client_(client) {}
+  Measurement measure(double magnetic_deg) override {
+    const CanSwingPoint p = client_.point(magnetic_deg, [] { return StopSignals::received() != 0; });
+    Measurement m;
+    m.why = p.why;
+    m.indicated_deg = p.indicated_deg;
+    m.spread_deg = p.spread_deg;
+    m.outcome = p.outcome == CanSwingPoint::Outcome::kOk        ? Measurement::Outcome::kOk
+                : p.outcome == CanSwingPoint::Outcome::kRefused ? Measurement::Outcome::kRefused
+                                                                : Measurement::Outcome::kEnded;
+    return m;
+  }
+  void drop_last() override { client_.drop_last(); }
+  std::size_t min_points() const override { return cal_service::kMinSwingPoints; }
+  int store(const SwingFit& /*fit*/, std::int64_t /*now*/) override { return client_.store(); }
+
+ private:
+  CanSwingClient& client_;
+};
+
+int guided_swing(const SwingArgs& a, SwingBench& bench, const std::string& card_title, const char* what);
+
+int swing_over_can(const SwingArgs& a) {
+  const StopSignals stop;
+  if (a.node <= 0) {
+    std::fprintf(stderr, "strapdown swing: --can needs --node N (the node to swing)\n");
+    return kExitBadInput;
+  }
+  CanSwingRequest r;
+  r.interface = a.can;
+  r.node_id = a.node;
+  r.average_s = a.average_s;
+  r.answer_timeout_s = a.answer_timeout_s;
+  CanSwingClient client(r);
+  std::string error;
+  if (!client.open(error)) {
+    std::fprintf(stderr, "strapdown swing: %s\n", error.c_str());
+    return kExitBadInput;
+  }
+  if (const int started = client.start(); started != kExitOk) return started;
+  CanBench bench(client);
+  char what[64];
+  std::snprintf(what, sizeof what, "node %d on %s", a.node, a.can.c_str());
+  const int code = guided_swing(a, bench, std::string(what), what);
+  return code;  // the client's destructor aborts an unfinished session
+}
+
 int swing(const SwingArgs& a) {
+  if (!a.can.empty()) return swing_over_can(a);
   const StopSignals stop;
   std::optional<NodeConfig> config = load_config_or_report(a.config);
   if (!config) return kExitBadInput;
@@ -337,6 +425,31 @@ int swing(const SwingArgs& a) {
     return kExitBadInput;
   }
 
+  LocalBench bench(*source, *config, a.average_s, a.rest_timeout_s);
+  bench.store_fn = [&](const SwingFit& fit, std::int64_t now) {
+    CalibrationRecord record = base;
+    record.table.deviation = fit.coefficients;
+    record.swing_made_unix_s = now;
+    record.swing_points = static_cast<std::uint32_t>(fit.points);
+    record.swing_rms_residual_deg = fit.rms_residual_deg;
+    record.swing_max_residual_deg = fit.max_residual_deg;
+    const CommitResult committed = store.commit(record);
+    if (committed != CommitResult::kOk) {
+      std::fprintf(stderr, "strapdown swing: %s: %s (%s)\n", store_path.c_str(), commit_result_text(committed),
+                   storage.last_error().c_str());
+      return kExitBadInput;
+    }
+    store.run(FrameContext{});
+    std::printf("ACCEPTED: deviation coefficients written to %s slot %c, sequence %u\n", store_path.c_str(),
+                slot_letter(store.active_slot()), store.active_sequence());
+    return kExitOk;
+  };
+  char what[300];
+  std::snprintf(what, sizeof what, "calibration %s slot %c", store_path.c_str(), slot_letter(store.active_slot()));
+  return guided_swing(a, bench, "sensor " + config->calibration.sensor_id, what);
+}
+
+int guided_swing(const SwingArgs& a, SwingBench& bench, const std::string& card_title, const char* what) {
   std::FILE* in = stdin;
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> answers_file(nullptr, std::fclose);
   if (!a.answers.empty() && a.answers != "-") {
@@ -350,14 +463,11 @@ int swing(const SwingArgs& a) {
   const bool interactive = in == stdin && ::isatty(::fileno(stdin)) != 0;
   const char* answers_name = in == stdin ? "standard input" : a.answers.c_str();
 
-  const MotionGates gates(config->monitor);
-  const bool specific_force = config->attitude.tilt_sensor != TiltSensorKind::kTwoAxis;
   const auto count = static_cast<std::size_t>(a.points);
   CompassSwing swing;
   std::vector<std::size_t> taken_at;  // the proposal each point answered (for "redo")
   long line_number = 0;
-  std::printf("compass swing: %zu headings, %.0f s averaged at rest at each; calibration %s slot %c\n", count, a.average_s,
-              store_path.c_str(), slot_letter(store.active_slot()));
+  std::printf("compass swing: %zu headings, %.0f s averaged at rest at each; %s\n", count, a.average_s, what);
   for (std::size_t i = 0; i < count;) {
     const double proposed = CompassSwing::proposed_heading_deg(i, count);
     int refusals = 0;
@@ -398,6 +508,7 @@ int swing(const SwingArgs& a) {
             continue;
           }
           swing.drop_last();
+          bench.drop_last();
           i = taken_at.back();
           taken_at.pop_back();
           std::printf("redo: heading %03.0f dropped, asked again\n", CompassSwing::proposed_heading_deg(i, count));
@@ -406,8 +517,7 @@ int swing(const SwingArgs& a) {
         case Answer::Kind::kHeading:
           break;
       }
-      source->place(answer.heading_deg);
-      const Measurement m = measure(*source, gates, specific_force, a.average_s, a.rest_timeout_s);
+      const Measurement m = bench.measure(answer.heading_deg);
       if (StopSignals::received() != 0) {
         std::fprintf(stderr, "strapdown swing: stopped by %s; nothing stored\n", StopSignals::name(StopSignals::received()));
         return kExitBadInput;
@@ -435,6 +545,11 @@ int swing(const SwingArgs& a) {
       next_point = true;
     }
   }
+  if (swing.size() < bench.min_points()) {
+    std::printf("REJECTED: %zu headings taken: the node fits a swing of at least %zu\n", swing.size(), bench.min_points());
+    std::fprintf(stderr, "strapdown swing: rejected: %zu headings < %zu\n", swing.size(), bench.min_points());
+    return kExitRejected;
+  }
   const SwingFit fit = swing.fit();
   if (!fit.ok) {
     std::printf("REJECTED: %s\n", fit.reason.c_str());
@@ -455,7 +570,7 @@ int swing(const SwingArgs& a) {
   std::tm tm{};
   gmtime_r(&tt, &tm);
   std::strftime(when, sizeof when, "%Y-%m-%d %H:%MZ", &tm);
-  const DeviationCard card(swing, fit, "sensor " + config->calibration.sensor_id + ", swung " + when);
+  const DeviationCard card(swing, fit, card_title + ", swung " + when);
   std::fputs(card.text().c_str(), stdout);
   std::string error;
   if (!a.card_png.empty() && !card.write_png(a.card_png, error)) {
@@ -470,22 +585,7 @@ int swing(const SwingArgs& a) {
     std::printf("not stored (--no-store)\n");
     return kExitOk;
   }
-  CalibrationRecord record = base;
-  record.table.deviation = fit.coefficients;
-  record.swing_made_unix_s = now;
-  record.swing_points = static_cast<std::uint32_t>(fit.points);
-  record.swing_rms_residual_deg = fit.rms_residual_deg;
-  record.swing_max_residual_deg = fit.max_residual_deg;
-  const CommitResult committed = store.commit(record);
-  if (committed != CommitResult::kOk) {
-    std::fprintf(stderr, "strapdown swing: %s: %s (%s)\n", store_path.c_str(), commit_result_text(committed),
-                 storage.last_error().c_str());
-    return kExitBadInput;
-  }
-  store.run(FrameContext{});
-  std::printf("ACCEPTED: deviation coefficients written to %s slot %c, sequence %u\n", store_path.c_str(),
-              slot_letter(store.active_slot()), store.active_sequence());
-  return kExitOk;
+  return bench.store(fit, now);
 }
 
 }  // namespace
@@ -509,7 +609,7 @@ Command add_swing(CLI::App& app) {
       ->check(CLI::IsMember({8, 12}));
   sub->add_option("--average-s", args->average_s, "seconds of heading averaged at rest at each heading")
       ->check(finite_in(0.1, 600.0));
-  sub->add_option("--rest-timeout-s", args->rest_timeout_s, "not at rest this long: the heading is refused")
+  sub->add_option("--rest-timeout-s", args->rest_timeout_s, "not at rest this long: the heading is refused (with --can: the node's own 60 s)")
       ->check(finite_in(1.0, 3600.0));
   sub->add_option("--max-tries", args->max_tries, "refusals of one heading before the swing gives up")
       ->check(CLI::Range(1, 100));
@@ -518,6 +618,12 @@ Command add_swing(CLI::App& app) {
   sub->add_option("--card-png", args->card_png, "write the deviation card as PNG");
   sub->add_option("--card-pdf", args->card_pdf, "write the deviation card as PDF");
   sub->add_flag("--no-store", args->no_store, "fit and print the card, leave the calibration store as it is");
+  sub->add_option("--can", args->can, "swing the node on this SocketCAN interface (e.g. can0, vcan0): it averages and stores")
+      ->excludes(sub->get_option("--sensors"))
+      ->excludes(sub->get_option("--calibration"));
+  sub->add_option("--node", args->node, "with --can: the node ID to swing")->check(CLI::Range(1, 255));
+  sub->add_option("--answer-timeout-s", args->answer_timeout_s, "with --can: how long to wait for each answer (default 1)")
+      ->check(finite_in(0.05, 60.0));
   args->sim.add_to(*sub);
   return [args] { return swing(*args); };
 }
