@@ -1,6 +1,7 @@
 #include "platform/sim/trajectory.hpp"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -113,6 +114,18 @@ VehicleState Trajectory::base_at(double t) const {
       s.roll_deg = o.roll_deg;
       break;
     case ProfileKind::kSwing:
+      if (o.rest_s > 0.0 && o.swing_rate_deg_s != 0.0) {
+        // A compass rose: still for rest_s on every 45 deg line from heading_deg, turned on to the
+        // next at the swing rate (the installer's swing, stop and go).
+        const double turn_s = 45.0 / std::abs(o.swing_rate_deg_s);
+        const double cycle_s = o.rest_s + turn_s;
+        const double line = std::floor(t / cycle_s);
+        const double moving_s = std::max(0.0, t - line * cycle_s - o.rest_s);
+        const double sign = o.swing_rate_deg_s > 0.0 ? 1.0 : -1.0;
+        s.heading_deg = wrap_360(o.heading_deg + sign * 45.0 * line + o.swing_rate_deg_s * moving_s);
+        s.turn_rate_deg_s = moving_s > 0.0 ? o.swing_rate_deg_s : 0.0;
+        break;
+      }
       s.heading_deg = wrap_360(o.heading_deg + o.swing_rate_deg_s * t);
       s.turn_rate_deg_s = o.swing_rate_deg_s;
       break;

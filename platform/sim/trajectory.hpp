@@ -61,6 +61,7 @@ struct ProfileOptions {
   double move_s = 2.0;
   // tumble: held still and level at heading_deg for rest_s first (a calibration started on the
   // ground at rest, then the unit tumbled)
+  // swing: with rest_s > 0 the swing stops for rest_s on every 45 deg line (a compass rose).
   double rest_s = 0.0;
   std::uint32_t seed = 1;
 };

@@ -462,6 +462,37 @@ TEST(AttitudeHeading, DeviationCoefficientsSubtractDeltaOfTheIndicatedHeading) {
   EXPECT_GT(largest_shift, 3.0);  // the correction is really applied (|delta| reaches 1.5 + 2.2 + ...)
 }
 
+// The compass swing over CAN measures the compass, not the corrected heading: the tap carries the
+// heading before the deviation, every frame, and says when none could be computed.
+TEST(AttitudeHeading, TheHeadingTapCarriesTheHeadingBeforeTheSwingDeviationEveryFrame) {
+  NodeConfig config = per_sample();
+  TableSource swung;
+  swung.table.calibrated = true;
+  swung.table.deviation = {1.5, -2.0, 0.75, 0.5, -0.25};
+  SampleQueue in;
+  SolutionQueue out;
+  CompassHeadingTapQueue tap;
+  AttitudeHeading attitude(config.attitude, swung, in, out, &tap);
+  for (int h = 0; h < 360; h += 15) {
+    const SensorSample s = sample_at(h, 3.0, -2.0, {0.2, 0.0, 0.4}, (h + 1) * kNsPerMs);
+    in.push(s);
+    attitude.run(FrameContext{});
+    AttitudeSolution published;
+    ASSERT_TRUE(out.pop_latest(published));
+    CompassHeading tapped;
+    ASSERT_TRUE(tap.pop_latest(tapped));
+    EXPECT_EQ(tapped.time_ns, s.time_ns);
+    EXPECT_TRUE(tapped.computable);
+    EXPECT_EQ(tapped.heading_deg, heading_without_swing(s)) << "bit for bit the uncorrected heading at " << h;
+    EXPECT_NEAR(published.heading_mag_deg, swung.table.deviation.corrected_deg(tapped.heading_deg), 1e-9);
+  }
+  attitude.run(FrameContext{0, 400 * kNsPerMs, 0.01});  // a frame without a sample
+  CompassHeading missing;
+  ASSERT_TRUE(tap.pop_latest(missing));
+  EXPECT_FALSE(missing.computable);
+  EXPECT_EQ(missing.time_ns, 400 * kNsPerMs);
+}
+
 // Issue 9 item 5: one counter shape for every component.
 TEST(AttitudeHeading, CountsItsSolutionsTheFramesWithoutASampleAndTheUnusableTiltSamples) {
   Rig r;

@@ -27,6 +27,12 @@ that log, and decode values with python3-canmatrix per dbc/*.dbc:
      gapless message codes; GPS frames sent with cansend (60 N 150 W) move 1121 magnetic
      variation. A start sent while the node tumbles is refused (not at rest).
   E  node 4 restarted on the same store file: Uncalibrated clear from the first status frame.
+  G  node 4 on E's calibrated store, `--sensors sim:swing --rest-s 9 --swing-rate-deg-s 30` (a
+     compass rose: still on every 45 deg line): `strapdown swing --can vcan0 --node 4 --points 8
+     --average-s 2`, each answer written while the aircraft stands on its line: 8 points taken
+     by the node, its fit committed (exit 0, ACCEPTED, the deviation card printed), the swing
+     responses decoded per the DBC (SWINGSTATUS); a swing point sent while it turns is refused
+     (not at rest: refused in flight).
   F  eight nodes on one bus (1-5 CANaerospace, 6-8 CAN-FIX) for 30 s at their default rates: no
      frame lost, every identification answered, the bus load of the real frame mix with bit
      stuffing (tests/can_bus/many_nodes_vcan.py, which also runs alone).
@@ -565,6 +571,70 @@ def main():
     flags_e = [decode(cas_db, 1800, d) for (t, d) in own(frames_d, 1800, 4, 8) if t >= t0e]
     check(bool(flags_e) and all(f["Uncalibrated"] == 0 for f in flags_e),
           f"E: the restarted node loads the new calibration (Uncalibrated clear in {len(flags_e)} status frames)")
+
+    # ---- G: the compass swing over CAN on a simulated compass rose --------------------------------
+    log_g = "/tmp/candump-g.log"
+    dump = subprocess.Popen(["candump", "-L", "-D", "-r", "16777216", "vcan0"], stdout=open(log_g, "w"),
+                            stderr=subprocess.DEVNULL)
+    time.sleep(0.5)
+    rest_s, turn_s = 9.0, 45.0 / 30.0
+    cycle_s = rest_s + turn_s
+    # The simulator's headings are true, the rose's lines magnetic: the stops are put on the magnetic
+    # lines with the declination the node published at 45 N 10 E in D (1121).
+    declination = results["D_declination_before_after"][0] or 0.0
+    node_g = subprocess.Popen([a.strapdown, "run", "--sensors", "sim:swing", "--rest-s", str(rest_s), "--swing-rate-deg-s",
+                               "30", "--heading-deg", str(declination), "--lat", "45", "--lon", "10", "--can", "vcan0",
+                               "--node-id", "4",
+                               "--calibration", store, "--duration", str(8 * cycle_s + 8)],
+                              stdout=open("/tmp/node-g.out", "w"), stderr=subprocess.STDOUT)
+    t0g = time.time()
+
+    def at_g(t):
+        delay = t0g + t - time.time()
+        if delay > 0:
+            time.sleep(delay)
+
+    # The node's heading is valid about 2.8 s after its start and 4.1 s after each stop (the turn
+    # gate's rate window and the 2 s hold); its clock starts a little after t0g.
+    at_g(3.5)  # still on the 000 line, past the start-up hold-off
+    swing = subprocess.Popen([a.strapdown, "swing", "--can", "vcan0", "--node", "4", "--points", "8", "--average-s", "2"],
+                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    ev_g = {}
+    for k in range(8):
+        at_g(k * cycle_s + 5.0)  # on the line, the gates quiet and held; 2 s averaged before it turns on
+        swing.stdin.write("ok\n")
+        swing.stdin.flush()
+        if k == 0:
+            at_g(rest_s + 1.0)  # turning to 045: a point is refused at once
+            ev_g["turning_point"] = time.time()
+            cansend("080#040D690011940014")  # 105 USHORT2 [45.00 deg, 2.0 s]
+    swing_out, _ = swing.communicate(timeout=120)  # closes its standard input
+    rc_swing = swing.returncode
+    rc_g = node_g.wait(timeout=120)
+    time.sleep(0.3)
+    dump.terminate()
+    dump.wait()
+    frames_g = read_log(log_g)
+    results["G_swing_output"] = [line for line in swing_out.strip().splitlines() if line.startswith(("heading", "A ", "swing:", "ACCEPTED", "REJECTED", "REFUSED"))]
+    print("swing client: " + " | ".join(results["G_swing_output"]))
+    check(rc_swing == 0 and "ACCEPTED" in swing_out and "DEVIATION CARD" in swing_out,
+          f"G: swing --can exited {rc_swing} (want 0, committed, a deviation card): {swing_out.strip().splitlines()[-3:]}")
+    check(rc_g == 0, f"G: node 4 exited {rc_g}")
+    # The compass calibrated in D: what the node averaged on each line is within 1 deg of it.
+    deviations = [float(line.split("deviation")[1].split()[0]) for line in swing_out.splitlines()
+                  if line.startswith("heading") and "deviation" in line]
+    results["G_deviation_deg"] = deviations
+    check(len(deviations) == 8 and all(abs(d) < 1.0 for d in deviations),
+          f"G: the node's heading on each of the 8 lines within 1 deg ({deviations})")
+    swing_resp = [(t, d) for (t, i, d) in frames_g if i == 129 and len(d) == 8 and d[0] == 4 and d[1] == 101]
+    words = [decode(cas_db, 129, d) for (t, d) in swing_resp]
+    check(bool(words) and max(w["SwingPointCount"] for w in words) == 8,
+          f"G: the node held 8 swing points ({max((w['SwingPointCount'] for w in words), default=None)})")
+    refused_g = [d for (t, d) in swing_resp if d[2] == 105 and ev_g["turning_point"] <= t <= ev_g["turning_point"] + 1.0
+                 and d[3] != 0]
+    check(bool(refused_g) and refused_g[0][3] == 1, f"G: a swing point while turning refused as not at rest ({refused_g[:1]})")
+    commits_g = [d for (t, i, d) in frames_g if i == 129 and len(d) == 8 and d[0] == 4 and d[1] == 100 and d[2] == 103]
+    check(bool(commits_g) and commits_g[0][3] == 0, "G: the swing's commit accepted")
 
     # ---- F: eight nodes on one bus -------------------------------------------------------------
     import many_nodes_vcan  # beside this script; sharing its canmatrix import saves the guest ~15 s

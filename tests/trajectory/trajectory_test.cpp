@@ -107,3 +107,24 @@ TEST(Trajectory, ClimbAndDescentPitchWithTheFlightPathAndPullInTheTransitions) {
   const double descent_mid = 10 + 2 * p.transition_s + 20 + 10 + p.transition_s + 10;
   EXPECT_NEAR(t.at(descent_mid).pitch_deg, -p.climb_deg, 1e-9);
 }
+
+TEST(Trajectory, ASwingWithARestStopsOnEveryFortyFiveDegreeLineOfTheRose) {
+  ProfileOptions p;
+  p.kind = ProfileKind::kSwing;
+  p.heading_deg = 10.0;
+  p.swing_rate_deg_s = 30.0;
+  p.rest_s = 8.0;  // then 1.5 s turning to the next line
+  const Trajectory t(p);
+  for (int line = 0; line < 9; ++line) {
+    for (double u : {0.0, 4.0, 7.99}) {
+      const VehicleState s = t.at(line * 9.5 + u);
+      EXPECT_NEAR(std::remainder(s.heading_deg - (10.0 + 45.0 * line), 360.0), 0.0, 1e-9) << line << " " << u;
+      EXPECT_EQ(s.turn_rate_deg_s, 0.0);
+    }
+    const VehicleState turning = t.at(line * 9.5 + 8.75);  // half way to the next line
+    EXPECT_NEAR(std::remainder(turning.heading_deg - (10.0 + 45.0 * line + 22.5), 360.0), 0.0, 1e-9);
+    EXPECT_EQ(turning.turn_rate_deg_s, 30.0);
+  }
+  p.rest_s = 0.0;  // without a rest: the continuous swing, as before
+  EXPECT_NEAR(Trajectory(p).at(5.0).heading_deg, 160.0, 1e-9);
+}

@@ -43,7 +43,7 @@ struct SimOptions {
     app.add_option("--straight-s", profile.straight_s, "turn: straight and level before the turn")
         ->check(finite_in(0.0, 1e7));
     app.add_option("--turn-s", profile.turn_s, "turn: time at the established bank")->check(finite_in(0.0, 1e7));
-    app.add_option("--rest-s", profile.rest_s, "tumble: held still and level this long before tumbling")
+    app.add_option("--rest-s", profile.rest_s, "tumble: held still and level this long before tumbling; swing: still this long on every 45 deg line")
         ->check(finite_in(0.0, 1e6));
     app.add_option("--gust-g", profile.gust_g, "cruise: turbulence amplitude")->check(finite_in(0.0, 10.0));
     app.add_option("--speed-change-kt", profile.speed_change_kt, "cruise: amplitude of the slow speed changes")
