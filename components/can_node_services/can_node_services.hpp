@@ -13,7 +13,7 @@
 //   data type is not NODATA, a TIS request that is not DLC 8 SHORT2, or an unknown service
 //   addressed to us is counted as malformed (and reaches the status frame's RX error count);
 //   requests for other nodes are ignored. Unknown service codes go to the extensions first
-//   (can_calibration_service, 100-104), which answer even bad requests with their own code.
+//   (can_calibration_service, 100-106), which answer even bad requests with their own code.
 //
 // CAN-FIX (node-specific messages, received on 1760 + the sender's node ID, answered on 1760 +
 // ours; byte 1 of a response = the requesting node). The mandatory ones:
@@ -62,7 +62,7 @@ class CanNodeServices final : public Runnable {
 
   CanNodeServices(CanPort& port, CanTransmitControl& publisher, NodeIdentity identity = {});
   // Start-up only. Frames on other IDs go to the consumers in turn (GPS position input);
-  // service codes this class does not know go to the extensions (calibration services 100-104).
+  // service codes this class does not know go to the extensions (calibration and compass swing services 100-106).
   bool add_consumer(CanDataConsumer& consumer);
   bool add_extension(NodeServiceExtension& extension);
   void run(const FrameContext& frame) override;

@@ -1,4 +1,4 @@
-// can_calibration_service: calibration over CAN (user-defined node services 100-104 on channel 0).
+// can_calibration_service: calibration over CAN and the compass swing (user-defined node services 100-106 on channel 0).
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>

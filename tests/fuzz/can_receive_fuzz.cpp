@@ -1,5 +1,5 @@
 // Fuzz target: the CAN receive path -- every frame the node consumes (node service requests:
-// IDS, TIS, the calibration services 100-104; GPS latitude/longitude/height; UTC), for both
+// IDS, TIS, the calibration and swing services 100-106; GPS latitude/longitude/height; UTC), for both
 // profiles. Input: a sequence of 11-byte records (id lo, id hi, dlc, 8 data bytes).
 // Invariants beyond "no crash":
 //   - a calibration request answered with a non-zero result code never changes the state;
@@ -35,7 +35,8 @@ struct Node {
     solution.flags = at_rest ? 0 : flag::kAccelGate;
     sample.mag_G = {0.2, 0.05, 0.4};
     sample.acc_g = {0, 0, -1};
-    calibration = std::make_unique<CanCalibrationService>(config.monitor, config.attitude, 1, solution_tap, sample_tap, nullptr);
+    calibration = std::make_unique<CanCalibrationService>(config.monitor, config.attitude, 1, solution_tap, sample_tap, heading_tap,
+                                                          nullptr);
     PositionFix configured;
     position = std::make_unique<CanPositionInput>(configured, 2027.0, clock);
     services.add_consumer(*position);
@@ -50,6 +51,7 @@ struct Node {
   SensorSample sample;
   PublishedSolutionTapQueue solution_tap;  // fed every frame, as output_publisher and
   RawSampleTapQueue sample_tap;            // sensor_acquisition do in the node
+  CompassHeadingTapQueue heading_tap;      // and attitude_heading
   std::unique_ptr<CanCalibrationService> calibration;
   std::unique_ptr<CanPositionInput> position;
   std::uint64_t frame = 0;
@@ -68,6 +70,7 @@ void drive(Node& n, const std::uint8_t* data, std::size_t size, bool at_rest, bo
     n.port.inbox.push_back(f);
     n.solution_tap.push(n.solution);
     n.sample_tap.push(n.sample);
+    n.heading_tap.push(CompassHeading{n.clock.now_ns(), 123.0, at_rest});
     n.clock.advance_ns(10 * kNsPerMs);
     const FrameContext ctx{n.frame++, n.clock.now_ns(), 0.01};
     n.services.run(ctx);  // handles the request; the fit's completion is polled below, apart
@@ -81,7 +84,7 @@ void drive(Node& n, const std::uint8_t* data, std::size_t size, bool at_rest, bo
     }
     for (std::size_t i = sent_before; i < n.port.sent.size(); ++i) {
       const CanFrame& response = n.port.sent[i];
-      const bool calibration_response = response.id == 129 && response.dlc == 8 && response.data[2] >= 100 && response.data[2] <= 104;
+      const bool calibration_response = response.id == 129 && response.dlc == 8 && response.data[2] >= 100 && response.data[2] <= 106;
       if (calibration_response && response.data[3] != 0) {
         FUZZ_CHECK(n.calibration->state() == before, "rejected request (result %u) changed state %u -> %u",
                    response.data[3], static_cast<unsigned>(before), static_cast<unsigned>(n.calibration->state()));
