@@ -192,6 +192,8 @@ struct Measurement {
   double indicated_deg = 0.0;
   double spread_deg = 0.0;  // rms about the mean
   std::string why;
+  // The rose line as the point holds it (over CAN: to the request's 0.01 deg), for the card.
+  std::optional<double> magnetic_deg;
 };
 
 // Waits for the node to be at rest with a valid heading, then averages average_s of it (a
@@ -334,11 +336,15 @@ class CanBench final : public SwingBench {
  public:
   explicit CanBench(CanSwingClient& client) : client_(client) {}
   Measurement measure(double magnetic_deg) override {
-    const CanSwingPoint p = client_.point(magnetic_deg, [] { return StopSignals::received() != 0; });
+    // The request carries the line to 0.01 deg in [0, 360): the card's points are the node's.
+    double line_deg = std::round(magnetic_deg * 100.0) / 100.0;
+    if (line_deg >= 360.0) line_deg -= 360.0;
+    const CanSwingPoint p = client_.point(line_deg, [] { return StopSignals::received() != 0; });
     Measurement m;
     m.why = p.why;
     m.indicated_deg = p.indicated_deg;
     m.spread_deg = p.spread_deg;
+    m.magnetic_deg = line_deg;
     m.outcome = p.outcome == CanSwingPoint::Outcome::kOk        ? Measurement::Outcome::kOk
                 : p.outcome == CanSwingPoint::Outcome::kRefused ? Measurement::Outcome::kRefused
                                                                 : Measurement::Outcome::kEnded;
@@ -537,7 +543,7 @@ int guided_swing(const SwingArgs& a, SwingBench& bench, const std::string& card_
         }
         continue;
       }
-      swing.add({answer.heading_deg, m.indicated_deg});
+      swing.add({m.magnetic_deg.value_or(answer.heading_deg), m.indicated_deg});
       taken_at.push_back(i);
       std::printf("heading %03.0f: indicated %7.2f, deviation %+.2f deg (spread %.2f deg)\n", answer.heading_deg,
                   m.indicated_deg, wrap_180(m.indicated_deg - answer.heading_deg), m.spread_deg);
