@@ -20,4 +20,6 @@ strapdown_library(latency_probe)
 
 # GPS/UTC position from the bus and calibration over CAN (issue 5, second part).
 strapdown_library(can_position_input DEPENDS can_frames)
+# True airspeed from the bus, for the AHRS's centripetal correction (issue 10).
+strapdown_library(can_airspeed_input DEPENDS can_frames)
 strapdown_library(can_calibration_service DEPENDS can_frames calibrator compass_swing node_config motion_gates Threads::Threads)

@@ -110,6 +110,7 @@ add_dependencies(candump_log_port_test strapdown)
 strapdown_test(can_position_input DEPENDS can_position_input can_node_services can_publisher geomagnetic_monitor
                strapdown_linux strapdown_sim)
 add_dependencies(can_position_input_test geomagnetic_models)
+strapdown_test(can_airspeed_input DEPENDS can_airspeed_input node_topology strapdown_linux strapdown_sim)
 strapdown_test(can_calibration_service DEPENDS can_calibration_service can_node_services can_publisher
                calibration_store attitude_heading strapdown_sim)
 add_executable(can_table_dump can_dbc/can_table_dump.cpp)

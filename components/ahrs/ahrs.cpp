@@ -124,8 +124,9 @@ double lowpass_alpha(double dt_s, double tau_s) { return dt_s / (tau_s + dt_s); 
 }  // namespace
 
 Ahrs::Ahrs(const AhrsConfig& ahrs, const AttitudeConfig& attitude, const MonitorConfig& monitor, SolutionQueue& in,
-           SolutionQueue& out, const CalibrationSource* calibration)
+           SolutionQueue& out, const CalibrationSource* calibration, AirspeedPort* airspeed)
     : calibration_(calibration),
+      airspeed_(airspeed),
       in_(in),
       out_(out),
       config_(ahrs),
@@ -380,10 +381,14 @@ void Ahrs::process(AttitudeSolution& s) {
   const Eigen::Vector3d rate = gyro_rad_s - bias_rad_s();
   const Eigen::Quaterniond q_before = attitude();
   const Eigen::Vector3d predicted_down = ahrs::down_in_body(q_before);
-  const bool have_airspeed = config_.airspeed_kt > 0.0 && attitude_aligned_;
+  // The true airspeed: the bus's while fresh, else the configured one (0: none).
+  double airspeed_m_s = config_.airspeed_kt * kMsPerKt;
+  double bus_airspeed_m_s = 0.0;
+  if (airspeed_ != nullptr && airspeed_->latest_m_s(bus_airspeed_m_s)) airspeed_m_s = bus_airspeed_m_s;
+  const bool have_airspeed = airspeed_m_s > 0.0 && attitude_aligned_;
   Eigen::Vector3d f_g = s.acc_g;
   if (have_airspeed) {
-    const Eigen::Vector3d v_body(config_.airspeed_kt * kMsPerKt, 0.0, 0.0);
+    const Eigen::Vector3d v_body(airspeed_m_s, 0.0, 0.0);
     f_g -= rate.cross(v_body) / kStandardGravity_m_s2;
   }
   const bool acc_usable = (s.flags & flag::kAccFaults) == 0 && f_g.allFinite() && f_g.norm() > 0.1;
@@ -484,7 +489,7 @@ void Ahrs::process(AttitudeSolution& s) {
   in.gravity_weight = acc_usable ? w_norm * w_turn : 0.0;
   if (acc_usable) in.down_body = -acc_lp_g_.normalized();
   if (have_airspeed && acc_usable) {
-    in.velocity_over_g_s = Eigen::Vector3d(config_.airspeed_kt * kMsPerKt / kStandardGravity_m_s2, 0.0, 0.0);
+    in.velocity_over_g_s = Eigen::Vector3d(airspeed_m_s / kStandardGravity_m_s2, 0.0, 0.0);
     in.corrected_force_g = acc_lp_g_.norm();
   }
   bool gravity_rejected = false;

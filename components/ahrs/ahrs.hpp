@@ -9,6 +9,7 @@
 
 #include <cstdint>
 
+#include "interfaces/airspeed_port.hpp"
 #include "interfaces/calibration.hpp"
 #include "interfaces/messages.hpp"
 #include "interfaces/queues.hpp"
@@ -38,7 +39,7 @@ class Ahrs final : public Runnable {
   // `calibration`: where the compass swing's deviation coefficients are read (the one the heading
   // computer uses), so the slaving measurement is corrected as the compass heading is; null: none.
   Ahrs(const AhrsConfig& ahrs, const AttitudeConfig& attitude, const MonitorConfig& monitor, SolutionQueue& in,
-       SolutionQueue& out, const CalibrationSource* calibration = nullptr);
+       SolutionQueue& out, const CalibrationSource* calibration = nullptr, AirspeedPort* airspeed = nullptr);
   void run(const FrameContext& frame) override;
 
   // One compass-chain solution in, the AHRS solution out (used by run, tests and tools).
@@ -66,6 +67,7 @@ class Ahrs final : public Runnable {
                           bool field_usable, bool calibrated);
 
   const CalibrationSource* calibration_;
+  AirspeedPort* airspeed_;  // the bus's true airspeed while fresh (wins over config_.airspeed_kt); may be null
   SolutionQueue& in_;
   SolutionQueue& out_;
   AhrsConfig config_;

@@ -25,7 +25,7 @@ using namespace strapdown;
 namespace {
 
 // The IDs the node consumes, so most records hit a real decoder; other IDs still get through.
-constexpr std::uint32_t kConsumed[] = {128, 1036, 1037, 1038, 1200};
+constexpr std::uint32_t kConsumed[] = {128, 316, 1036, 1037, 1038, 1200};
 
 struct Node {
   explicit Node(can::Profile profile, bool at_rest) : publisher(profile, 1, port, clock, 10 * kNsPerMs),

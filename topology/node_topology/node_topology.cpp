@@ -30,10 +30,10 @@ std::optional<CanPositionInput> make_gps(bool wanted, const NodeConfig& config, 
 }  // namespace
 
 std::span<const std::uint32_t> NodeTopology::can_receive_ids(const NodeConfig& config, const CanTopologyPorts& can) {
-  static constexpr std::array<std::uint32_t, 1> kServicesOnly{can::kServiceRequestId};
-  static constexpr std::array<std::uint32_t, 5> kWithGps{can::kServiceRequestId, CanPositionInput::kLatitudeId,
-                                                         CanPositionInput::kLongitudeId, CanPositionInput::kHeightId,
-                                                         CanPositionInput::kUtcId};
+  static constexpr std::array<std::uint32_t, 2> kServicesOnly{can::kServiceRequestId, CanAirspeedInput::kTrueAirspeedId};
+  static constexpr std::array<std::uint32_t, 6> kWithGps{can::kServiceRequestId,      CanAirspeedInput::kTrueAirspeedId,
+                                                         CanPositionInput::kLatitudeId, CanPositionInput::kLongitudeId,
+                                                         CanPositionInput::kHeightId,   CanPositionInput::kUtcId};
   // CAN-FIX: the node-specific requests of every other node (1761-2015); no GPS input there.
   if (can::profile_from_name(config.can.profile) == can::Profile::kCanfix) {
     return CanNodeServices::requests_consumed(can::Profile::kCanfix);
@@ -49,6 +49,8 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
       calibration_over_can_(can_profile_ == can::Profile::kCanaerospace),
       configured_position_(fix_from_config(config.position)),
       gps_(make_gps(calibration_over_can_ && ports.can.gps_position, config, *ports.schedule)),
+      airspeed_(calibration_over_can_ && ports.airspeed == nullptr ? std::optional<CanAirspeedInput>(std::in_place, *ports.schedule)
+                                                                   : std::nullopt),
       acquisition_(config.mag, config.acc, config.temp, config.attitude, ports.sensor != nullptr ? &measurement_queue_ : nullptr,
                    ports.sensor != nullptr ? nullptr : ports.recording, sample_queue_,
                    calibration_over_can_ ? &raw_sample_tap_ : nullptr, config.gyro),
@@ -61,7 +63,8 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
       monitor_(config.monitor, geomagnetic_queue_, monitor_queue_),
       ahrs_(config.ahrs, config.attitude, config.monitor, monitor_queue_, ahrs_queue_,
             ports.calibration_store != nullptr ? static_cast<const CalibrationSource*>(ports.calibration_store)
-            : ports.calibration != nullptr ? ports.calibration : &identity_calibration_),
+            : ports.calibration != nullptr ? ports.calibration : &identity_calibration_,
+            ports.airspeed != nullptr ? ports.airspeed : airspeed_ ? &*airspeed_ : nullptr),
       collector_(*this),
       publisher_(ahrs_queue_, status_, calibration_over_can_ ? &published_solution_tap_ : nullptr),
       executive_(*ports.schedule, *ports.timer, config.frame.rate_Hz) {
@@ -101,6 +104,7 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
   executive_.add_task("can_node_services", *node_services_, b.can_node_services_us);
   if (!calibration_over_can_) return;
   if (gps_) node_services_->add_consumer(*gps_);
+  if (airspeed_) node_services_->add_consumer(*airspeed_);
   calibration_service_.emplace(config.monitor, config.attitude, node_id, published_solution_tap_, raw_sample_tap_,
                                compass_heading_tap_, ports.calibration_store);
   node_services_->add_extension(*calibration_service_);
@@ -130,6 +134,7 @@ NodeCounters NodeTopology::counters() const {
   if (can_publisher_) c.can_publisher = can_publisher_->counters();
   if (node_services_) c.can_node_services = node_services_->counters();
   if (gps_) c.can_position = gps_->counters();
+  if (airspeed_) c.can_airspeed = airspeed_->counters();
   if (calibration_service_) c.can_calibration = calibration_service_->counters();
   if (heartbeat_) c.heartbeat = heartbeat_->counters();
   return c;

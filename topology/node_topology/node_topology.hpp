@@ -22,6 +22,7 @@
 #include "components/calibration_store/calibration_store.hpp"
 #include "components/can_calibration_service/can_calibration_service.hpp"
 #include "components/can_node_services/can_node_services.hpp"
+#include "components/can_airspeed_input/can_airspeed_input.hpp"
 #include "components/can_position_input/can_position_input.hpp"
 #include "components/can_publisher/can_publisher.hpp"
 #include "components/geomagnetic_monitor/geomagnetic_monitor.hpp"
@@ -65,6 +66,9 @@ struct TopologyPorts {
   // Loaded at start-up by the caller; null: no declination and no field checks (kNoPosition).
   const GeomagneticModel* geomagnetic_model = nullptr;
   PositionPort* position = nullptr;          // null: the configured [position]
+  // The true airspeed for the AHRS; null: the bus's (CANaerospace 316) when there is a CAN port
+  // with the CANaerospace profile, else ahrs.airspeed_kt alone.
+  AirspeedPort* airspeed = nullptr;
   CanTopologyPorts can;
   // The service manager (systemd's notify protocol); null: no heartbeat task.
   ServicePort* service = nullptr;
@@ -95,6 +99,7 @@ struct NodeCounters {
   CanPublisher::Counters can_publisher{};
   CanNodeServices::Counters can_node_services{};
   CanPositionInput::Counters can_position{};
+  CanAirspeedInput::Counters can_airspeed{};
   CanCalibrationService::Counters can_calibration{};
   ServiceHeartbeat::Counters heartbeat{};
 };
@@ -125,6 +130,7 @@ class NodeTopology {
   const CanNodeServices* can_node_services() const { return node_services_ ? &*node_services_ : nullptr; }
   const CanCalibrationService* can_calibration() const { return calibration_service_ ? &*calibration_service_ : nullptr; }
   const CanPositionInput* can_position() const { return gps_ ? &*gps_ : nullptr; }
+  const CanAirspeedInput* can_airspeed() const { return airspeed_ ? &*airspeed_ : nullptr; }
   const LatencyProbe* can_latency() const { return latency_probe_ ? &*latency_probe_ : nullptr; }
   std::optional<can::Profile> can_profile() const { return can_profile_; }
   const ServiceHeartbeat* heartbeat() const { return heartbeat_ ? &*heartbeat_ : nullptr; }
@@ -159,6 +165,7 @@ class NodeTopology {
   CompassHeadingTapQueue compass_heading_tap_;
   FixedPositionPort configured_position_;
   std::optional<CanPositionInput> gps_;      // before geomagnetic_, which reads it
+  std::optional<CanAirspeedInput> airspeed_;  // before ahrs_, which reads it
   NodeStatus status_;
   std::optional<SetResetSequencer> sequencer_;
   SensorAcquisition acquisition_;

@@ -97,6 +97,13 @@ void CanNode::report(std::FILE* out, const NodeTopology& node) const {
                  p.not_good, p.out_of_range, position->has_gps() ? "GPS fix in use" : "no GPS fix",
                  position->stale() ? " (stale)" : "");
   }
+  if (const CanAirspeedInput* airspeed = node.can_airspeed(); airspeed != nullptr) {
+    const CanAirspeedCounters& a = n.can_airspeed;
+    std::fprintf(out,
+                 "  CAN airspeed input (TAS, 316): %u frames; rejected %u (length %u, type %u, not good %u, range %u); "
+                 "lost %u times\n",
+                 a.accepted, airspeed->rejected(), a.wrong_length, a.wrong_type, a.not_good, a.out_of_range, a.losses);
+  }
 }
 
 }  // namespace strapdown::cli
