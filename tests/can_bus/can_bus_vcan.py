@@ -23,9 +23,10 @@ that log, and decode values with python3-canmatrix per dbc/*.dbc:
      file in /tmp: `strapdown calibrate --can vcan0 --node 4` starts during the rest (accepted
      at rest), collects through the tumble, finishes, commits: exit 0, and the status frame's
      Uncalibrated bit clears once the new table is swapped in. Meanwhile cangen sends random
-     frames on every ID the node consumes (128, 1036-1038, 1200) and output continues with
+     frames on every ID the node consumes (128, 316, 1036-1038, 1200) and output continues with
      gapless message codes; GPS frames sent with cansend (60 N 150 W) move 1121 magnetic
-     variation. A start sent while the node tumbles is refused (not at rest).
+     variation; 316 true-airspeed frames are counted (a short one as a wrong length). A start
+     sent while the node tumbles is refused (not at rest).
   E  node 4 restarted on the same store file: Uncalibrated clear from the first status frame.
   G  node 4 on E's calibrated store, `--sensors sim:swing --rest-s 9 --swing-rate-deg-s 30` (a
      compass rose: still on every 45 deg line): `strapdown swing --can vcan0 --node 4 --points 8
@@ -41,6 +42,7 @@ Writes RESULTS (JSON) into --out and prints a summary; exit status 0 only if eve
 import argparse
 import json
 import os
+import re
 import socket
 import statistics
 import struct
@@ -497,9 +499,12 @@ def main():
     cansend("40D#04030000" + struct.pack(">i", -1500000000).hex().upper())  # 1037 longitude 150 W, LONG 1e-7
     cansend("40E#04020000" + struct.pack(">f", 100.0).hex().upper())  # 1038 height 100 m
     cansend("4B0#0410000017000000")  # 1200 UTC 23:00:00
+    for _ in range(3):  # 316 true airspeed 51.4 m/s (100 kt), FLOAT: the AHRS's centripetal correction
+        cansend("13C#04020000" + struct.pack(">f", 51.4).hex().upper())
+    cansend("13C#040200004248")  # 316 with DLC 6: counted as a wrong length, ignored
     at_d(9.0)
     ev["random"] = time.time()
-    for ident in ("080", "40C", "40D", "40E", "4B0"):
+    for ident in ("080", "13C", "40C", "40D", "40E", "4B0"):
         sh("cangen", "vcan0", "-I", ident, "-L", "r", "-D", "r", "-g", "1", "-n", "150")
     ev["random_end"] = time.time()
     client_out, _ = client.communicate(timeout=150)
@@ -559,6 +564,12 @@ def main():
     gps_lines = [line.strip() for line in node_d_out.splitlines() if "CAN GPS input" in line]
     results["D_gps_input"] = gps_lines[-1] if gps_lines else ""
     print("node D: " + results["D_gps_input"])
+    tas_lines = [line.strip() for line in node_d_out.splitlines() if "CAN airspeed input" in line]
+    results["D_airspeed_input"] = tas_lines[-1] if tas_lines else ""
+    print("node D: " + results["D_airspeed_input"])
+    tas = re.search(r"(\d+) frames; rejected (\d+) \(length (\d+)", results["D_airspeed_input"])
+    check(bool(tas) and int(tas.group(1)) >= 3 and int(tas.group(3)) >= 1,
+          f"D: 316 true-airspeed frames taken (3 sent) and a short one counted ({results['D_airspeed_input']})")
     # No node 9 on the bus: the client says so and exits 2.
     t_q = time.time()
     quiet = subprocess.run([a.strapdown, "calibrate", "--can", "vcan0", "--node", "9", "--duration", "2"],
