@@ -162,3 +162,40 @@ TEST(CanAirspeedInput, TheBusAirspeedReachesTheAhrsThroughTheTopologyAndKeepsAGe
   }
   EXPECT_EQ(n.node.counters().can_airspeed.losses, 1u);
 }
+
+// `strapdown run` on simulated or recorded sensors: a TAS on the bus belongs to another flight
+// than the one the sensors describe. It is consumed and counted, and the AHRS does not take it.
+TEST(CanAirspeedInput, WithSimulatedSensorsTheBusAirspeedIsCountedButNotGivenToTheAhrs) {
+  NodeConfig config;
+  config.gyro.present = true;
+  config.can.profile = "canaerospace";
+  SimClock clock;
+  MemoryCanPort can(&clock);
+  strapdown::testing::SimulatedNodeOptions o;
+  o.flight.kind = sim::ProfileKind::kTurn;  // 100 kt, standard rate
+  o.schedule = &clock;
+  o.wall_clock_timer = false;
+  o.can.port = &can;
+  o.can.airspeed_to_ahrs = false;
+  strapdown::testing::SimulatedNode n(config, o);
+  EXPECT_FALSE(n.node.can_airspeed_feeds_ahrs());
+  struct Sink final : SolutionSinkPort {
+    void publish(const AttitudeSolution& s, const NodeStatus&) override { latest = s; }
+    AttitudeSolution latest;
+  } sink;
+  n.node.add_sink(sink, 1);
+  double worst_attitude_deg = 0.0;
+  for (std::uint64_t i = 0; i < 100 * 120; ++i) {
+    const TimeNs t_ns = static_cast<TimeNs>(i) * 10'000'000;
+    clock.set_ns(t_ns);
+    // A foreign air data computer says 200 kt: taken, this turn's bank would be 11 deg wrong.
+    if (i % 10 == 0) can.inbox.push_back(tas_frame(static_cast<float>(200.0 * kMsPerKnot)));
+    n.node.executive().run_frame(t_ns);
+    const double t_s = to_seconds(sink.latest.time_ns);
+    if (t_s < 20.0 || !sink.latest.attitude_valid) continue;
+    const sim::VehicleState truth = n.trajectory.at(t_s);
+    worst_attitude_deg = std::max(worst_attitude_deg, std::abs(wrap_180(sink.latest.roll_deg - truth.roll_deg)));
+  }
+  EXPECT_GE(n.node.counters().can_airspeed.accepted, 1000u);
+  EXPECT_LE(worst_attitude_deg, 1.0);
+}

@@ -64,10 +64,13 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
       ahrs_(config.ahrs, config.attitude, config.monitor, monitor_queue_, ahrs_queue_,
             ports.calibration_store != nullptr ? static_cast<const CalibrationSource*>(ports.calibration_store)
             : ports.calibration != nullptr ? ports.calibration : &identity_calibration_,
-            ports.airspeed != nullptr ? ports.airspeed : airspeed_ ? &*airspeed_ : nullptr),
+            ports.airspeed != nullptr                 ? ports.airspeed
+            : airspeed_ && ports.can.airspeed_to_ahrs ? &*airspeed_
+                                                      : nullptr),
       collector_(*this),
       publisher_(ahrs_queue_, status_, calibration_over_can_ ? &published_solution_tap_ : nullptr),
       executive_(*ports.schedule, *ports.timer, config.frame.rate_Hz) {
+  can_airspeed_feeds_ahrs_ = airspeed_ && ports.can.airspeed_to_ahrs;
   executive_.set_timing_every(ports.budget_timing_every);
   const BudgetConfig& b = config.budget;
   if (ports.calibration_store != nullptr) {

@@ -51,6 +51,10 @@ struct CanTopologyPorts {
   // position port (the configured [position] until the first fix); `position` below is unused.
   bool gps_position = false;
   bool measure_latency = false;   // wrap the publisher in a LatencyProbe (sample -> write())
+  // CANaerospace: the bus's true airspeed (316) feeds the AHRS. false: it is consumed and
+  // counted only -- the node's sensors are simulated or recorded, and an airspeed on the bus now
+  // belongs to some other flight than the one they describe.
+  bool airspeed_to_ahrs = true;
 };
 
 struct TopologyPorts {
@@ -131,6 +135,7 @@ class NodeTopology {
   const CanCalibrationService* can_calibration() const { return calibration_service_ ? &*calibration_service_ : nullptr; }
   const CanPositionInput* can_position() const { return gps_ ? &*gps_ : nullptr; }
   const CanAirspeedInput* can_airspeed() const { return airspeed_ ? &*airspeed_ : nullptr; }
+  bool can_airspeed_feeds_ahrs() const { return can_airspeed_feeds_ahrs_; }
   const LatencyProbe* can_latency() const { return latency_probe_ ? &*latency_probe_ : nullptr; }
   std::optional<can::Profile> can_profile() const { return can_profile_; }
   const ServiceHeartbeat* heartbeat() const { return heartbeat_ ? &*heartbeat_ : nullptr; }
@@ -166,6 +171,7 @@ class NodeTopology {
   FixedPositionPort configured_position_;
   std::optional<CanPositionInput> gps_;      // before geomagnetic_, which reads it
   std::optional<CanAirspeedInput> airspeed_;  // before ahrs_, which reads it
+  bool can_airspeed_feeds_ahrs_ = false;
   NodeStatus status_;
   std::optional<SetResetSequencer> sequencer_;
   SensorAcquisition acquisition_;

@@ -203,6 +203,8 @@ int run(const RunArgs& a) {
   ports.can.output_divisor = 1;
   ports.can.gps_position = true;
   ports.can.measure_latency = true;
+  // A TAS on the bus is this aircraft's only when the sensors are live ones.
+  ports.can.airspeed_to_ahrs = iio_port.has_value() || bridge_port.has_value();
   CanNode can_node;
   std::string can_error;
   if (!can_node.open(a.can, config, NodeTopology::can_receive_ids(config, ports.can), can_error)) {
