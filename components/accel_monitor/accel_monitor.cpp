@@ -1,5 +1,6 @@
 #include "components/accel_monitor/accel_monitor.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace strapdown {
@@ -8,6 +9,9 @@ AccelMonitor::AccelMonitor(const MonitorConfig& config, SolutionQueue& in, Solut
     : in_(in),
       out_(out),
       gates_(config),
+      accel_threshold_g_(config.accel_threshold_g),
+      accel_roughness_g_(config.accel_roughness_g),
+      accel_average_s_(config.accel_average_s),
       hold_ns_(from_seconds(config.hold_time_s)) {}
 
 void AccelMonitor::run(const FrameContext& /*frame*/) {
@@ -19,6 +23,26 @@ void AccelMonitor::run(const FrameContext& /*frame*/) {
   in_.pop_front();
 }
 
+bool AccelMonitor::accel_quiet(const AttitudeSolution& s) {
+  const double excess_g = s.acc_filtered_g.norm() - 1.0;
+  const double dt_s = to_seconds(s.time_ns - last_time_ns_);
+  last_time_ns_ = s.time_ns;
+  // Start again where the window would mix what it should not: before the rates are known
+  // (start-up, a gap: the low-passed force is still settling from its first sample), after a
+  // time step backwards or longer than the window, or on a value that is not finite.
+  if (!std::isfinite(excess_g) || !s.rates_known || dt_s < 0.0 || dt_s > accel_average_s_) {
+    sum_w_ = sum_x_g_ = sum_xx_g2_ = 0.0;
+    return std::isfinite(excess_g) && std::abs(excess_g) <= accel_threshold_g_;
+  }
+  const double decay = std::exp(-dt_s / accel_average_s_);
+  sum_w_ = sum_w_ * decay + 1.0;
+  sum_x_g_ = sum_x_g_ * decay + excess_g;
+  sum_xx_g2_ = sum_xx_g2_ * decay + excess_g * excess_g;
+  const double mean_g = sum_x_g_ / sum_w_;
+  const double variance_g2 = std::max(0.0, sum_xx_g2_ / sum_w_ - mean_g * mean_g);
+  return std::abs(mean_g) <= accel_threshold_g_ && variance_g2 <= accel_roughness_g_ * accel_roughness_g_;
+}
+
 void AccelMonitor::assess(AttitudeSolution& s) {
   if (!started_) {
     // At start-up nothing has been quiet for the hold time yet.
@@ -26,7 +50,7 @@ void AccelMonitor::assess(AttitudeSolution& s) {
     last_disturbed_ns_ = last_tilt_disturbed_ns_ = s.time_ns;
   }
   // Judged on the low-passed specific force; a rate not known yet is not a quiet rate.
-  if (!gates_.accel_quiet(s.acc_filtered_g)) s.flags |= flag::kAccelGate;
+  if (!accel_quiet(s)) s.flags |= flag::kAccelGate;
   if (!gates_.turn_quiet(s.heading_rate_deg_s, s.dip_rate_deg_s, s.rates_known)) s.flags |= flag::kTurnGate;
 
   // Time going backward (a clock fault) restarts the holds from now rather than from a future

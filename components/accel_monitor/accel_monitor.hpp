@@ -1,7 +1,10 @@
 // accel_monitor: flags the heading -- and, in compass-only mode, pitch and roll -- invalid while
 // the tilt reference is corrupted. Independent gates, each its own flag bit:
-//   accel gate: | |a_lp| - 1 g | > accel_threshold_g, a_lp the low-passed specific force
-//               (linear accelerations, gusts, pull-ups; engine vibration is filtered out first)
+//   accel gate: the load factor |a_lp| (a_lp the low-passed specific force: engine vibration is
+//               filtered out first) judged over an exponential window of accel_average_s:
+//               | mean - 1 g | > accel_threshold_g (a pull-up, a turn's load) or its rms about the
+//               mean > accel_roughness_g (rough air). A load along the vertical does not tilt
+//               it, so the crests of zero-mean chop are not judged one by one.
 //   turn gate:  |heading rate| > turn_rate_threshold_deg_s (coordinated turns, which the accel
 //               gate misses: a standard-rate turn at 60 kt raises |a| by only 1.3 %), or the
 //               measured dip changing faster than dip_rate_threshold_deg_s (the accelerometer no
@@ -41,9 +44,17 @@ class AccelMonitor final : public Runnable {
   const Counters& counters() const { return counters_; }
 
  private:
+  bool accel_quiet(const AttitudeSolution& s);
+
   SolutionQueue& in_;
   SolutionQueue& out_;
   MotionGates gates_;
+  double accel_threshold_g_;
+  double accel_roughness_g_;
+  double accel_average_s_;
+  // The load factor's window: sums of w, w*x, w*x^2 with x = |a_lp| - 1 g and w = e^(-age/T).
+  double sum_w_ = 0.0, sum_x_g_ = 0.0, sum_xx_g2_ = 0.0;
+  TimeNs last_time_ns_ = 0;
   TimeNs hold_ns_;
   bool started_ = false;
   TimeNs last_disturbed_ns_ = 0;       // last time anything made the heading invalid

@@ -112,7 +112,9 @@ struct AttitudeConfig {
 };
 
 struct MonitorConfig {
-  double accel_threshold_g = 0.03;       // | |a| - 1 g | above this: tilt reference corrupted
+  double accel_threshold_g = 0.03;       // | mean |a| - 1 g | above this: tilt reference corrupted
+  double accel_roughness_g = 0.025;      // rms of |a| about its mean above this: rough air, corrupted too
+  double accel_average_s = 1.0;          // the mean and rms of |a|: exponential window of this length, s
   double turn_rate_threshold_deg_s = 1.5;  // |heading rate| above this: turning
   double dip_rate_threshold_deg_s = 2.0;  // |measured dip rate| above this: the accelerometer is no vertical
   double hold_time_s = 2.0;              // every gate quiet this long before valid again

@@ -198,3 +198,88 @@ TEST(AccelMonitor, CountsHowOftenEachGateHeldTheOutputsInvalid) {
   EXPECT_EQ(c.heading_invalid, 6u);
   EXPECT_EQ(c.attitude_invalid, 6u);
 }
+
+namespace {
+// 100 Hz of a load factor 1 g + excess_g(t) from t0_s to t1_s, the rates known and quiet; returns
+// the share of samples with the accel gate closed after the first second (the window filled).
+template <class Excess>
+double accel_gate_share(Rig& r, double t0_s, double t1_s, Excess excess_g) {
+  int closed = 0, n = 0;
+  for (double t = t0_s; t < t1_s; t += 0.01) {
+    const AttitudeSolution s = r.at(t, 1.0 + excess_g(t));
+    if (t < t0_s + 1.0) continue;
+    ++n;
+    if (s.flags & flag::kAccelGate) ++closed;
+  }
+  return n > 0 ? static_cast<double>(closed) / n : -1.0;
+}
+constexpr double kTwoPi = 6.283185307179586;
+}  // namespace
+
+// Chop: the load factor swings +/-0.032 g about 1 g (above the 0.03 g threshold at every crest)
+// with no sustained change. The mean over the window is ~0 and the rms 0.023 g, under 0.025: the
+// accelerometer's vertical is not moved by a load along it, so the gate stays open.
+TEST(AccelMonitor, ZeroMeanChopAboveTheThresholdAtItsCrestsDoesNotCloseTheGate) {
+  Rig r;
+  const double share = accel_gate_share(r, 0.0, 20.0, [](double t) { return 0.032 * std::sin(kTwoPi * 0.5 * t); });
+  EXPECT_EQ(share, 0.0);
+}
+
+// Rough air: +/-0.06 g about 1 g, the mean still ~0 but the rms 0.042 g: turbulence that rolls
+// and pitches the aircraft in ways the accelerometer cannot follow. The gate stays closed.
+TEST(AccelMonitor, RoughAirClosesTheGateThoughTheMeanLoadFactorIsOneG) {
+  Rig r;
+  const double share = accel_gate_share(r, 0.0, 20.0, [](double t) { return 0.06 * std::sin(kTwoPi * 0.7 * t); });
+  EXPECT_GT(share, 0.95);
+}
+
+// A pull-up: a sustained +0.1 g from t = 10 s. The window's mean crosses 0.03 g within ~0.35 s
+// (it is an exponential window of 1 s); the old per-sample gate took one sample.
+TEST(AccelMonitor, ASustainedLoadFactorClosesTheGateWithinHalfASecond) {
+  Rig r;
+  double closed_at_s = -1.0;
+  for (double t = 0.0; t < 12.0; t += 0.01) {
+    const AttitudeSolution s = r.at(t, t >= 10.0 ? 1.1 : 1.0);
+    if (t >= 10.0 && closed_at_s < 0.0 && (s.flags & flag::kAccelGate)) closed_at_s = t;
+    if (t < 10.0 && t > 3.0) {
+      ASSERT_FALSE(s.flags & flag::kAccelGate) << t;
+    }
+  }
+  ASSERT_GT(closed_at_s, 0.0);
+  EXPECT_LT(closed_at_s - 10.0, 0.5);
+}
+
+// Before the rates are known the low-passed force is still settling from its first sample; the
+// window starts only once they are, so a start-up transient does not delay the first valid
+// heading.
+TEST(AccelMonitor, TheWindowStartsWhenTheRatesAreKnownSoAStartUpTransientIsForgotten) {
+  Rig r;
+  for (double t = 0.0; t < 0.8; t += 0.01) {
+    AttitudeSolution s;
+    s.time_ns = from_seconds(t);
+    s.acc_filtered_g = {0, 0, -(1.0 + 0.3 * std::exp(-t / 0.1))};  // the filters settling
+    s.rates_known = false;
+    s.attitude_valid = true;
+    r.monitor.assess(s);
+  }
+  bool valid_at_hold = false;
+  for (double t = 0.8; t < 2.85; t += 0.01) valid_at_hold = r.at(t).heading_valid;
+  EXPECT_TRUE(valid_at_hold);
+}
+
+TEST(AccelMonitor, TheRoughnessLimitAndTheWindowComeFromConfig) {
+  NodeConfig config;
+  config.monitor.accel_roughness_g = 0.05;
+  SolutionQueue in, out;
+  AccelMonitor lenient(config.monitor, in, out);
+  int closed = 0;
+  for (double t = 0.0; t < 20.0; t += 0.01) {
+    AttitudeSolution s;
+    s.time_ns = from_seconds(t);
+    s.acc_filtered_g = {0, 0, -(1.0 + 0.06 * std::sin(kTwoPi * 0.7 * t))};
+    s.rates_known = true;
+    lenient.assess(s);
+    if (t > 2.0 && (s.flags & flag::kAccelGate)) ++closed;
+  }
+  EXPECT_EQ(closed, 0);  // rms 0.042 g is under a 0.05 g limit
+}

@@ -152,21 +152,46 @@ TEST(CompassOnly, StandardRateTurnsAreFlaggedAtHighDipsBothHemispheresAndEverySt
 }
 
 // A two-blade propeller at 2400 rpm: +/-0.3 g at 40 and 80 Hz (aliased at 100 Hz), straight and
-// level. (With the cruise profile's light turbulence added, --gust-g 0.02, the heading is valid
-// on only ~58 %: the accel gate sees the gusts. Not met; see docs/performance.md.)
-TEST(CompassOnly, EngineVibrationKeepsTheHeadingValidAndRight) {
-  for (double dip : {60.0, 70.0}) {
+// level; alone, and with the cruise profile's light chop (--gust-g 0.02: vertical gusts to
+// +/-0.04 g, the aircraft rocking +/-2 deg in pitch and 3 deg in roll, which the accelerometer
+// follows). The chop's crests pass the 0.03 g threshold; its mean and rms over the window do not.
+TEST(CompassOnly, EngineVibrationAloneOrWithLightChopKeepsTheHeadingValidAndRight) {
+  for (double gust_g : {0.0, 0.02}) {
+    for (double dip : {60.0, 70.0}) {
+      TempDir dir;
+      const std::string cfg = write(dir, "vib.toml", "[sim]\nvibration_g = 0.3\n");
+      char args[320];
+      std::snprintf(args, sizeof args,
+                    "--profile cruise --gust-g %.2f --speed-change-kt 0 --heading-deg 40 --duration 60 --rate 100 "
+                    "--dip-deg %.0f --config %s",
+                    gust_g, dip, cfg.c_str());
+      const Validity v = validity(simulate_and_replay(dir, args));
+      std::printf("vibration 0.3 g, chop %.2f g, dip %.0f: valid %.1f %% (attitude %.1f %%), worst error %.2f deg, "
+                  "rms %.2f\n", gust_g, dip, v.valid_pct, v.attitude_valid_pct, v.worst_error_deg, v.rms_error_deg);
+      EXPECT_GE(v.valid_pct, 90.0);
+      EXPECT_LE(v.worst_error_deg, 1.0);
+    }
+  }
+}
+
+// Light turbulence as the simulator models it (--turbulence light: vertical gusts 0.05 g rms and
+// attitude upsets of 1 deg rms in roll with the banked lift's sideways pull, 0.5 deg in pitch):
+// the accelerometer reads wings level through an upset, and without a gyro nothing can tell a
+// slow upset from a heading change -- the heading is 1-2.6 deg off. So rough air must keep it
+// invalid: no valid sample more than 1 deg wrong (a gate on the mean load factor alone let 17 %
+// through, 2.2 deg off).
+TEST(CompassOnly, LightTurbulenceWithAttitudeUpsetsIsNotPublishedAsValidAndWrong) {
+  for (const auto& [dip, heading] : {std::pair{60.0, 40.0}, {-70.0, 130.0}}) {
     TempDir dir;
     const std::string cfg = write(dir, "vib.toml", "[sim]\nvibration_g = 0.3\n");
     char args[320];
     std::snprintf(args, sizeof args,
-                  "--profile cruise --gust-g 0 --speed-change-kt 0 --heading-deg 40 --duration 60 --rate 100 "
-                  "--dip-deg %.0f --config %s",
-                  dip, cfg.c_str());
+                  "--profile cruise --gust-g 0 --turbulence light --speed-change-kt 0 --heading-deg %.0f --duration 60 "
+                  "--rate 100 --dip-deg %.0f --config %s",
+                  heading, dip, cfg.c_str());
     const Validity v = validity(simulate_and_replay(dir, args));
-    std::printf("vibration 0.3 g, dip %.0f: valid %.1f %% (attitude %.1f %%), worst error %.2f deg, "
-                "rms %.2f\n", dip, v.valid_pct, v.attitude_valid_pct, v.worst_error_deg, v.rms_error_deg);
-    EXPECT_GE(v.valid_pct, 90.0);
+    std::printf("light turbulence, dip %.0f: valid %.1f %% (attitude %.1f %%), worst error on valid %.2f deg\n", dip,
+                v.valid_pct, v.attitude_valid_pct, v.worst_error_deg);
     EXPECT_LE(v.worst_error_deg, 1.0);
   }
 }

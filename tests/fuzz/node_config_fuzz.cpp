@@ -86,6 +86,8 @@ void check_ranges(const NodeConfig& c) {
   FUZZ_CHECK(c.attitude.heading_rate_window_s * c.frame.rate_Hz >= 3.0, "heading-rate window under 3 samples");
   FUZZ_CHECK(c.attitude.dip_rate_window_s * c.frame.rate_Hz >= 3.0, "dip-rate window under 3 samples");
   IN_RANGE(c.monitor.accel_threshold_g, 0.001, 1.0);
+  IN_RANGE(c.monitor.accel_roughness_g, 0.001, 1.0);
+  IN_RANGE(c.monitor.accel_average_s, 0.01, 60.0);
   IN_RANGE(c.monitor.turn_rate_threshold_deg_s, 0.01, 100.0);
   IN_RANGE(c.monitor.hold_time_s, 0.0, 600.0);
   IN_RANGE(c.sim.field_total_G, 0.0, 2.0);

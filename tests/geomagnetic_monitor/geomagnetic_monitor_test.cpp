@@ -249,8 +249,11 @@ TEST(GeomagneticMonitor, DipIsNotJudgedWhileTheTiltReferenceIsAccelerated) {
   Chain chain(at(45.4, -75.7));
   chain.settle(10.0);
   const Eigen::Vector3d tilted = with_dip_changed(chain.model_field_G(), 5.0);
-  const AttitudeSolution s = chain.step(10.0, tilted, 0.0, 0.0, 1.2);
-  EXPECT_FALSE(s.flags & flag::kMagDisturbance);
+  AttitudeSolution s;
+  for (int i = 0; i < 50; ++i) {  // 0.5 s at 1.2 g: a pull-up
+    s = chain.step(10.0, tilted, 0.0, 0.0, 1.2);
+    ASSERT_FALSE(s.flags & flag::kMagDisturbance) << i;
+  }
   EXPECT_TRUE(s.flags & flag::kAccelGate);  // accel_monitor's own flag names the cause
 }
 
