@@ -180,6 +180,7 @@ add_test(NAME service_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/service_instal
 set_tests_properties(service_install PROPERTIES LABELS "install" TIMEOUT 300)
 
 # IIO sensors (issue 12) on a fake sysfs tree; the command-line cases run the binary.
+strapdown_test(iio_buffer DEPENDS strapdown_linux)
 strapdown_test(iio_sensor_port DEPENDS strapdown_linux sensor_acquisition)
 add_dependencies(iio_sensor_port_test strapdown)
 # The note's circuit (issue 12 item 2): the bridge ADC on a fake tree, the GPIO strap (libgpiod).

@@ -53,6 +53,7 @@ void CyclicExecutive::run_frame(TimeNs frame_time_ns) {
     start_ns = end_ns;
     t.stats.last_us = elapsed_us;
     if (elapsed_us > t.stats.max_us) t.stats.max_us = elapsed_us;
+    t.stats.total_us += elapsed_us;
     ++t.stats.timed_runs;
     if (elapsed_us > t.stats.budget_us) {
       ++t.stats.overruns;

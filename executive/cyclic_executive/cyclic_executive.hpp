@@ -17,6 +17,7 @@ struct TaskStats {
   double budget_us = 0.0;
   double last_us = 0.0;
   double max_us = 0.0;
+  double total_us = 0.0;                   // of the timed runs (their mean: total_us / timed_runs)
   std::uint64_t runs = 0;
   std::uint64_t timed_runs = 0;            // of them timed against the budget (all, unless sampled)
   std::uint32_t overruns = 0;

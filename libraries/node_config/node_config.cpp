@@ -435,8 +435,13 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.numbers("acc_rotation", c.iio.acc_rotation, 9, -1.0, 1.0);
     s.numbers("gyro_rotation", c.iio.gyro_rotation, 9, -1.0, 1.0);
     s.number("reopen_period_s", c.iio.reopen_period_s, 0.01, 3600.0);
+    s.text("mag_buffer_trigger", c.iio.mag_buffer_trigger);
+    s.text("acc_buffer_trigger", c.iio.acc_buffer_trigger);
+    s.text("gyro_buffer_trigger", c.iio.gyro_buffer_trigger);
+    s.text("dev_root", c.iio.dev_root);
     s.finish();
     if (c.iio.sysfs_root.empty()) errors.push_back("key 'iio.sysfs_root' must not be empty");
+    if (c.iio.dev_root.empty()) errors.push_back("key 'iio.dev_root' must not be empty");
     const std::pair<const char*, const std::vector<double>*> rotations[] = {
         {"mag_rotation", &c.iio.mag_rotation}, {"acc_rotation", &c.iio.acc_rotation},
         {"gyro_rotation", &c.iio.gyro_rotation}};

@@ -248,6 +248,14 @@ struct IioConfig {                 // Linux IIO sensors (--sensors iio:...; docs
   std::vector<double> acc_rotation = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   std::vector<double> gyro_rotation = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   double reopen_period_s = 1.0;    // a lost device is looked for again this often
+  // The triggered buffer (/dev/iio:deviceN) instead of sysfs polling, per sensor: the name of the
+  // IIO trigger that drives the device's scans ("" = sysfs polling). On real hardware each chip
+  // has its own data-ready trigger ("hmc5883l-dev0"), hence one key per sensor; one device as ACC
+  // and GYRO takes the same trigger for both.
+  std::string mag_buffer_trigger;
+  std::string acc_buffer_trigger;
+  std::string gyro_buffer_trigger;
+  std::string dev_root = "/dev";   // the buffers' character devices are DEV_ROOT/iio:deviceN
   bool operator==(const IioConfig&) const = default;
 };
 

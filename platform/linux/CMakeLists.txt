@@ -40,7 +40,7 @@ target_sources(strapdown_linux PRIVATE systemd_notifier.cpp realtime.cpp)
 target_link_libraries(strapdown_linux PUBLIC PkgConfig::LIBSYSTEMD)
 
 # Real sensors (issue 12): Linux IIO devices through sysfs, `strapdown iio list` and `strapdown record`.
-target_sources(strapdown_linux PRIVATE iio_sensor_port/iio_sensor_port.cpp)
+target_sources(strapdown_linux PRIVATE iio_sensor_port/iio_sensor_port.cpp iio_buffer/iio_buffer.cpp)
 target_sources(strapdown_cli PRIVATE cli/iio_command.cpp cli/real_sensors.cpp)
 # The installer's compass swing (issue 12): `swing`, its fit and its deviation card (cairo).
 target_sources(strapdown_cli PRIVATE cli/swing_command.cpp)

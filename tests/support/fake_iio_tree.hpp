@@ -4,12 +4,15 @@
 // so the node's lookup by name, by bus address and by path runs as it does on /sys.
 #pragma once
 
+#include <cstdint>
+#include <fcntl.h>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <string>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <vector>
 
 namespace strapdown::testing {
 
@@ -49,7 +52,7 @@ class FakeIioTree {
   // return ENODEV; the node treats both as a failed read) and its folders gone.
   void remove_device(int n) {
     for (const auto& entry : std::filesystem::directory_iterator(folders_.at(n))) {
-      std::filesystem::resize_file(entry.path(), 0);
+      if (entry.is_regular_file()) std::filesystem::resize_file(entry.path(), 0);
     }
     std::filesystem::remove(link(n));
     std::filesystem::remove_all(folders_.at(n));
@@ -72,6 +75,62 @@ class FakeIioTree {
     set_raw(n, "accel", 0, 0, 16399);  // 9.8066 m/s^2 up: level at rest
     set_raw(n, "anglvel", 0, 0, 0);
   }
+  // A triggered buffer on device N, as the IIO core lays it out: buffer/{enable,length},
+  // trigger/current_trigger, current_timestamp_clock, and per element scan_elements/NAME_{en,index,type}
+  // (every element disabled). Its character device is a FIFO at DEV_ROOT/iio:deviceN (ROOT/dev),
+  // held open here for writing, so the scans a test writes wait for the node's read as the
+  // kernel's buffer would, and a read finds nothing (EAGAIN) when there is none.
+  struct ScanElement {
+    std::string name;  // "in_magn_x"
+    int index;
+    std::string type;  // "le:s16/16>>0"
+  };
+  void add_buffer(int n, const std::vector<ScanElement>& elements) {
+    std::filesystem::create_directories(folders_.at(n) + "/buffer");
+    std::filesystem::create_directories(folders_.at(n) + "/trigger");
+    std::filesystem::create_directories(folders_.at(n) + "/scan_elements");
+    set(n, "buffer/enable", "0");
+    set(n, "buffer/length", "2");
+    set(n, "trigger/current_trigger", "");
+    set(n, "current_timestamp_clock", "realtime");
+    for (const ScanElement& e : elements) {
+      set(n, "scan_elements/" + e.name + "_en", "0");
+      set(n, "scan_elements/" + e.name + "_index", std::to_string(e.index));
+      set(n, "scan_elements/" + e.name + "_type", e.type);
+    }
+    std::filesystem::create_directories(dev_root());
+    const std::string fifo = dev_root() + "/iio:device" + std::to_string(n);
+    ::mkfifo(fifo.c_str(), 0600);
+    if (fifo_fd_.count(n) == 0) fifo_fd_[n] = ::open(fifo.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
+  }
+  // hmc5883l's buffer: X, Y, Z as big-endian s16 (its registers), the timestamp.
+  void add_hmc5883l_buffer(int n) {
+    add_buffer(n, {{"in_magn_x", 0, "be:s16/16>>0"}, {"in_magn_y", 1, "be:s16/16>>0"},
+                   {"in_magn_z", 2, "be:s16/16>>0"}, {"in_timestamp", 3, "le:s64/64>>0"}});
+  }
+  // An IIO trigger `triggerK` named `name` under bus/iio/devices.
+  void add_trigger(int k, const std::string& name) const {
+    const std::string dir = root_ + "/bus/iio/devices/trigger" + std::to_string(k);
+    std::filesystem::create_directories(dir);
+    std::ofstream(dir + "/name") << name << "\n";
+  }
+  std::string dev_root() const { return root_ + "/dev"; }
+  std::string get(int n, const std::string& attribute) const {
+    std::ifstream in(folders_.at(n) + "/" + attribute);
+    std::string value;
+    std::getline(in, value);
+    return value;
+  }
+  // Scans into device N's buffer, as the kernel packs them (the test builds the bytes).
+  void push_scan(int n, const std::vector<std::uint8_t>& bytes) const {
+    (void)!::write(fifo_fd_.at(n), bytes.data(), bytes.size());
+  }
+  ~FakeIioTree() {
+    for (const auto& [n, fd] : fifo_fd_) ::close(fd);
+  }
+  FakeIioTree(const FakeIioTree&) = delete;
+  FakeIioTree& operator=(const FakeIioTree&) = delete;
+
   // World-readable folders (mkdtemp makes 0700), for a test that drops to another user.
   void open_to_everyone() const {
     // Up to, not including, the temporary folder itself (/tmp keeps its own mode).
@@ -88,6 +147,7 @@ class FakeIioTree {
  private:
   std::string root_;
   std::map<int, std::string> folders_;
+  std::map<int, int> fifo_fd_;
 };
 
 }  // namespace strapdown::testing

@@ -286,8 +286,9 @@ int run(const RunArgs& a) {
               static_cast<unsigned long long>(counters.output.stale));
   for (std::size_t i = 0; i < e.task_count(); ++i) {
     const TaskStats& t = e.stats(i);
-    std::printf("  %-20s budget %8.1f us  max %8.1f us  overruns %u\n", std::string(t.name).c_str(), t.budget_us,
-                t.max_us, t.overruns);
+    std::printf("  %-20s budget %8.1f us  max %8.1f us  mean %8.1f us  overruns %u\n", std::string(t.name).c_str(),
+                t.budget_us, t.max_us, t.timed_runs > 0 ? t.total_us / static_cast<double>(t.timed_runs) : 0.0,
+                t.overruns);
   }
   // Flushed before the summary so the last buffered lines' fate is in it too.
   const std::uint32_t log_lines_lost = can_node.finish_log();
@@ -321,8 +322,8 @@ int run(const RunArgs& a) {
   if (iio_port) {
     const IioSensorPort::Counters& c = iio_port->counters();
     std::printf("  IIO sensors: read errors %u (sensor-frames without data), devices lost %u, reopen attempts %u, "
-                "reopened %u (under another iio:deviceN %u)\n",
-                c.read_errors, c.devices_lost, c.reopen_attempts, c.reopened, c.renumbered);
+                "reopened %u (under another iio:deviceN %u), frames without a new buffer scan %u\n",
+                c.read_errors, c.devices_lost, c.reopen_attempts, c.reopened, c.renumbered, c.no_new_scan);
   }
   if (bridge_port) {
     const BridgeSensorPort::Counters& c = bridge_port->counters();

@@ -166,6 +166,17 @@ Eigen::Matrix3d frd_from_iio() {
   return p;
 }
 
+void store(IioSensorPort::Role role, const Eigen::Vector3d& v, SensorSample& out) {
+  switch (role) {
+    case IioSensorPort::Role::kMag: out.mag_G = v; break;
+    case IioSensorPort::Role::kAcc: out.acc_g = v; break;
+    case IioSensorPort::Role::kGyro:
+      out.gyro_present = true;
+      out.gyro_dps = v;
+      break;
+  }
+}
+
 }  // namespace
 
 int iio_read_number(const char* path, double& out) {
@@ -452,6 +463,9 @@ bool IioSensorPort::open(const IioSensorsSpec& spec) {
     error_ = list_error;
     return false;
   }
+  sensors_[0].buffer_trigger = iio_.mag_buffer_trigger;
+  sensors_[1].buffer_trigger = iio_.acc_buffer_trigger;
+  sensors_[2].buffer_trigger = iio_.gyro_buffer_trigger;
   if ((!spec.mag.empty() && !open_sensor(sensors_[0], devices, spec.mag, iio_.mag_rotation, "iio.mag_rotation")) ||
       !open_sensor(sensors_[1], devices, spec.acc, iio_.acc_rotation, "iio.acc_rotation")) {
     return false;
@@ -464,7 +478,14 @@ bool IioSensorPort::open(const IioSensorsSpec& spec) {
                "): 'iio.acc_rotation' and 'iio.gyro_rotation' must be the same";
       return false;
     }
+    // One chip, one buffer: while it runs, the chip's *_raw files refuse reads (EBUSY).
+    if (sensors_[2].device_id == sensors_[1].device_id && iio_.gyro_buffer_trigger != iio_.acc_buffer_trigger) {
+      error_ = "ACC and GYRO are one device (" + sensors_[1].device_id + " " + sensors_[1].device_name +
+               "): 'iio.acc_buffer_trigger' and 'iio.gyro_buffer_trigger' must be the same";
+      return false;
+    }
   }
+  if (!open_buffers()) return false;
   SensorSample first;
   starting_ = true;
   read(first);
@@ -536,7 +557,8 @@ bool IioSensorPort::reopen(Sensor& s) {
 }
 
 bool IioSensorPort::open_files(Sensor& s, int folder_fd, bool report) {
-  for (int axis = 0; axis < 3; ++axis) {
+  // A buffered sensor reads scans, not *_raw files (which refuse reads while its buffer runs).
+  for (int axis = 0; axis < 3 && s.buffer_trigger.empty(); ++axis) {
     s.fd[axis] = ::openat(folder_fd, file_name(s.channel.raw_file[axis]), O_RDONLY | O_CLOEXEC);
     if (s.fd[axis] < 0) {
       if (report) error_ = read_error_text(s.channel.raw_file[axis], errno);
@@ -575,8 +597,16 @@ void IioSensorPort::close_files(Sensor& s) {
   s.ok = false;
 }
 
+Eigen::Vector3d IioSensorPort::convert(const Sensor& s, const std::array<long long, 3>& raw) const {
+  Eigen::Vector3d chip;
+  for (int axis = 0; axis < 3; ++axis) {
+    chip[axis] = (static_cast<double>(raw[axis]) + s.channel.offset[axis]) * s.scale_per_lsb[axis];
+  }
+  return s.to_body * chip;
+}
+
 bool IioSensorPort::read_vector(Sensor& s, Eigen::Vector3d& out) {
-  Eigen::Vector3d chip = Eigen::Vector3d::Zero();
+  std::array<long long, 3> raws{};
   for (int axis = 0; axis < 3; ++axis) {
     char buffer[32];
     const ssize_t n = ::pread(s.fd[axis], buffer, sizeof buffer - 1, 0);
@@ -594,10 +624,109 @@ bool IioSensorPort::read_vector(Sensor& s, Eigen::Vector3d& out) {
       if (starting_) error_ = s.channel.raw_file[axis] + " does not hold an integer";
       return false;
     }
-    chip[axis] = (static_cast<double>(raw) + s.channel.offset[axis]) * s.scale_per_lsb[axis];
+    raws[axis] = raw;
   }
-  out = s.to_body * chip;
+  out = convert(s, raws);
   return true;
+}
+
+bool IioSensorPort::open_buffers() {
+  // The channels of each buffered device, the sensors on one device sharing its buffer.
+  for (int i = 0; i < 3; ++i) {
+    Sensor& s = sensors_[i];
+    if (!s.configured || s.buffer_trigger.empty()) continue;
+    int b = 0;
+    while (b < buffer_count_ && sensors_[buffers_[b].owner].device_id != s.device_id) ++b;
+    if (b == buffer_count_) {
+      buffers_[b].owner = i;
+      buffers_[b].trigger = s.buffer_trigger;
+      ++buffer_count_;
+    }
+    s.buffer = b;
+    for (int axis = 0; axis < 3; ++axis) {
+      s.slot[axis] = buffers_[b].channels.size();
+      buffers_[b].channels.push_back(std::string("in_") + role_type(s.role) + "_" + kAxes[axis]);
+    }
+  }
+  const TimeNs now_ns = clock_.now_ns();
+  for (int b = 0; b < buffer_count_; ++b) {
+    BufferedDevice& d = buffers_[b];
+    const Sensor& owner = sensors_[d.owner];
+    const std::string folder = iio_devices_folder(iio_.sysfs_root) + "/" + owner.device_id;
+    std::string buffer_error;
+    if (!d.buffer.open(iio_.sysfs_root, folder, owner.device_id, iio_.dev_root, d.trigger, d.channels, buffer_error)) {
+      error_ = std::string(role_label(owner.role)) + " " + owner.device_id + " (" + owner.device_name +
+               "), triggered buffer: " + buffer_error;
+      return false;
+    }
+    // The trigger must be firing before the loop starts: the first frame's sample is checked.
+    if (!d.buffer.wait_readable(kFirstScanTimeout_ms)) {
+      error_ = std::string(role_label(owner.role)) + " " + owner.device_id + " (" + owner.device_name +
+               "): no scan from " + d.buffer.char_device() + " within " + std::to_string(kFirstScanTimeout_ms) +
+               " ms: is the trigger '" + d.trigger + "' firing? (a data-ready trigger needs the chip's interrupt line)";
+      return false;
+    }
+    d.ok = true;
+    d.last_scan_ns = now_ns;
+  }
+  return true;
+}
+
+bool IioSensorPort::reopen_buffer(int index) {
+  BufferedDevice& b = buffers_[index];
+  Sensor& owner = sensors_[b.owner];
+  std::array<char, IioDeviceLocator::kIdCapacity> id{};
+  const int folder_fd = owner.locator.open_matching(id);
+  if (folder_fd < 0) return false;
+  bool opened = b.buffer.reopen(folder_fd, id.data());
+  // Scale and offset again for every sensor on it (a driver back at its default range).
+  for (Sensor& s : sensors_) {
+    if (opened && s.configured && s.buffer == index) opened = open_files(s, folder_fd, false);
+  }
+  ::close(folder_fd);
+  if (!opened) {
+    b.buffer.close();
+    return false;
+  }
+  if (std::strcmp(id.data(), owner.current_id.data()) != 0) ++counters_.renumbered;
+  for (Sensor& s : sensors_) {
+    if (s.configured && s.buffer == index) s.current_id = id;
+  }
+  return true;
+}
+
+void IioSensorPort::read_buffers(TimeNs now_ns) {
+  for (int i = 0; i < buffer_count_; ++i) {
+    BufferedDevice& b = buffers_[i];
+    b.fresh = false;
+    if (!b.ok && now_ns >= b.next_reopen_ns) {
+      ++counters_.reopen_attempts;
+      b.next_reopen_ns = now_ns + reopen_period_ns_;
+      if (reopen_buffer(i)) {
+        ++counters_.reopened;
+        b.ok = true;
+        b.last_scan_ns = now_ns;
+      }
+    }
+    if (!b.ok) continue;
+    int e = 0;
+    const IioBuffer::Drain got = b.buffer.drain(e);
+    if (got == IioBuffer::Drain::kNewScan) {
+      b.fresh = true;
+      b.last_scan_ns = now_ns;
+      continue;
+    }
+    // A read error (ENODEV after an unbind, EIO), or no scan for a reopen period (the trigger
+    // stopped, the driver's handler fails): the device is lost, as a failed sysfs read makes it.
+    if (got == IioBuffer::Drain::kError || now_ns - b.last_scan_ns > reopen_period_ns_) {
+      counters_.last_errno = got == IioBuffer::Drain::kError ? e : ETIMEDOUT;
+      if (starting_) error_ = std::string(b.buffer.char_device()) + ": " + std::strerror(counters_.last_errno);
+      ++counters_.devices_lost;
+      b.buffer.close();
+      b.ok = false;
+      b.next_reopen_ns = now_ns + reopen_period_ns_;
+    }
+  }
 }
 
 bool IioSensorPort::read(SensorSample& out) {
@@ -605,8 +734,35 @@ bool IioSensorPort::read(SensorSample& out) {
   out = SensorSample{};
   out.time_ns = now_ns;
   const double nan = std::nan("");
+  read_buffers(now_ns);
+  bool all_stamped = buffer_count_ > 0;
+  TimeNs scan_ns = 0;
   for (Sensor& s : sensors_) {
     if (!s.configured) continue;
+    Eigen::Vector3d v(nan, nan, nan);
+    if (s.buffer >= 0) {
+      const BufferedDevice& b = buffers_[s.buffer];
+      s.ok = b.ok;
+      if (b.ok && b.fresh) {
+        std::array<long long, 3> raw{};
+        for (int axis = 0; axis < 3; ++axis) raw[axis] = b.buffer.value(s.slot[axis]);
+        v = convert(s, raw);
+        if (b.buffer.has_timestamp() && scan_ns == 0) scan_ns = b.buffer.timestamp_ns();
+        all_stamped = all_stamped && b.buffer.has_timestamp();
+      } else {
+        // Never the previous scan again: no new one is no data (sensor_acquisition flags NaN).
+        all_stamped = false;
+        if (b.ok) {
+          ++counters_.no_new_scan;
+          if (starting_) error_ = std::string("no scan in ") + b.buffer.char_device();
+        } else {
+          ++counters_.read_errors;
+        }
+      }
+      store(s.role, v, out);
+      continue;
+    }
+    all_stamped = false;
     if (!s.ok && now_ns >= s.next_reopen_ns) {
       // Looked for again by the user's selector (it may be back under another number); the
       // listing, open() and pread() allocate nothing.
@@ -614,7 +770,6 @@ bool IioSensorPort::read(SensorSample& out) {
       s.next_reopen_ns = now_ns + reopen_period_ns_;
       if (reopen(s)) ++counters_.reopened;
     }
-    Eigen::Vector3d v(nan, nan, nan);
     if (s.ok && !read_vector(s, v)) {
       ++counters_.read_errors;
       ++counters_.devices_lost;
@@ -625,15 +780,13 @@ bool IioSensorPort::read(SensorSample& out) {
       ++counters_.read_errors;
     }
     // A sensor that failed gives NaN: sensor_acquisition flags it not finite, never stale.
-    switch (s.role) {
-      case Role::kMag: out.mag_G = v; break;
-      case Role::kAcc: out.acc_g = v; break;
-      case Role::kGyro:
-        out.gyro_present = true;
-        out.gyro_dps = v;
-        break;
-    }
+    store(s.role, v, out);
   }
+  // Every sensor from a time-stamped scan: the sample is when the chip was read, on the node's
+  // clock (the buffers' current_timestamp_clock is monotonic), kept after the previous sample and
+  // not after now, so the filters never see time run backwards.
+  if (all_stamped && scan_ns > 0) out.time_ns = std::min(now_ns, std::max(scan_ns, last_time_ns_ + 1));
+  last_time_ns_ = out.time_ns;
   return true;
 }
 
@@ -684,6 +837,7 @@ std::vector<std::string> IioSensorPort::describe() const {
     if (s.channel.quirk_factor != 1.0) line << " x " << s.channel.quirk_factor << " (driver quirk)";
     line << ", mount matrix " << (s.channel.mount_file.empty() ? "identity (none given)" : matrix_text(s.channel.mount))
          << ", to body FRD " << matrix_text(s.to_body);
+    if (s.buffer >= 0) line << "; triggered buffer: " << buffers_[s.buffer].buffer.describe();
     lines.push_back(line.str());
   }
   return lines;

@@ -25,6 +25,7 @@
 #include "interfaces/messages.hpp"
 #include "interfaces/physical_sample_port.hpp"
 #include "libraries/node_config/node_config.hpp"
+#include "platform/linux/iio_buffer/iio_buffer.hpp"
 
 namespace strapdown {
 
@@ -130,6 +131,8 @@ class IioSensorPort final : public PhysicalSamplePort {
   static constexpr double kStandardGravity_m_s2 = 9.80665;
   // Start-up plausibility of the specific force (the node is expected at rest, or near it).
   static constexpr double kMinStartupGravity_g = 0.5;
+  // A triggered buffer's first scan must arrive within this at start-up.
+  static constexpr int kFirstScanTimeout_ms = 1000;
 
   struct Counters {
     std::uint32_t read_errors = 0;      // failed reads of one sensor in one frame (its axes NaN)
@@ -138,6 +141,7 @@ class IioSensorPort final : public PhysicalSamplePort {
     std::uint32_t reopened = 0;         // ... that worked: the sensor is back
     std::uint32_t renumbered = 0;       // ... of which under another iio:deviceN than before
     int last_errno = 0;                 // of the last failed read (ENODATA: it read nothing)
+    std::uint32_t no_new_scan = 0;      // buffered sensor-frames without a new scan (axes NaN)
   };
 
   // config: [iio] (root, rotations, reopen period), [mag]/[acc]/[gyro] limits for the start-up
@@ -158,6 +162,8 @@ class IioSensorPort final : public PhysicalSamplePort {
   bool sensor_ok(Role role) const { return sensors_[static_cast<int>(role)].ok; }
   // "iio:device3": where the sensor of `role` was last opened (it may have moved since start-up).
   const char* current_device(Role role) const { return sensors_[static_cast<int>(role)].current_id.data(); }
+  // Read from a triggered buffer (iio.*_buffer_trigger), not by sysfs polling.
+  bool buffered(Role role) const { return sensors_[static_cast<int>(role)].buffer >= 0; }
   // One line per sensor: role, device, files, scale, matrices (the start-up message).
   std::vector<std::string> describe() const;
 
@@ -175,6 +181,20 @@ class IioSensorPort final : public PhysicalSamplePort {
     std::array<double, 3> scale_per_lsb{1, 1, 1};  // driver scale x quirk factor
     Eigen::Matrix3d to_body = Eigen::Matrix3d::Identity();  // units x FRD-from-IIO x rotation x mount
     TimeNs next_reopen_ns = 0;
+    std::string buffer_trigger;      // "" = sysfs polling
+    int buffer = -1;                 // index into buffers_
+    std::array<std::size_t, 3> slot{};  // x, y, z: their places in the buffer's channels
+  };
+  // One device's triggered buffer, shared by the sensors on it (ACC and GYRO of one IMU).
+  struct BufferedDevice {
+    IioBuffer buffer;
+    int owner = -1;            // the sensor whose locator finds the device again
+    std::string trigger;
+    std::vector<std::string> channels;
+    bool ok = false;
+    bool fresh = false;        // a new scan this frame
+    TimeNs last_scan_ns = 0;   // the node's clock when the last new scan was read
+    TimeNs next_reopen_ns = 0;
   };
 
   bool open_sensor(Sensor& s, const std::vector<IioDeviceInfo>& devices, const std::string& selector,
@@ -184,6 +204,11 @@ class IioSensorPort final : public PhysicalSamplePort {
   bool reopen(Sensor& s);
   void close_files(Sensor& s);
   bool read_vector(Sensor& s, Eigen::Vector3d& out);
+  // (raw + offset) x scale x quirk, then the 3x3 into body FRD: the one conversion of both paths.
+  Eigen::Vector3d convert(const Sensor& s, const std::array<long long, 3>& raw) const;
+  bool open_buffers();
+  void read_buffers(TimeNs now_ns);
+  bool reopen_buffer(int index);
   bool check_plausible(const SensorSample& sample);
 
   // The sections it reads (the device lookup, the plausibility limits at start-up), copied; not
@@ -194,6 +219,9 @@ class IioSensorPort final : public PhysicalSamplePort {
   GyroConfig gyro_;
   ClockPort& clock_;
   std::array<Sensor, 3> sensors_;
+  std::array<BufferedDevice, 3> buffers_;
+  int buffer_count_ = 0;
+  TimeNs last_time_ns_ = 0;
   TimeNs reopen_period_ns_;
   Counters counters_{};
   bool starting_ = false;  // inside open(): failures are put into words
