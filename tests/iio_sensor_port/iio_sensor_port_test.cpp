@@ -627,3 +627,219 @@ TEST(IioCommands, ImplausibleFieldOrBadRotationIsExitTwoBeforeTheNodeStarts) {
   EXPECT_EQ(run_strapdown("run --config " + dir.file("c.toml") + " --sensors iio:hmc5883l,mpu6050 --duration 1", &out), 2);
   EXPECT_THAT(out, HasSubstr("key 'iio.mag_rotation' is not a rotation: its determinant is -1"));
 }
+
+// ---- The triggered buffer (iio.*_buffer_trigger): /dev/iio:deviceN, a FIFO in the fake tree ----
+
+namespace {
+
+NodeConfig buffered_config(const FakeIioTree& tree, const std::string& mag_trigger, const std::string& acc_trigger = "",
+                           const std::string& gyro_trigger = "") {
+  NodeConfig config = config_at(tree);
+  config.iio.dev_root = tree.dev_root();
+  config.iio.mag_buffer_trigger = mag_trigger;
+  config.iio.acc_buffer_trigger = acc_trigger;
+  config.iio.gyro_buffer_trigger = gyro_trigger;
+  return config;
+}
+
+void put_be16(std::vector<std::uint8_t>& scan, std::size_t at, int value) {
+  scan[at] = static_cast<std::uint8_t>((value >> 8) & 0xff);
+  scan[at + 1] = static_cast<std::uint8_t>(value & 0xff);
+}
+void put_le64(std::vector<std::uint8_t>& scan, std::size_t at, std::int64_t value) {
+  for (int i = 0; i < 8; ++i) scan[at + i] = static_cast<std::uint8_t>((static_cast<std::uint64_t>(value) >> (8 * i)) & 0xff);
+}
+
+// hmc5883l's scan: X, Y, Z big-endian s16 at 0, 2, 4, the timestamp at 8 (16 bytes).
+std::vector<std::uint8_t> hmc_scan(int x, int y, int z, std::int64_t t_ns) {
+  std::vector<std::uint8_t> scan(16, 0);
+  put_be16(scan, 0, x);
+  put_be16(scan, 2, y);
+  put_be16(scan, 4, z);
+  put_le64(scan, 8, t_ns);
+  return scan;
+}
+
+// A fake hmc5883l with its buffer, and the test trigger.
+void add_buffered_hmc5883l(FakeIioTree& tree, int n) {
+  tree.add_hmc5883l(n);
+  tree.add_hmc5883l_buffer(n);
+  tree.add_trigger(0, "strapdown-test-trig");
+}
+
+}  // namespace
+
+TEST(IioSensorPortBuffer, ScanConvertsExactlyAsTheSysfsPathDoesForTheSameRawValues) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_buffered_hmc5883l(tree, 0);
+  tree.add_mpu6050(1);
+  tree.set(0, "in_mount_matrix", "0, -1, 0; 1, 0, 0; 0, 0, 1");  // a mount matrix and a rotation too
+  tree.set_raw(0, "magn", 123, 545, -436);
+  SimClock clock;
+  NodeConfig sysfs = config_at(tree);
+  sysfs.iio.mag_rotation = {-1, 0, 0, 0, -1, 0, 0, 0, 1};
+  SensorSample polled;
+  {
+    IioSensorPort port(sysfs, clock);
+    ASSERT_TRUE(port.open(spec("hmc5883l", "mpu6050"))) << port.error();
+    EXPECT_FALSE(port.buffered(IioSensorPort::Role::kMag));
+    port.read(polled);
+  }
+  NodeConfig config = buffered_config(tree, "strapdown-test-trig");
+  config.iio.mag_rotation = sysfs.iio.mag_rotation;
+  tree.push_scan(0, hmc_scan(123, 545, -436, 1));
+  IioSensorPort port(config, clock);
+  ASSERT_TRUE(port.open(spec("hmc5883l", "mpu6050"))) << port.error();
+  EXPECT_TRUE(port.buffered(IioSensorPort::Role::kMag));
+  tree.push_scan(0, hmc_scan(123, 545, -436, 2));
+  SensorSample s;
+  ASSERT_TRUE(port.read(s));
+  // The same arithmetic: equal to the last bit, the quirk, mount matrix and rotation included.
+  EXPECT_EQ(s.mag_G, polled.mag_G);
+  EXPECT_EQ(s.acc_g, polled.acc_g);
+  EXPECT_NEAR(s.mag_G.norm(), std::hypot(123.0, 545.0, 436.0) * 9.174e-4, 1e-12);
+}
+
+TEST(IioSensorPortBuffer, FrameWithoutANewScanHasNoFieldAndIsCountedNeverTheOldScanAgain) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_buffered_hmc5883l(tree, 0);
+  tree.add_mpu6050(1);
+  SimClock clock;
+  IioSensorPort port(buffered_config(tree, "strapdown-test-trig"), clock);
+  tree.push_scan(0, hmc_scan(0, 545, -436, 1));
+  ASSERT_TRUE(port.open(spec("hmc5883l", "mpu6050"))) << port.error();
+  SensorSample s;
+  clock.set_ns(10 * kNsPerMs);
+  port.read(s);
+  EXPECT_FALSE(s.mag_G.allFinite()) << "the start-up read took the only scan";
+  EXPECT_TRUE(s.acc_g.allFinite()) << "the accelerometer is polled through sysfs, as before";
+  EXPECT_EQ(port.counters().no_new_scan, 1u);
+  EXPECT_EQ(port.counters().read_errors, 0u);
+  // Three scans since the last frame: the newest is the sample.
+  tree.push_scan(0, hmc_scan(0, 100, 0, 2));
+  tree.push_scan(0, hmc_scan(0, 200, 0, 3));
+  tree.push_scan(0, hmc_scan(0, 545, -436, 4));
+  clock.set_ns(20 * kNsPerMs);
+  port.read(s);
+  expect_near(s.mag_G, 545 * 9.174e-4, 0.0, 436 * 9.174e-4, 1e-12);
+  EXPECT_TRUE(port.sensor_ok(IioSensorPort::Role::kMag));
+  EXPECT_EQ(port.counters().devices_lost, 0u);
+}
+
+TEST(IioSensorPortBuffer, BufferSilentForAReopenPeriodIsLostCountedAndSetUpAgain) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_buffered_hmc5883l(tree, 0);
+  tree.add_mpu6050(1);
+  NodeConfig config = buffered_config(tree, "strapdown-test-trig");
+  config.iio.reopen_period_s = 1.0;
+  SimClock clock;
+  IioSensorPort port(config, clock);
+  tree.push_scan(0, hmc_scan(0, 545, -436, 1));
+  ASSERT_TRUE(port.open(spec("hmc5883l", "mpu6050"))) << port.error();
+  SensorSample s;
+  std::uint64_t lost_at = 0;
+  for (std::uint64_t i = 1; i < 200 && lost_at == 0; ++i) {
+    clock.set_ns(static_cast<TimeNs>(i) * 10 * kNsPerMs);
+    port.read(s);
+    EXPECT_FALSE(s.mag_G.allFinite());
+    if (!port.sensor_ok(IioSensorPort::Role::kMag)) lost_at = i;
+  }
+  EXPECT_EQ(lost_at, 101u) << "lost once silent for more than the reopen period (1 s)";
+  EXPECT_EQ(port.counters().devices_lost, 1u);
+  EXPECT_EQ(port.counters().last_errno, ETIMEDOUT);
+  EXPECT_EQ(tree.get(0, "buffer/enable"), "0") << "the lost buffer is stopped";
+  // Scans again (the trigger back): the next attempt sets the buffer up and reads them.
+  tree.push_scan(0, hmc_scan(0, 545, -436, 5));
+  std::uint64_t back = 0;
+  for (std::uint64_t i = 102; i < 400 && back == 0; ++i) {
+    clock.set_ns(static_cast<TimeNs>(i) * 10 * kNsPerMs);
+    port.read(s);
+    if (s.mag_G.allFinite()) back = i;
+  }
+  EXPECT_EQ(back, 201u) << "at the attempt a reopen period after the loss";
+  EXPECT_EQ(port.counters().reopened, 1u);
+  EXPECT_EQ(tree.get(0, "buffer/enable"), "1");
+}
+
+TEST(IioSensorPortBuffer, SampleTimeIsTheScansTimestampWhenEverySensorIsBuffered) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_buffered_hmc5883l(tree, 0);
+  tree.add_mpu6050(1);
+  // mpu6050's scan: accel x y z (0-2), temp (3, not ours), anglvel x y z (4-6), timestamp (7).
+  tree.add_buffer(1, {{"in_accel_x", 0, "be:s16/16>>0"}, {"in_accel_y", 1, "be:s16/16>>0"},
+                      {"in_accel_z", 2, "be:s16/16>>0"}, {"in_temp", 3, "be:s16/16>>0"},
+                      {"in_anglvel_x", 4, "be:s16/16>>0"}, {"in_anglvel_y", 5, "be:s16/16>>0"},
+                      {"in_anglvel_z", 6, "be:s16/16>>0"}, {"in_timestamp", 7, "le:s64/64>>0"}});
+  // Accel and gyro without temp: 12 bytes, the timestamp at 16; 24 bytes.
+  auto mpu_scan = [](int az, int gz, std::int64_t t_ns) {
+    std::vector<std::uint8_t> scan(24, 0);
+    put_be16(scan, 4, az);
+    put_be16(scan, 10, gz);
+    put_le64(scan, 16, t_ns);
+    return scan;
+  };
+  const NodeConfig config = buffered_config(tree, "strapdown-test-trig", "strapdown-test-trig", "strapdown-test-trig");
+  SimClock clock(5 * kNsPerSecond);
+  IioSensorPort port(config, clock);
+  tree.push_scan(0, hmc_scan(0, 545, -436, 1));
+  tree.push_scan(1, mpu_scan(16399, 0, 1));
+  ASSERT_TRUE(port.open(spec("hmc5883l", "mpu6050", "mpu6050"))) << port.error();
+  EXPECT_EQ(tree.get(1, "scan_elements/in_temp_en"), "0");
+  EXPECT_EQ(tree.get(1, "scan_elements/in_anglvel_z_en"), "1") << "ACC and GYRO share the device's one buffer";
+  clock.set_ns(6 * kNsPerSecond);
+  tree.push_scan(0, hmc_scan(0, 545, -436, 6 * kNsPerSecond - 3 * kNsPerMs));
+  tree.push_scan(1, mpu_scan(16399, 751, 6 * kNsPerSecond - 2 * kNsPerMs));
+  SensorSample s;
+  port.read(s);
+  EXPECT_EQ(s.time_ns, 6 * kNsPerSecond - 3 * kNsPerMs) << "the magnetometer's scan time, not the read time";
+  expect_near(s.acc_g, 0.0, 0.0, -1.0, 1e-5);
+  expect_near(s.gyro_dps, 0.0, 0.0, -751 * 0.000133090 * 180.0 / M_PI, 1e-9);
+  // A scan time from before the previous sample (a clock the node does not share) is not let run
+  // time backwards.
+  clock.set_ns(7 * kNsPerSecond);
+  tree.push_scan(0, hmc_scan(0, 545, -436, 1000));
+  tree.push_scan(1, mpu_scan(16399, 0, 1000));
+  port.read(s);
+  EXPECT_EQ(s.time_ns, 6 * kNsPerSecond - 3 * kNsPerMs + 1);
+}
+
+TEST(IioSensorPortBuffer, StartUpFailuresAreErrorsNamingTheFileOrTheTrigger) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_buffered_hmc5883l(tree, 0);
+  tree.add_mpu6050(1);
+  SimClock clock;
+  {
+    IioSensorPort port(buffered_config(tree, "hmc5883l-dev0"), clock);
+    EXPECT_FALSE(port.open(spec("hmc5883l", "mpu6050")));
+    EXPECT_THAT(port.error(), HasSubstr("MAG iio:device0 (hmc5883l), triggered buffer: no IIO trigger 'hmc5883l-dev0'"));
+    EXPECT_THAT(port.error(), HasSubstr("triggers present: strapdown-test-trig"));
+  }
+  {
+    IioSensorPort port(buffered_config(tree, "", "strapdown-test-trig"), clock);
+    EXPECT_FALSE(port.open(spec("hmc5883l", "mpu6050")));
+    EXPECT_THAT(port.error(), HasSubstr("ACC iio:device1 (mpu6050), triggered buffer: iio:device1 has no triggered buffer"));
+  }
+  {
+    IioSensorPort port(buffered_config(tree, "strapdown-test-trig"), clock);
+    EXPECT_FALSE(port.open(spec("hmc5883l", "mpu6050"))) << "no scan at start-up";
+    EXPECT_THAT(port.error(), HasSubstr("no scan from " + tree.dev_root() + "/iio:device0 within 1000 ms"));
+    EXPECT_THAT(port.error(), HasSubstr("'strapdown-test-trig' firing?"));
+  }
+  tree.set(0, "scan_elements/in_magn_z_type", "be:s16/16>>0 ???");
+  {
+    IioSensorPort port(buffered_config(tree, "strapdown-test-trig"), clock);
+    EXPECT_FALSE(port.open(spec("hmc5883l", "mpu6050")));
+    EXPECT_THAT(port.error(), HasSubstr("scan_elements/in_magn_z_type is not a scan type the node reads"));
+  }
+  {
+    tree.add_buffer(1, {{"in_accel_x", 0, "be:s16/16>>0"}});
+    IioSensorPort port(buffered_config(tree, "", "strapdown-test-trig", ""), clock);
+    EXPECT_FALSE(port.open(spec("hmc5883l", "mpu6050", "mpu6050")));
+    EXPECT_THAT(port.error(), HasSubstr("'iio.acc_buffer_trigger' and 'iio.gyro_buffer_trigger' must be the same"));
+  }
+}

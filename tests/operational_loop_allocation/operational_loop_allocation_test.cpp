@@ -272,6 +272,57 @@ TEST(OperationalLoopAllocation, IioSensorsAllocateNothingPerFrameNorWhenADeviceI
   std::filesystem::remove_all(root);
 }
 
+// The triggered buffer: a drain of the scans each frame, and a buffer that goes silent, is lost and
+// is set up again (the sysfs writes, the listing, the character device opened anew) allocate nothing.
+TEST(OperationalLoopAllocation, IioTriggeredBufferAllocatesNothingPerFrameNorWhenLostAndSetUpAgain) {
+  const std::string root = std::string(::testing::TempDir()) + "/alloc-iio-buffer-" + std::to_string(getpid());
+  strapdown::testing::FakeIioTree tree(root);
+  tree.add_hmc5883l(0);
+  tree.add_hmc5883l_buffer(0);
+  tree.add_trigger(0, "strapdown-test-trig");
+  tree.add_mpu6050(1);
+  NodeConfig config;
+  config.iio.sysfs_root = root;
+  config.iio.dev_root = tree.dev_root();
+  config.iio.mag_buffer_trigger = "strapdown-test-trig";
+  SimClock schedule;
+  MonotonicClock timer;
+  // hmc5883l's scan (X, Y, Z big-endian, the timestamp at 8): 0.5 G forward, 0.4 G down; one LSB
+  // of noise on X every other scan, so the stuck check stays quiet.
+  std::vector<std::uint8_t> scans[2] = {{0, 10, 0x02, 0x21, 0xfe, 0x4c, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
+                                        {0, 11, 0x02, 0x21, 0xfe, 0x4c, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0}};
+  tree.push_scan(0, scans[0]);
+  IioSensorPort iio(config, schedule);
+  ASSERT_TRUE(iio.open(IioSensorsSpec{"hmc5883l", "mpu6050", ""})) << iio.error();
+  TopologyPorts ports;
+  ports.recording = &iio;
+  ports.schedule = &schedule;
+  ports.timer = &timer;
+  NodeTopology node(config, ports);
+  TimeNs t_ns = 0;
+  bool feed = true;
+  auto frames = [&](int count) {
+    for (int i = 0; i < count; ++i) {
+      t_ns += 10 * kNsPerMs;
+      schedule.set_ns(t_ns);
+      if (feed) tree.push_scan(0, scans[i % 2]);
+      node.executive().run_frame(t_ns);
+    }
+  };
+  frames(100);
+  EXPECT_EQ(allocations_during([&] { frames(2000); }), 0) << "a drain a frame, no allocation";
+  EXPECT_EQ(iio.counters().no_new_scan, 0u);
+  EXPECT_EQ(iio.counters().devices_lost, 0u);
+  feed = false;
+  EXPECT_EQ(allocations_during([&] { frames(350); }), 0) << "silent, lost, and a set-up that finds no scan";
+  EXPECT_EQ(iio.counters().devices_lost, 2u) << "lost, set up again, still silent: lost again";
+  feed = true;
+  EXPECT_EQ(allocations_during([&] { frames(150); }), 0) << "and the set-up that works";
+  EXPECT_GE(iio.counters().reopened, 1u);
+  EXPECT_TRUE(iio.sensor_ok(IioSensorPort::Role::kMag));
+  std::filesystem::remove_all(root);
+}
+
 namespace {
 // Counts the pulses and nothing else: the fake that rewrites the ADC's files allocates (strings,
 // streams), and what is counted here is the port and the chain, not the test's fake.
