@@ -439,6 +439,7 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.text("acc_buffer_trigger", c.iio.acc_buffer_trigger);
     s.text("gyro_buffer_trigger", c.iio.gyro_buffer_trigger);
     s.text("dev_root", c.iio.dev_root);
+    s.number("buffer_max_age_s", c.iio.buffer_max_age_s, 0.0, 1.0);
     s.finish();
     if (c.iio.sysfs_root.empty()) errors.push_back("key 'iio.sysfs_root' must not be empty");
     if (c.iio.dev_root.empty()) errors.push_back("key 'iio.dev_root' must not be empty");

@@ -256,6 +256,10 @@ struct IioConfig {                 // Linux IIO sensors (--sensors iio:...; docs
   std::string acc_buffer_trigger;
   std::string gyro_buffer_trigger;
   std::string dev_root = "/dev";   // the buffers' character devices are DEV_ROOT/iio:deviceN
+  // A frame that finds no new scan reuses the newest one while it was read at most this long ago
+  // (the trigger and the frame are not in step: at equal rates some frames find two scans, some
+  // none); older, or 0, is no data (NaN, flagged). Silent for iio.reopen_period_s: the device is lost.
+  double buffer_max_age_s = 0.05;
   bool operator==(const IioConfig&) const = default;
 };
 

@@ -650,12 +650,12 @@ void put_le64(std::vector<std::uint8_t>& scan, std::size_t at, std::int64_t valu
   for (int i = 0; i < 8; ++i) scan[at + i] = static_cast<std::uint8_t>((static_cast<std::uint64_t>(value) >> (8 * i)) & 0xff);
 }
 
-// hmc5883l's scan: X, Y, Z big-endian s16 at 0, 2, 4, the timestamp at 8 (16 bytes).
+// hmc5883l's scan: X, Z, Y big-endian s16 at 0, 2, 4 (the driver's indices), the timestamp at 8.
 std::vector<std::uint8_t> hmc_scan(int x, int y, int z, std::int64_t t_ns) {
   std::vector<std::uint8_t> scan(16, 0);
   put_be16(scan, 0, x);
-  put_be16(scan, 2, y);
-  put_be16(scan, 4, z);
+  put_be16(scan, 2, z);
+  put_be16(scan, 4, y);
   put_le64(scan, 8, t_ns);
   return scan;
 }
@@ -701,19 +701,25 @@ TEST(IioSensorPortBuffer, ScanConvertsExactlyAsTheSysfsPathDoesForTheSameRawValu
   EXPECT_NEAR(s.mag_G.norm(), std::hypot(123.0, 545.0, 436.0) * 9.174e-4, 1e-12);
 }
 
-TEST(IioSensorPortBuffer, FrameWithoutANewScanHasNoFieldAndIsCountedNeverTheOldScanAgain) {
+TEST(IioSensorPortBuffer, FrameWithoutANewScanReusesTheNewestOnlyWhileItIsYoungEnough) {
   TempDir dir;
   FakeIioTree tree(dir.file("sys"));
   add_buffered_hmc5883l(tree, 0);
   tree.add_mpu6050(1);
   SimClock clock;
-  IioSensorPort port(buffered_config(tree, "strapdown-test-trig"), clock);
+  NodeConfig config = buffered_config(tree, "strapdown-test-trig");
+  config.iio.buffer_max_age_s = 0.05;
+  IioSensorPort port(config, clock);
   tree.push_scan(0, hmc_scan(0, 545, -436, 1));
-  ASSERT_TRUE(port.open(spec("hmc5883l", "mpu6050"))) << port.error();
+  ASSERT_TRUE(port.open(spec("hmc5883l", "mpu6050"))) << port.error();  // read at 0 ms
   SensorSample s;
-  clock.set_ns(10 * kNsPerMs);
+  clock.set_ns(50 * kNsPerMs);
   port.read(s);
-  EXPECT_FALSE(s.mag_G.allFinite()) << "the start-up read took the only scan";
+  EXPECT_TRUE(s.mag_G.allFinite()) << "read 50 ms ago: reused";
+  EXPECT_EQ(port.counters().repeated_scans, 1u);
+  clock.set_ns(51 * kNsPerMs);
+  port.read(s);
+  EXPECT_FALSE(s.mag_G.allFinite()) << "51 ms: too old, no data";
   EXPECT_TRUE(s.acc_g.allFinite()) << "the accelerometer is polled through sysfs, as before";
   EXPECT_EQ(port.counters().no_new_scan, 1u);
   EXPECT_EQ(port.counters().read_errors, 0u);
@@ -721,9 +727,10 @@ TEST(IioSensorPortBuffer, FrameWithoutANewScanHasNoFieldAndIsCountedNeverTheOldS
   tree.push_scan(0, hmc_scan(0, 100, 0, 2));
   tree.push_scan(0, hmc_scan(0, 200, 0, 3));
   tree.push_scan(0, hmc_scan(0, 545, -436, 4));
-  clock.set_ns(20 * kNsPerMs);
+  clock.set_ns(60 * kNsPerMs);
   port.read(s);
   expect_near(s.mag_G, 545 * 9.174e-4, 0.0, 436 * 9.174e-4, 1e-12);
+  EXPECT_EQ(port.counters().repeated_scans, 1u);
   EXPECT_TRUE(port.sensor_ok(IioSensorPort::Role::kMag));
   EXPECT_EQ(port.counters().devices_lost, 0u);
 }
@@ -735,6 +742,7 @@ TEST(IioSensorPortBuffer, BufferSilentForAReopenPeriodIsLostCountedAndSetUpAgain
   tree.add_mpu6050(1);
   NodeConfig config = buffered_config(tree, "strapdown-test-trig");
   config.iio.reopen_period_s = 1.0;
+  config.iio.buffer_max_age_s = 0.0;  // every frame without a new scan is no data
   SimClock clock;
   IioSensorPort port(config, clock);
   tree.push_scan(0, hmc_scan(0, 545, -436, 1));

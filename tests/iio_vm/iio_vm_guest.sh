@@ -1,12 +1,15 @@
 #!/bin/sh
 # The real hmc5883l and mpu6050 IIO drivers on i2c-stub, in the vcan guest (tools/vcan-vm.sh
 # boots it; ../shared/reference/iio-vm.md has the facts). Runs inside the guest as root:
-#   tests/iio_vm/iio_vm_guest.sh BUILD_DIR MODULES_DIR OUT_DIR ALLOC_COUNTER_LIB GPIO_CHIP_MODULE
+#   tests/iio_vm/iio_vm_guest.sh BUILD_DIR MODULES_DIR OUT_DIR ALLOC_COUNTER_LIB GPIO_CHIP_MODULE TRIGGER_MODULE
 # MODULES_DIR: lib/modules/VERSION/kernel of the guest kernel's package (tests/iio_vm/run.sh
 # extracts it). Checks: the drivers probe; `strapdown iio list` sees them with the hmc quirk;
 # `record` reads the field and gravity the registers hold, in body FRD; `run` gives the heading
 # they mean, valid; with the magnetometer unbound for ~2 s mid-run it is flagged, counted,
-# reopened and valid again; and nothing of that allocates. Then the note's circuit (bridge:): the
+# reopened and valid again; and nothing of that allocates. Then the triggered buffer: the
+# magnetometer read from /dev/iio:deviceN, its scans driven by our test trigger (TRIGGER_MODULE,
+# built by run.sh), the heading it gives, an unbind mid-run, and sensor_acquisition's time a frame
+# against sysfs polling in the same boot. Then the note's circuit (bridge:): the
 # real ti-ads1015 driver on the stub and the strap on a test GPIO chip (GPIO_CHIP_MODULE, built by
 # run.sh): strap pulses counted by the chip at the configured set/reset rate, the ADC's volts
 # through the real driver as the set/reset offset, `record` on the circuit (pulses on the chip,
@@ -18,6 +21,7 @@ MODS=$2
 OUT=$3
 ALLOC_LIB=$4
 GPIO_KO=$5
+TRIG_KO=$6
 BIN=$BUILD/bin/strapdown
 BB=/bin/busybox
 failures=0
@@ -147,6 +151,103 @@ C=$(cat /tmp/alloc-c 2>/dev/null || echo -2)
 echo "allocations: A (14 s, unbind and bind) $A, C (4 s) $C"
 check "the allocation counter counts (start-up allocates)" test "$A" -gt 0
 check "no allocation in the loop, the loss and the reopen included (A = C)" test "$A" = "$C"
+
+# ---- The triggered buffer: /dev/iio:deviceN instead of sysfs polling ---------------------------
+# The guest kernel has no software trigger and i2c-stub no interrupt line, so the scans are driven
+# by our test trigger (an hrtimer at 200 Hz, twice the frame rate: each frame finds a scan).
+$BB insmod "$TRIG_KO" rate_Hz=200 || echo "insmod $TRIG_KO failed"
+sleep 0.2
+TRIG=
+for t in /sys/bus/iio/devices/trigger*; do [ "$(cat "$t/name" 2>/dev/null)" = strapdown-test-trig ] && TRIG=$t; done
+check "the test trigger is registered (strapdown-test-trig)" test -n "$TRIG"
+for d in /sys/bus/iio/devices/iio:device*; do
+    case $(cat "$d/name") in
+        hmc5883l) HMC=$d ;;
+        mpu6050) MPU=$d ;;
+    esac
+done
+echo "hmc5883l ($HMC): buffer: $(ls "$HMC/buffer" 2>&1 | tr '\n' ' '); scan_elements: $(ls "$HMC/scan_elements" 2>&1 | tr '\n' ' ')"
+echo "mpu6050 ($MPU): buffer: $(ls "$MPU/buffer" 2>&1 | tr '\n' ' ')"
+# What the MPU-6050's driver says to a foreign trigger (it reads its own FIFO, which needs its IRQ).
+echo "mpu6050: setting current_trigger to strapdown-test-trig: $( (echo strapdown-test-trig > "$MPU/trigger/current_trigger") 2>&1 || true)" \
+     "(now '$(cat "$MPU/trigger/current_trigger" 2>&1)')"
+echo > "$MPU/trigger/current_trigger" 2>/dev/null
+FIRED=/sys/module/strapdown_test_trigger/parameters/fired
+printf '[mag]\nstuck_count = 1000\n[acc]\nstuck_count = 1000\n[gyro]\nstuck_count = 1000\n[iio]\nmag_buffer_trigger = "strapdown-test-trig"\n' \
+    > /tmp/iio-buffer.toml
+feeder &
+FEEDER=$!
+# S and M: the same 10 s run on sysfs polling and on the buffer, one after the other in this boot,
+# the feeder running in both. sensor_acquisition's time includes the port's reads.
+"$BIN" run --config /tmp/iio-vm.toml --sensors iio:hmc5883l,mpu6050 --duration 10 --can-log /tmp/can-s.log \
+    > "$OUT/run-sysfs.txt" 2>&1
+rc_s=$?
+F0=$(cat "$FIRED")
+"$BIN" run --config /tmp/iio-buffer.toml --sensors iio:hmc5883l,mpu6050 --duration 10 --can-log /tmp/can-m.log \
+    > "$OUT/run-buffer.txt" 2>&1
+rc_m=$?
+F1=$(cat "$FIRED")
+cat "$OUT/run-buffer.txt"
+check "buffer: sysfs and buffer runs exit 0" test "$rc_s" = 0 -a "$rc_m" = 0
+# The driver's scan: its registers' order X, Z, Y (big-endian s16), the timestamp at 8.
+check "buffer: the node reads the magnetometer's scans (16 bytes: X, Z, Y as be:s16, the timestamp at 8)" \
+    grep -q "triggered buffer: in_magn_x be:s16/16>>0 @0, in_magn_y be:s16/16>>0 @4, in_magn_z be:s16/16>>0 @2, in_timestamp le:s64/64>>0 @8; 16 bytes" \
+    "$OUT/run-buffer.txt"
+check "buffer: the node disabled the buffer at exit" test "$(cat "$HMC/buffer/enable")" = 0
+$BB awk '/^t=/ { h = $5 + 0; n++
+        if ($0 ~ /hdg +[0-9.]+  magnetic/ && h > 357.95 && h < 359.95) valid++ }
+        END { printf "buffer run: %d live lines, %d with the heading valid within 1 deg of 358.95\n", n, valid
+              exit (valid >= 4) ? 0 : 1 }' "$OUT/run-buffer.txt"
+check "buffer: heading valid within 1 deg, as on sysfs" test $? = 0
+# Frames without a scan young enough (NaN) and frames that reused the newest (iio.buffer_max_age_s).
+$BB awk -v fired=$((F1 - F0)) '/^strapdown run: [0-9]+ frames/ { frames = $3 }
+        /frames without a scan/ { line = $0; sub(/.*frames without a scan /, "", line); split(line, a, /[ ,]+/); n = a[1]
+                                  sub(/.*scans reused /, "", line); reused = line + 0 }
+        END { printf "buffer run: %d frames, %d without a scan young enough, %d reused the newest, trigger fired %d times\n",
+                     frames, n, reused, fired
+              exit (frames > 500 && n < frames / 100) ? 0 : 1 }' "$OUT/run-buffer.txt"
+check "buffer: fewer than 1 % of the frames without data" test $? = 0
+# The measurement: sensor_acquisition's mean and max a frame, MAG+ACC, sysfs against buffer.
+for f in sysfs buffer; do
+    $BB awk -v what=$f '/^strapdown run: [0-9]+ frames/ { frames = $3 }
+        /^  sensor_acquisition / { for (i = 1; i <= NF; i++) { if ($i == "max") max = $(i + 1); if ($i == "mean") mean = $(i + 1) } }
+        END { printf "MEASURED %s: sensor_acquisition mean %s us, max %s us over %d frames (MAG hmc5883l + ACC mpu6050)\n",
+                     what, mean, max, frames }' "$OUT/run-$f.txt"
+    grep "IIO read time" "$OUT/run-$f.txt" | sed "s/^ */MEASURED $f: /"
+done | tee "$OUT/buffer-measurement.txt"
+# F: the buffered magnetometer unbound mid-run: the read fails (ENODEV), lost, counted, and set up
+# again when it is bound.
+STRAPDOWN_ALLOC_COUNT_FILE=/tmp/alloc-f $ALLOC "$BIN" run --config /tmp/iio-buffer.toml --sensors iio:hmc5883l,mpu6050 \
+    --duration 14 --can-log /tmp/can-f.log > "$OUT/run-buffer-f.txt" 2>&1 &
+NODE=$!
+sleep 5
+echo "$BUS-001e" > "$DRIVER/unbind"
+sleep 2
+echo "$BUS-001e" > "$DRIVER/bind"
+wait $NODE
+rc=$?
+cat "$OUT/run-buffer-f.txt"
+check "buffer, unbind: run exits 0" test "$rc" = 0
+check "buffer, unbind: counted lost once and set up again after the bind" \
+    sh -c "grep -q 'devices lost 1,' '$OUT/run-buffer-f.txt' && grep -q 'reopened 1 ' '$OUT/run-buffer-f.txt'"
+$BB awk '/^t=/ { h = $5 + 0
+        valid = ($0 ~ /hdg +[0-9.]+  magnetic/ && h > 357.95 && h < 359.95)
+        lost = ($0 ~ /mag_not_finite/)
+        if (lost) { seen_lost = 1; valid_after = 0 }
+        else if (valid && !seen_lost) valid_before = 1
+        else if (valid && seen_lost) valid_after = 1 }
+        END { printf "buffer: heading valid before the loss: %d, lost: %d, valid after: %d\n", valid_before, seen_lost, valid_after
+              exit (valid_before && seen_lost && valid_after) ? 0 : 1 }' "$OUT/run-buffer-f.txt"
+check "buffer, unbind: heading valid before, invalid while unbound, valid again after" test $? = 0
+# Its allocation twin, shorter and without the unbind: the same count means the drains, the loss
+# and the set-up again allocated nothing.
+STRAPDOWN_ALLOC_COUNT_FILE=/tmp/alloc-g $ALLOC "$BIN" run --config /tmp/iio-buffer.toml --sensors iio:hmc5883l,mpu6050 \
+    --duration 4 --can-log /tmp/can-g.log > "$OUT/run-buffer-g.txt" 2>&1
+kill $FEEDER 2>/dev/null
+AF=$(cat /tmp/alloc-f 2>/dev/null || echo -1)
+AG=$(cat /tmp/alloc-g 2>/dev/null || echo -2)
+echo "buffer allocations: F (14 s, unbind and bind) $AF, G (4 s) $AG"
+check "buffer: no allocation in the loop, the loss and the set-up again included (F = G)" test "$AF" = "$AG"
 
 # ---- The note's circuit: bridge:ADC,STRAP;iio:ACC --------------------------------------------
 # The ADC: ti-ads1015 at 0x48 (no ID register to preload). One conversion register serves every

@@ -2,7 +2,8 @@
 # The IIO guest test (tests/iio_vm/iio_vm_guest.sh) from the host: the guest kernel's modules
 # extracted once into BUILD_DIR/iio-vm (apt-get download of the guest's linux-image package,
 # the one tools/vcan-vm.sh boots), then one guest boot for every check.
-# The test GPIO chip for the bridge's strap is built against the guest kernel's headers.
+# The test GPIO chip for the bridge's strap and the test IIO trigger for the triggered buffer are
+# built against the guest kernel's headers.
 #   tests/iio_vm/run.sh BUILD_DIR   (needs BUILD_DIR/bin/strapdown and BUILD_DIR/tests/liballoc_counter.so)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -38,7 +39,16 @@ if [ ! -e "$gpio_build/strapdown_test_gpio.ko" ] || [ "$src/strapdown_test_gpio.
   make -s -C "$headers" M="$gpio_build" modules >"$gpio_build/make.log" 2>&1 ||
     { cat "$gpio_build/make.log" >&2; echo "FAIL: the test GPIO chip module did not build against $headers" >&2; exit 1; }
 fi
+# The triggered-buffer check needs a trigger the guest kernel lacks (no software triggers, no IRQ
+# on i2c-stub): tests/iio_vm/strapdown_test_trigger/, an hrtimer-driven IIO trigger, built the same way.
+trig_build=$work/strapdown_test_trigger
+src=tests/iio_vm/strapdown_test_trigger
+if [ ! -e "$trig_build/strapdown_test_trigger.ko" ] || [ "$src/strapdown_test_trigger.c" -nt "$trig_build/strapdown_test_trigger.ko" ]; then
+  rm -rf "$trig_build" && mkdir -p "$trig_build" && cp "$src/strapdown_test_trigger.c" "$src/Kbuild" "$trig_build/"
+  make -s -C "$headers" M="$trig_build" modules >"$trig_build/make.log" 2>&1 ||
+    { cat "$trig_build/make.log" >&2; echo "FAIL: the test trigger module did not build against $headers" >&2; exit 1; }
+fi
 out=$(mktemp -d "${TMPDIR:-/tmp}/strapdown-iio-vm.XXXXXX")
 trap 'rm -rf "$out"' EXIT
 tools/vcan-vm.sh --out "$out" -- /bin/sh tests/iio_vm/iio_vm_guest.sh "$build" "$mods" "$out" "$build/tests/liballoc_counter.so" \
-  "$gpio_build/strapdown_test_gpio.ko"
+  "$gpio_build/strapdown_test_gpio.ko" "$trig_build/strapdown_test_trigger.ko"

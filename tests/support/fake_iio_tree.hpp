@@ -103,10 +103,11 @@ class FakeIioTree {
     ::mkfifo(fifo.c_str(), 0600);
     if (fifo_fd_.count(n) == 0) fifo_fd_[n] = ::open(fifo.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
   }
-  // hmc5883l's buffer: X, Y, Z as big-endian s16 (its registers), the timestamp.
+  // hmc5883l's buffer as the real driver lays it out (seen in the guest, tests/iio_vm/): its
+  // registers' order X, Z, Y (indices 0, 1, 2), big-endian s16, then the timestamp at 8.
   void add_hmc5883l_buffer(int n) {
-    add_buffer(n, {{"in_magn_x", 0, "be:s16/16>>0"}, {"in_magn_y", 1, "be:s16/16>>0"},
-                   {"in_magn_z", 2, "be:s16/16>>0"}, {"in_timestamp", 3, "le:s64/64>>0"}});
+    add_buffer(n, {{"in_magn_x", 0, "be:s16/16>>0"}, {"in_magn_z", 1, "be:s16/16>>0"},
+                   {"in_magn_y", 2, "be:s16/16>>0"}, {"in_timestamp", 3, "le:s64/64>>0"}});
   }
   // An IIO trigger `triggerK` named `name` under bus/iio/devices.
   void add_trigger(int k, const std::string& name) const {

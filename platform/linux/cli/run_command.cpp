@@ -322,8 +322,23 @@ int run(const RunArgs& a) {
   if (iio_port) {
     const IioSensorPort::Counters& c = iio_port->counters();
     std::printf("  IIO sensors: read errors %u (sensor-frames without data), devices lost %u, reopen attempts %u, "
-                "reopened %u (under another iio:deviceN %u), frames without a new buffer scan %u\n",
-                c.read_errors, c.devices_lost, c.reopen_attempts, c.reopened, c.renumbered, c.no_new_scan);
+                "reopened %u (under another iio:deviceN %u); triggered buffer: frames without a scan %u, "
+                "scans reused %u\n",
+                c.read_errors, c.devices_lost, c.reopen_attempts, c.reopened, c.renumbered, c.no_new_scan,
+                c.repeated_scans);
+    // Each sensor's read on its own (sysfs pread()s or its share of the buffer's drain).
+    const char* roles[3] = {"MAG", "ACC", "GYRO"};
+    const IioSensorPort::Role role_of[3] = {IioSensorPort::Role::kMag, IioSensorPort::Role::kAcc,
+                                            IioSensorPort::Role::kGyro};
+    std::printf("  IIO read time a frame (mean):");
+    for (int i = 0; i < 3; ++i) {
+      if (i == 0 && !iio_port->has_mag()) continue;
+      if (i == 2 && !iio_port->has_gyro()) continue;
+      std::printf(" %s %.1f us (%s)", roles[i],
+                  c.frames > 0 ? static_cast<double>(c.read_ns_total[i]) * 1e-3 / static_cast<double>(c.frames) : 0.0,
+                  iio_port->buffered(role_of[i]) ? "buffer" : "sysfs");
+    }
+    std::printf("\n");
   }
   if (bridge_port) {
     const BridgeSensorPort::Counters& c = bridge_port->counters();

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <dirent.h>
 #include <fcntl.h>
 #include <sstream>
@@ -164,6 +165,13 @@ Eigen::Matrix3d frd_from_iio() {
   Eigen::Matrix3d p;
   p << 0, 1, 0, 1, 0, 0, 0, 0, -1;
   return p;
+}
+
+// The port's own cost, whatever clock the node runs on (a simulated one in tests).
+std::uint64_t monotonic_ns() {
+  timespec t{};
+  ::clock_gettime(CLOCK_MONOTONIC, &t);
+  return static_cast<std::uint64_t>(t.tv_sec) * 1000000000ull + static_cast<std::uint64_t>(t.tv_nsec);
 }
 
 void store(IioSensorPort::Role role, const Eigen::Vector3d& v, SensorSample& out) {
@@ -446,7 +454,8 @@ IioSensorPort::IioSensorPort(const NodeConfig& config, ClockPort& clock)
       acc_(config.acc),
       gyro_(config.gyro),
       clock_(clock),
-      reopen_period_ns_(from_seconds(config.iio.reopen_period_s)) {
+      reopen_period_ns_(from_seconds(config.iio.reopen_period_s)),
+      buffer_max_age_ns_(from_seconds(config.iio.buffer_max_age_s)) {
   sensors_[0].role = Role::kMag;
   sensors_[1].role = Role::kAcc;
   sensors_[2].role = Role::kGyro;
@@ -699,6 +708,7 @@ void IioSensorPort::read_buffers(TimeNs now_ns) {
   for (int i = 0; i < buffer_count_; ++i) {
     BufferedDevice& b = buffers_[i];
     b.fresh = false;
+    b.drain_ns = 0;
     if (!b.ok && now_ns >= b.next_reopen_ns) {
       ++counters_.reopen_attempts;
       b.next_reopen_ns = now_ns + reopen_period_ns_;
@@ -710,7 +720,9 @@ void IioSensorPort::read_buffers(TimeNs now_ns) {
     }
     if (!b.ok) continue;
     int e = 0;
+    const std::uint64_t start_ns = monotonic_ns();
     const IioBuffer::Drain got = b.buffer.drain(e);
+    b.drain_ns = monotonic_ns() - start_ns;
     if (got == IioBuffer::Drain::kNewScan) {
       b.fresh = true;
       b.last_scan_ns = now_ns;
@@ -743,14 +755,17 @@ bool IioSensorPort::read(SensorSample& out) {
     if (s.buffer >= 0) {
       const BufferedDevice& b = buffers_[s.buffer];
       s.ok = b.ok;
-      if (b.ok && b.fresh) {
+      const bool young = b.ok && !b.fresh && now_ns - b.last_scan_ns <= buffer_max_age_ns_;
+      if (b.ok && (b.fresh || young)) {
         std::array<long long, 3> raw{};
         for (int axis = 0; axis < 3; ++axis) raw[axis] = b.buffer.value(s.slot[axis]);
         v = convert(s, raw);
         if (b.buffer.has_timestamp() && scan_ns == 0) scan_ns = b.buffer.timestamp_ns();
-        all_stamped = all_stamped && b.buffer.has_timestamp();
+        // A reused scan is stamped when it is read again (its own time would not advance).
+        all_stamped = all_stamped && b.fresh && b.buffer.has_timestamp();
+        if (young) ++counters_.repeated_scans;
       } else {
-        // Never the previous scan again: no new one is no data (sensor_acquisition flags NaN).
+        // Never an old scan as new: too old is no data (sensor_acquisition flags NaN).
         all_stamped = false;
         if (b.ok) {
           ++counters_.no_new_scan;
@@ -759,6 +774,10 @@ bool IioSensorPort::read(SensorSample& out) {
           ++counters_.read_errors;
         }
       }
+      // Its share of the drain: one device's scan carries every sensor on it.
+      std::uint64_t sharing = 0;
+      for (const Sensor& other : sensors_) sharing += (other.configured && other.buffer == s.buffer) ? 1 : 0;
+      counters_.read_ns_total[static_cast<int>(s.role)] += b.drain_ns / sharing;
       store(s.role, v, out);
       continue;
     }
@@ -770,7 +789,10 @@ bool IioSensorPort::read(SensorSample& out) {
       s.next_reopen_ns = now_ns + reopen_period_ns_;
       if (reopen(s)) ++counters_.reopened;
     }
-    if (s.ok && !read_vector(s, v)) {
+    const std::uint64_t start_ns = monotonic_ns();
+    const bool read_failed = s.ok && !read_vector(s, v);
+    counters_.read_ns_total[static_cast<int>(s.role)] += monotonic_ns() - start_ns;
+    if (read_failed) {
       ++counters_.read_errors;
       ++counters_.devices_lost;
       close_files(s);
@@ -785,6 +807,7 @@ bool IioSensorPort::read(SensorSample& out) {
   // Every sensor from a time-stamped scan: the sample is when the chip was read, on the node's
   // clock (the buffers' current_timestamp_clock is monotonic), kept after the previous sample and
   // not after now, so the filters never see time run backwards.
+  ++counters_.frames;
   if (all_stamped && scan_ns > 0) out.time_ns = std::min(now_ns, std::max(scan_ns, last_time_ns_ + 1));
   last_time_ns_ = out.time_ns;
   return true;

@@ -141,7 +141,12 @@ class IioSensorPort final : public PhysicalSamplePort {
     std::uint32_t reopened = 0;         // ... that worked: the sensor is back
     std::uint32_t renumbered = 0;       // ... of which under another iio:deviceN than before
     int last_errno = 0;                 // of the last failed read (ENODATA: it read nothing)
-    std::uint32_t no_new_scan = 0;      // buffered sensor-frames without a new scan (axes NaN)
+    std::uint32_t no_new_scan = 0;      // buffered sensor-frames without a scan young enough (axes NaN)
+    std::uint32_t repeated_scans = 0;   // buffered sensor-frames that reused the newest scan (iio.buffer_max_age_s)
+    // Time spent reading each sensor (MAG, ACC, GYRO; the pread()s or its share of the buffer's
+    // drain), on CLOCK_MONOTONIC: the sysfs and buffer paths measured on their own.
+    std::array<std::uint64_t, 3> read_ns_total{};
+    std::uint64_t frames = 0;
   };
 
   // config: [iio] (root, rotations, reopen period), [mag]/[acc]/[gyro] limits for the start-up
@@ -159,6 +164,7 @@ class IioSensorPort final : public PhysicalSamplePort {
   const std::string& error() const { return error_; }
   const Counters& counters() const { return counters_; }
   bool has_gyro() const { return sensors_[2].configured; }
+  bool has_mag() const { return sensors_[0].configured; }
   bool sensor_ok(Role role) const { return sensors_[static_cast<int>(role)].ok; }
   // "iio:device3": where the sensor of `role` was last opened (it may have moved since start-up).
   const char* current_device(Role role) const { return sensors_[static_cast<int>(role)].current_id.data(); }
@@ -193,6 +199,7 @@ class IioSensorPort final : public PhysicalSamplePort {
     std::vector<std::string> channels;
     bool ok = false;
     bool fresh = false;        // a new scan this frame
+    std::uint64_t drain_ns = 0;  // this frame's drain, shared by the sensors on it
     TimeNs last_scan_ns = 0;   // the node's clock when the last new scan was read
     TimeNs next_reopen_ns = 0;
   };
@@ -223,6 +230,7 @@ class IioSensorPort final : public PhysicalSamplePort {
   int buffer_count_ = 0;
   TimeNs last_time_ns_ = 0;
   TimeNs reopen_period_ns_;
+  TimeNs buffer_max_age_ns_;
   Counters counters_{};
   bool starting_ = false;  // inside open(): failures are put into words
   std::string error_;
