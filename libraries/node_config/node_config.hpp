@@ -249,9 +249,10 @@ struct IioConfig {                 // Linux IIO sensors (--sensors iio:...; docs
   std::vector<double> gyro_rotation = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   double reopen_period_s = 1.0;    // a lost device is looked for again this often
   // The triggered buffer (/dev/iio:deviceN) instead of sysfs polling, per sensor: the name of the
-  // IIO trigger that drives the device's scans ("" = sysfs polling). On real hardware each chip
-  // has its own data-ready trigger ("hmc5883l-dev0"), hence one key per sensor; one device as ACC
-  // and GYRO takes the same trigger for both.
+  // IIO trigger that drives the device's scans ("" = sysfs polling). On real hardware a chip with
+  // an interrupt line has its own data-ready trigger ("mpu6050-dev1"), hence one key per sensor
+  // (a driver without one, hmc5843, needs a software trigger); one device as ACC and GYRO takes
+  // the same trigger for both.
   std::string mag_buffer_trigger;
   std::string acc_buffer_trigger;
   std::string gyro_buffer_trigger;

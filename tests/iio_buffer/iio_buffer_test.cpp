@@ -165,24 +165,24 @@ TEST(IioBuffer, StartUpFailuresNameTheFile) {
     EXPECT_THAT(error, HasSubstr("iio:device0 has no triggered buffer"));
   }
   tree.add_hmc5883l_buffer(0);
-  tree.add_trigger(0, "hmc5883l-dev0");
+  tree.add_trigger(0, "mpu6050-dev1");
   {
     IioBuffer buffer;
     EXPECT_FALSE(buffer.open(tree.root(), tree.link(0), "iio:device0", tree.dev_root(), "t", {"in_magn_x"}, error));
     EXPECT_THAT(error, HasSubstr("no IIO trigger 't'"));
-    EXPECT_THAT(error, HasSubstr("triggers present: hmc5883l-dev0"));
+    EXPECT_THAT(error, HasSubstr("triggers present: mpu6050-dev1"));
   }
   tree.set(0, "scan_elements/in_magn_y_type", "le:s16/16");
   {
     IioBuffer buffer;
-    EXPECT_FALSE(buffer.open(tree.root(), tree.link(0), "iio:device0", tree.dev_root(), "hmc5883l-dev0",
+    EXPECT_FALSE(buffer.open(tree.root(), tree.link(0), "iio:device0", tree.dev_root(), "mpu6050-dev1",
                              {"in_magn_x", "in_magn_y", "in_magn_z"}, error));
     EXPECT_THAT(error, HasSubstr("in_magn_y_type is not a scan type"));
     EXPECT_THAT(error, HasSubstr("'le:s16/16'"));
   }
   {
     IioBuffer buffer;
-    EXPECT_FALSE(buffer.open(tree.root(), tree.link(0), "iio:device0", tree.dev_root(), "hmc5883l-dev0",
+    EXPECT_FALSE(buffer.open(tree.root(), tree.link(0), "iio:device0", tree.dev_root(), "mpu6050-dev1",
                              {"in_accel_x"}, error));
     EXPECT_THAT(error, HasSubstr("no scan element"));
     EXPECT_THAT(error, HasSubstr("in_accel_x_en"));

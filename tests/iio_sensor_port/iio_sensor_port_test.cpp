@@ -851,3 +851,30 @@ TEST(IioSensorPortBuffer, StartUpFailuresAreErrorsNamingTheFileOrTheTrigger) {
     EXPECT_THAT(port.error(), HasSubstr("'iio.acc_buffer_trigger' and 'iio.gyro_buffer_trigger' must be the same"));
   }
 }
+
+TEST(IioCommands, RunReadsTheBufferTheConfigNamesAndStopsItAtExit) {
+  TempDir dir;
+  FakeIioTree tree(dir.file("sys"));
+  add_buffered_hmc5883l(tree, 0);
+  tree.add_mpu6050(1);
+  for (int i = 0; i < 100; ++i) tree.push_scan(0, hmc_scan(i % 2, 545, -436, i + 1));
+  std::ofstream(dir.file("c.toml")) << "[iio]\nsysfs_root = \"" << tree.root() << "\"\ndev_root = \"" << tree.dev_root()
+                                    << "\"\nmag_buffer_trigger = \"strapdown-test-trig\"\n";
+  std::string out;
+  EXPECT_EQ(run_strapdown("run --config " + dir.file("c.toml") + " --sensors iio:hmc5883l,mpu6050 --duration 0.3 --can-log " +
+                              dir.file("can.log"),
+                          &out),
+            0)
+      << out;
+  EXPECT_THAT(out, HasSubstr("triggered buffer: in_magn_x be:s16/16>>0 @0, in_magn_y be:s16/16>>0 @4, "
+                             "in_magn_z be:s16/16>>0 @2, in_timestamp le:s64/64>>0 @8; 16 bytes a scan"));
+  EXPECT_THAT(out, HasSubstr("IIO read time a frame (mean): MAG"));
+  EXPECT_THAT(out, HasSubstr("us (buffer) ACC"));
+  EXPECT_THAT(out, HasSubstr("us (sysfs)"));
+  EXPECT_EQ(tree.get(0, "buffer/enable"), "0") << "stopped at exit";
+  // A scan type the node does not read: exit 2 before the loop, naming the file.
+  tree.set(0, "scan_elements/in_magn_x_type", "le:s16/16X3>>0");
+  EXPECT_EQ(run_strapdown("run --config " + dir.file("c.toml") + " --sensors iio:hmc5883l,mpu6050 --duration 0.3", &out), 2)
+      << out;
+  EXPECT_THAT(out, HasSubstr("scan_elements/in_magn_x_type is not a scan type the node reads"));
+}
