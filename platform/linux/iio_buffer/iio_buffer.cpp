@@ -185,7 +185,7 @@ bool IioBuffer::open(const std::string& sysfs_root, const std::string& device_fo
     IioScanElement e;
     e.name = name;
     const std::string base = scan_folder + "/" + name;
-    char text[64];
+    char text[64] = "";
     if (!exists(base + "_en")) {
       error = device_id + " has no scan element " + base + "_en";
       return false;
