@@ -250,6 +250,19 @@ struct IioConfig {                 // Linux IIO sensors (--sensors iio:...; docs
   std::vector<double> acc_rotation = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   std::vector<double> gyro_rotation = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   double reopen_period_s = 1.0;    // a lost device is looked for again this often
+  // The triggered buffer (/dev/iio:deviceN) instead of sysfs polling, per sensor: the name of the
+  // IIO trigger that drives the device's scans ("" = sysfs polling). On real hardware a chip with
+  // an interrupt line has its own data-ready trigger ("mpu6050-dev1"), hence one key per sensor
+  // (a driver without one, hmc5843, needs a software trigger); one device as ACC and GYRO takes
+  // the same trigger for both.
+  std::string mag_buffer_trigger;
+  std::string acc_buffer_trigger;
+  std::string gyro_buffer_trigger;
+  std::string dev_root = "/dev";   // the buffers' character devices are DEV_ROOT/iio:deviceN
+  // A frame that finds no new scan reuses the newest one while it was read at most this long ago
+  // (the trigger and the frame are not in step: at equal rates some frames find two scans, some
+  // none); older, or 0, is no data (NaN, flagged). Silent for iio.reopen_period_s: the device is lost.
+  double buffer_max_age_s = 0.05;
   bool operator==(const IioConfig&) const = default;
 };
 
