@@ -196,6 +196,7 @@ void Ahrs::restart(const AttitudeSolution& s) {
   drift_.t_s = -1.0;
   refused_drift_sigma_rad_s_ = -1.0;
   turn_rate_lp_rad_s_ = 0.0;
+  raw_turn_lp_rad_s_ = 0.0;
   tilt_rate_lp_rad_s_.setZero();
   gravity_nav_lp_ = Eigen::Vector3d(0, 0, 1);  // the filter starts from the accelerometer's tilt
   aligned_s_ = 0.0;
@@ -387,9 +388,21 @@ void Ahrs::process(AttitudeSolution& s) {
   if (airspeed_ != nullptr && airspeed_->latest_m_s(bus_airspeed_m_s)) airspeed_m_s = bus_airspeed_m_s;
   const bool have_airspeed = airspeed_m_s > 0.0 && attitude_aligned_;
   Eigen::Vector3d f_g = s.acc_g;
+  // The centripetal acceleration of the turn, w_turn x v: only the rate about the vertical curves
+  // the flight path for long, and over 1 s (turn_rate_lp_rad_s_). A gust's roll and pitch rates
+  // rock the body about the path, and its yaw swings the nose: with the whole rate, each sample,
+  // light turbulence put 0.09 g of centripetal acceleration that was not there into gravity
+  // (measured: 2.8 deg of attitude and 34 deg of uncalibrated heading off, valid).
+  const Eigen::Matrix3d turn_projection = predicted_down * predicted_down.transpose();
   if (have_airspeed) {
     const Eigen::Vector3d v_body(airspeed_m_s, 0.0, 0.0);
-    f_g -= rate.cross(v_body) / kStandardGravity_m_s2;
+    // The gyro's rate low-passed, its bias taken out now: the correction moves with the bias
+    // estimate at once, as the bias term below says it does (low-passed after the bias was taken
+    // out, it lagged the estimate, and an uncalibrated MEMS gyro's vertical bias of 0.3 deg/s
+    // put the bank 3 deg off before a turn at 120 kt).
+    const double turn_about_vertical_rad_s = raw_turn_lp_rad_s_ - predicted_down.dot(bias_rad_s());
+    const Eigen::Vector3d turn_rad_s = predicted_down * turn_about_vertical_rad_s;
+    f_g -= turn_rad_s.cross(v_body) / kStandardGravity_m_s2;
   }
   const bool acc_usable = (s.flags & flag::kAccFaults) == 0 && f_g.allFinite() && f_g.norm() > 0.1;
   if (acc_usable) {
@@ -400,6 +413,7 @@ void Ahrs::process(AttitudeSolution& s) {
     acc_norm_slow_g_ += lowpass_alpha(dt_s, kAccNormSlowTau_s) * (acc_lp_g_.norm() - acc_norm_slow_g_);
   }
   turn_rate_lp_rad_s_ += lowpass_alpha(dt_s, kTurnRateTau_s) * (predicted_down.dot(rate) - turn_rate_lp_rad_s_);
+  raw_turn_lp_rad_s_ += lowpass_alpha(dt_s, kTurnRateTau_s) * (predicted_down.dot(gyro_rad_s) - raw_turn_lp_rad_s_);
   sustained_turn_lp_rad_s_ += lowpass_alpha(dt_s, kSustainedTurnTau_s) * (predicted_down.dot(rate) - sustained_turn_lp_rad_s_);
   if (std::isfinite(s.heading_rate_deg_s)) {
     compass_turn_lp_deg_s_ += lowpass_alpha(dt_s, kSustainedTurnTau_s) * (s.heading_rate_deg_s - compass_turn_lp_deg_s_);
@@ -434,6 +448,14 @@ void Ahrs::process(AttitudeSolution& s) {
   bool turn_seen_while_aligning = false;
   double gyro_turn_dps = 0.0;       // the rate about the vertical over 10 s
   double confirmed_turn_dps = 0.0;  // ... as far as the compass agrees
+  if (have_airspeed) {
+    // The airspeed explains a steady turn, not a changing one: rolling in or out (the roll rate),
+    // and the turn rate moving away from its 10 s mean (a turn starting or ending, gust yaw) --
+    // there the 1 s rate of the correction lags or leads the path.
+    w_turn *= std::clamp(1.0 - tilt_rate_lp_rad_s_.norm() / deg_to_rad(kTiltRateTolerance_dps), 0.0, 1.0);
+    const double unsteady_rad_s = std::abs(turn_rate_lp_rad_s_ - sustained_turn_lp_rad_s_);
+    w_turn *= std::clamp(1.0 - unsteady_rad_s / deg_to_rad(config_.turn_rate_tolerance_deg_s), 0.0, 1.0);
+  }
   if (!have_airspeed) {
     const double initial_rad_s = deg_to_rad(config_.gyro_bias_initial_dps);
     const double aligning_sigma_rad_s =
@@ -491,6 +513,9 @@ void Ahrs::process(AttitudeSolution& s) {
   if (have_airspeed && acc_usable) {
     in.velocity_over_g_s = Eigen::Vector3d(airspeed_m_s / kStandardGravity_m_s2, 0.0, 0.0);
     in.corrected_force_g = acc_lp_g_.norm();
+    // The correction used P (w_lp - b), P = d d^T: the observation depends on the vertical bias,
+    // H_b = -[v' x] P / |f| (libraries/attitude_filters).
+    in.corrected_rate_projection = turn_projection;
   }
   bool gravity_rejected = false;
   if (attitude_aligned_ && in.gravity_weight > 0.0) {

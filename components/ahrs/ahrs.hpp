@@ -103,6 +103,7 @@ class Ahrs final : public Runnable {
   DriftSums drift_{};
   Eigen::Vector3d refused_drift_rad_s_{0, 0, 0};  // the last window's drift, when the gate refused it
   double refused_drift_sigma_rad_s_ = -1.0;      // its sigma; < 0: the last window was not refused
+  double raw_turn_lp_rad_s_ = 0.0;  // the gyro's own rate about the vertical (bias in), over 1 s
   double turn_rate_lp_rad_s_ = 0.0;  // low-passed rate about the vertical: turns, not gust yaw
   Eigen::Vector3d tilt_rate_lp_rad_s_{0, 0, 0};  // low-passed rate across the vertical: rolling, pitching
   double sustained_turn_lp_rad_s_ = 0.0;  // the rate about the vertical over 10 s: a gentle turn, not gust yaw

@@ -113,7 +113,7 @@ void MekfFilter::update(const FilterInput& in) {
     const Eigen::Vector3d predicted = down_in_body(q_);
     Eigen::Matrix<double, 3, 6> h = Eigen::Matrix<double, 3, 6>::Zero();
     h.leftCols<3>() = skew(predicted);
-    h.rightCols<3>() = -skew(in.velocity_over_g_s) / in.corrected_force_g;
+    h.rightCols<3>() = -skew(in.velocity_over_g_s) * in.corrected_rate_projection / in.corrected_force_g;
     const double r = noise_.gravity_rad_rt_s * noise_.gravity_rad_rt_s / (in.gravity_weight * in.dt_s);
     const Eigen::Matrix<double, 6, 3> pht = p_ * h.transpose();
     Eigen::Matrix3d s = h * pht;

@@ -24,6 +24,9 @@ struct FilterInput {
   // no correction made.
   Eigen::Vector3d velocity_over_g_s{0, 0, 0};
   double corrected_force_g = 1.0;
+  // The part of the rate the correction used: P (w - b), P = d d^T for the rate about the
+  // vertical only (the turn), I for the whole rate. The bias term is then -[v' x] P db / |f|.
+  Eigen::Matrix3d corrected_rate_projection = Eigen::Matrix3d::Identity();
   // Heading observation (slaving), when the magnetometer is trustworthy.
   bool have_heading = false;
   double heading_rad = 0.0;

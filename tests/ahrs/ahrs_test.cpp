@@ -977,3 +977,44 @@ TEST(AhrsFlight, AKnownAirspeedKeepsTheBankOfAGentleTurnThatTheAccelerometerAlon
     EXPECT_LE(with.worst_heading_deg, 2.0) << c.kt << " kt, " << c.turn_dps << " deg/s";
   }
 }
+
+// The airspeed in rough air: light turbulence (attitude upsets with the banked lift's sideways
+// pull, gust yaw) and 0.3 g of engine vibration, straight and level at 100 kt, and a gentle turn
+// in the same air, uncalibrated. Measured with the correction on the whole rate of each sample and
+// gravity at full weight: 2.8 deg of attitude and 34 deg of heading off in the straight flight,
+// 2.9 and 40 deg in the turn, all valid (without an airspeed 0.37 / 0.60 and 3.5 / 6.7 deg). Now
+// the 1 s rate about the vertical, with the roll-rate and turn-change weights: the AHRS
+// targets hold (bank within 1 deg, heading within 2 deg).
+TEST(AhrsFlight, AKnownAirspeedDoesNotTakeTurbulenceForATurn) {
+  struct Case {
+    double turn_dps;
+    const char* what;
+  };
+  for (const Case& c : {Case{0.0, "straight"}, Case{0.5, "0.5 deg/s turn"}}) {
+    NodeConfig config = gyro_flight_config(100.0, 60.0, false);
+    config.sim.vibration_g = 0.3;
+    sim::ProfileOptions p;
+    p.speed_kt = 100.0;
+    p.turbulence = sim::Turbulence::kLight;
+    if (c.turn_dps == 0.0) {
+      p.kind = sim::ProfileKind::kCruise;
+      p.gust_g = 0.0;
+      p.speed_change_kt = 0.0;
+    } else {
+      p.kind = sim::ProfileKind::kTurn;
+      p.turn_rate_deg_s = c.turn_dps;
+      p.straight_s = 40.0;
+      p.turn_s = 120.0;
+      p.roll_rate_deg_s = 5.0;
+    }
+    config.ahrs.airspeed_kt = 100.0;
+    const CruiseAudit with = audit_calibrated(config, p, 20.0, 200.0, nullptr);
+    std::printf("light turbulence + 0.3 g vibration, %s, 100 kt known: attitude %.2f deg, heading %.2f deg, valid "
+                "%ld / %ld of %ld\n",
+                c.what, with.worst_attitude_deg, with.worst_heading_deg, with.attitude_valid, with.heading_valid,
+                with.samples);
+    EXPECT_GT(with.attitude_valid, with.samples * 9 / 10) << c.what;
+    EXPECT_LE(with.worst_attitude_deg, 1.0) << c.what;
+    EXPECT_LE(with.worst_heading_deg, 2.0) << c.what;
+  }
+}
