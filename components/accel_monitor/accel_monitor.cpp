@@ -23,10 +23,23 @@ void AccelMonitor::run(const FrameContext& /*frame*/) {
   in_.pop_front();
 }
 
+namespace {
+// A load above the threshold held this long is not a gust's crest (in the cruise profile's chop
+// none lasted 0.3 s) but a sustained one -- a take-off run's 0.25 g is |a| = 1.031 g, which the
+// window's mean reaches only 3.6 s later.
+constexpr double kSustainedExcess_s = 0.3;
+}  // namespace
+
 bool AccelMonitor::accel_quiet(const AttitudeSolution& s) {
   const double excess_g = s.acc_filtered_g.norm() - 1.0;
   const double dt_s = to_seconds(s.time_ns - last_time_ns_);
   last_time_ns_ = s.time_ns;
+  if (!(std::abs(excess_g) <= accel_threshold_g_)) {
+    if (excess_since_ns_ < 0 || s.time_ns < excess_since_ns_) excess_since_ns_ = s.time_ns;
+  } else {
+    excess_since_ns_ = -1;
+  }
+  const bool sustained_excess = excess_since_ns_ >= 0 && to_seconds(s.time_ns - excess_since_ns_) >= kSustainedExcess_s;
   // Start again where the window would mix what it should not: before the rates are known
   // (start-up, a gap: the low-passed force is still settling from its first sample), after a
   // time step backwards or longer than the window, or on a value that is not finite.
@@ -40,7 +53,8 @@ bool AccelMonitor::accel_quiet(const AttitudeSolution& s) {
   sum_xx_g2_ = sum_xx_g2_ * decay + excess_g * excess_g;
   const double mean_g = sum_x_g_ / sum_w_;
   const double variance_g2 = std::max(0.0, sum_xx_g2_ / sum_w_ - mean_g * mean_g);
-  return std::abs(mean_g) <= accel_threshold_g_ && variance_g2 <= accel_roughness_g_ * accel_roughness_g_;
+  return !sustained_excess && std::abs(mean_g) <= accel_threshold_g_ &&
+         variance_g2 <= accel_roughness_g_ * accel_roughness_g_;
 }
 
 void AccelMonitor::assess(AttitudeSolution& s) {

@@ -55,6 +55,7 @@ class AccelMonitor final : public Runnable {
   // The load factor's window: sums of w, w*x, w*x^2 with x = |a_lp| - 1 g and w = e^(-age/T).
   double sum_w_ = 0.0, sum_x_g_ = 0.0, sum_xx_g2_ = 0.0;
   TimeNs last_time_ns_ = 0;
+  TimeNs excess_since_ns_ = -1;  // since when | |a_lp| - 1 g | has been above accel_threshold_g; < 0: not
   TimeNs hold_ns_;
   bool started_ = false;
   TimeNs last_disturbed_ns_ = 0;       // last time anything made the heading invalid

@@ -249,6 +249,19 @@ TEST(AccelMonitor, ASustainedLoadFactorClosesTheGateWithinHalfASecond) {
   EXPECT_LT(closed_at_s - 10.0, 0.5);
 }
 
+// A take-off run at 0.25 g: |a| = 1.031 g, just above the threshold, held. The window's mean gets
+// there only after 3.6 s; a load above the threshold for 0.3 s is no gust's crest.
+TEST(AccelMonitor, ALoadJustAboveTheThresholdHeldClosesTheGateWithinAThirdOfASecond) {
+  Rig r;
+  double closed_at_s = -1.0;
+  for (double t = 0.0; t < 15.0; t += 0.01) {
+    const AttitudeSolution s = r.at(t, t >= 10.0 ? std::hypot(1.0, 0.25) : 1.0);
+    if (t >= 10.0 && closed_at_s < 0.0 && (s.flags & flag::kAccelGate)) closed_at_s = t;
+  }
+  ASSERT_GT(closed_at_s, 0.0);
+  EXPECT_LT(closed_at_s - 10.0, 0.35);
+}
+
 // Before the rates are known the low-passed force is still settling from its first sample; the
 // window starts only once they are, so a start-up transient does not delay the first valid
 // heading.
@@ -270,6 +283,7 @@ TEST(AccelMonitor, TheWindowStartsWhenTheRatesAreKnownSoAStartUpTransientIsForgo
 TEST(AccelMonitor, TheRoughnessLimitAndTheWindowComeFromConfig) {
   NodeConfig config;
   config.monitor.accel_roughness_g = 0.05;
+  config.monitor.accel_threshold_g = 0.1;  // the crests (0.06 g, 0.47 s above 0.03 g) are not judged
   SolutionQueue in, out;
   AccelMonitor lenient(config.monitor, in, out);
   int closed = 0;
