@@ -152,6 +152,65 @@ echo "allocations: A (14 s, unbind and bind) $A, C (4 s) $C"
 check "the allocation counter counts (start-up allocates)" test "$A" -gt 0
 check "no allocation in the loop, the loss and the reopen included (A = C)" test "$A" = "$C"
 
+# T: a trajectory. Four attitudes played into the chips' registers one after another, each held
+# 7 s, the last 15 s (an Earth field of 0.5 G north and 0.4 G down, 1 g of gravity), the node on the real
+# drivers publishing its CANaerospace frames; the frames decoded (tests/iio_vm/
+# attitude_schedule_check.py) against the attitudes: each seen in order with the heading within
+# 1 deg, and at rest no good frame off (heading 1 deg, pitch and roll 0.5 deg). While the registers
+# change (a byte at a time: the chips hold a mix of two attitudes, a jump of a few degrees) the
+# node sees a fast rotation; what it publishes then is counted, not judged (the compass chain's
+# known limit: the first samples of a rotation pass before its rate gates close).
+set_attitude() {  # HEADING PITCH ROLL (deg)
+    # The host's awk (the guest shares its root): busybox's has no sin() or cos().
+    for b in $(awk -v psi="$1" -v th="$2" -v ph="$3" -v sc="$ACC_SCALE" 'BEGIN {
+        d = atan2(0, -1) / 180; cp = cos(psi * d); sp = sin(psi * d); ct = cos(th * d); st = sin(th * d)
+        cf = cos(ph * d); sf = sin(ph * d)
+        # body from NED, 3-2-1: C = R1(roll) R2(pitch) R3(heading), applied to the field and to -g
+        split("0.5 0 0.4", m, " "); split("0 0 -1", g, " ")
+        for (k = 0; k < 2; k++) {
+            vx = k ? g[1] : m[1]; vy = k ? g[2] : m[2]; vz = k ? g[3] : m[3]
+            x1 = cp * vx + sp * vy; y1 = -sp * vx + cp * vy; z1 = vz
+            x2 = ct * x1 - st * z1; y2 = y1; z2 = st * x1 + ct * z1
+            bx[k] = x2; by[k] = cf * y2 + sf * z2; bz[k] = -sf * y2 + cf * z2
+        }
+        # IIO frame (X right, Y forward, Z up) = (body y, body x, -body z); 1090 LSB/G, g / scale
+        hx = int(by[0] * 1090 + (by[0] < 0 ? -0.5 : 0.5)); hy = int(bx[0] * 1090 + (bx[0] < 0 ? -0.5 : 0.5))
+        hz = int(-bz[0] * 1090 + (bz[0] > 0 ? -0.5 : 0.5))
+        f = 9.80665 / sc
+        ax = int(by[1] * f + (by[1] < 0 ? -0.5 : 0.5)); ay = int(bx[1] * f + (bx[1] < 0 ? -0.5 : 0.5))
+        az = int(-bz[1] * f + (bz[1] > 0 ? -0.5 : 0.5))
+        n = split(hx " " hz " " hy " " ax " " ay " " az, v, " ")
+        for (i = 1; i <= n; i++) { w = v[i] < 0 ? v[i] + 65536 : v[i]; printf "%d %d ", int(w / 256), w % 256 }
+    }'); do set -- "$@" "$b"; done
+    shift 3
+    set_byte 0x1e 0x03 "$1"; set_byte 0x1e 0x04 "$2"; set_byte 0x1e 0x05 "$3"; set_byte 0x1e 0x06 "$4"
+    set_byte 0x1e 0x07 "$5"; set_byte 0x1e 0x08 "$6"
+    set_byte 0x68 0x3b "$7"; set_byte 0x68 0x3c "$8"; set_byte 0x68 0x3d "$9"; set_byte 0x68 0x3e "${10}"
+    set_byte 0x68 0x3f "${11}"; set_byte 0x68 0x40 "${12}"
+}
+SCHEDULE="30,0,0 120,5,-10 250,-8,12 330,3,20"
+# Each move: the wall-clock times (the candump log's) when the writes start and end.
+move() { m0=$(date +%s.%N); set_attitude "$@"; MOVES="$MOVES $m0,$(date +%s.%N)"; }
+MOVES=
+set_attitude 30 0 0
+"$BIN" run --config /tmp/iio-vm.toml --sensors iio:hmc5883l,mpu6050 --duration 40 --can-log "$OUT/can-t.log" \
+    > "$OUT/run-t.txt" 2>&1 &
+NODE=$!
+sleep 7; move 120 5 -10
+sleep 7; move 250 -8 12
+sleep 7; move 330 3 20
+wait $NODE
+rc=$?
+tail -n 4 "$OUT/run-t.txt"
+check "trajectory: run exits 0" test "$rc" = 0
+python3 tests/iio_vm/attitude_schedule_check.py "$OUT/can-t.log" --moves "${MOVES# }" $SCHEDULE
+check "trajectory: each attitude on the bus in order, at rest heading within 1 deg and pitch and roll within 0.5 deg" test $? = 0
+# Back to the registers of the first phases (the checks below expect them).
+set_byte 0x1e 0x03 0x00; set_byte 0x1e 0x04 0x0a; set_byte 0x1e 0x05 0xfe; set_byte 0x1e 0x06 0x4c
+set_byte 0x1e 0x07 0x02; set_byte 0x1e 0x08 0x21
+set_byte 0x68 0x3b 0; set_byte 0x68 0x3c 0; set_byte 0x68 0x3d 0; set_byte 0x68 0x3e 0
+set_byte 0x68 0x3f $(( (Z >> 8) & 0xff )); set_byte 0x68 0x40 $(( Z & 0xff ))
+
 # ---- The triggered buffer: /dev/iio:deviceN instead of sysfs polling ---------------------------
 # The guest kernel has no software trigger and i2c-stub no interrupt line, so the scans are driven
 # by our test trigger (an hrtimer at 200 Hz, twice the frame rate: each frame finds a scan).
