@@ -160,9 +160,9 @@ check "no allocation in the loop, the loss and the reopen included (A = C)" test
 # change (a byte at a time: the chips hold a mix of two attitudes, a jump of a few degrees) the
 # node sees a fast rotation; what it publishes then is counted, not judged (the compass chain's
 # known limit: the first samples of a rotation pass before its rate gates close).
-set_attitude() {  # HEADING PITCH ROLL (deg)
+attitude_bytes() {  # HEADING PITCH ROLL (deg): the 12 register bytes, HMC X Z Y then MPU X Y Z
     # The host's awk (the guest shares its root): busybox's has no sin() or cos().
-    for b in $(awk -v psi="$1" -v th="$2" -v ph="$3" -v sc="$ACC_SCALE" 'BEGIN {
+    awk -v psi="$1" -v th="$2" -v ph="$3" -v sc="$ACC_SCALE" 'BEGIN {
         d = atan2(0, -1) / 180; cp = cos(psi * d); sp = sin(psi * d); ct = cos(th * d); st = sin(th * d)
         cf = cos(ph * d); sf = sin(ph * d)
         # body from NED, 3-2-1: C = R1(roll) R2(pitch) R3(heading), applied to the field and to -g
@@ -181,16 +181,18 @@ set_attitude() {  # HEADING PITCH ROLL (deg)
         az = int(-bz[1] * f + (bz[1] > 0 ? -0.5 : 0.5))
         n = split(hx " " hz " " hy " " ax " " ay " " az, v, " ")
         for (i = 1; i <= n; i++) { w = v[i] < 0 ? v[i] + 65536 : v[i]; printf "%d %d ", int(w / 256), w % 256 }
-    }'); do set -- "$@" "$b"; done
-    shift 3
+    }'
+}
+write_bytes() {  # the 12 bytes of attitude_bytes
     set_byte 0x1e 0x03 "$1"; set_byte 0x1e 0x04 "$2"; set_byte 0x1e 0x05 "$3"; set_byte 0x1e 0x06 "$4"
     set_byte 0x1e 0x07 "$5"; set_byte 0x1e 0x08 "$6"
     set_byte 0x68 0x3b "$7"; set_byte 0x68 0x3c "$8"; set_byte 0x68 0x3d "$9"; set_byte 0x68 0x3e "${10}"
     set_byte 0x68 0x3f "${11}"; set_byte 0x68 0x40 "${12}"
 }
+set_attitude() { write_bytes $(attitude_bytes "$@"); }
 SCHEDULE="30,0,0 120,5,-10 250,-8,12 330,3,20"
 # Each move: the wall-clock times (the candump log's) when the writes start and end.
-move() { m0=$(date +%s.%N); set_attitude "$@"; MOVES="$MOVES $m0,$(date +%s.%N)"; }
+move() { b=$(attitude_bytes "$@"); m0=$(date +%s.%N); write_bytes $b; MOVES="$MOVES $m0,$(date +%s.%N)"; }
 MOVES=
 set_attitude 30 0 0
 "$BIN" run --config /tmp/iio-vm.toml --sensors iio:hmc5883l,mpu6050 --duration 40 --can-log "$OUT/can-t.log" \
