@@ -47,7 +47,9 @@ bool AccelMonitor::accel_quiet(const AttitudeSolution& s) {
     sum_w_ = sum_x_g_ = sum_xx_g2_ = 0.0;
     return std::isfinite(excess_g) && std::abs(excess_g) <= accel_threshold_g_;
   }
-  const double decay = std::exp(-dt_s / accel_average_s_);
+  // e^(-dt/T) to first order, T / (T + dt): a division, not an exp, per sample (as the AHRS's
+  // low-passes); the window is 5 % longer at 10 Hz, the same at 100 Hz and above.
+  const double decay = accel_average_s_ / (accel_average_s_ + dt_s);
   sum_w_ = sum_w_ * decay + 1.0;
   sum_x_g_ = sum_x_g_ * decay + excess_g;
   sum_xx_g2_ = sum_xx_g2_ * decay + excess_g * excess_g;
