@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <dirent.h>
 #include <fcntl.h>
 #include <sstream>
@@ -13,6 +12,7 @@
 #include <unistd.h>
 
 #include "interfaces/units.hpp"
+#include "platform/linux/monotonic_clock.hpp"
 
 namespace strapdown {
 namespace {
@@ -168,11 +168,7 @@ Eigen::Matrix3d frd_from_iio() {
 }
 
 // The port's own cost, whatever clock the node runs on (a simulated one in tests).
-std::uint64_t monotonic_ns() {
-  timespec t{};
-  ::clock_gettime(CLOCK_MONOTONIC, &t);
-  return static_cast<std::uint64_t>(t.tv_sec) * 1000000000ull + static_cast<std::uint64_t>(t.tv_nsec);
-}
+std::uint64_t monotonic_ns() { return static_cast<std::uint64_t>(MonotonicClock{}.now_ns()); }
 
 void store(IioSensorPort::Role role, const Eigen::Vector3d& v, SensorSample& out) {
   switch (role) {
@@ -652,6 +648,7 @@ bool IioSensorPort::open_buffers() {
       ++buffer_count_;
     }
     s.buffer = b;
+    ++buffers_[b].sensors;
     for (int axis = 0; axis < 3; ++axis) {
       s.slot[axis] = buffers_[b].channels.size();
       buffers_[b].channels.push_back(std::string("in_") + role_type(s.role) + "_" + kAxes[axis]);
@@ -775,9 +772,7 @@ bool IioSensorPort::read(SensorSample& out) {
         }
       }
       // Its share of the drain: one device's scan carries every sensor on it.
-      std::uint64_t sharing = 0;
-      for (const Sensor& other : sensors_) sharing += (other.configured && other.buffer == s.buffer) ? 1 : 0;
-      counters_.read_ns_total[static_cast<int>(s.role)] += b.drain_ns / sharing;
+      counters_.read_ns_total[static_cast<int>(s.role)] += b.drain_ns / static_cast<std::uint64_t>(b.sensors);
       store(s.role, v, out);
       continue;
     }

@@ -195,6 +195,7 @@ class IioSensorPort final : public PhysicalSamplePort {
   struct BufferedDevice {
     IioBuffer buffer;
     int owner = -1;            // the sensor whose locator finds the device again
+    int sensors = 0;           // the sensors it carries (one chip as ACC and GYRO: 2)
     std::string trigger;
     std::vector<std::string> channels;
     bool ok = false;
