@@ -389,11 +389,10 @@ void Ahrs::process(AttitudeSolution& s) {
   const bool have_airspeed = airspeed_m_s > 0.0 && attitude_aligned_;
   Eigen::Vector3d f_g = s.acc_g;
   // The centripetal acceleration of the turn, w_turn x v: only the rate about the vertical curves
-  // the flight path for long, and over 1 s (turn_rate_lp_rad_s_). A gust's roll and pitch rates
+  // the flight path for long, and over 1 s (raw_turn_lp_rad_s_). A gust's roll and pitch rates
   // rock the body about the path, and its yaw swings the nose: with the whole rate, each sample,
   // light turbulence put 0.09 g of centripetal acceleration that was not there into gravity
   // (measured: 2.8 deg of attitude and 34 deg of uncalibrated heading off, valid).
-  const Eigen::Matrix3d turn_projection = predicted_down * predicted_down.transpose();
   if (have_airspeed) {
     const Eigen::Vector3d v_body(airspeed_m_s, 0.0, 0.0);
     // The gyro's rate low-passed, its bias taken out now: the correction moves with the bias
@@ -448,15 +447,21 @@ void Ahrs::process(AttitudeSolution& s) {
   bool turn_seen_while_aligning = false;
   double gyro_turn_dps = 0.0;       // the rate about the vertical over 10 s
   double confirmed_turn_dps = 0.0;  // ... as far as the compass agrees
+  // Rolling into (or out of) a turn: the rate about the vertical builds up only with the bank,
+  // seconds late, while the accelerometer already reads the bank as level. The roll rate says it
+  // at once. (Pitching -- a pull-up -- is an acceleration too.) Only aligned: while aligning the
+  // averaged accelerometer is the only vertical there is.
+  const double w_tilt_rate =
+      attitude_aligned_ ? std::clamp(1.0 - tilt_rate_lp_rad_s_.norm() / deg_to_rad(kTiltRateTolerance_dps), 0.0, 1.0)
+                        : 1.0;
   if (have_airspeed) {
     // The airspeed explains a steady turn, not a changing one: rolling in or out (the roll rate),
     // and the turn rate moving away from its 10 s mean (a turn starting or ending, gust yaw) --
     // there the 1 s rate of the correction lags or leads the path.
-    w_turn *= std::clamp(1.0 - tilt_rate_lp_rad_s_.norm() / deg_to_rad(kTiltRateTolerance_dps), 0.0, 1.0);
     const double unsteady_rad_s = std::abs(turn_rate_lp_rad_s_ - sustained_turn_lp_rad_s_);
-    w_turn *= std::clamp(1.0 - unsteady_rad_s / deg_to_rad(config_.turn_rate_tolerance_deg_s), 0.0, 1.0);
-  }
-  if (!have_airspeed) {
+    w_turn = w_tilt_rate *
+             std::clamp(1.0 - unsteady_rad_s / deg_to_rad(config_.turn_rate_tolerance_deg_s), 0.0, 1.0);
+  } else {
     const double initial_rad_s = deg_to_rad(config_.gyro_bias_initial_dps);
     const double aligning_sigma_rad_s =
         field_measures_bias
@@ -471,11 +476,7 @@ void Ahrs::process(AttitudeSolution& s) {
     if (!attitude_aligned_ && ((s.flags & flag::kTurnGate) != 0 || std::abs(acc_norm_slow_g_ - 1.0) > kAlignSteadyExcess_g)) {
       w_turn = 0.0;
     }
-    // Rolling into (or out of) a turn: the rate about the vertical builds up only with the bank,
-    // seconds late, while the accelerometer already reads the bank as level. The roll rate says it
-    // at once. (Pitching -- a pull-up -- is an acceleration too.)
-    // Not while aligning: there the averaged accelerometer is the only vertical there is.
-    if (attitude_aligned_) w_turn *= std::clamp(1.0 - tilt_rate_lp_rad_s_.norm() / deg_to_rad(kTiltRateTolerance_dps), 0.0, 1.0);
+    w_turn *= w_tilt_rate;
     // A gentle turn held: the centripetal acceleration is V * rate, and at 160 kt 1 deg/s banks
     // 8.3 deg, which the accelerometer reads as level -- accepted at the 1 s tolerance's partial
     // weight for two minutes it pulled the bank 10 deg off (measured). Over 10 s gust yaw averages
@@ -515,7 +516,7 @@ void Ahrs::process(AttitudeSolution& s) {
     in.corrected_force_g = acc_lp_g_.norm();
     // The correction used P (w_lp - b), P = d d^T: the observation depends on the vertical bias,
     // H_b = -[v' x] P / |f| (libraries/attitude_filters).
-    in.corrected_rate_projection = turn_projection;
+    in.corrected_rate_projection = predicted_down * predicted_down.transpose();
   }
   bool gravity_rejected = false;
   if (attitude_aligned_ && in.gravity_weight > 0.0) {

@@ -81,8 +81,9 @@ class MahonyFilter {
 //   propagate: q <- q (x) exp((w - b) dt / 2);
 //              P <- Phi P Phi^T + Q,  Phi = [[exp(-[w x] dt), -I dt], [0, I]],
 //              Q = diag(sg^2 dt I, sb^2 dt I)   (gyro noise density, bias random walk)
-//   gravity:   z = d_meas, h = C_bn e_down, H = [[h x], -[v' x] / |f|], R = rg^2 / (w dt) I
-//              (v' = v / g with the airspeed known -- the correction goes through b -- else 0)
+//   gravity:   z = d_meas, h = C_bn e_down, H = [[h x], -[v' x] P / |f|], R = rg^2 / (w dt) I
+//              (v' = v / g with the airspeed known -- the correction goes through b -- else 0;
+//              P the part of the rate it used: d d^T, the turn about the vertical)
 //   heading:   z = psi_mag, h = psi(q), H = [h_down^T, 0], R = rh^2 / dt
 //   update:    K = P H^T (H P H^T + R)^-1, dx = K r, P <- (I - K H) P, inject dx into q and b.
 // Measurement noises are densities (rad sqrt(s)): R per sample scales with 1/dt, so the filter
