@@ -2,8 +2,9 @@
 // the tilt reference is corrupted. Independent gates, each its own flag bit:
 //   accel gate: the load factor |a_lp| (a_lp the low-passed specific force: engine vibration is
 //               filtered out first) judged over an exponential window of accel_average_s:
-//               | mean - 1 g | > accel_threshold_g (a pull-up, a turn's load) or its rms about the
-//               mean > accel_roughness_g (rough air). A load along the vertical does not tilt
+//               | mean - 1 g | > accel_threshold_g (a pull-up, a turn's load), its rms about the
+//               mean > accel_roughness_g (rough air), or one sample's excess held 0.3 s (a
+//               take-off run just above the threshold). A load along the vertical does not tilt
 //               it, so the crests of zero-mean chop are not judged one by one.
 //   turn gate:  |heading rate| > turn_rate_threshold_deg_s (coordinated turns, which the accel
 //               gate misses: a standard-rate turn at 60 kt raises |a| by only 1.3 %), or the
