@@ -666,7 +666,15 @@ void Ahrs::process(AttitudeSolution& s) {
   s.gyro_bias_dps = bias_rad_s() * kDegPerRad;
   s.heading_free_s = heading_free_s_;
   s.attitude_valid = attitude_free_s_ <= config_.free_attitude_limit_s;
-  const bool free_too_long = heading_free_s_ > config_.free_heading_limit_s;
+  // Free, the heading is only as good as the gyro bias about the vertical the filter has learned:
+  // its own heading sigma grows with that bias's uncertainty. A heading snapped in gusts and never
+  // slaved (the bias about the vertical never measured) reached 5-15 deg of sigma while the
+  // 180 s limit still called it valid -- and was 80 deg off (measured: light turbulence on the
+  // cruise profile, uncalibrated MEMS). A calm standard-rate turn stays below 2.5 deg for 150 s.
+  const double heading_sigma_deg =
+      config_.filter == AhrsFilterKind::kMekf ? rad_to_deg(vertical_sigma(mekf_.covariance().topLeftCorner<3, 3>())) : 0.0;
+  const bool free_too_long = heading_free_s_ > config_.free_heading_limit_s ||
+                             (heading_free_s_ > 0.0 && heading_sigma_deg > config_.heading_sigma_limit_deg);
   if (free_too_long && !free_limit_reported_) ++counters_.free_limit_events;
   free_limit_reported_ = free_too_long;
   const bool deviating_compass = compass_disagrees_ && !calibrated;

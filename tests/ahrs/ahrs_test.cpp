@@ -204,6 +204,42 @@ TEST(Ahrs, AlignsThenSlavesThenRunsFreeAndGoesInvalidAfterTheFreeLimit) {
   EXPECT_TRUE(s.heading_valid);
 }
 
+TEST(Ahrs, AFreeHeadingIsInvalidOnceTheFiltersOwnHeadingSigmaPassesTheLimit) {
+  // The same 60 s free on the gyro, with the default sigma limit and with a tight one: the
+  // heading's own uncertainty grows with the vertical bias's, and past the limit the heading is
+  // not valid, whatever the free time says.
+  auto first_invalid_free_s = [](double sigma_limit_deg, AttitudeSolution& s, Ahrs::Counters& counters) {
+    NodeConfig config;
+    config.ahrs.heading_sigma_limit_deg = sigma_limit_deg;
+    SolutionQueue in, out;
+    Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+    double t = align_level(ahrs, s);
+    EXPECT_EQ(s.heading_mode, HeadingMode::kSlaved);
+    double first_invalid_s = -1.0;
+    for (double start = t; t < start + 60.0; t += 0.01) {
+      s = level_solution(t, {0, 0, 0});
+      s.flags |= flag::kMagDisturbance;
+      ahrs.process(s);
+      if (!s.heading_valid && first_invalid_s < 0) first_invalid_s = t - start;
+    }
+    counters = ahrs.counters();
+    return first_invalid_s;
+  };
+  AttitudeSolution s;
+  Ahrs::Counters counters;
+  EXPECT_LT(first_invalid_free_s(2.5, s, counters), 0.0);  // the default: valid for the whole minute
+  EXPECT_EQ(s.heading_mode, HeadingMode::kFree);
+  EXPECT_TRUE(s.heading_valid);
+  const double tight_s = first_invalid_free_s(0.4, s, counters);
+  EXPECT_GT(tight_s, 0.5);  // not at once: the slaved heading was known better than 0.4 deg
+  EXPECT_LT(tight_s, 59.0);
+  EXPECT_FALSE(s.heading_valid);
+  EXPECT_TRUE(s.flags & flag::kFreeLimit);
+  EXPECT_EQ(s.heading_mode, HeadingMode::kNone);
+  EXPECT_TRUE(s.attitude_valid);
+  EXPECT_EQ(counters.free_limit_events, 1u);
+}
+
 TEST(Ahrs, AGyroFaultFallsBackToTheCompassSolutionAndRealigns) {
   NodeConfig config;
   SolutionQueue in, out;
