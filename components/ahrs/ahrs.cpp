@@ -27,6 +27,9 @@ constexpr double kTurnRateTau_s = 1.0;
 constexpr double kTiltRateTau_s = 1.0;
 constexpr double kTiltRateTolerance_dps = 1.0;
 constexpr double kSustainedTurnTau_s = 10.0;
+constexpr double kLateralTiltTolerance_rad = 1.0 * kRadPerDeg;
+constexpr double kCompassAgreeShare = 0.5;
+constexpr double kUnconfirmedTurnLimit_s = 30.0;
 constexpr double kSustainedTurnTolerance_dps = 0.6;
 constexpr double kConfirmedTurn_dps = 0.5;  // a turn the gyro and the compass both see over 10 s
 // 10 s, as the turn it must tell apart: shorter, a roll-in's bank (read as level by the
@@ -197,6 +200,7 @@ void Ahrs::restart(const AttitudeSolution& s) {
   refused_drift_sigma_rad_s_ = -1.0;
   turn_rate_lp_rad_s_ = 0.0;
   raw_turn_lp_rad_s_ = 0.0;
+  unconfirmed_turn_s_ = 0.0;
   tilt_rate_lp_rad_s_.setZero();
   gravity_nav_lp_ = Eigen::Vector3d(0, 0, 1);  // the filter starts from the accelerometer's tilt
   aligned_s_ = 0.0;
@@ -506,7 +510,44 @@ void Ahrs::process(AttitudeSolution& s) {
 
   aligning_turn_hold_s_ = turn_seen_while_aligning ? hold_time_s_ : std::max(0.0, aligning_turn_hold_s_ - dt_s);
 
+  // A turn without an airspeed: its centripetal acceleration tilts the accelerometer's vertical
+  // across the flight path by up to atan(rate x V_max / g), whatever the turn's speed. Along that
+  // one direction gravity is no reference once that could exceed the tolerance (1 deg); along the
+  // path (pitch) it still is. Measured on 600 s turns at 60-160 kt, MEMS, dip 65 deg: at
+  // 0.5 deg/s gravity at the 1 s rule's part weight levelled the bank (2.0-5.1 deg off, valid) and
+  // taught the bias wrong; now 0.5-1.1 deg. MEKF only: the rate must exceed three sigma of the
+  // vertical bias, and the complementary filter has no sigma (an unlearnt bias would read as a
+  // turn, keep the slaving off, and so never be learnt).
+  double lateral_weight = 1.0;
+  if (!have_airspeed && attitude_aligned_ && config_.filter == AhrsFilterKind::kMekf) {
+    // The turn over 10 s (gust yaw averages out) and, once it ends, over 1 s (a rolled-out turn
+    // leaves no centripetal acceleration, and its 10 s mean takes half a minute to decay).
+    const double turn_now_rad_s = turn_rate_lp_rad_s_ * sustained_turn_lp_rad_s_ > 0.0
+                                      ? std::min(std::abs(turn_rate_lp_rad_s_), 2.0 * std::abs(sustained_turn_lp_rad_s_))
+                                      : 0.0;
+    const double turn_excess_rad_s = std::max(0.0, turn_now_rad_s - 3.0 * vertical_bias_sigma);
+    const double centripetal_tilt_rad = std::atan(turn_excess_rad_s * config_.max_airspeed_kt * kMsPerKt / kStandardGravity_m_s2);
+    // A bias the filter got wrong turns the gyro and not the compass: a lateral turn the compass
+    // has not confirmed within 30 s is not one (measured: gusty uncalibrated MEMS cruise, the
+    // vertical bias 0.6 deg/s off, lateral gravity kept out and the roll ran to 11 deg). Not
+    // required at once: rolling in from north at a high dip the compass first turns the other way
+    // (the northerly turning error; 12 s at dip 65 deg and 0.5 deg/s).
+    const bool compass_agrees = compass_turn_lp_deg_s_ * gyro_turn_dps > 0.0 &&
+                                std::abs(compass_turn_lp_deg_s_) >= kCompassAgreeShare * std::abs(gyro_turn_dps);
+    // Judged on the 10 s rate alone: the 1 s rate crosses zero in gusts and would restart it.
+    const bool lateral_turn = std::abs(sustained_turn_lp_rad_s_) > 3.0 * vertical_bias_sigma + kLateralTiltTolerance_rad *
+                                                                   kStandardGravity_m_s2 / (config_.max_airspeed_kt * kMsPerKt);
+    unconfirmed_turn_s_ = lateral_turn && !compass_agrees ? unconfirmed_turn_s_ + dt_s : 0.0;
+    if (unconfirmed_turn_s_ <= kUnconfirmedTurnLimit_s) {
+      lateral_weight = std::clamp(1.0 - centripetal_tilt_rad / kLateralTiltTolerance_rad, 0.0, 1.0);
+    }
+  }
   ahrs::FilterInput in;
+  const Eigen::Vector3d lateral = predicted_down.cross(Eigen::Vector3d::UnitX());
+  if (lateral.norm() > 0.1) {
+    in.lateral_axis_body = lateral.normalized();
+    in.lateral_weight = lateral_weight;
+  }
   in.gyro_rad_s = gyro_rad_s;
   in.dt_s = dt_s;
   in.gravity_weight = acc_usable ? w_norm * w_turn : 0.0;
@@ -594,7 +635,8 @@ void Ahrs::process(AttitudeSolution& s) {
   // guard the accelerometer's tilt) are replaced by the AHRS's own: not turning, the gravity
   // reference good, both for the hold time. Free otherwise.
   const bool turning =
-      std::abs(turn_rate_lp_rad_s_) > deg_to_rad(config_.turn_rate_tolerance_deg_s) + 3.0 * vertical_bias_sigma;
+      std::abs(turn_rate_lp_rad_s_) > deg_to_rad(config_.turn_rate_tolerance_deg_s) + 3.0 * vertical_bias_sigma ||
+      lateral_weight < 0.5;
   if (!magnetometer_ok || turning || !acc_usable || w_norm < 0.5 || gravity_rejected) {
     slaving_quiet_s_ = 0.0;
   } else {
@@ -648,7 +690,7 @@ void Ahrs::process(AttitudeSolution& s) {
     heading_aligned_ = true;
   }
   if (in.gravity_weight > 0.5) aligned_s_ += dt_s;
-  attitude_free_s_ = in.gravity_weight > 0.05 ? 0.0 : attitude_free_s_ + dt_s;
+  attitude_free_s_ = in.gravity_weight * in.lateral_weight > 0.05 ? 0.0 : attitude_free_s_ + dt_s;
   if (!attitude_aligned_ && aligned_s_ >= config_.align_time_s && filter_converged()) attitude_aligned_ = true;
   if (heading_aligned_) heading_free_s_ = trusted ? 0.0 : heading_free_s_ + dt_s;
 

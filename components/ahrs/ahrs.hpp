@@ -107,6 +107,7 @@ class Ahrs final : public Runnable {
   double turn_rate_lp_rad_s_ = 0.0;  // low-passed rate about the vertical: turns, not gust yaw
   Eigen::Vector3d tilt_rate_lp_rad_s_{0, 0, 0};  // low-passed rate across the vertical: rolling, pitching
   double sustained_turn_lp_rad_s_ = 0.0;  // the rate about the vertical over 10 s: a gentle turn, not gust yaw
+  double unconfirmed_turn_s_ = 0.0;  // the gyro says a lateral-tilting turn, the compass does not (yet)
   double compass_turn_lp_deg_s_ = 0.0;    // the compass chain's heading rate over 10 s (while aligning)
   double aligning_turn_hold_s_ = 0.0;     // > 0: a turn seen while aligning, the fallback invalid
   Eigen::Vector3d gravity_nav_lp_{0, 0, 1};  // the accelerometer's down in the filter's NED, over 10 s

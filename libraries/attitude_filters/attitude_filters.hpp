@@ -27,6 +27,11 @@ struct FilterInput {
   // The part of the rate the correction used: P (w - b), P = d d^T for the rate about the
   // vertical only (the turn), I for the whole rate. The bias term is then -[v' x] P db / |f|.
   Eigen::Matrix3d corrected_rate_projection = Eigen::Matrix3d::Identity();
+  // The direction (body, unit) along which the gravity observation is no reference -- a turn's
+  // centripetal acceleration when the airspeed is unknown -- and the share of the weight left
+  // along it (1: as across the rest, 0: nothing observed along it).
+  Eigen::Vector3d lateral_axis_body{0, 1, 0};
+  double lateral_weight = 1.0;
   // Heading observation (slaving), when the magnetometer is trustworthy.
   bool have_heading = false;
   double heading_rad = 0.0;

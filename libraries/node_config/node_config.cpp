@@ -323,6 +323,7 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     Section s = section("ahrs");
     s.choice("filter", c.ahrs.filter, {{"mekf", AhrsFilterKind::kMekf}, {"mahony", AhrsFilterKind::kMahony}});
     s.number("airspeed_kt", c.ahrs.airspeed_kt, 0.0, 1000.0);
+    s.number("max_airspeed_kt", c.ahrs.max_airspeed_kt, 30.0, 1000.0);
     s.number("align_time_s", c.ahrs.align_time_s, 0.0, 600.0);
     s.number("free_heading_limit_s", c.ahrs.free_heading_limit_s, 0.0, 86400.0);
     s.number("free_attitude_limit_s", c.ahrs.free_attitude_limit_s, 0.0, 86400.0);

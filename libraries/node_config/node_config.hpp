@@ -126,6 +126,7 @@ enum class AhrsFilterKind { kMekf, kMahony };
 struct AhrsConfig {                // components/ahrs: runs when a gyro is present (gyro.present)
   AhrsFilterKind filter = AhrsFilterKind::kMekf;  // chosen by measurement (components/ahrs/README.md)
   double airspeed_kt = 0.0;        // true airspeed for the centripetal correction; 0 = unknown
+  double max_airspeed_kt = 200.0;  // without an airspeed: the fastest a turn can be flown, for its worst tilt
   double align_time_s = 10.0;      // gravity-aided this long after start (or a fault) before valid
   double free_heading_limit_s = 180.0;   // heading free on the gyro longer than this: invalid
   double free_attitude_limit_s = 300.0;  // attitude without a gravity reference longer: invalid

@@ -129,6 +129,40 @@ TEST(AhrsFilters, MekfCovarianceGrowsWhileFreeAndShrinksWithAGravityObservation)
               sigma_deg(free * free), sigma_deg(mekf.tilt_sigma_rad() * mekf.tilt_sigma_rad()));
 }
 
+// A gravity observation tilted across the flight path (body y: what a turn's centripetal
+// acceleration does) and along it (body x), 2 deg each: with the lateral weight 0 both filters
+// follow the along-path part and leave the roll alone; with it 1 they follow both.
+TEST(AhrsFilters, ALateralWeightOf0KeepsTheObservationFromMovingTheRollButNotThePitch) {
+  const Eigen::Vector3d tilted_down =
+      Eigen::Vector3d(std::sin(deg_to_rad(2.0)), -std::sin(deg_to_rad(2.0)), 1.0).normalized();
+  for (double lateral_weight : {0.0, 1.0}) {
+    ahrs::MekfFilter mekf;
+    mekf.reset(Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), deg_to_rad(1.0), deg_to_rad(1.0), deg_to_rad(0.01));
+    ahrs::MahonyFilter mahony;
+    mahony.reset(Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero());
+    ahrs::FilterInput in;
+    in.dt_s = 0.01;
+    in.gravity_weight = 1.0;
+    in.down_body = tilted_down;
+    in.lateral_axis_body = Eigen::Vector3d::UnitY();
+    in.lateral_weight = lateral_weight;
+    for (int i = 0; i < 6000; ++i) {
+      mekf.update(in);
+      mahony.update(in);
+    }
+    for (const Eigen::Quaterniond& q : {mekf.attitude(), mahony.attitude()}) {
+      const ahrs::Euler e = ahrs::euler_from(q);
+      // down = (sin 2, -sin 2, 1)/n in the body: nose down and left wing down by about 2 deg each
+      EXPECT_NEAR(rad_to_deg(e.pitch_rad), -2.0, 0.2) << lateral_weight;
+      if (lateral_weight == 0.0) {
+        EXPECT_NEAR(rad_to_deg(e.roll_rad), 0.0, 0.02);
+      } else {
+        EXPECT_NEAR(rad_to_deg(e.roll_rad), -2.0, 0.2);
+      }
+    }
+  }
+}
+
 // drift = db x u: a bias estimate 0.3 deg/s short about body y, the field along north-down, drifts
 // the field at 0.3 deg/s about y; one update moves the bias there (the axis across the field) and
 // leaves the axis along the field alone. A drift the covariance cannot explain is refused.
@@ -938,9 +972,10 @@ TEST(AhrsFlight, ACompassThatLeavesTheGyroCarriedHeadingAfterATurnIsNotSlavedToA
 // turn); a turn entered 5 s after start-up was aligned through, the turn learned as a bias, and
 // the attitude published valid 22 deg off and the heading 135 deg off (measured). A turn the gyro
 // and the compass both see over 10 s keeps gravity out, and while aligning the compass-only
-// solution is invalid through it. (Known limit, not tested here: a 0.5 deg/s turn at 90-140 kt,
-// bank 2.3-3.5 deg, is still partly levelled -- 2.9 deg and 4.5 deg worst, as before; keeping
-// gravity out for two minutes costs more in gyro drift without a calibration.)
+// solution is invalid through it. A 0.5 deg/s turn at 90-160 kt (bank 2.3-4.2 deg) is below
+// both, and was partly levelled (2.9-5.1 deg of bank and up to 12.9 deg of heading off, valid):
+// across the path -- where a turn's centripetal acceleration lies -- gravity is kept out once the
+// 10 s rate at ahrs.max_airspeed_kt could tilt it by 1 deg, and the heading is not slaved then.
 TEST(AhrsFlight, GentleTurnsHeldForMinutesAreNotLevelledByTheAccelerometer) {
   struct Case {
     double kt, turn_dps, straight_s, rate_Hz, dip_deg;
@@ -949,7 +984,8 @@ TEST(AhrsFlight, GentleTurnsHeldForMinutesAreNotLevelledByTheAccelerometer) {
   std::printf("%6s %6s %9s %7s %6s %5s %10s %10s %10s\n", "kt", "turn", "straight", "rate", "dip", "mems", "valid %",
               "att deg", "hdg deg");
   for (const Case& c : {Case{160, -1, 20, 400, -50, true}, Case{60, 1.5, 5, 100, -75, true}, Case{120, 1, 40, 100, 67, false},
-                        Case{160, 1, 40, 100, 67, false}}) {
+                        Case{160, 1, 40, 100, 67, false}, Case{90, 0.5, 40, 100, 65, true}, Case{140, 0.5, 40, 100, 65, true},
+                        Case{160, -0.5, 40, 285.7, -65, true}, Case{60, -0.5, 40, 100, 70, false}}) {
     const NodeConfig config = gyro_flight_config(c.rate_Hz, c.dip_deg, c.mems);
     sim::ProfileOptions p;
     p.kind = sim::ProfileKind::kTurn;
