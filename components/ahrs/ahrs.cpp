@@ -525,6 +525,9 @@ void Ahrs::process(AttitudeSolution& s) {
     const double turn_now_rad_s = turn_rate_lp_rad_s_ * sustained_turn_lp_rad_s_ > 0.0
                                       ? std::min(std::abs(turn_rate_lp_rad_s_), 2.0 * std::abs(sustained_turn_lp_rad_s_))
                                       : 0.0;
+    // The rate at which a turn at max_airspeed_kt tilts the vertical by the tolerance.
+    const double tolerance_rate_rad_s =
+        std::tan(kLateralTiltTolerance_rad) * kStandardGravity_m_s2 / (config_.max_airspeed_kt * kMsPerKt);
     const double turn_excess_rad_s = std::max(0.0, turn_now_rad_s - 3.0 * vertical_bias_sigma);
     const double centripetal_tilt_rad = std::atan(turn_excess_rad_s * config_.max_airspeed_kt * kMsPerKt / kStandardGravity_m_s2);
     // A bias the filter got wrong turns the gyro and not the compass: a lateral turn the compass
@@ -535,18 +538,19 @@ void Ahrs::process(AttitudeSolution& s) {
     const bool compass_agrees = compass_turn_lp_deg_s_ * gyro_turn_dps > 0.0 &&
                                 std::abs(compass_turn_lp_deg_s_) >= kCompassAgreeShare * std::abs(gyro_turn_dps);
     // Judged on the 10 s rate alone: the 1 s rate crosses zero in gusts and would restart it.
-    const bool lateral_turn = std::abs(sustained_turn_lp_rad_s_) > 3.0 * vertical_bias_sigma + kLateralTiltTolerance_rad *
-                                                                   kStandardGravity_m_s2 / (config_.max_airspeed_kt * kMsPerKt);
+    const bool lateral_turn = std::abs(sustained_turn_lp_rad_s_) > 3.0 * vertical_bias_sigma + tolerance_rate_rad_s;
     unconfirmed_turn_s_ = lateral_turn && !compass_agrees ? unconfirmed_turn_s_ + dt_s : 0.0;
     if (unconfirmed_turn_s_ <= kUnconfirmedTurnLimit_s) {
       lateral_weight = std::clamp(1.0 - centripetal_tilt_rad / kLateralTiltTolerance_rad, 0.0, 1.0);
     }
   }
   ahrs::FilterInput in;
-  const Eigen::Vector3d lateral = predicted_down.cross(Eigen::Vector3d::UnitX());
-  if (lateral.norm() > 0.1) {
-    in.lateral_axis_body = lateral.normalized();
-    in.lateral_weight = lateral_weight;
+  if (lateral_weight < 1.0) {
+    const Eigen::Vector3d lateral = predicted_down.cross(Eigen::Vector3d::UnitX());
+    if (lateral.norm() > 0.1) {
+      in.lateral_axis_body = lateral.normalized();
+      in.lateral_weight = lateral_weight;
+    }
   }
   in.gyro_rad_s = gyro_rad_s;
   in.dt_s = dt_s;
@@ -713,10 +717,9 @@ void Ahrs::process(AttitudeSolution& s) {
   // slaved (the bias about the vertical never measured) reached 5-15 deg of sigma while the
   // 180 s limit still called it valid -- and was 80 deg off (measured: light turbulence on the
   // cruise profile, uncalibrated MEMS). A calm standard-rate turn stays below 2.5 deg for 150 s.
-  const double heading_sigma_deg =
-      config_.filter == AhrsFilterKind::kMekf ? rad_to_deg(vertical_sigma(mekf_.covariance().topLeftCorner<3, 3>())) : 0.0;
-  const bool free_too_long = heading_free_s_ > config_.free_heading_limit_s ||
-                             (heading_free_s_ > 0.0 && heading_sigma_deg > config_.heading_sigma_limit_deg);
+  const bool free_unsure = heading_free_s_ > 0.0 && config_.filter == AhrsFilterKind::kMekf &&
+                          rad_to_deg(vertical_sigma(mekf_.covariance().topLeftCorner<3, 3>())) > config_.heading_sigma_limit_deg;
+  const bool free_too_long = heading_free_s_ > config_.free_heading_limit_s || free_unsure;
   if (free_too_long && !free_limit_reported_) ++counters_.free_limit_events;
   free_limit_reported_ = free_too_long;
   const bool deviating_compass = compass_disagrees_ && !calibrated;

@@ -51,8 +51,11 @@ void set_heading(Eigen::Quaterniond& q_nb, double heading_rad) {
 
 void MahonyFilter::update(const FilterInput& in) {
   const Eigen::Vector3d predicted_down = down_in_body(q_);
-  const Eigen::Vector3d& e = in.lateral_axis_body;
-  const Eigen::Vector3d down = in.down_body - (1.0 - in.lateral_weight) * (in.down_body - predicted_down).dot(e) * e;
+  Eigen::Vector3d down = in.down_body;
+  if (in.lateral_weight < 1.0) {
+    const Eigen::Vector3d& e = in.lateral_axis_body;
+    down -= (1.0 - in.lateral_weight) * (in.down_body - predicted_down).dot(e) * e;
+  }
   const Eigen::Vector3d e_gravity = in.gravity_weight * down.cross(predicted_down);
   Eigen::Vector3d e_heading = Eigen::Vector3d::Zero();
   if (in.have_heading) e_heading = wrap_pi(in.heading_rad - euler_from(q_).heading_rad) * predicted_down;
@@ -121,8 +124,10 @@ void MekfFilter::update(const FilterInput& in) {
     Eigen::Matrix3d s = h * pht;
     s.diagonal().array() += r;
     // Along the lateral axis the noise is r / lateral_weight (capped: 1e6 r is no information).
-    const Eigen::Vector3d& e = in.lateral_axis_body;
-    s += r * (1.0 / std::max(in.lateral_weight, 1e-6) - 1.0) * e * e.transpose();
+    if (in.lateral_weight < 1.0) {
+      const Eigen::Vector3d& e = in.lateral_axis_body;
+      s += r * (1.0 / std::max(in.lateral_weight, 1e-6) - 1.0) * e * e.transpose();
+    }
     const Eigen::Matrix<double, 6, 3> k = pht * s.inverse();
     inject(k * (in.down_body - predicted));
     p_ -= k * pht.transpose();
