@@ -43,6 +43,13 @@ strapdown_test(command_line DEPENDS strapdown_linux)
 add_dependencies(command_line_test strapdown)
 # Replay's peak memory from a multi-GB pipe: measured on the plain build only (a sanitized
 # binary's resident set is its shadow memory, not the program's).
+# Flights from an independent generator (tests/independent_flight: a wind-frame flight model whose
+# sensors come from the motion itself, coordinated turbulence, MEMS sensors) replayed through the
+# real binary and scored against their own truth: the project's simulator is not the only judge.
+add_test(NAME independent_flights
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/independent_flight/check.py $<TARGET_FILE:strapdown>
+                 ${CMAKE_CURRENT_BINARY_DIR}/independent_flights)
+set_tests_properties(independent_flights PROPERTIES LABELS "flight" TIMEOUT 900)
 if(NOT STRAPDOWN_SANITIZE)
   strapdown_test(streaming_replay DEPENDS strapdown_interfaces)
   add_dependencies(streaming_replay_test strapdown)

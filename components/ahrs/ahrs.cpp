@@ -52,6 +52,11 @@ constexpr ahrs::MahonyFilter::Gains kMahonyNormal{0.2, 0.01, 0.05, 0.002};
 // seconds, as an HSI's slaved gyro.
 constexpr double kGravityNoise_rad_rt_s = 0.005;
 constexpr double kHeadingNoise_rad_rt_s = 0.01;
+// The gravity observation's error measured from its innovations (process() has the why): their
+// mean square over 5 s, as noise correlated over a second (turbulence's upsets).
+constexpr double kGravityInnovationTau_s = 5.0;
+constexpr double kGravityErrorCorrelation_s = 1.0;
+constexpr double kGravityNoiseMaxRatio = 100.0;
 // Aligning without gravity for this long (a turn flown while aligning: 2 deg/s of unknown bias
 // for a minute), the alignment starts over from the accelerometer when gravity returns -- an
 // alignment finished on a linearisation that broke leaves a bias wrong by degrees per second
@@ -119,8 +124,11 @@ constexpr double kAccVectorTau_s = 0.1;
 constexpr double kGravityGate_rad = 5.0 * kRadPerDeg;
 constexpr double kGateRecovery_s = 30.0;
 constexpr double kSnapHeadingSigma_rad = 2.0 * kRadPerDeg;
+constexpr double kSnapFitMinTau_s = 1.0;
+constexpr double kSnapFitSpan_s = 0.5;  // aligned samples before the snap: 2 sigma / sqrt(N) at the line's end
+constexpr double kHeadingRecovered_rad = 2.0 * kRadPerDeg;
 // The MEKF says aligned when it can defend the attitude: tilt and horizontal bias known.
-constexpr double kAlignedTiltSigma_rad = 0.3 * kRadPerDeg;
+constexpr double kAlignedTiltSigma_rad = 0.6 * kRadPerDeg;
 constexpr double kAlignedBiasSigma_rad_s = 0.05 * kRadPerDeg;
 
 double lowpass_alpha(double dt_s, double tau_s) { return dt_s / (tau_s + dt_s); }
@@ -146,6 +154,10 @@ void Ahrs::run(const FrameContext& /*frame*/) {
   process(*solution);
   out_.push(*solution);
   in_.pop_front();
+}
+
+double Ahrs::tilt_sigma_deg() const {
+  return config_.filter == AhrsFilterKind::kMekf ? rad_to_deg(mekf_.tilt_sigma_rad()) : std::nan("");
 }
 
 Eigen::Quaterniond Ahrs::attitude() const {
@@ -204,6 +216,8 @@ void Ahrs::restart(const AttitudeSolution& s) {
   tilt_rate_lp_rad_s_.setZero();
   gravity_nav_lp_ = Eigen::Vector3d(0, 0, 1);  // the filter starts from the accelerometer's tilt
   aligned_s_ = 0.0;
+  gravity_innovation_lp_rad2_ = 0.0;
+  gravity_innovation_mean_nav_.setZero();
   attitude_aligned_ = false;
   heading_aligned_ = false;
   heading_free_s_ = 0.0;
@@ -213,6 +227,7 @@ void Ahrs::restart(const AttitudeSolution& s) {
   compass_disagree_started_ = false;
   compass_disagrees_ = false;
   free_limit_reported_ = false;
+  heading_recovering_ = false;
 }
 
 void Ahrs::fallback(AttitudeSolution& s) const {
@@ -419,7 +434,11 @@ void Ahrs::process(AttitudeSolution& s) {
   raw_turn_lp_rad_s_ += lowpass_alpha(dt_s, kTurnRateTau_s) * (predicted_down.dot(gyro_rad_s) - raw_turn_lp_rad_s_);
   sustained_turn_lp_rad_s_ += lowpass_alpha(dt_s, kSustainedTurnTau_s) * (predicted_down.dot(rate) - sustained_turn_lp_rad_s_);
   if (std::isfinite(s.heading_rate_deg_s)) {
-    compass_turn_lp_deg_s_ += lowpass_alpha(dt_s, kSustainedTurnTau_s) * (s.heading_rate_deg_s - compass_turn_lp_deg_s_);
+    // A mean over the time seen until the low-pass's own time constant has passed: a turn flown
+    // from start-up shows within a second or two, not only as the low-pass climbs.
+    compass_turn_s_ += dt_s;
+    compass_turn_lp_deg_s_ += lowpass_alpha(dt_s, std::min(compass_turn_s_, kSustainedTurnTau_s)) *
+                              (s.heading_rate_deg_s - compass_turn_lp_deg_s_);
   }
   const Eigen::Vector3d horizontal_rate = rate - predicted_down * predicted_down.dot(rate);
   tilt_rate_lp_rad_s_ += lowpass_alpha(dt_s, kTiltRateTau_s) * (horizontal_rate - tilt_rate_lp_rad_s_);
@@ -577,6 +596,35 @@ void Ahrs::process(AttitudeSolution& s) {
     }
   }
 
+  // The gravity observation's own error, measured. In coordinated flight the accelerometer does
+  // not see a roll: the lift stays along the body's z, so a gust that rocks the wings 2 deg leaves
+  // the specific force on the body's z and the "vertical" rocks with the body. Turbulence's
+  // upsets are then errors of the observation of their own size and about a second long -- ten
+  // times the nominal noise density, and correlated -- and a filter that trusted the nominal
+  // figure aligned in light turbulence with the bank 1.5 deg off, called itself sure of it, and
+  // learnt a heading bias from the compass compensated with it (measured on independently
+  // generated flights, tests/independent_flight: light turbulence and engine vibration at dip
+  // -70 deg, attitude 3.1 deg and heading 24 deg off while valid; S-turns, 5.3 and 17.6 deg). The
+  // innovation's scatter about its own 5 s
+  // mean is the observation's variance (a filter error drifts and stays in the mean: counted as
+  // noise, it made the filter ignore gravity, drift further and count that too); as noise
+  // correlated over kGravityErrorCorrelation_s its density is sigma^2 * 2 tau. Never below the
+  // nominal, never above kGravityNoiseMaxRatio times it. MEKF only (the complementary filter has
+  // no sigma to be honest with, and its fixed gains are its tuning).
+  if (in.gravity_weight > 0.0 && config_.filter == AhrsFilterKind::kMekf) {
+    const Eigen::Vector3d d = in.down_body - predicted_down;
+    Eigen::Vector3d innovation = d - predicted_down * predicted_down.dot(d);
+    if (in.lateral_weight < 1.0) innovation -= (1.0 - in.lateral_weight) * innovation.dot(in.lateral_axis_body) * in.lateral_axis_body;
+    const Eigen::Vector3d innovation_nav = q_before * innovation;
+    const double a = lowpass_alpha(dt_s, kGravityInnovationTau_s);
+    gravity_innovation_mean_nav_ += a * (innovation_nav - gravity_innovation_mean_nav_);
+    gravity_innovation_lp_rad2_ += a * ((innovation_nav - gravity_innovation_mean_nav_).squaredNorm() - gravity_innovation_lp_rad2_);
+    const double nominal_rad2_s = kGravityNoise_rad_rt_s * kGravityNoise_rad_rt_s;
+    const double density_rad2_s = std::clamp(0.5 * gravity_innovation_lp_rad2_ * 2.0 * kGravityErrorCorrelation_s,
+                                             nominal_rad2_s, kGravityNoiseMaxRatio * nominal_rad2_s);
+    in.gravity_noise_share = nominal_rad2_s / density_rad2_s;
+  }
+
   // Aligning on a linearisation that no longer holds: start again from the accelerometer.
   const bool lost_while_aligning = attitude_free_s_ > kAlignGravityGapLimit_s;
   if (!attitude_aligned_ && lost_while_aligning) {
@@ -649,13 +697,41 @@ void Ahrs::process(AttitudeSolution& s) {
   bool trusted = magnetometer_ok && slaving_quiet_s_ >= hold_time_s_;
   double heading_meas_rad = 0.0;
   const ahrs::Euler euler_before = ahrs::euler_from(q_before);
-  if (trusted) {
+  // The first heading is snapped to a straight line fitted to the compass over the quiet time
+  // before it, not to one sample: a MEMS compass at a high dip has 3 deg of heading noise per
+  // sample. The line is of the compass against the gyro-carried heading (the aircraft's turning
+  // meanwhile does not blur it), and its slope is the drift of an unknown vertical bias, which a
+  // mean would lag (measured: a mean over 10 s put the snap 1.7 deg off at rest).
+  const bool collecting_snap = attitude_aligned_ && !heading_aligned_ && slaving_quiet_s_ > 0.0;
+  if (!collecting_snap) snap_fit_ = SnapFit{};
+  if (trusted || collecting_snap) {
     const heading_math::Tilt tilt{euler_before.pitch_rad, euler_before.roll_rad};
     double heading_deg = heading_math::heading_deg(heading_math::horizontal_field(s.mag_cal_G, tilt));
     if (calibration_ != nullptr && calibration_->active().deviation.any()) {
       heading_deg = calibration_->active().deviation.corrected_deg(heading_deg);
     }
     heading_meas_rad = deg_to_rad(heading_deg);
+    if (collecting_snap) {
+      SnapFit& f = snap_fit_;
+      const double innovation_rad = ahrs::wrap_pi(heading_meas_rad - euler_before.heading_rad);
+      if (f.t_s == 0.0) f.first_rad = innovation_rad;
+      const double y = ahrs::wrap_pi(innovation_rad - f.first_rad);  // continuous across +-180 deg
+      const double t = f.t_s;
+      // Forgotten over the hold time: the line is of the last seconds (an alignment that takes
+      // minutes moves the gyro-carried heading along a curve, not a line).
+      const double keep = std::exp(-dt_s / std::max(hold_time_s_, kSnapFitMinTau_s));
+      f.n *= keep;
+      f.st *= keep;
+      f.stt *= keep;
+      f.sy *= keep;
+      f.sty *= keep;
+      f.n += 1.0;
+      f.st += t;
+      f.stt += t * t;
+      f.sy += y;
+      f.sty += t * y;
+      f.t_s += dt_s;
+    }
   }
   // The compass against the gyro-carried heading. After a turn (or any time free) the gyro has
   // carried the heading to within what its bias can have drifted (the MEKF's heading sigma); a
@@ -685,12 +761,29 @@ void Ahrs::process(AttitudeSolution& s) {
   const bool slaving = trusted && attitude_aligned_ && heading_aligned_;
   in.have_heading = slaving;
   in.heading_rad = heading_meas_rad;
+  in.heading_field_body = s.mag_cal_G;
   filter_update(in);
+  // Before the snap the heading is a nuisance: its sigma grows with the vertical bias's (2 deg/s
+  // for a minute is 120 deg) and, carried as a small angle, breaks the linearisation that the
+  // tilt and the bias depend on (measured: an alignment that took a minute in turbulence learnt a
+  // vertical bias of -4.6 deg/s). It is held at its start-up sigma, its correlations forgotten.
+  if (!heading_aligned_ && config_.filter == AhrsFilterKind::kMekf &&
+      vertical_sigma(mekf_.covariance().topLeftCorner<3, 3>()) > kUnalignedHeadingSigma_rad) {
+    mekf_.set_heading(ahrs::euler_from(mekf_.attitude()).heading_rad, kUnalignedHeadingSigma_rad);
+  }
   const bool drift_field_usable =
       field_drift_on && (calibrated || attitude_aligned_) && magnetometer_ok && s.mag_cal_G.norm() > 1e-9;
   field_drift_update(s.mag_cal_G, rate, dt_s, drift_field_usable, calibrated);
-  if (trusted && attitude_aligned_ && !heading_aligned_) {
-    snap_heading(heading_meas_rad);
+  if (trusted && attitude_aligned_ && !heading_aligned_ && snap_fit_.t_s >= kSnapFitSpan_s) {
+    const SnapFit& f = snap_fit_;
+    const double den = f.n * f.stt - f.st * f.st;
+    double innovation_now_rad = ahrs::wrap_pi(heading_meas_rad - euler_before.heading_rad);
+    if (f.n >= 3.0 && den > 1e-12 * f.n * f.n) {
+      const double slope = (f.n * f.sty - f.st * f.sy) / den;
+      const double intercept = (f.sy - slope * f.st) / f.n;
+      innovation_now_rad = f.first_rad + intercept + slope * (f.t_s - dt_s);
+    }
+    snap_heading(ahrs::euler_from(attitude()).heading_rad + innovation_now_rad);
     heading_aligned_ = true;
   }
   if (in.gravity_weight > 0.5) aligned_s_ += dt_s;
@@ -711,7 +804,14 @@ void Ahrs::process(AttitudeSolution& s) {
   s.heading_rate_deg_s = rad_to_deg((rate.y() * std::sin(e.roll_rad) + rate.z() * std::cos(e.roll_rad)) / std::cos(e.pitch_rad));
   s.gyro_bias_dps = bias_rad_s() * kDegPerRad;
   s.heading_free_s = heading_free_s_;
-  s.attitude_valid = attitude_free_s_ <= config_.free_attitude_limit_s;
+  // The attitude is as good as the filter's own tilt sigma says, once the observation's noise is
+  // measured (the adaptive gravity noise above): gusts and speed changes that keep gravity out
+  // for minutes grow it, and a tilt carried that long by the gyro was 5.1 deg off and valid under
+  // the 300 s limit alone (measured: the cruise profile's 0.15 g gusts and speed changes,
+  // uncalibrated MEMS at 400 Hz; the sigma passes 1.5 deg near 3.8 deg of error, the worst valid
+  // is now 3.7 deg). A standard-rate turn's stays below 0.7 deg.
+  const bool tilt_unsure = config_.filter == AhrsFilterKind::kMekf && rad_to_deg(mekf_.tilt_sigma_rad()) > config_.tilt_sigma_limit_deg;
+  s.attitude_valid = attitude_free_s_ <= config_.free_attitude_limit_s && !tilt_unsure;
   // Free, the heading is only as good as the gyro bias about the vertical the filter has learned:
   // its own heading sigma grows with that bias's uncertainty. A heading snapped in gusts and never
   // slaved (the bias about the vertical never measured) reached 5-15 deg of sigma while the
@@ -719,16 +819,27 @@ void Ahrs::process(AttitudeSolution& s) {
   // cruise profile, uncalibrated MEMS). A calm standard-rate turn stays below 2.5 deg for 150 s.
   const bool free_unsure = heading_free_s_ > 0.0 && config_.filter == AhrsFilterKind::kMekf &&
                           rad_to_deg(vertical_sigma(mekf_.covariance().topLeftCorner<3, 3>())) > config_.heading_sigma_limit_deg;
-  const bool free_too_long = heading_free_s_ > config_.free_heading_limit_s || free_unsure;
+  // Once past a limit, a free heading stays invalid until it is slaved again: its sigma can shrink
+  // through the tilt's correlations without any heading measured (measured: invalid at 23 deg
+  // off, then valid again at 15 deg off ten seconds later).
+  const bool free_too_long = heading_free_s_ > 0.0 && (heading_free_s_ > config_.free_heading_limit_s || free_unsure ||
+                                                       free_limit_reported_);
   if (free_too_long && !free_limit_reported_) ++counters_.free_limit_events;
   free_limit_reported_ = free_too_long;
+  // ... and when it is slaved again it stays invalid until the slaving has brought it to the
+  // compass (the compass's 1 s disagreement within 2 deg): a heading 25 deg off was published
+  // valid the moment slaving resumed (measured).
+  if (free_too_long) heading_recovering_ = true;
+  if (heading_recovering_ && slaving && std::abs(compass_disagree_lp_rad_) < kHeadingRecovered_rad) {
+    heading_recovering_ = false;
+  }
   const bool deviating_compass = compass_disagrees_ && !calibrated;
-  s.heading_valid = s.attitude_valid && heading_aligned_ && !free_too_long && !deviating_compass &&
+  s.heading_valid = s.attitude_valid && heading_aligned_ && !free_too_long && !heading_recovering_ && !deviating_compass &&
                     std::abs(s.pitch_deg) <= pitch_limit_deg_;
   s.heading_true_valid = s.heading_valid && (s.flags & flag::kNoPosition) == 0;
   s.flags |= flag::kAhrs;
   if (heading_aligned_ && heading_free_s_ > 0.0) s.flags |= flag::kHeadingFree;
-  if (free_too_long) s.flags |= flag::kFreeLimit;
+  if (free_too_long || heading_recovering_) s.flags |= flag::kFreeLimit;
   s.heading_mode = !s.heading_valid ? HeadingMode::kNone : heading_free_s_ > 0.0 ? HeadingMode::kFree : HeadingMode::kSlaved;
 }
 

@@ -48,6 +48,8 @@ class Ahrs final : public Runnable {
   const Counters& counters() const { return counters_; }
   bool attitude_aligned() const { return attitude_aligned_; }
   bool heading_aligned() const { return heading_aligned_; }
+  // The MEKF's 1-sigma tilt uncertainty, deg (the Mahony filter has none: NaN).
+  double tilt_sigma_deg() const;
 
  private:
   void restart(const AttitudeSolution& s);
@@ -109,19 +111,29 @@ class Ahrs final : public Runnable {
   double sustained_turn_lp_rad_s_ = 0.0;  // the rate about the vertical over 10 s: a gentle turn, not gust yaw
   double unconfirmed_turn_s_ = 0.0;  // the gyro says a lateral-tilting turn, the compass does not (yet)
   double compass_turn_lp_deg_s_ = 0.0;    // the compass chain's heading rate over 10 s (while aligning)
+  double compass_turn_s_ = 0.0;           // time the compass heading rate has been seen (its mean's start)
   double aligning_turn_hold_s_ = 0.0;     // > 0: a turn seen while aligning, the fallback invalid
   Eigen::Vector3d gravity_nav_lp_{0, 0, 1};  // the accelerometer's down in the filter's NED, over 10 s
   double aligned_s_ = 0.0;           // gravity-aided time since the last (re)start
+  Eigen::Vector3d gravity_innovation_mean_nav_{0, 0, 0};  // the gravity innovation (nav frame), over 5 s
+  double gravity_innovation_lp_rad2_ = 0.0;  // its mean square scatter about that mean, over 5 s
   bool attitude_aligned_ = false;
   bool heading_aligned_ = false;
   double heading_free_s_ = 0.0;
   double attitude_free_s_ = 0.0;     // time without a usable gravity reference
   double gate_rejected_s_ = 0.0;
   double slaving_quiet_s_ = 0.0;     // time the slaving conditions have held without a break
+  // Least-squares line of compass - gyro heading (rad, relative to the first) against time over
+  // the quiet time before the heading's snap.
+  struct SnapFit {
+    double first_rad = 0.0, t_s = 0.0, n = 0.0, st = 0.0, stt = 0.0, sy = 0.0, sty = 0.0;
+  };
+  SnapFit snap_fit_{};
   double compass_disagree_lp_rad_ = 0.0;  // compass heading - filter heading, low-passed, while trusted
   bool compass_disagree_started_ = false;  // the low-pass has a first sample since it was last trusted
   bool compass_disagrees_ = false;
   bool free_limit_reported_ = false;
+  bool heading_recovering_ = false;  // past a free limit: invalid until slaving has brought it to the compass
   Counters counters_{};
 };
 

@@ -56,7 +56,7 @@ void MahonyFilter::update(const FilterInput& in) {
     const Eigen::Vector3d& e = in.lateral_axis_body;
     down -= (1.0 - in.lateral_weight) * (in.down_body - predicted_down).dot(e) * e;
   }
-  const Eigen::Vector3d e_gravity = in.gravity_weight * down.cross(predicted_down);
+  const Eigen::Vector3d e_gravity = in.gravity_weight * in.gravity_noise_share * down.cross(predicted_down);
   Eigen::Vector3d e_heading = Eigen::Vector3d::Zero();
   if (in.have_heading) e_heading = wrap_pi(in.heading_rad - euler_from(q_).heading_rad) * predicted_down;
   bias_ -= (gains_.ki * e_gravity + gains_.ki_heading * e_heading) * in.dt_s;
@@ -119,7 +119,7 @@ void MekfFilter::update(const FilterInput& in) {
     Eigen::Matrix<double, 3, 6> h = Eigen::Matrix<double, 3, 6>::Zero();
     h.leftCols<3>() = skew(predicted);
     h.rightCols<3>() = -skew(in.velocity_over_g_s) * in.corrected_rate_projection / in.corrected_force_g;
-    const double r = noise_.gravity_rad_rt_s * noise_.gravity_rad_rt_s / (in.gravity_weight * in.dt_s);
+    const double r = noise_.gravity_rad_rt_s * noise_.gravity_rad_rt_s / (in.gravity_weight * in.gravity_noise_share * in.dt_s);
     const Eigen::Matrix<double, 6, 3> pht = p_ * h.transpose();
     Eigen::Matrix3d s = h * pht;
     s.diagonal().array() += r;
@@ -134,9 +134,23 @@ void MekfFilter::update(const FilterInput& in) {
     p_ = 0.5 * (p_ + p_.transpose()).eval();
   }
   if (in.have_heading) {
+    // y = psi_meas - psi = e . d - tan(I) e . n (e the body-frame attitude error, d down and n the
+    // field's horizontal direction, both in the body): the heading compensated with a tilt wrong
+    // about n is wrong by tan(I) times that. The tilt part is counted as noise (its variance from
+    // the filter's own tilt covariance) and not observed: the compass is no tilt reference the
+    // node would trust (measured with it observed: uncorrected iron pulled the bank 10 deg).
     const Eigen::Vector3d predicted = down_in_body(q_);
+    double tilt_coupling_rad2 = 0.0;
+    const Eigen::Vector3d field_nav = q_ * in.heading_field_body;
+    const double horizontal = std::hypot(field_nav.x(), field_nav.y());
+    if (horizontal > 1e-9 * std::max(1.0, std::abs(field_nav.z()))) {
+      const Eigen::Vector3d north_nav(field_nav.x() / horizontal, field_nav.y() / horizontal, 0.0);
+      const Eigen::Vector3d c = (field_nav.z() / horizontal) * (q_.conjugate() * north_nav);
+      tilt_coupling_rad2 = c.dot(p_.topLeftCorner<3, 3>() * c);
+    }
     const Eigen::Matrix<double, 6, 1> pht = p_.leftCols<3>() * predicted;
-    const double s = predicted.dot(pht.head<3>()) + noise_.heading_rad_rt_s * noise_.heading_rad_rt_s / in.dt_s;
+    const double s = predicted.dot(pht.head<3>()) + tilt_coupling_rad2 +
+                     noise_.heading_rad_rt_s * noise_.heading_rad_rt_s / in.dt_s;
     const Eigen::Matrix<double, 6, 1> k = pht / s;
     inject(k * wrap_pi(in.heading_rad - euler_from(q_).heading_rad));
     p_ -= k * pht.transpose();

@@ -18,6 +18,9 @@ struct FilterInput {
   // Gravity observation, used in proportion to its weight (0: none, 1: full trust).
   Eigen::Vector3d down_body{0, 0, 1};
   double gravity_weight = 0.0;
+  // The nominal noise density over the one measured (1: calm; < 1: turbulence's upsets seen in
+  // the innovations): scales the observation as the weight does.
+  double gravity_noise_share = 1.0;
   // With the airspeed known, the observation is corrected for the centripetal acceleration
   // (w - b) x v, so it depends on the bias estimate too: d_meas = d_true - [v' x] db / |f|, with
   // v' = v / g (s) the body velocity over gravity and |f| the corrected specific force (g). Zero:
@@ -35,6 +38,10 @@ struct FilterInput {
   // Heading observation (slaving), when the magnetometer is trustworthy.
   bool have_heading = false;
   double heading_rad = 0.0;
+  // The field (body, any unit) the heading was computed from with the filter's tilt: a tilt error
+  // about the field's horizontal direction moves that heading by tan(dip) times itself, so the
+  // MEKF's observation of it is of the heading and that tilt together. Zero: heading alone.
+  Eigen::Vector3d heading_field_body{0, 0, 0};
 };
 
 // Euler 3-2-1 from q_nb (the DESIGN.md convention).

@@ -328,6 +328,7 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.number("free_heading_limit_s", c.ahrs.free_heading_limit_s, 0.0, 86400.0);
     s.number("free_attitude_limit_s", c.ahrs.free_attitude_limit_s, 0.0, 86400.0);
     s.number("heading_sigma_limit_deg", c.ahrs.heading_sigma_limit_deg, 0.1, 180.0);
+    s.number("tilt_sigma_limit_deg", c.ahrs.tilt_sigma_limit_deg, 0.1, 90.0);
     s.number("accel_tolerance_g", c.ahrs.accel_tolerance_g, 0.001, 1.0);
     s.number("turn_rate_tolerance_deg_s", c.ahrs.turn_rate_tolerance_deg_s, 0.01, 100.0);
     s.number("max_gap_s", c.ahrs.max_gap_s, 0.001, 10.0);

@@ -131,6 +131,7 @@ struct AhrsConfig {                // components/ahrs: runs when a gyro is prese
   double free_heading_limit_s = 180.0;   // heading free on the gyro longer than this: invalid
   double free_attitude_limit_s = 300.0;  // attitude without a gravity reference longer: invalid
   double heading_sigma_limit_deg = 2.5;  // MEKF: heading invalid while its 1-sigma exceeds this
+  double tilt_sigma_limit_deg = 1.5;     // MEKF: attitude invalid while its 1-sigma tilt exceeds this
   double accel_tolerance_g = 0.1;  // accelerometer weight falls to 0 at | |a|lp - 1 g | = this
   double turn_rate_tolerance_deg_s = 1.0;  // no airspeed: weight falls to 0 at this turn rate
   double max_gap_s = 0.1;          // a gap in the gyro data longer than this: realign

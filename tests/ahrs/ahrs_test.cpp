@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <random>
 
 #include "components/ahrs/ahrs.hpp"
 #include "libraries/heading_math/heading_math.hpp"
@@ -166,6 +167,59 @@ TEST(AhrsFilters, ALateralWeightOf0KeepsTheObservationFromMovingTheRollButNotThe
 // drift = db x u: a bias estimate 0.3 deg/s short about body y, the field along north-down, drifts
 // the field at 0.3 deg/s about y; one update moves the bias there (the axis across the field) and
 // leaves the axis along the field alone. A drift the covariance cannot explain is refused.
+TEST(AhrsFilters, AGravityNoiseShareBelow1WeighsTheObservationDownAsTheWeightDoes) {
+  // The component measures the gravity observation's noise from its innovations (turbulence's
+  // upsets, which a coordinated aircraft's accelerometer does not see) and hands the filters the
+  // nominal-over-measured share: one update 2 deg off moves each filter as the same weight would,
+  // and far less than at share 1.
+  const Eigen::Vector3d tilted_down = Eigen::AngleAxisd(deg_to_rad(2.0), Eigen::Vector3d::UnitX()) * Eigen::Vector3d::UnitZ();
+  auto roll_after = [&](bool mekf, double weight, double share) {
+    ahrs::FilterInput in;
+    in.dt_s = 0.01;
+    in.down_body = tilted_down;
+    in.gravity_weight = weight;
+    in.gravity_noise_share = share;
+    ahrs::MekfFilter m;
+    ahrs::MahonyFilter h;
+    m.reset(Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), deg_to_rad(1.0), deg_to_rad(10.0), deg_to_rad(0.1));
+    h.reset(Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero());
+    for (int k = 0; k < 100; ++k) mekf ? m.update(in) : h.update(in);
+    return std::abs(rad_to_deg(ahrs::euler_from(mekf ? m.attitude() : h.attitude()).roll_rad));
+  };
+  for (const bool mekf : {true, false}) {
+    const double full = roll_after(mekf, 1.0, 1.0);
+    const double shared = roll_after(mekf, 1.0, 0.05);
+    EXPECT_GT(full, 0.1) << mekf;
+    EXPECT_LT(shared, 0.5 * full) << mekf;
+    EXPECT_NEAR(shared, roll_after(mekf, 0.05, 1.0), 1e-12) << mekf;
+  }
+}
+
+TEST(AhrsFilters, AHeadingFromACompassCompensatedWithAnUncertainTiltCountsLessAtAHighDip) {
+  // A compass heading compensated with a tilt the filter is 2 deg unsure of is uncertain by
+  // tan(dip) times that about the field's horizontal direction: the MEKF takes it as noise of the
+  // observation, so the slaving moves the heading less at dip 75 than at dip 0, and not at all
+  // less when the field is not given (the heading alone).
+  auto heading_after_deg = [](double dip_deg, bool field_given) {
+    ahrs::MekfFilter m;
+    m.reset(Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), deg_to_rad(2.0), deg_to_rad(5.0), deg_to_rad(0.01));
+    ahrs::FilterInput in;
+    in.dt_s = 0.01;
+    in.have_heading = true;
+    in.heading_rad = deg_to_rad(5.0);
+    if (field_given) in.heading_field_body = field_ned(0.5, dip_deg, 0.0);
+    m.update(in);
+    return rad_to_deg(ahrs::euler_from(m.attitude()).heading_rad);
+  };
+  const double alone = heading_after_deg(75.0, false);
+  EXPECT_NEAR(heading_after_deg(0.0, true), alone, 1e-9);  // no dip: no coupling
+  // Measured: the step at dip 75 is 51 % of the heading-alone one, at dip 60 83 %.
+  EXPECT_LT(heading_after_deg(75.0, true), 0.6 * alone);
+  EXPECT_LT(heading_after_deg(75.0, true), heading_after_deg(60.0, true));
+  EXPECT_LT(heading_after_deg(60.0, true), alone);
+  EXPECT_GT(heading_after_deg(75.0, true), 0.0);
+}
+
 TEST(AhrsFilters, MekfLearnsTheBiasAcrossTheFieldFromItsDriftAndRefusesADriftItCannotExplain) {
   ahrs::MekfFilter mekf;
   mekf.reset(Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), deg_to_rad(0.1), deg_to_rad(0.1), deg_to_rad(1.0));
@@ -272,6 +326,107 @@ TEST(Ahrs, AFreeHeadingIsInvalidOnceTheFiltersOwnHeadingSigmaPassesTheLimit) {
   EXPECT_EQ(s.heading_mode, HeadingMode::kNone);
   EXPECT_TRUE(s.attitude_valid);
   EXPECT_EQ(counters.free_limit_events, 1u);
+}
+
+TEST(Ahrs, AnAttitudeTheFilterCannotDefendIsInvalidOnceItsTiltSigmaPassesTheLimit) {
+  // Aligned, then 280 s with the accelerometer no gravity reference (|f| = 1.3 g): the
+  // gyro carries the attitude and the filter's tilt sigma grows with its bias uncertainty. Past
+  // tilt_sigma_limit_deg the attitude (and with it the heading) is invalid, before the 300 s free
+  // limit; with the limit out of reach it stays valid for the whole spell.
+  auto first_invalid_s = [](double tilt_limit_deg) {
+    NodeConfig config;
+    config.ahrs.tilt_sigma_limit_deg = tilt_limit_deg;
+    SolutionQueue in, out;
+    Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+    AttitudeSolution s;
+    double t = align_level(ahrs, s);
+    EXPECT_TRUE(s.attitude_valid);
+    for (const double start = t; t < start + 280.0; t += 0.01) {
+      s = level_solution(t, {0, 0, 0});
+      s.acc_g = {0, 0, -1.3};
+      ahrs.process(s);
+      if (!s.attitude_valid) {
+        EXPECT_FALSE(s.heading_valid);
+        EXPECT_GT(ahrs.tilt_sigma_deg(), tilt_limit_deg);
+        return t - start;
+      }
+    }
+    std::printf("tilt sigma after 280 s without gravity: %.3f deg\n", ahrs.tilt_sigma_deg());
+    return -1.0;
+  };
+  const double invalid_after_s = first_invalid_s(NodeConfig{}.ahrs.tilt_sigma_limit_deg);
+  EXPECT_GT(invalid_after_s, 5.0);  // the aligned tilt is known far better than 1.5 deg
+  EXPECT_LT(invalid_after_s, 270.0);
+  EXPECT_LT(first_invalid_s(90.0), 0.0);
+}
+
+TEST(Ahrs, TheFirstHeadingIsSnappedToALineThroughTheCompassNotToOneNoisySample) {
+  // A MEMS compass (7 mG per axis) at dip 65: 1.9 deg of heading noise per sample. The heading's
+  // first valid sample, over 20 noise draws, is within a fraction of a degree of the truth.
+  double sum_sq_deg2 = 0.0, worst_deg = 0.0;
+  const int runs = 20;
+  for (int seed = 1; seed <= runs; ++seed) {
+    std::mt19937 rng(static_cast<unsigned>(seed));
+    std::normal_distribution<double> noise_G(0.0, 0.007);
+    NodeConfig config;
+    SolutionQueue in, out;
+    Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+    for (double t = 0.0; t < 30.0; t += 0.01) {
+      AttitudeSolution s = level_solution(t, {0, 0, 0});
+      s.mag_cal_G = field_ned(0.5, 65.0, 0.0) + Eigen::Vector3d(noise_G(rng), noise_G(rng), noise_G(rng));
+      ahrs.process(s);
+      if (s.heading_valid && s.heading_mode == HeadingMode::kSlaved) {
+        const double error_deg = std::abs(wrap_180(s.heading_mag_deg));
+        sum_sq_deg2 += error_deg * error_deg;
+        worst_deg = std::max(worst_deg, error_deg);
+        break;
+      }
+    }
+  }
+  const double rms_deg = std::sqrt(sum_sq_deg2 / runs);
+  std::printf("first slaved heading over %d draws: rms %.3f deg, worst %.3f deg (one sample: 1.9 deg rms)\n", runs,
+              rms_deg, worst_deg);
+  EXPECT_LT(rms_deg, 0.6);
+  EXPECT_LT(worst_deg, 1.5);
+}
+
+TEST(Ahrs, AHeadingPastItsFreeLimitStaysInvalidUntilTheSlavingHasBroughtItBack) {
+  // Free past its limit (a disturbance flag for 10 s, limit 5 s) while the heading drifted 4 deg
+  // from the compass: slaving resumes at once, and the heading is not valid again until it is
+  // within a couple of degrees of the compass -- not at 4 deg off, the moment slaving resumes.
+  NodeConfig config;
+  config.ahrs.free_heading_limit_s = 5.0;
+  SolutionQueue in, out;
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+  AttitudeSolution s;
+  double t = align_level(ahrs, s);
+  ASSERT_EQ(s.heading_mode, HeadingMode::kSlaved);
+  // The compass now says 4 deg (the aircraft turned 4 deg with the magnetometer disturbed, and the
+  // gyro was told nothing): the field turned -4 deg in the body.
+  const Eigen::Vector3d field_now =
+      Eigen::AngleAxisd(deg_to_rad(-4.0), Eigen::Vector3d::UnitZ()).toRotationMatrix() * field_ned(0.5, 60.0, 0.0);
+  for (const double start = t; t < start + 10.0; t += 0.01) {
+    s = level_solution(t, {0, 0, 0});
+    s.mag_cal_G = field_now;
+    s.flags |= flag::kMagDisturbance;
+    ahrs.process(s);
+  }
+  ASSERT_FALSE(s.heading_valid);
+  ASSERT_TRUE(s.flags & flag::kFreeLimit);
+  double first_valid_error_deg = -1.0;
+  bool slaved_while_invalid = false;
+  for (const double start = t; t < start + 120.0 && first_valid_error_deg < 0.0; t += 0.01) {
+    s = level_solution(t, {0, 0, 0});
+    s.mag_cal_G = field_now;
+    ahrs.process(s);
+    if (!s.heading_valid && (s.flags & flag::kHeadingFree) == 0) slaved_while_invalid = true;
+    if (s.heading_valid) first_valid_error_deg = std::abs(wrap_180(s.heading_mag_deg - 4.0));
+  }
+  std::printf("first valid heading after the free limit: %.2f deg from the compass\n", first_valid_error_deg);
+  EXPECT_TRUE(slaved_while_invalid);  // it was being slaved while still invalid
+  ASSERT_GE(first_valid_error_deg, 0.0);
+  EXPECT_LT(first_valid_error_deg, 2.5);
+  EXPECT_EQ(s.heading_mode, HeadingMode::kSlaved);
 }
 
 TEST(Ahrs, AGyroFaultFallsBackToTheCompassSolutionAndRealigns) {
@@ -891,16 +1046,20 @@ TEST(AhrsFlight, SpeedChangesAreNotLearnedAsABiasWhenTheMagnetometerIsCalibrated
   // it (nothing without airspeed tells it apart) but must not amplify it, as the learned bias did.
   const double peak_along_g = p.speed_change_kt * 0.514444 * (2.0 * std::numbers::pi / p.speed_change_period_s) / 9.80665;
   const double accelerometer_tilt_deg = rad_to_deg(std::atan(peak_along_g));
-  ASSERT_GT(with.attitude_valid, with.samples * 9 / 10);
-  ASSERT_GT(with.heading_valid, with.samples * 7 / 10);
+  // The profile's 0.15 g gusts are measured as noise of the gravity observation (the adaptive
+  // gravity noise): the alignment waits longer and long gust spells pass the tilt sigma limit, so
+  // valid on 77 % (attitude) and 67 % (heading) of the samples, where trusting the nominal noise
+  // gave 94 % and 78 % -- at 2.55 deg of attitude error, now 1.2 deg (measured).
+  ASSERT_GT(with.attitude_valid, with.samples * 7 / 10);
+  ASSERT_GT(with.heading_valid, with.samples * 6 / 10);
   EXPECT_LE(with.worst_heading_deg, 2.0);  // the AHRS heading target
   EXPECT_LT(with.worst_attitude_deg, accelerometer_tilt_deg) << accelerometer_tilt_deg;
-  // Uncalibrated the update waits for the alignment (its allowance for unknown iron is the whole
-  // rotation, and a turn flown while aligning must stay a turn), so the alignment's own error from
-  // the speed change stays (a known limit: the attitude above is the calibrated update's doing)...
-  EXPECT_GT(without.worst_attitude_deg, 2.0 * with.worst_attitude_deg);
-  // ... but once aligned it measures the bias learned from the acceleration: the free heading's
-  // worst error was 19.9 deg without it (measured; still valid and wrong -- the known limit above).
+  // Uncalibrated the field's update waits for the alignment, and the alignment's own error from
+  // the speed change was 11.7 deg with the nominal gravity noise (a known limit then); with the
+  // noise measured it stays under the accelerometer's own apparent tilt too ...
+  EXPECT_LT(without.worst_attitude_deg, accelerometer_tilt_deg) << accelerometer_tilt_deg;
+  // ... and the free heading, 19.9 deg off and valid before the field measured the bias learned
+  // from the acceleration, is not shown valid and wrong.
   EXPECT_LT(without.worst_heading_deg, 12.0);
 }
 

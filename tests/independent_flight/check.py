@@ -1,0 +1,187 @@
+#!/usr/bin/env python3
+"""Flights from the independent generator (independent_flight.py) through `strapdown replay`.
+
+usage: check.py STRAPDOWN_BINARY WORK_DIR
+
+What it claims, per flight (MEMS sensors: 7 mG field noise, 3 mg accelerometer noise, a 0.01
+deg/s/rtHz gyro with up to 0.5 deg/s of bias; 100 Hz with 5 % time-stamp jitter unless named):
+  * calm flight with a gyro: the issue-10 targets -- bank/pitch within 1 deg, heading within 2 deg
+    on every valid sample, valid on >= 95 % of the samples;
+  * light turbulence after a calm start (the aircraft aligned on the ground or in calm air): valid
+    on >= 95 %, attitude within 1.5 deg and heading within 3 deg;
+  * coordinated turbulence from the start, or moderate turbulence: never valid and wrong
+    (attitude beyond 2 deg or heading beyond 3 deg on a valid sample);
+  * compass-only: heading within 1.5 deg in calm level flight (valid >= 95 %); in a standard-rate
+    turn no banked sample (|roll| > 5 deg) valid; never valid and wrong in turbulence.
+The generator itself is checked first: its gyro, integrated, must reproduce its own truth, and its
+accelerometer must read its truth's tilt in steady flight (else the flights would test nothing).
+"""
+import concurrent.futures
+import csv
+import math
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+GEN = os.path.join(HERE, "independent_flight.py")
+
+# name, generator arguments, checks: (min attitude valid share, max attitude error on valid,
+# min heading valid share, max heading error on valid, max share of banked samples valid or None)
+CALM = (0.95, 1.0, 0.95, 2.0, None)
+ROUGH_AFTER_CALM = (0.95, 1.5, 0.95, 3.0, None)
+NEVER_WRONG = (0.0, 2.0, 0.0, 3.0, None)
+CASES = [
+    ("ahrs_level_dip65", "--plan level --gyro --dip-deg 65", CALM),
+    ("ahrs_std_turn_100kt", "--plan turn --gyro --turn-rate-dps 3", CALM),
+    ("ahrs_std_turn_60kt_south", "--plan turn --gyro --turn-rate-dps 3 --speed-kt 60 --dip-deg -65", CALM),
+    ("ahrs_bank45_turn", "--plan turn --gyro --bank-deg 45 --turn-s 60", CALM),
+    ("ahrs_std_turn_400Hz_vibration", "--plan turn --gyro --turn-rate-dps 3 --rate-hz 400 --vibration-g 0.3 --vibration-dps 0.5",
+     CALM),
+    ("ahrs_light_after_calm_dip65", "--plan level --gyro --dip-deg 65 --turbulence light --turbulence-from-s 60",
+     ROUGH_AFTER_CALM),
+    ("ahrs_light_vibration_after_calm_dipm70",
+     "--plan level --gyro --dip-deg -70 --turbulence light --vibration-g 0.3 --vibration-dps 0.5 --turbulence-from-s 60",
+     ROUGH_AFTER_CALM),
+    ("ahrs_light_std_turn_after_calm", "--plan turn --gyro --turn-rate-dps 3 --turbulence light --turbulence-from-s 60",
+     ROUGH_AFTER_CALM),
+    ("ahrs_moderate_after_calm", "--plan level --gyro --dip-deg 65 --turbulence moderate --turbulence-from-s 60",
+     NEVER_WRONG),
+    ("ahrs_light_vibration_from_start_dipm70",
+     "--plan level --gyro --dip-deg -70 --turbulence light --vibration-g 0.3 --vibration-dps 0.5", NEVER_WRONG),
+    ("ahrs_light_s_turns_from_start", "--plan s-turns --gyro --turn-rate-dps 3 --turbulence light --turn-s 40",
+     NEVER_WRONG),
+    ("ahrs_light_gentle_turn_from_start", "--plan turn --gyro --turn-rate-dps 0.5 --speed-kt 120 --turn-s 600 --turbulence light",
+     NEVER_WRONG),
+    ("compass_level_dip65", "--plan level --dip-deg 65", (0.95, 1.0, 0.95, 1.5, None)),
+    ("compass_std_turn_100kt", "--plan turn --turn-rate-dps 3", (0.0, 3.0, 0.0, 3.0, 0.0)),
+    ("compass_light_after_calm", "--plan level --dip-deg 65 --turbulence light --turbulence-from-s 60", NEVER_WRONG),
+]
+
+
+def generate(args, out_dir):
+    sensors, truth = os.path.join(out_dir, "sensors.csv"), os.path.join(out_dir, "truth.csv")
+    subprocess.run([sys.executable, GEN, "generate", *args.split(), "--output", sensors, "--truth", truth], check=True)
+    return sensors, truth
+
+
+def rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def wrap180(x):
+    return (x + 180.0) % 360.0 - 180.0
+
+
+def check_generator(work):
+    """The gyro integrated reproduces the truth; the accelerometer reads the truth's tilt."""
+    d = os.path.join(work, "generator_self_check")
+    os.makedirs(d, exist_ok=True)
+    sensors, truth = generate("--plan turn --gyro --turn-rate-dps 3 --gyro-bias-dps 0 --gyro-noise-dps-rthz 0 "
+                              "--acc-noise-g 0 --acc-bias-g 0 --mag-noise-mG 0 --jitter 0 --straight-s 20 --turn-s 120", d)
+    s, t = rows(sensors), rows(truth)
+
+    def matrix(h, p, r):
+        ch, sh, cp, sp, cr, sr = math.cos(h), math.sin(h), math.cos(p), math.sin(p), math.cos(r), math.sin(r)
+        return [[ch * cp, ch * sp * sr - sh * cr, ch * sp * cr + sh * sr],
+                [sh * cp, sh * sp * sr + ch * cr, sh * sp * cr - ch * sr],
+                [-sp, cp * sr, cp * cr]]
+
+    def mul(a, b):
+        return [[sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+
+    rad = math.radians
+    r = matrix(rad(float(t[0]["heading_mag_deg"])), rad(float(t[0]["pitch_deg"])), rad(float(t[0]["roll_deg"])))
+    worst = 0.0
+    for k in range(1, len(s)):
+        dt = float(s[k]["time_s"]) - float(s[k - 1]["time_s"])
+        w = [rad(float(s[k][c])) * dt for c in ("gyro_x_dps", "gyro_y_dps", "gyro_z_dps")]
+        a = math.sqrt(sum(x * x for x in w))
+        if a > 0:
+            kx, ky, kz = (x / a for x in w)
+            c, sn, v = math.cos(a), math.sin(a), 1 - math.cos(a)
+            step = [[c + kx * kx * v, kx * ky * v - kz * sn, kx * kz * v + ky * sn],
+                    [ky * kx * v + kz * sn, c + ky * ky * v, ky * kz * v - kx * sn],
+                    [kz * kx * v - ky * sn, kz * ky * v + kx * sn, c + kz * kz * v]]
+            r = mul(r, step)
+        h, p, ro = math.atan2(r[1][0], r[0][0]), -math.asin(max(-1, min(1, r[2][0]))), math.atan2(r[2][1], r[2][2])
+        e = max(abs(wrap180(math.degrees(h) - float(t[k]["heading_mag_deg"]))),
+                abs(math.degrees(p) - float(t[k]["pitch_deg"])), abs(wrap180(math.degrees(ro) - float(t[k]["roll_deg"]))))
+        worst = max(worst, e)
+    # Steady level flight: the accelerometer's pitch is the truth's (gravity is the only force).
+    k = 1000
+    ax, ay, az = (float(s[k][c]) for c in ("acc_x_g", "acc_y_g", "acc_z_g"))
+    acc_pitch = math.degrees(math.atan2(ax, math.hypot(ay, az)))
+    pitch_error = abs(acc_pitch - float(t[k]["pitch_deg"]))
+    # In the held coordinated turn there is no side force.
+    turn_rows = [x for x, y in zip(s, t) if abs(float(y["roll_deg"])) > 10.0]
+    side_g = max(abs(float(x["acc_y_g"])) for x in turn_rows)
+    ok = worst < 0.05 and pitch_error < 0.01 and side_g < 0.01
+    print(f"generator self-check: gyro integrated vs truth worst {worst:.4f} deg (< 0.05), accelerometer pitch "
+          f"{pitch_error:.4f} deg (< 0.01), side force in the turn {side_g:.4f} g (< 0.01): {'ok' if ok else 'FAILED'}")
+    return ok
+
+
+def fly(binary, work, case):
+    name, args, limits = case
+    d = os.path.join(work, name)
+    os.makedirs(d, exist_ok=True)
+    sensors, truth = generate(args, d)
+    solution = os.path.join(d, "solution.csv")
+    subprocess.run([binary, "replay", "--input", sensors, "--output", solution, "--quiet"], check=True)
+    t, o = rows(truth), rows(solution)
+    if len(t) != len(o):
+        return name, None, [f"{name}: {len(o)} solution rows for {len(t)} sensor rows"]
+    n = len(t)
+    att_valid = hdg_valid = banked = banked_valid = 0
+    worst_att = worst_hdg = 0.0
+    for a, b in zip(t, o):
+        roll_true = float(a["roll_deg"])
+        if abs(roll_true) > 5.0:
+            banked += 1
+        if b["attitude_valid"] == "1":
+            att_valid += 1
+            banked_valid += abs(roll_true) > 5.0
+            worst_att = max(worst_att, abs(float(b["pitch_deg"]) - float(a["pitch_deg"])),
+                            abs(wrap180(float(b["roll_deg"]) - roll_true)))
+        if b["heading_valid"] == "1":
+            hdg_valid += 1
+            worst_hdg = max(worst_hdg, abs(wrap180(float(b["heading_mag_deg"]) - float(a["heading_mag_deg"]))))
+    got = (att_valid / n, worst_att, hdg_valid / n, worst_hdg, banked_valid / banked if banked else 0.0)
+    min_att, max_att, min_hdg, max_hdg, max_banked = limits
+    failures = []
+    if got[0] < min_att:
+        failures.append(f"{name}: attitude valid on {100 * got[0]:.1f} % of the samples (< {100 * min_att:.0f} %)")
+    if got[1] > max_att:
+        failures.append(f"{name}: attitude {got[1]:.2f} deg off on a valid sample (> {max_att} deg)")
+    if got[2] < min_hdg:
+        failures.append(f"{name}: heading valid on {100 * got[2]:.1f} % of the samples (< {100 * min_hdg:.0f} %)")
+    if got[3] > max_hdg:
+        failures.append(f"{name}: heading {got[3]:.2f} deg off on a valid sample (> {max_hdg} deg)")
+    if max_banked is not None and got[4] > max_banked:
+        failures.append(f"{name}: attitude valid on {100 * got[4]:.1f} % of the banked samples")
+    return name, got, failures
+
+
+def main():
+    if len(sys.argv) != 3:
+        print(__doc__)
+        return 2
+    binary, work = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
+    os.makedirs(work, exist_ok=True)
+    failures = [] if check_generator(work) else ["the generator does not reproduce its own truth"]
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        results = list(pool.map(lambda c: fly(binary, work, c), CASES))
+    print(f"{'flight':40s} {'att valid':>9s} {'att worst':>9s} {'hdg valid':>9s} {'hdg worst':>9s} {'banked valid':>12s}")
+    for name, got, fails in results:
+        if got is not None:
+            print(f"{name:40s} {100 * got[0]:8.1f}% {got[1]:9.2f} {100 * got[2]:8.1f}% {got[3]:9.2f} {100 * got[4]:11.1f}%")
+        failures += fails
+    for f in failures:
+        print("FAILED:", f)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
