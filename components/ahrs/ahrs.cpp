@@ -127,6 +127,10 @@ constexpr double kSnapHeadingSigma_rad = 2.0 * kRadPerDeg;
 constexpr double kSnapFitMinTau_s = 1.0;
 constexpr double kSnapFitSpan_s = 0.5;  // aligned samples before the snap: 2 sigma / sqrt(N) at the line's end
 constexpr double kHeadingRecovered_rad = 2.0 * kRadPerDeg;
+// A step longer than this many sample periods (and than max_gap_s) is a gap; the period is a
+// low-pass of the steps with this weight.
+constexpr double kGapPeriods = 2.5;
+constexpr double kSamplePeriodAlpha = 0.05;
 // The MEKF says aligned when it can defend the attitude: tilt and horizontal bias known.
 constexpr double kAlignedTiltSigma_rad = 0.6 * kRadPerDeg;
 constexpr double kAlignedBiasSigma_rad_s = 0.05 * kRadPerDeg;
@@ -228,6 +232,23 @@ void Ahrs::restart(const AttitudeSolution& s) {
   compass_disagrees_ = false;
   free_limit_reported_ = false;
   heading_recovering_ = false;
+}
+
+// A gap is judged against the sample period too: at 10 Hz with 5 % of time-stamp jitter half the
+// steps are longer than the default 0.1 s, and the filter restarted at every other sample
+// (measured on an independently generated flight: attitude valid on 16 % of it). The period is
+// learnt from the steps themselves (a step 2.5 times the usual one is a gap, not a period), its
+// first value capped at max_gap_s so that a first step that is a gap does not hide the next.
+void Ahrs::learn_sample_period(double dt_s) {
+  if (sample_period_s_ < 0.0) {
+    sample_period_s_ = std::min(dt_s, config_.max_gap_s);
+  } else if (dt_s < kGapPeriods * sample_period_s_) {
+    sample_period_s_ += kSamplePeriodAlpha * (dt_s - sample_period_s_);
+  }
+}
+
+double Ahrs::gap_limit_s() const {
+  return sample_period_s_ < 0.0 ? config_.max_gap_s : std::max(config_.max_gap_s, kGapPeriods * sample_period_s_);
 }
 
 void Ahrs::fallback(AttitudeSolution& s) const {
@@ -378,7 +399,7 @@ void Ahrs::process(AttitudeSolution& s) {
   }
   if (s.flags & flag::kNoSample) {
     // A stale sample is not integrated; a gap longer than max_gap_s loses the attitude.
-    if (started_ && to_seconds(s.time_ns - last_time_ns_) > config_.max_gap_s) {
+    if (started_ && to_seconds(s.time_ns - last_time_ns_) > gap_limit_s()) {
       ++counters_.gaps;
       started_ = false;
     }
@@ -386,8 +407,9 @@ void Ahrs::process(AttitudeSolution& s) {
     return;
   }
   const double dt_s = to_seconds(s.time_ns - last_time_ns_);
-  if (!started_ || dt_s <= 0.0 || dt_s > config_.max_gap_s) {
-    if (started_ && dt_s > config_.max_gap_s) ++counters_.gaps;
+  if (started_ && dt_s > 0.0) learn_sample_period(dt_s);
+  if (!started_ || dt_s <= 0.0 || dt_s > gap_limit_s()) {
+    if (started_ && dt_s > gap_limit_s()) ++counters_.gaps;
     restart(s);
     fallback(s);
     return;

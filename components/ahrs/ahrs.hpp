@@ -54,6 +54,8 @@ class Ahrs final : public Runnable {
  private:
   void restart(const AttitudeSolution& s);
   void fallback(AttitudeSolution& s) const;  // the compass-only solution, marked as such
+  void learn_sample_period(double dt_s);
+  double gap_limit_s() const;  // max_gap_s, or 2.5 sample periods if longer
   Eigen::Quaterniond attitude() const;
   Eigen::Vector3d bias_rad_s() const;
   void filter_update(const ahrs::FilterInput& in);
@@ -81,6 +83,7 @@ class Ahrs final : public Runnable {
 
   bool started_ = false;
   TimeNs last_time_ns_ = 0;
+  double sample_period_s_ = -1.0;  // the usual step between samples, learnt; < 0: none yet
   Eigen::Vector3d acc_lp_g_{0, 0, -1};  // low-passed specific force (the gravity direction)
   double acc_norm_lp_g_ = 1.0;       // low-passed |f|: vibration must not move the weight
   double acc_norm_slow_g_ = 1.0;     // |f| over ~10 s: a bank held while aligning (kept across restarts)

@@ -473,6 +473,32 @@ TEST(Ahrs, AGapLongerThanMaxGapRestartsTheAlignment) {
   EXPECT_EQ(s.heading_mode, HeadingMode::kMagnetic);  // the compass solution meanwhile
 }
 
+TEST(Ahrs, At10HzWithJitterTheStepsAreNotGapsButAHalfSecondIs) {
+  // 10 Hz with +-5 % of time-stamp jitter: half the steps are longer than the default max_gap_s
+  // (0.1 s), and the filter restarted at every other sample. The gap is judged against the learnt
+  // sample period too (2.5 periods), so it aligns and stays aligned; a 0.5 s hole is still a gap.
+  NodeConfig config;
+  SolutionQueue in, out;
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> jitter_s(-0.005, 0.005);
+  AttitudeSolution s;
+  double t = 0.0;
+  for (int k = 0; k < 600; ++k) {
+    s = level_solution(0.1 * k + jitter_s(rng), {0, 0, 0});
+    ahrs.process(s);
+    t = 0.1 * k;
+  }
+  EXPECT_EQ(ahrs.counters().gaps, 0u);
+  EXPECT_EQ(ahrs.counters().alignments, 1u);
+  EXPECT_TRUE(ahrs.attitude_aligned());
+  EXPECT_TRUE(s.attitude_valid);
+  s = level_solution(t + 0.6, {0, 0, 0});
+  ahrs.process(s);
+  EXPECT_EQ(ahrs.counters().gaps, 1u);
+  EXPECT_FALSE(ahrs.attitude_aligned());
+}
+
 TEST(Ahrs, NotAlignedWhileTheCompassChainSeesATurnAtStartUp) {
   // A restart in a coordinated turn: the accelerometer reads level, the compass turn gate is set.
   // The AHRS must not align to "wings level".

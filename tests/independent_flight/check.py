@@ -36,6 +36,7 @@ CASES = [
     ("ahrs_std_turn_100kt", "--plan turn --gyro --turn-rate-dps 3", CALM),
     ("ahrs_std_turn_60kt_south", "--plan turn --gyro --turn-rate-dps 3 --speed-kt 60 --dip-deg -65", CALM),
     ("ahrs_bank45_turn", "--plan turn --gyro --bank-deg 45 --turn-s 60", CALM),
+    ("ahrs_std_turn_10Hz", "--plan turn --gyro --turn-rate-dps 3 --rate-hz 10 --seed 4", (0.95, 1.0, 0.95, 2.0, None)),
     ("ahrs_std_turn_400Hz_vibration", "--plan turn --gyro --turn-rate-dps 3 --rate-hz 400 --vibration-g 0.3 --vibration-dps 0.5",
      CALM),
     ("ahrs_light_after_calm_dip65", "--plan level --gyro --dip-deg 65 --turbulence light --turbulence-from-s 60",
