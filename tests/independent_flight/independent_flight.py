@@ -177,7 +177,9 @@ def generate(args):
         # Commanded bank reached at the roll rate; turbulence on top.
         mu_cmd = math.radians(bank_t)
         mu += max(-roll_rate * dt, min(roll_rate * dt, mu_cmd - mu))
-        rough = 1.0 if t >= args.turbulence_from_s else 0.0
+        # Turbulence fades in over 5 s: switched on at once, the perturbations' step would be an
+        # acceleration of several g in one step (the accelerometer out of range).
+        rough = min(1.0, max(0.0, (t - args.turbulence_from_s) / 5.0)) if args.turbulence_from_s > 0 else 1.0
         mu_eff = mu + rough * gm_bank.step(dt)
         gamma_cmd = math.radians(gam_t)
         gamma += max(-math.radians(1.0) * dt, min(math.radians(1.0) * dt, gamma_cmd - gamma))
