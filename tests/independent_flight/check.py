@@ -36,6 +36,9 @@ CASES = [
     ("ahrs_std_turn_100kt", "--plan turn --gyro --turn-rate-dps 3", CALM),
     ("ahrs_std_turn_60kt_south", "--plan turn --gyro --turn-rate-dps 3 --speed-kt 60 --dip-deg -65", CALM),
     ("ahrs_bank45_turn", "--plan turn --gyro --bank-deg 45 --turn-s 60", CALM),
+    ("ahrs_left_turn_285Hz_dip70", "--plan turn --gyro --turn-rate-dps -3 --rate-hz 285.7 --dip-deg 70 --seed 3", CALM),
+    ("ahrs_std_turn_50Hz", "--plan turn --gyro --turn-rate-dps 3 --rate-hz 50 --seed 5", CALM),
+    ("ahrs_s_turns_6dps", "--plan s-turns --gyro --turn-rate-dps 6 --turn-s 30 --seed 7", CALM),
     ("ahrs_std_turn_10Hz", "--plan turn --gyro --turn-rate-dps 3 --rate-hz 10 --seed 4", (0.95, 1.0, 0.95, 2.0, None)),
     ("ahrs_std_turn_400Hz_vibration", "--plan turn --gyro --turn-rate-dps 3 --rate-hz 400 --vibration-g 0.3 --vibration-dps 0.5",
      CALM),
@@ -56,6 +59,7 @@ CASES = [
      NEVER_WRONG),
     ("compass_level_dip65", "--plan level --dip-deg 65", (0.95, 1.0, 0.95, 1.5, None)),
     ("compass_std_turn_100kt", "--plan turn --turn-rate-dps 3", (0.0, 3.0, 0.0, 3.0, 0.0)),
+    ("compass_s_turns_6dps", "--plan s-turns --turn-rate-dps 6 --turn-s 30 --seed 16", (0.0, 3.0, 0.0, 3.0, 0.0)),
     ("compass_light_after_calm", "--plan level --dip-deg 65 --turbulence light --turbulence-from-s 60", NEVER_WRONG),
 ]
 
@@ -130,7 +134,10 @@ def fly(binary, work, case):
     os.makedirs(d, exist_ok=True)
     sensors, truth = generate(args, d)
     solution = os.path.join(d, "solution.csv")
-    subprocess.run([binary, "replay", "--input", sensors, "--output", solution, "--quiet"], check=True)
+    run = subprocess.run([binary, "replay", "--input", sensors, "--output", solution, "--quiet"],
+                         capture_output=True, text=True)
+    if run.returncode != 0:
+        return name, None, [f"{name}: replay exited {run.returncode}: {run.stderr.strip()}"]
     t, o = rows(truth), rows(solution)
     if len(t) != len(o):
         return name, None, [f"{name}: {len(o)} solution rows for {len(t)} sensor rows"]
