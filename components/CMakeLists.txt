@@ -2,13 +2,13 @@
 # talks to the others only through interfaces/ queues and ports, and links only libraries.
 strapdown_library(set_reset_sequencer DEPENDS node_config)
 strapdown_library(sensor_acquisition DEPENDS node_config)
-strapdown_library(attitude_heading DEPENDS node_config heading_math)
+strapdown_library(attitude_heading DEPENDS node_config heading_math slope_estimator)
 strapdown_library(accel_monitor DEPENDS node_config motion_gates)
 strapdown_library(geomagnetic_monitor DEPENDS node_config geomagnetic_model motion_gates)
 strapdown_library(output_publisher)
 strapdown_library(service_heartbeat)
 # AHRS (issue 10): the gyro-stabilised filter, after the compass chain's gates.
-strapdown_library(ahrs DEPENDS node_config heading_math attitude_filters)
+strapdown_library(ahrs DEPENDS node_config heading_math attitude_filters slope_estimator)
 
 # Calibration (issue 3): the A/B-slot store; its swap is the node's first task.
 strapdown_library(calibration_store DEPENDS ZLIB::ZLIB)

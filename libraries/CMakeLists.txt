@@ -6,6 +6,10 @@ strapdown_library(node_config DEPENDS tomlplusplus::tomlplusplus bounded_file)
 strapdown_library(heading_math)
 # The two attitude filters the AHRS was chosen between (components/ahrs).
 strapdown_library(attitude_filters)
+# The exponentially weighted least-squares line (attitude_heading's heading rate, the AHRS's snap):
+# a template, header only.
+add_library(slope_estimator INTERFACE)
+target_link_libraries(slope_estimator INTERFACE strapdown_interfaces)
 # "Gates quiet": inline rules, header only.
 add_library(motion_gates INTERFACE)
 target_link_libraries(motion_gates INTERFACE strapdown_interfaces node_config)

@@ -126,6 +126,7 @@ constexpr double kGateRecovery_s = 30.0;
 constexpr double kSnapHeadingSigma_rad = 2.0 * kRadPerDeg;
 constexpr double kSnapFitMinTau_s = 1.0;
 constexpr double kSnapFitSpan_s = 0.5;  // aligned samples before the snap: 2 sigma / sqrt(N) at the line's end
+constexpr double kSnapFitMaxGap_s = 1.0;  // (a gap the AHRS itself calls one restarts it anyway)
 constexpr double kHeadingRecovered_rad = 2.0 * kRadPerDeg;
 // A step longer than this many sample periods (and than max_gap_s) is a gap; the period is a
 // low-pass of the steps with this weight.
@@ -146,7 +147,10 @@ Ahrs::Ahrs(const AhrsConfig& ahrs, const AttitudeConfig& attitude, const Monitor
       out_(out),
       config_(ahrs),
       pitch_limit_deg_(attitude.pitch_limit_deg),
-      hold_time_s_(monitor.hold_time_s) {
+      hold_time_s_(monitor.hold_time_s),
+      // Weighted over the hold time (tau = window / 2): the line is of the last seconds (an
+      // alignment that takes minutes moves the gyro-carried heading along a curve, not a line).
+      snap_line_(2.0 * std::max(monitor.hold_time_s, kSnapFitMinTau_s), kSnapFitMaxGap_s) {
   mekf_.set_noise({deg_to_rad(config_.gyro_noise_dps_rt_Hz), deg_to_rad(config_.gyro_bias_drift_dps_per_rt_s),
                    kGravityNoise_rad_rt_s, kHeadingNoise_rad_rt_s});
 }
@@ -230,7 +234,6 @@ void Ahrs::restart(const AttitudeSolution& s) {
   slaving_quiet_s_ = 0.0;
   compass_disagree_started_ = false;
   compass_disagrees_ = false;
-  free_limit_reported_ = false;
   heading_recovering_ = false;
 }
 
@@ -725,7 +728,7 @@ void Ahrs::process(AttitudeSolution& s) {
   // meanwhile does not blur it), and its slope is the drift of an unknown vertical bias, which a
   // mean would lag (measured: a mean over 10 s put the snap 1.7 deg off at rest).
   const bool collecting_snap = attitude_aligned_ && !heading_aligned_ && slaving_quiet_s_ > 0.0;
-  if (!collecting_snap) snap_fit_ = SnapFit{};
+  if (!collecting_snap) snap_line_.reset();
   if (trusted || collecting_snap) {
     const heading_math::Tilt tilt{euler_before.pitch_rad, euler_before.roll_rad};
     double heading_deg = heading_math::heading_deg(heading_math::horizontal_field(s.mag_cal_G, tilt));
@@ -734,25 +737,10 @@ void Ahrs::process(AttitudeSolution& s) {
     }
     heading_meas_rad = deg_to_rad(heading_deg);
     if (collecting_snap) {
-      SnapFit& f = snap_fit_;
       const double innovation_rad = ahrs::wrap_pi(heading_meas_rad - euler_before.heading_rad);
-      if (f.t_s == 0.0) f.first_rad = innovation_rad;
-      const double y = ahrs::wrap_pi(innovation_rad - f.first_rad);  // continuous across +-180 deg
-      const double t = f.t_s;
-      // Forgotten over the hold time: the line is of the last seconds (an alignment that takes
-      // minutes moves the gyro-carried heading along a curve, not a line).
-      const double keep = std::exp(-dt_s / std::max(hold_time_s_, kSnapFitMinTau_s));
-      f.n *= keep;
-      f.st *= keep;
-      f.stt *= keep;
-      f.sy *= keep;
-      f.sty *= keep;
-      f.n += 1.0;
-      f.st += t;
-      f.stt += t * t;
-      f.sy += y;
-      f.sty += t * y;
-      f.t_s += dt_s;
+      // Changes taken across +-180 deg: the line is continuous.
+      snap_line_.update(s.time_ns, Eigen::Matrix<double, 1, 1>(ahrs::wrap_pi(innovation_rad - snap_innovation_rad_)));
+      snap_innovation_rad_ = innovation_rad;
     }
   }
   // The compass against the gyro-carried heading. After a turn (or any time free) the gyro has
@@ -796,16 +784,8 @@ void Ahrs::process(AttitudeSolution& s) {
   const bool drift_field_usable =
       field_drift_on && (calibrated || attitude_aligned_) && magnetometer_ok && s.mag_cal_G.norm() > 1e-9;
   field_drift_update(s.mag_cal_G, rate, dt_s, drift_field_usable, calibrated);
-  if (trusted && attitude_aligned_ && !heading_aligned_ && snap_fit_.t_s >= kSnapFitSpan_s) {
-    const SnapFit& f = snap_fit_;
-    const double den = f.n * f.stt - f.st * f.st;
-    double innovation_now_rad = ahrs::wrap_pi(heading_meas_rad - euler_before.heading_rad);
-    if (f.n >= 3.0 && den > 1e-12 * f.n * f.n) {
-      const double slope = (f.n * f.sty - f.st * f.sy) / den;
-      const double intercept = (f.sy - slope * f.st) / f.n;
-      innovation_now_rad = f.first_rad + intercept + slope * (f.t_s - dt_s);
-    }
-    snap_heading(ahrs::euler_from(attitude()).heading_rad + innovation_now_rad);
+  if (trusted && attitude_aligned_ && !heading_aligned_ && snap_line_.span_s() >= kSnapFitSpan_s) {
+    snap_heading(ahrs::euler_from(attitude()).heading_rad + snap_innovation_rad_ + snap_line_.fitted_change_now()(0));
     heading_aligned_ = true;
   }
   if (in.gravity_weight > 0.5) aligned_s_ += dt_s;
@@ -841,27 +821,24 @@ void Ahrs::process(AttitudeSolution& s) {
   // cruise profile, uncalibrated MEMS). A calm standard-rate turn stays below 2.5 deg for 150 s.
   const bool free_unsure = heading_free_s_ > 0.0 && config_.filter == AhrsFilterKind::kMekf &&
                           rad_to_deg(vertical_sigma(mekf_.covariance().topLeftCorner<3, 3>())) > config_.heading_sigma_limit_deg;
-  // Once past a limit, a free heading stays invalid until it is slaved again: its sigma can shrink
-  // through the tilt's correlations without any heading measured (measured: invalid at 23 deg
-  // off, then valid again at 15 deg off ten seconds later).
-  const bool free_too_long = heading_free_s_ > 0.0 && (heading_free_s_ > config_.free_heading_limit_s || free_unsure ||
-                                                       free_limit_reported_);
-  if (free_too_long && !free_limit_reported_) ++counters_.free_limit_events;
-  free_limit_reported_ = free_too_long;
-  // ... and when it is slaved again it stays invalid until the slaving has brought it to the
-  // compass (the compass's 1 s disagreement within 2 deg): a heading 25 deg off was published
-  // valid the moment slaving resumed (measured).
+  const bool free_too_long = heading_free_s_ > config_.free_heading_limit_s || free_unsure;
+  // Once past a limit the heading stays invalid -- while free (its sigma can shrink through the
+  // tilt's correlations without any heading measured: measured invalid at 23 deg off, then valid
+  // again at 15 deg off ten seconds later) and, slaved again, until the slaving has brought it to
+  // the compass (the compass's 1 s disagreement within 2 deg: a heading 25 deg off was published
+  // valid the moment slaving resumed, measured).
+  if (free_too_long && !heading_recovering_) ++counters_.free_limit_events;
   if (free_too_long) heading_recovering_ = true;
   if (heading_recovering_ && slaving && std::abs(compass_disagree_lp_rad_) < kHeadingRecovered_rad) {
     heading_recovering_ = false;
   }
   const bool deviating_compass = compass_disagrees_ && !calibrated;
-  s.heading_valid = s.attitude_valid && heading_aligned_ && !free_too_long && !heading_recovering_ && !deviating_compass &&
+  s.heading_valid = s.attitude_valid && heading_aligned_ && !heading_recovering_ && !deviating_compass &&
                     std::abs(s.pitch_deg) <= pitch_limit_deg_;
   s.heading_true_valid = s.heading_valid && (s.flags & flag::kNoPosition) == 0;
   s.flags |= flag::kAhrs;
   if (heading_aligned_ && heading_free_s_ > 0.0) s.flags |= flag::kHeadingFree;
-  if (free_too_long || heading_recovering_) s.flags |= flag::kFreeLimit;
+  if (heading_recovering_) s.flags |= flag::kFreeLimit;
   s.heading_mode = !s.heading_valid ? HeadingMode::kNone : heading_free_s_ > 0.0 ? HeadingMode::kFree : HeadingMode::kSlaved;
 }
 

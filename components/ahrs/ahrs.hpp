@@ -16,6 +16,7 @@
 #include "interfaces/runnable.hpp"
 #include "libraries/attitude_filters/attitude_filters.hpp"
 #include "libraries/node_config/node_config.hpp"
+#include "libraries/slope_estimator/slope_estimator.hpp"
 
 namespace strapdown {
 
@@ -126,17 +127,14 @@ class Ahrs final : public Runnable {
   double attitude_free_s_ = 0.0;     // time without a usable gravity reference
   double gate_rejected_s_ = 0.0;
   double slaving_quiet_s_ = 0.0;     // time the slaving conditions have held without a break
-  // Least-squares line of compass - gyro heading (rad, relative to the first) against time over
-  // the quiet time before the heading's snap.
-  struct SnapFit {
-    double first_rad = 0.0, t_s = 0.0, n = 0.0, st = 0.0, stt = 0.0, sy = 0.0, sty = 0.0;
-  };
-  SnapFit snap_fit_{};
+  // The line of compass - gyro-carried heading against time over the aligned quiet time before the
+  // heading's snap (weighted over the hold time), and that difference at the newest sample, rad.
+  SlopeEstimator<1> snap_line_;
+  double snap_innovation_rad_ = 0.0;
   double compass_disagree_lp_rad_ = 0.0;  // compass heading - filter heading, low-passed, while trusted
   bool compass_disagree_started_ = false;  // the low-pass has a first sample since it was last trusted
   bool compass_disagrees_ = false;
-  bool free_limit_reported_ = false;
-  bool heading_recovering_ = false;  // past a free limit: invalid until slaving has brought it to the compass
+  bool heading_recovering_ = false;  // past a free limit: invalid (free, then until slaving has brought it to the compass)
   Counters counters_{};
 };
 
