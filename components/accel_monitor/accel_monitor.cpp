@@ -5,14 +5,19 @@
 
 namespace strapdown {
 
-AccelMonitor::AccelMonitor(const MonitorConfig& config, SolutionQueue& in, SolutionQueue& out)
+AccelMonitor::AccelMonitor(const MonitorConfig& config, const AttitudeConfig& attitude, SolutionQueue& in,
+                           SolutionQueue& out)
     : in_(in),
       out_(out),
       gates_(config),
       accel_threshold_g_(config.accel_threshold_g),
       accel_roughness_g_(config.accel_roughness_g),
       accel_average_s_(config.accel_average_s),
-      hold_ns_(from_seconds(config.hold_time_s)) {}
+      hold_ns_(from_seconds(config.hold_time_s)),
+      sustained_turn_rate_deg_s_(config.sustained_turn_rate_deg_s),
+      sustained_tau_s_(config.sustained_turn_window_s / 2.0),
+      rate_tau_s_(attitude.heading_rate_window_s / 2.0),
+      sustained_rate_(config.sustained_turn_window_s, attitude.max_sample_gap_s) {}
 
 void AccelMonitor::run(const FrameContext& /*frame*/) {
   // Amended in place in the input queue and copied once, into the next.
@@ -59,6 +64,157 @@ bool AccelMonitor::accel_quiet(const AttitudeSolution& s) {
          variance_g2 <= accel_roughness_g_ * accel_roughness_g_;
 }
 
+namespace {
+// The heading's scatter about the gentle-turn line is averaged over this long: long enough to be
+// a measurement of the sensor, short enough to follow vibration or rough air coming and going.
+constexpr double kHeadingNoiseAverage_s = 10.0;
+// A slope this many of its own sigmas from zero is a turn, not the sensor's noise: a 4-sigma
+// excursion of a slope correlated over a few seconds comes about once in hours.
+constexpr double kSignificance_sigma = 4.0;
+constexpr double kRateNoise_sigma = 3.0;  // the turn gate's own rate: see below
+// The noise is judged only after this much of it: a few samples' scatter could be near zero.
+constexpr double kNoiseMeasured_s = 2.0;
+constexpr double kNoiseBlock_s = 0.5;
+constexpr double kNoiseClip_sigma = 3.0;
+// After a turn the line, started again, must rule out a turn of this many times the threshold
+// before the outputs are valid: 0.45 deg/s (4 deg of bank at 160 kt) -- done within the hold on
+// the note's sensors, 2.3 s after a turn on a compass with 1 deg of heading noise at 100 Hz.
+constexpr double kResolvedAfterTurn = 3.0;
+// A gentle turn ends when its slope is back within this share of the limit (hysteresis).
+constexpr double kGentleTurnEnds = 0.5;
+// After the last restart the roll-out's transient lasts about this long.
+constexpr double kRollOutTransient_s = 2.0;
+// The block means measure the density 1.8x low (the line absorbs some of the noise it is fitted
+// to): measured on MEMS flights at 50, 100 and 285.7 Hz, the full window's slope scattered by
+// 1.33-1.34x the sigma predicted from the uncorrected density.
+constexpr double kDensityCalibration = 1.8;
+}  // namespace
+
+AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
+  // Off by config (0), and with a gyro: the AHRS sees a turn on the gyro itself (a gentle one
+  // too, which the compass's gates were never its only guard against), and its alignment and
+  // fallbacks were measured with the turn gate as it is without this.
+  if (!(sustained_turn_rate_deg_s_ > 0.0) || s.gyro_present) return GentleTurn::kQuiet;
+  const double dt_s = to_seconds(s.time_ns - last_heading_ns_);
+  if (!s.rates_known || !std::isfinite(s.heading_mag_deg) || !have_heading_ || dt_s <= 0.0) {
+    // No heading, a gap or a step back: the rates are unknown and the turn gate already judges
+    // that; the line starts again from the next heading.
+    sustained_rate_.reset();
+    in_gentle_turn_ = false;
+    have_heading_ = s.rates_known && std::isfinite(s.heading_mag_deg);
+    last_heading_deg_ = s.heading_mag_deg;
+    last_heading_ns_ = s.time_ns;
+    return GentleTurn::kQuiet;
+  }
+  // The change across 0/360 taken the short way (at any sample rate a heading moves < 180 deg).
+  double change_deg = s.heading_mag_deg - last_heading_deg_;
+  change_deg -= 360.0 * std::round(change_deg / 360.0);
+  last_heading_deg_ = s.heading_mag_deg;
+  last_heading_ns_ = s.time_ns;
+  // A roll shows as a jump of the compass heading (by the bank's tilt error; away from north and
+  // south it shows in the dip instead), and the line would learn that and carry it a window
+  // past: the roll-in's jump cancelled a 1 deg/s turn's slope 12 s into the turn, the roll-out's
+  // held a straight heading invalid for 11 s. So while the turn gate's heading rate is above its
+  // limit the line starts again, and until it can rule out a gentle turn the outputs are held off.
+  if (!gates_.heading_rate_quiet(s.heading_rate_deg_s, rate_noise_limit_deg_s_)) {
+    sustained_rate_.reset();
+    resolving_after_turn_ = true;
+    in_gentle_turn_ = false;
+    restarted_ns_ = s.time_ns;
+  }
+  sustained_rate_.update(s.time_ns, Eigen::Matrix<double, 1, 1>(change_deg));
+  period_s_ = period_s_ > 0.0 ? period_s_ + (dt_s - period_s_) / 64.0 : dt_s;
+  const double span_s = sustained_rate_.span_s();
+  // The heading's noise, measured where a slope feels it: at low frequency. The newest sample's
+  // distance from the line, averaged over blocks of 0.5 s: for noise of density N (deg^2 s) a
+  // block mean of length b scatters by N / b, whatever the noise's correlation -- while engine
+  // vibration (aliased to 10-40 Hz and filtered) and per-sample scatter average out. (Taken as
+  // white noise through the low-pass, the per-sample scatter of the simulator's 0.3 g engine
+  // vibration held the heading invalid on every sample.) From a line of at least tau: a line through
+  // a few samples nearly passes through them and would measure too little. Not while resolving
+  // after a turn (once measured at all): that line holds the roll-out's transient, which is not
+  // the sensor's noise.
+  if (span_s >= sustained_tau_s_ && (!resolving_after_turn_ || noise_time_s_ < kNoiseMeasured_s)) {
+    block_sum_deg_ += -sustained_rate_.fitted_change_now()(0);
+    ++block_samples_;
+    block_s_ += dt_s;
+    if (block_s_ >= kNoiseBlock_s) {
+      const double mean_deg = block_sum_deg_ / static_cast<double>(block_samples_);
+      double density_deg2_s = mean_deg * mean_deg * block_s_;
+      // Clipped at 3 sigma once measured: a roll-in's first half second (the heading jumps by
+      // the tilt error before the turn gate closes) is not noise -- unclipped it raised the
+      // measured noise 20x and kept a straight heading invalid 4 s after the next roll-out;
+      // clipped, a real rise of the noise (vibration starting) is still followed within seconds.
+      if (noise_time_s_ >= kNoiseMeasured_s) {
+        density_deg2_s = std::min(density_deg2_s, kNoiseClip_sigma * kNoiseClip_sigma * noise_sum_deg2_s_ / noise_sum_w_);
+      }
+      const double decay = kHeadingNoiseAverage_s / (kHeadingNoiseAverage_s + block_s_);
+      noise_sum_w_ = noise_sum_w_ * decay + 1.0;
+      noise_sum_deg2_s_ = noise_sum_deg2_s_ * decay + density_deg2_s;
+      noise_time_s_ += block_s_;
+      block_sum_deg_ = 0.0;
+      block_samples_ = 0;
+      block_s_ = 0.0;
+    }
+  }
+  // Not a line yet, or its noise not measured yet: at start-up the turn gate judges alone (the
+  // heading is valid at rest within the hold, as before); after a turn, held off.
+  if (span_s < 3.0 * period_s_ || noise_time_s_ < kNoiseMeasured_s) {
+    return resolving_after_turn_ ? GentleTurn::kResolving : GentleTurn::kQuiet;
+  }
+  const double density_deg2_s = kDensityCalibration * noise_sum_deg2_s_ / noise_sum_w_;
+  // The slope's noise from the heading's: noise of density N gives an exponentially weighted
+  // slope variance N / (4 tau^3), and a line through a span S shorter than that 12 N / S^3.
+  // The turn gate's own rate (tau = its window / 2) has the same noise: 3 sigma of it is its
+  // floor -- 3, not 4: on a MEMS compass at 100 Hz 4 sigma is 1.6-2 deg/s, above the 1.5
+  // threshold, and a roll-in was flagged later (3.06 deg of heading on its last valid sample,
+  // 2.92 before); at 50 Hz 3 sigma still lifts it above the noise (level: valid 57-66 % -> 96-98 %).
+  rate_noise_limit_deg_s_ =
+      kRateNoise_sigma * std::sqrt(density_deg2_s / (4.0 * rate_tau_s_ * rate_tau_s_ * rate_tau_s_));
+  const double slope_var = density_deg2_s * (12.0 / (span_s * span_s * span_s) +
+                                             1.0 / (4.0 * sustained_tau_s_ * sustained_tau_s_ * sustained_tau_s_));
+  const double noise_limit_deg_s = kSignificance_sigma * std::sqrt(slope_var);
+  // A compass whose noise hides a turn of 3x the threshold even on a full window cannot defend
+  // its heading against one (4 deg of bank at 160 kt; a 10 Hz compass with 4 deg of heading
+  // noise): not quiet, whatever its slope says.
+  const double floor_deg_s =
+      kSignificance_sigma * std::sqrt(density_deg2_s / (4.0 * sustained_tau_s_ * sustained_tau_s_ * sustained_tau_s_));
+  if (floor_deg_s > kResolvedAfterTurn * sustained_turn_rate_deg_s_) return GentleTurn::kTurning;
+  const double rate_deg_s = sustained_rate_.slope_per_s()(0);
+  if (resolving_after_turn_) {
+    // The roll-out's last transient (the tilt error unwinding from the heading) is in the line
+    // until it has passed: while the line can see it, more than 3x the threshold, it starts
+    // again. Resolving runs alongside the hold (it is a hold-off, not a gate): after a
+    // standard-rate turn on the note's sensors it is done before the hold is.
+    // Resolved when the line rules out a turn of 3x the threshold -- its slope plus its noise
+    // within that, not its slope alone: a young line's slope within its noise still allows a
+    // turn of twice the noise (measured: a 0.5 deg/s turn valid 3.2 deg off after a flicker of
+    // the turn gate).
+    const double resolved_deg_s = kResolvedAfterTurn * sustained_turn_rate_deg_s_;
+    if (!(std::abs(rate_deg_s) + noise_limit_deg_s <= resolved_deg_s)) {
+      if (noise_limit_deg_s <= resolved_deg_s && !(std::abs(rate_deg_s) <= resolved_deg_s)) {
+        // A line that sees more than 3x the threshold: within the roll-out's transient, start
+        // again; later it is a turn, and the line goes on (starting it again and again would
+        // draw lots until the noise let one through: measured, a 0.5 deg/s turn valid 3.2 deg off).
+        if (to_seconds(s.time_ns - restarted_ns_) < kRollOutTransient_s) {
+          sustained_rate_.reset();
+          return GentleTurn::kResolving;
+        }
+        return GentleTurn::kTurning;
+      }
+      return GentleTurn::kResolving;
+    }
+    resolving_after_turn_ = false;
+  }
+  // Once a gentle turn is seen it ends at half the limit: a turn near the limit would otherwise
+  // flicker across it in the noise, each flicker a valid window after the hold (measured: a
+  // 0.2 deg/s turn at 160 kt, dip 70, valid 4.8 deg off).
+  const bool hysteresis = in_gentle_turn_ && span_s >= 2.0 * sustained_tau_s_;  // a line of a window: a held turn
+  const double limit_deg_s = std::max(sustained_turn_rate_deg_s_, noise_limit_deg_s) * (hysteresis ? kGentleTurnEnds : 1.0);
+  in_gentle_turn_ = !(std::isfinite(rate_deg_s) && std::abs(rate_deg_s) <= limit_deg_s);
+  return in_gentle_turn_ ? GentleTurn::kTurning : GentleTurn::kQuiet;
+}
+
 void AccelMonitor::assess(AttitudeSolution& s) {
   if (!started_) {
     // At start-up nothing has been quiet for the hold time yet.
@@ -67,7 +223,12 @@ void AccelMonitor::assess(AttitudeSolution& s) {
   }
   // Judged on the low-passed specific force; a rate not known yet is not a quiet rate.
   if (!accel_quiet(s)) s.flags |= flag::kAccelGate;
-  if (!gates_.turn_quiet(s.heading_rate_deg_s, s.dip_rate_deg_s, s.rates_known)) s.flags |= flag::kTurnGate;
+  const GentleTurn gentle = gentle_turn(s);
+  const double rate_noise_deg_s = s.gyro_present ? 0.0 : rate_noise_limit_deg_s_;
+  if (gentle == GentleTurn::kTurning ||
+      !gates_.turn_quiet(s.heading_rate_deg_s, s.dip_rate_deg_s, s.rates_known, rate_noise_deg_s)) {
+    s.flags |= flag::kTurnGate;
+  }
 
   // Time going backward (a clock fault) restarts the holds from now rather than from a future
   // instant, which would hold the outputs invalid for as long as the jump.
@@ -76,7 +237,7 @@ void AccelMonitor::assess(AttitudeSolution& s) {
   const FlagWord disturbing = flag::kHeadingInvalidating & ~flag::kHoldOff;
   if (s.flags & disturbing) {
     last_disturbed_ns_ = s.time_ns;
-  } else if (s.time_ns - last_disturbed_ns_ < hold_ns_) {
+  } else if (s.time_ns - last_disturbed_ns_ < hold_ns_ || gentle == GentleTurn::kResolving) {
     s.flags |= flag::kHoldOff;
   }
   // The attitude's own hold: only what touches the tilt restarts it (a magnetic disturbance
@@ -85,7 +246,7 @@ void AccelMonitor::assess(AttitudeSolution& s) {
   if (s.flags & flag::kAttitudeInvalidating) {
     last_tilt_disturbed_ns_ = s.time_ns;
   } else {
-    tilt_held = s.time_ns - last_tilt_disturbed_ns_ < hold_ns_;
+    tilt_held = s.time_ns - last_tilt_disturbed_ns_ < hold_ns_ || gentle == GentleTurn::kResolving;
   }
   s.attitude_valid = s.attitude_valid && (s.flags & flag::kAttitudeInvalidating) == 0 && !tilt_held;
   s.heading_valid = (s.flags & flag::kHeadingInvalidating) == 0;

@@ -9,7 +9,10 @@
 //   turn gate:  |heading rate| > turn_rate_threshold_deg_s (coordinated turns, which the accel
 //               gate misses: a standard-rate turn at 60 kt raises |a| by only 1.3 %), or the
 //               measured dip changing faster than dip_rate_threshold_deg_s (the accelerometer no
-//               longer follows the attitude: roll-in, roll-out), or either rate not known yet.
+//               longer follows the attitude: roll-in, roll-out), or either rate not known yet;
+//               or a gentle turn held: the heading's slope over sustained_turn_window_s above
+//               sustained_turn_rate_deg_s and above its own noise (a 1 deg/s turn at 160 kt
+//               banks 8 deg under the 1.5 deg/s threshold, and the accelerometer reads level).
 // The heading becomes valid again only after every gate, and every other heading-invalidating
 // condition, has been quiet for hold_time_s; pitch and roll after the tilt gates (accel, turn,
 // accelerometer faults, no sample) have been quiet for hold_time_s.
@@ -20,13 +23,15 @@
 #include "interfaces/queues.hpp"
 #include "libraries/motion_gates/motion_gates.hpp"
 #include "libraries/node_config/node_config.hpp"
+#include "libraries/slope_estimator/slope_estimator.hpp"
 #include "interfaces/runnable.hpp"
 
 namespace strapdown {
 
 class AccelMonitor final : public Runnable {
  public:
-  AccelMonitor(const MonitorConfig& config, SolutionQueue& in, SolutionQueue& out);
+  // attitude: the heading rate's window (whose noise the monitor measures) and the largest sample gap.
+  AccelMonitor(const MonitorConfig& config, const AttitudeConfig& attitude, SolutionQueue& in, SolutionQueue& out);
   void run(const FrameContext& frame) override;
 
   // Applies the gates and the hold time to one solution (used by run and by tests).
@@ -46,6 +51,10 @@ class AccelMonitor final : public Runnable {
 
  private:
   bool accel_quiet(const AttitudeSolution& s);
+  // The gentle-turn gate's verdict: quiet; a gentle turn (or a compass too noisy to see one:
+  // the turn gate closes); or, after a turn, its line not yet able to see one (a hold-off).
+  enum class GentleTurn { kQuiet, kTurning, kResolving };
+  GentleTurn gentle_turn(const AttitudeSolution& s);
 
   SolutionQueue& in_;
   SolutionQueue& out_;
@@ -58,6 +67,27 @@ class AccelMonitor final : public Runnable {
   TimeNs last_time_ns_ = 0;
   TimeNs excess_since_ns_ = -1;  // since when | |a_lp| - 1 g | has been above accel_threshold_g; < 0: not
   TimeNs hold_ns_;
+  // The gentle-turn gate: the heading's slope over a longer window, restarted while the turn gate
+  // sees a turn (so it does not carry a turn's rate past the roll-out), judged against the larger
+  // of its threshold and 4 sigma of its own noise (measured: the heading's scatter about the line).
+  double sustained_turn_rate_deg_s_;
+  double sustained_tau_s_;
+  double rate_tau_s_;                   // the turn gate's heading rate: its slope's tau (window / 2)
+  double rate_noise_limit_deg_s_ = 0.0;  // 4 sigma of that rate's noise (0: not measured yet)
+  SlopeEstimator<1> sustained_rate_;
+  bool have_heading_ = false;
+  double last_heading_deg_ = 0.0;
+  TimeNs last_heading_ns_ = 0;
+  // The heading's noise density about the line (deg^2 s), from block means: sums of w, w N.
+  double noise_sum_w_ = 0.0, noise_sum_deg2_s_ = 0.0;
+  double noise_time_s_ = 0.0;  // seconds of samples in that average
+  double block_sum_deg_ = 0.0;  // the block being filled: sum of distances from the line,
+  long block_samples_ = 0;      // its samples
+  double block_s_ = 0.0;        // and its length, s
+  double period_s_ = 0.0;            // the learnt sample period, s
+  bool in_gentle_turn_ = false;        // the gate closed by the line's slope (ends at half the limit)
+  bool resolving_after_turn_ = false;
+  TimeNs restarted_ns_ = 0;            // the line's last restart by a turn  // the line restarted by a turn and not yet able to see a gentle one
   bool started_ = false;
   TimeNs last_disturbed_ns_ = 0;       // last time anything made the heading invalid
   TimeNs last_tilt_disturbed_ns_ = 0;  // last time the accelerometer was no gravity reference

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 
 #include "interfaces/flags.hpp"
@@ -32,8 +33,20 @@ class MotionGates {
   // The full turn gate: heading rate and dip rate both within their thresholds, and both known
   // (a rate not known yet is not a quiet rate; not finite: not quiet).
   bool turn_quiet(double heading_rate_deg_s, double dip_rate_deg_s, bool rates_known) const {
-    return rates_known && turn_quiet(heading_rate_deg_s) && std::isfinite(dip_rate_deg_s) &&
-           std::abs(dip_rate_deg_s) <= dip_rate_threshold_deg_s_;
+    return turn_quiet(heading_rate_deg_s, dip_rate_deg_s, rates_known, 0.0);
+  }
+  // The same with the heading rate judged against the larger of its threshold and
+  // `heading_rate_noise_deg_s`, the rate's own noise (accel_monitor measures it: at 10 Hz a MEMS
+  // compass's rate over 0.8 s scatters by more than 1.5 deg/s at rest).
+  bool turn_quiet(double heading_rate_deg_s, double dip_rate_deg_s, bool rates_known, double heading_rate_noise_deg_s) const {
+    return rates_known && heading_rate_quiet(heading_rate_deg_s, heading_rate_noise_deg_s) &&
+           std::isfinite(dip_rate_deg_s) && std::abs(dip_rate_deg_s) <= dip_rate_threshold_deg_s_;
+  }
+  bool heading_rate_quiet(double heading_rate_deg_s, double heading_rate_noise_deg_s) const {
+    return std::isfinite(heading_rate_deg_s) && std::abs(heading_rate_deg_s) <= heading_rate_limit(heading_rate_noise_deg_s);
+  }
+  double heading_rate_limit(double heading_rate_noise_deg_s) const {
+    return std::max(turn_rate_threshold_deg_s_, heading_rate_noise_deg_s);
   }
   // Both gates quiet, with the dip rate and "rates known" (acc_g: the low-passed specific force).
   bool quiet(const Eigen::Vector3d& acc_g, double heading_rate_deg_s, double dip_rate_deg_s, bool rates_known,

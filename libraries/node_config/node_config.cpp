@@ -316,6 +316,8 @@ void bind_all(const toml::table& root, NodeConfig& c, std::vector<std::string>& 
     s.number("accel_average_s", c.monitor.accel_average_s, 0.01, 60.0);
     s.number("turn_rate_threshold_deg_s", c.monitor.turn_rate_threshold_deg_s, 0.01, 100.0);
     s.number("dip_rate_threshold_deg_s", c.monitor.dip_rate_threshold_deg_s, 0.01, 1000.0);
+    s.number("sustained_turn_rate_deg_s", c.monitor.sustained_turn_rate_deg_s, 0.0, 100.0);
+    s.number("sustained_turn_window_s", c.monitor.sustained_turn_window_s, 0.1, 600.0);
     s.number("hold_time_s", c.monitor.hold_time_s, 0.0, 600.0);
     s.finish();
   }

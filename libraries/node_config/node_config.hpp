@@ -117,6 +117,8 @@ struct MonitorConfig {
   double accel_average_s = 1.0;          // the mean and rms of |a|: exponential window of this length, s
   double turn_rate_threshold_deg_s = 1.5;  // |heading rate| above this: turning
   double dip_rate_threshold_deg_s = 2.0;  // |measured dip rate| above this: the accelerometer is no vertical
+  double sustained_turn_rate_deg_s = 0.15;  // |heading slope over the window below| above this (and its noise): a gentle turn; 0 = off
+  double sustained_turn_window_s = 5.0;    // that slope's window, s
   double hold_time_s = 2.0;              // every gate quiet this long before valid again
   bool operator==(const MonitorConfig&) const = default;
 };

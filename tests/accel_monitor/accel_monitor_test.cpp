@@ -2,13 +2,26 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <utility>
+
 using namespace strapdown;
 
 namespace {
-struct Rig {
+// The gates one sample at a time, at the times a test names. The gentle-turn gate needs a stream
+// of headings (its line, its noise, its resolution after a turn: tested below with Stream), so
+// it is off here.
+NodeConfig per_sample_config() {
   NodeConfig config;
+  config.monitor.sustained_turn_rate_deg_s = 0.0;
+  return config;
+}
+struct Rig {
+  NodeConfig config = per_sample_config();
   SolutionQueue in, out;
-  AccelMonitor monitor{config.monitor, in, out};
+  AccelMonitor monitor{config.monitor, config.attitude, in, out};
   AttitudeSolution at(double t_s, double acc_norm_g = 1.0, double rate_deg_s = 0.0, FlagWord flags = 0) {
     AttitudeSolution s;
     s.time_ns = from_seconds(t_s);
@@ -77,7 +90,7 @@ TEST(AccelMonitor, ThresholdsAndHoldComeFromConfig) {
   config.monitor.turn_rate_threshold_deg_s = 5.0;
   config.monitor.hold_time_s = 0.5;
   SolutionQueue in, out;
-  AccelMonitor m(config.monitor, in, out);
+  AccelMonitor m(config.monitor, config.attitude, in, out);
   AttitudeSolution s;
   s.acc_filtered_g = {0, 0, -1.05};
   s.heading_rate_deg_s = 4.0;
@@ -285,7 +298,7 @@ TEST(AccelMonitor, TheRoughnessLimitAndTheWindowComeFromConfig) {
   config.monitor.accel_roughness_g = 0.05;
   config.monitor.accel_threshold_g = 0.1;  // the crests (0.06 g, 0.47 s above 0.03 g) are not judged
   SolutionQueue in, out;
-  AccelMonitor lenient(config.monitor, in, out);
+  AccelMonitor lenient(config.monitor, config.attitude, in, out);
   int closed = 0;
   for (double t = 0.0; t < 20.0; t += 0.01) {
     AttitudeSolution s;
@@ -296,4 +309,150 @@ TEST(AccelMonitor, TheRoughnessLimitAndTheWindowComeFromConfig) {
     if (t > 2.0 && (s.flags & flag::kAccelGate)) ++closed;
   }
   EXPECT_EQ(closed, 0);  // rms 0.042 g is under a 0.05 g limit
+}
+
+// ---- The gentle-turn gate: a stream of compass headings --------------------------------------
+
+namespace {
+// A compass heading stream at rate_hz: heading_at(t) is the indicated heading (the tilt error
+// included, as the compass shows it), white noise of sigma_deg on every sample; the turn gate's
+// own rate is the true slope over its window (as attitude_heading's would read it) plus its noise.
+struct Stream {
+  explicit Stream(NodeConfig c = NodeConfig{}, double rate_hz_ = 100.0, double sigma_deg_ = 0.3, bool gyro = false)
+      : config(c), rate_hz(rate_hz_), sigma_deg(sigma_deg_), gyro_present(gyro) {}
+  NodeConfig config;
+  double rate_hz;
+  double sigma_deg;
+  bool gyro_present;
+  SolutionQueue in, out;
+  AccelMonitor monitor{config.monitor, config.attitude, in, out};
+  std::mt19937 rng{7};
+  double t_s = 0.0;
+  struct Counts {
+    int samples = 0, valid = 0, turn_gate = 0, hold_off = 0;
+    double first_invalid_s = -1.0, first_valid_s = -1.0;
+  };
+  // Runs until `until_s` with the heading rate rate_of(t) (deg/s), integrating the heading.
+  // offset_of(t): a disturbance in the indicated heading the turn gate's window averages out
+  // (engine vibration), deg.
+  template <class RateOf, class OffsetOf>
+  Counts run(double until_s, RateOf rate_of, OffsetOf offset_of) {
+    Counts c;
+    std::normal_distribution<double> noise(0.0, sigma_deg);
+    for (; t_s < until_s; t_s += 1.0 / rate_hz) {
+      const double rate = rate_of(t_s);
+      heading_deg += rate / rate_hz;
+      AttitudeSolution s;
+      s.time_ns = from_seconds(t_s);
+      s.acc_g = s.acc_filtered_g = {0, 0, -1.0};
+      s.heading_mag_deg = std::fmod(heading_deg + offset_of(t_s) + noise(rng) + 720.0, 360.0);
+      s.heading_rate_deg_s = rate;
+      s.rates_known = t_s >= 0.8;
+      s.attitude_valid = true;
+      s.gyro_present = gyro_present;
+      monitor.assess(s);
+      ++c.samples;
+      if (s.heading_valid && s.attitude_valid) {
+        ++c.valid;
+        if (c.first_valid_s < 0) c.first_valid_s = t_s;
+      } else if (c.first_invalid_s < 0) {
+        c.first_invalid_s = t_s;
+      }
+      if (s.flags & flag::kTurnGate) ++c.turn_gate;
+      if (s.flags & flag::kHoldOff) ++c.hold_off;
+    }
+    return c;
+  }
+  template <class RateOf>
+  Counts run(double until_s, RateOf rate_of) {
+    return run(until_s, rate_of, [](double) { return 0.0; });
+  }
+  double heading_deg = 40.0;
+};
+}  // namespace
+
+// A 1 deg/s turn at 160 kt banks 8.3 deg under the 1.5 deg/s threshold and the accelerometer
+// reads wings level (measured on independent flights: valid 8.4 deg of bank and 19 deg of
+// heading off). Its heading's slope over the 5 s window comes clear of the threshold and the
+// noise a little after the turn starts (the exponential window's lag), and from then on the
+// whole turn is invalid. Measured: 1.7 s (1 deg/s), 2.7 s (0.5), 4.2 s (0.3).
+TEST(AccelMonitor, AGentleTurnUnderTheTurnThresholdClosesTheTurnGateAndKeepsItClosed) {
+  for (const auto& [rate, within_s] : {std::pair{1.0, 2.0}, {0.5, 3.0}, {0.3, 4.5}, {-0.5, 3.0}}) {
+    Stream st;
+    const Stream::Counts straight = st.run(30.0, [](double) { return 0.0; });
+    EXPECT_GT(straight.valid, straight.samples * 9 / 10) << rate;
+    const Stream::Counts turn = st.run(120.0, [rate = rate](double) { return rate; });
+    const int valid_in_lag = static_cast<int>(std::lround((turn.first_invalid_s - 30.0) * st.rate_hz));
+    std::printf("%.1f deg/s: invalid %.2f s into the turn, valid on %d of %d samples of it\n", rate,
+                turn.first_invalid_s - 30.0, turn.valid, turn.samples);
+    ASSERT_GT(turn.first_invalid_s, 0.0) << rate;
+    EXPECT_LT(turn.first_invalid_s - 30.0, within_s) << rate;
+    EXPECT_LE(turn.valid, valid_in_lag + 1) << rate;  // nothing valid after the gate closed
+  }
+}
+
+TEST(AccelMonitor, AGentleTurnStaysValidWhenTheGateIsConfiguredOffOrAGyroJudgesTurns) {
+  NodeConfig off;
+  off.monitor.sustained_turn_rate_deg_s = 0.0;
+  Stream without(off);
+  without.run(30.0, [](double) { return 0.0; });
+  EXPECT_EQ(without.run(120.0, [](double) { return 0.5; }).valid, 90 * 100);
+  Stream with_gyro(NodeConfig{}, 100.0, 0.3, true);
+  with_gyro.run(30.0, [](double) { return 0.0; });
+  EXPECT_EQ(with_gyro.run(120.0, [](double) { return 0.5; }).valid, 90 * 100);
+}
+
+// Straight and level the gate must not close on the sensor's noise: on a MEMS compass at 50 to
+// 285.7 Hz (0.3-1.5 deg of heading noise per sample) and with engine vibration in the heading
+// (a 20 Hz line of +/-3 deg, which the slope does not feel: its variance taken as white noise
+// would have made the slope's floor 0.7 deg/s, "cannot defend", invalid on every sample).
+TEST(AccelMonitor, StraightAndLevelOnANoisyOrVibratingCompassStaysValid) {
+  for (const auto& [rate_hz, sigma_deg] : {std::pair{100.0, 0.3}, {100.0, 1.0}, {50.0, 1.0}, {285.7, 1.5}}) {
+    Stream st(NodeConfig{}, rate_hz, sigma_deg);
+    const Stream::Counts c = st.run(600.0, [](double) { return 0.0; });
+    std::printf("%.1f Hz, %.1f deg noise: valid %.2f %%\n", rate_hz, sigma_deg, 100.0 * c.valid / c.samples);
+    EXPECT_GT(c.valid, c.samples * 99 / 100) << rate_hz << " Hz " << sigma_deg;
+  }
+  // Vibration: a 20 Hz line of +/-3 deg in the heading, no white noise.
+  Stream vib(NodeConfig{}, 100.0, 0.0);
+  const Stream::Counts c = vib.run(300.0, [](double) { return 0.0; },
+                                   [](double t) { return 3.0 * std::sin(2 * M_PI * 20.0 * t + 0.3); });
+  EXPECT_GT(c.valid, c.samples * 99 / 100);
+}
+
+// At 10 Hz a compass with 4 deg of heading noise cannot see a 0.45 deg/s turn (3x the threshold:
+// 4 deg of bank at 160 kt) even on a full window (4 sigma of its slope: 0.64 deg/s): it cannot
+// defend its heading against one and does not show it valid -- not after ten minutes.
+TEST(AccelMonitor, ACompassTooNoisyToSeeAGentleTurnIsNeverValid) {
+  Stream st(NodeConfig{}, 10.0, 4.0);
+  const Stream::Counts c = st.run(600.0, [](double) { return 0.0; });
+  std::printf("10 Hz, 4 deg noise: valid on %d of %d samples\n", c.valid, c.samples);
+  EXPECT_LT(c.valid, c.samples / 100);  // only before its noise is measured (start-up)
+  Stream quiet(NodeConfig{}, 10.0, 0.3);
+  const Stream::Counts q = quiet.run(600.0, [](double) { return 0.0; });
+  EXPECT_GT(q.valid, q.samples * 98 / 100);
+}
+
+// After a standard-rate turn the line starts again and must rule out a turn of 3x the threshold
+// before the outputs are valid -- alongside the hold, not after it: on a quiet compass the turn
+// gate's hold is the longer and nothing changes; a turn rolled out into a gentle one stays invalid.
+TEST(AccelMonitor, AfterATurnTheOutputsWaitForTheLineToRuleOutAGentleTurnAlongsideTheHold) {
+  auto standard_then = [](double after_deg_s, double sigma_deg) {
+    Stream st(NodeConfig{}, 100.0, sigma_deg);
+    st.run(30.0, [](double) { return 0.0; });
+    st.run(90.0, [](double) { return 3.0; });
+    return st.run(150.0, [after_deg_s](double) { return after_deg_s; });
+  };
+  const Stream::Counts quiet = standard_then(0.0, 0.05);
+  EXPECT_NEAR(quiet.first_valid_s - 90.0, 2.0, 0.02);  // the hold alone
+  const Stream::Counts mems = standard_then(0.0, 1.0);
+  std::printf("after a 3 deg/s turn: valid again %.2f s (quiet compass), %.2f s (1 deg of noise)\n",
+              quiet.first_valid_s - 90.0, mems.first_valid_s - 90.0);
+  EXPECT_GT(mems.first_valid_s - 90.0, 2.0);  // held off while the line resolves
+  EXPECT_LT(mems.first_valid_s - 90.0, 8.0);
+  EXPECT_GT(mems.hold_off, 0);
+  for (double gentle : {0.5, 0.3}) {
+    const Stream::Counts c = standard_then(gentle, 1.0);
+    EXPECT_EQ(c.valid, 0) << gentle;
+  }
 }

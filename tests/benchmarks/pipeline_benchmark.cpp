@@ -140,7 +140,7 @@ BENCHMARK(BM_VectorLowPassUpdate);
 void BM_AccelMonitorAssess(benchmark::State& state) {
   NodeConfig config;
   SolutionQueue in, out;
-  AccelMonitor monitor(config.monitor, in, out);
+  AccelMonitor monitor(config.monitor, config.attitude, in, out);
   AttitudeSolution s;
   std::int64_t i = 0;
   for (auto _ : state) {

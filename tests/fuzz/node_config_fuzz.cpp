@@ -89,6 +89,8 @@ void check_ranges(const NodeConfig& c) {
   IN_RANGE(c.monitor.accel_roughness_g, 0.001, 1.0);
   IN_RANGE(c.monitor.accel_average_s, 0.01, 60.0);
   IN_RANGE(c.monitor.turn_rate_threshold_deg_s, 0.01, 100.0);
+  IN_RANGE(c.monitor.sustained_turn_rate_deg_s, 0.0, 100.0);
+  IN_RANGE(c.monitor.sustained_turn_window_s, 0.1, 600.0);
   IN_RANGE(c.monitor.hold_time_s, 0.0, 600.0);
   IN_RANGE(c.sim.field_total_G, 0.0, 2.0);
   IN_RANGE(c.sim.dip_deg, -90.0, 90.0);

@@ -64,7 +64,7 @@ struct Chain {
   MovablePosition position;
   AttitudeHeading attitude{config.attitude, calibration, samples, a};
   GeomagneticMonitor geomagnetic;
-  AccelMonitor accel{config.monitor, b, c};
+  AccelMonitor accel{config.monitor, config.attitude, b, c};
   TimeNs time_ns = 0;
 
   explicit Chain(const PositionFix& fix, const GeomagneticModel* m = &model(), const NodeConfig& cfg = NodeConfig{},

@@ -61,6 +61,18 @@ CASES = [
     ("compass_std_turn_100kt", "--plan turn --turn-rate-dps 3", (0.0, 3.0, 0.0, 3.0, 0.0)),
     ("compass_s_turns_6dps", "--plan s-turns --turn-rate-dps 6 --turn-s 30 --seed 16", (0.0, 3.0, 0.0, 3.0, 0.0)),
     ("compass_light_after_calm", "--plan level --dip-deg 65 --turbulence light --turbulence-from-s 60", NEVER_WRONG),
+    # Gentle turns under the 1.5 deg/s turn gate: 1 deg/s at 160 kt banks 8.3 deg, 0.5 deg/s at
+    # 120 kt 3.2 deg, and the accelerometer reads level (the gentle-turn gate, accel_monitor).
+    ("compass_gentle_turn_1dps_160kt", "--plan turn --turn-rate-dps 1 --speed-kt 160 --turn-s 300 --seed 17",
+     (0.0, 3.0, 0.0, 3.0, 0.0)),
+    # At dip 70 the roll-in's first 0.45 s (before any gate can see it: 2.3 deg of bank) cost
+    # tan(70) x that in heading, 3.07 deg: the known roll-in limit, not this turn's.
+    ("compass_gentle_turn_05dps_120kt_dip70",
+     "--plan turn --turn-rate-dps -0.5 --speed-kt 120 --turn-s 300 --dip-deg 70 --seed 18", (0.0, 2.5, 0.0, 3.5, None)),
+    # A MEMS compass at 50 Hz, level: its heading rate's noise must not hold it invalid. Its heading
+    # scatters by ~3.5 deg per sample here (8 mG on a 130 mG horizontal field at dip -75).
+    ("compass_level_50Hz_dipm75", "--plan level --dip-deg -75 --rate-hz 50 --mag-noise-mG 8 --duration-s 200 --seed 19",
+     (0.95, 1.0, 0.95, 4.0, None)),
 ]
 
 

@@ -60,7 +60,7 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
       geomagnetic_(config.geomagnetic, config.monitor, config.attitude, ports.geomagnetic_model,
                    gps_ ? &*gps_ : ports.position != nullptr ? ports.position : &configured_position_,
                    attitude_queue_, geomagnetic_queue_),
-      monitor_(config.monitor, geomagnetic_queue_, monitor_queue_),
+      monitor_(config.monitor, config.attitude, geomagnetic_queue_, monitor_queue_),
       ahrs_(config.ahrs, config.attitude, config.monitor, monitor_queue_, ahrs_queue_,
             ports.calibration_store != nullptr ? static_cast<const CalibrationSource*>(ports.calibration_store)
             : ports.calibration != nullptr ? ports.calibration : &identity_calibration_,
