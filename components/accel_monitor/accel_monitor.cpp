@@ -16,6 +16,7 @@ AccelMonitor::AccelMonitor(const MonitorConfig& config, const AttitudeConfig& at
       hold_ns_(from_seconds(config.hold_time_s)),
       sustained_turn_rate_deg_s_(config.sustained_turn_rate_deg_s),
       sustained_tau_s_(config.sustained_turn_window_s / 2.0),
+      full_window_var_per_density_(1.0 / (4.0 * sustained_tau_s_ * sustained_tau_s_ * sustained_tau_s_)),
       rate_tau_s_(attitude.heading_rate_window_s / 2.0),
       sustained_rate_(config.sustained_turn_window_s, attitude.max_sample_gap_s) {}
 
@@ -108,7 +109,8 @@ AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
   }
   // The change across 0/360 taken the short way (at any sample rate a heading moves < 180 deg).
   double change_deg = s.heading_mag_deg - last_heading_deg_;
-  change_deg -= 360.0 * std::round(change_deg / 360.0);
+  if (change_deg > 180.0) change_deg -= 360.0;
+  if (change_deg < -180.0) change_deg += 360.0;
   last_heading_deg_ = s.heading_mag_deg;
   last_heading_ns_ = s.time_ns;
   // A roll shows as a jump of the compass heading (by the bank's tilt error; away from north and
@@ -155,31 +157,21 @@ AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
       block_sum_deg_ = 0.0;
       block_samples_ = 0;
       block_s_ = 0.0;
+      if (noise_time_s_ >= kNoiseMeasured_s) noise_measured(kDensityCalibration * noise_sum_deg2_s_ / noise_sum_w_);
     }
   }
-  // Not a line yet, or its noise not measured yet: at start-up the turn gate judges alone (the
-  // heading is valid at rest within the hold, as before); after a turn, held off.
-  if (span_s < 3.0 * period_s_ || noise_time_s_ < kNoiseMeasured_s) {
-    return resolving_after_turn_ ? GentleTurn::kResolving : GentleTurn::kQuiet;
-  }
-  const double density_deg2_s = kDensityCalibration * noise_sum_deg2_s_ / noise_sum_w_;
+  // Its noise not measured yet (start-up: the first 4.5 s of headings): the turn gate judges
+  // alone, and the heading is valid at rest within the hold, as before (held off until the noise
+  // was measured, a MEMS compass at rest was first valid at 5.4 s instead of 2.9 s: the filters'
+  // settling at start trips the turn gate once). Not a line yet after a turn: held off.
+  if (noise_time_s_ < kNoiseMeasured_s) return GentleTurn::kQuiet;
+  if (span_s < 3.0 * period_s_) return resolving_after_turn_ ? GentleTurn::kResolving : GentleTurn::kQuiet;
   // The slope's noise from the heading's: noise of density N gives an exponentially weighted
   // slope variance N / (4 tau^3), and a line through a span S shorter than that 12 N / S^3.
-  // The turn gate's own rate (tau = its window / 2) has the same noise: 3 sigma of it is its
-  // floor -- 3, not 4: on a MEMS compass at 100 Hz 4 sigma is 1.6-2 deg/s, above the 1.5
-  // threshold, and a roll-in was flagged later (3.06 deg of heading on its last valid sample,
-  // 2.92 before); at 50 Hz 3 sigma still lifts it above the noise (level: valid 57-66 % -> 96-98 %).
-  rate_noise_limit_deg_s_ =
-      kRateNoise_sigma * std::sqrt(density_deg2_s / (4.0 * rate_tau_s_ * rate_tau_s_ * rate_tau_s_));
-  const double slope_var = density_deg2_s * (12.0 / (span_s * span_s * span_s) +
-                                             1.0 / (4.0 * sustained_tau_s_ * sustained_tau_s_ * sustained_tau_s_));
-  const double noise_limit_deg_s = kSignificance_sigma * std::sqrt(slope_var);
-  // A compass whose noise hides a turn of 3x the threshold even on a full window cannot defend
-  // its heading against one (4 deg of bank at 160 kt; a 10 Hz compass with 4 deg of heading
-  // noise): not quiet, whatever its slope says.
-  const double floor_deg_s =
-      kSignificance_sigma * std::sqrt(density_deg2_s / (4.0 * sustained_tau_s_ * sustained_tau_s_ * sustained_tau_s_));
-  if (floor_deg_s > kResolvedAfterTurn * sustained_turn_rate_deg_s_) return GentleTurn::kTurning;
+  // Judged in squares: no square root a sample.
+  const double slope_var = density_deg2_s_ * (12.0 / (span_s * span_s * span_s) + full_window_var_per_density_);
+  const double noise_limit2 = kSignificance_sigma * kSignificance_sigma * slope_var;
+  if (cannot_defend_) return GentleTurn::kTurning;
   const double rate_deg_s = sustained_rate_.slope_per_s()(0);
   if (resolving_after_turn_) {
     // The roll-out's last transient (the tilt error unwinding from the heading) is in the line
@@ -191,6 +183,7 @@ AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
     // turn of twice the noise (measured: a 0.5 deg/s turn valid 3.2 deg off after a flicker of
     // the turn gate).
     const double resolved_deg_s = kResolvedAfterTurn * sustained_turn_rate_deg_s_;
+    const double noise_limit_deg_s = std::sqrt(noise_limit2);
     if (!(std::abs(rate_deg_s) + noise_limit_deg_s <= resolved_deg_s)) {
       if (noise_limit_deg_s <= resolved_deg_s && !(std::abs(rate_deg_s) <= resolved_deg_s)) {
         // A line that sees more than 3x the threshold: within the roll-out's transient, start
@@ -210,9 +203,25 @@ AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
   // flicker across it in the noise, each flicker a valid window after the hold (measured: a
   // 0.2 deg/s turn at 160 kt, dip 70, valid 4.8 deg off).
   const bool hysteresis = in_gentle_turn_ && span_s >= 2.0 * sustained_tau_s_;  // a line of a window: a held turn
-  const double limit_deg_s = std::max(sustained_turn_rate_deg_s_, noise_limit_deg_s) * (hysteresis ? kGentleTurnEnds : 1.0);
-  in_gentle_turn_ = !(std::isfinite(rate_deg_s) && std::abs(rate_deg_s) <= limit_deg_s);
+  const double share = hysteresis ? kGentleTurnEnds : 1.0;
+  const double limit2 = std::max(sustained_turn_rate_deg_s_ * sustained_turn_rate_deg_s_, noise_limit2) * share * share;
+  in_gentle_turn_ = !(rate_deg_s * rate_deg_s <= limit2);  // not finite: a turn
   return in_gentle_turn_ ? GentleTurn::kTurning : GentleTurn::kQuiet;
+}
+
+void AccelMonitor::noise_measured(double density_deg2_s) {
+  density_deg2_s_ = density_deg2_s;
+  // The turn gate's own rate (tau = its window / 2) has the same noise: 3 sigma of it is its
+  // floor -- 3, not 4: on a MEMS compass at 100 Hz 4 sigma is 1.6-2 deg/s, above the 1.5
+  // threshold, and a roll-in was flagged later (3.06 deg of heading on its last valid sample,
+  // 2.92 before); at 50 Hz 3 sigma still lifts it above the noise (level: valid 57-66 % -> 96-98 %).
+  rate_noise_limit_deg_s_ =
+      kRateNoise_sigma * std::sqrt(density_deg2_s / (4.0 * rate_tau_s_ * rate_tau_s_ * rate_tau_s_));
+  // A compass whose noise hides a turn of 3x the threshold even on a full window cannot defend
+  // its heading against one (4 deg of bank at 160 kt; a 10 Hz compass with 4 deg of heading
+  // noise): not quiet, whatever its slope says.
+  const double floor_deg_s = kSignificance_sigma * std::sqrt(density_deg2_s * full_window_var_per_density_);
+  cannot_defend_ = !(floor_deg_s <= kResolvedAfterTurn * sustained_turn_rate_deg_s_);
 }
 
 void AccelMonitor::assess(AttitudeSolution& s) {

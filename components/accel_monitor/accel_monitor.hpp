@@ -55,6 +55,7 @@ class AccelMonitor final : public Runnable {
   // the turn gate closes); or, after a turn, its line not yet able to see one (a hold-off).
   enum class GentleTurn { kQuiet, kTurning, kResolving };
   GentleTurn gentle_turn(const AttitudeSolution& s);
+  void noise_measured(double density_deg2_s);  // a new measure of the heading's noise density
 
   SolutionQueue& in_;
   SolutionQueue& out_;
@@ -72,6 +73,7 @@ class AccelMonitor final : public Runnable {
   // of its threshold and 4 sigma of its own noise (measured: the heading's scatter about the line).
   double sustained_turn_rate_deg_s_;
   double sustained_tau_s_;
+  double full_window_var_per_density_;  // 1 / (4 tau^3): the full window's slope variance per density
   double rate_tau_s_;                   // the turn gate's heading rate: its slope's tau (window / 2)
   double rate_noise_limit_deg_s_ = 0.0;  // 4 sigma of that rate's noise (0: not measured yet)
   SlopeEstimator<1> sustained_rate_;
@@ -81,6 +83,8 @@ class AccelMonitor final : public Runnable {
   // The heading's noise density about the line (deg^2 s), from block means: sums of w, w N.
   double noise_sum_w_ = 0.0, noise_sum_deg2_s_ = 0.0;
   double noise_time_s_ = 0.0;  // seconds of samples in that average
+  double density_deg2_s_ = 0.0;  // the last measure of it (calibrated), deg^2 s
+  bool cannot_defend_ = false;   // that noise hides a turn of 3x the threshold on a full window
   double block_sum_deg_ = 0.0;  // the block being filled: sum of distances from the line,
   long block_samples_ = 0;      // its samples
   double block_s_ = 0.0;        // and its length, s

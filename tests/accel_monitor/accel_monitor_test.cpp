@@ -456,3 +456,14 @@ TEST(AccelMonitor, AfterATurnTheOutputsWaitForTheLineToRuleOutAGentleTurnAlongsi
     EXPECT_EQ(c.valid, 0) << gentle;
   }
 }
+
+// At start-up the filters' settling trips the turn gate once; the gentle-turn gate, its noise not
+// measured yet, must not hold the heading off past the hold for it (it did: a MEMS compass at
+// rest first valid at 5.4 s instead of 2.9 s) -- the "valid within hold + 1 s" at rest.
+TEST(AccelMonitor, AStartUpTransientDoesNotHoldTheHeadingOffPastTheHold) {
+  Stream st(NodeConfig{}, 100.0, 1.0);
+  const Stream::Counts c = st.run(60.0, [](double t) { return t >= 0.8 && t < 0.9 ? 3.0 : 0.0; });
+  std::printf("first valid at %.2f s\n", c.first_valid_s);
+  EXPECT_LE(c.first_valid_s, 0.9 + 2.0 + 0.05);
+  EXPECT_GT(c.valid, c.samples * 9 / 10);
+}
