@@ -72,7 +72,8 @@ constexpr double kHeadingNoiseAverage_s = 10.0;
 // A slope this many of its own sigmas from zero is a turn, not the sensor's noise: a 4-sigma
 // excursion of a slope correlated over a few seconds comes about once in hours.
 constexpr double kSignificance_sigma = 4.0;
-constexpr double kRateNoise_sigma = 3.0;  // the turn gate's own rate: see below
+constexpr double kRateNoise_sigma = 3.0;  // the turn gate's own rate: see noise_measured
+constexpr double kRateNoiseCap = 2.0;     // that lift at most this many times the turn threshold
 // The noise is judged only after this much of it: a few samples' scatter could be near zero.
 constexpr double kNoiseMeasured_s = 2.0;
 constexpr double kNoiseBlock_s = 0.5;
@@ -92,20 +93,18 @@ constexpr double kDensityCalibration = 1.8;
 }  // namespace
 
 AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
-  // Off by config (0), and with a gyro: the AHRS sees a turn on the gyro itself (a gentle one
-  // too, which the compass's gates were never its only guard against), and its alignment and
-  // fallbacks were measured with the turn gate as it is without this.
-  if (!(sustained_turn_rate_deg_s_ > 0.0) || s.gyro_present) return GentleTurn::kQuiet;
+  if (!(sustained_turn_rate_deg_s_ > 0.0)) return GentleTurn::kQuiet;  // off by config (0)
   const double dt_s = to_seconds(s.time_ns - last_heading_ns_);
   if (!s.rates_known || !std::isfinite(s.heading_mag_deg) || !have_heading_ || dt_s <= 0.0) {
     // No heading, a gap or a step back: the rates are unknown and the turn gate already judges
-    // that; the line starts again from the next heading.
-    sustained_rate_.reset();
-    in_gentle_turn_ = false;
+    // that; the line starts again from the next heading -- and, as after a turn, the outputs wait
+    // for it to rule out a gentle turn (the plain hold ends while the line is 2 s old, too young
+    // to see a 1 deg/s turn). Not before the noise is measured: that is start-up.
+    restart_line(s.time_ns, noise_time_s_ >= kNoiseMeasured_s);
     have_heading_ = s.rates_known && std::isfinite(s.heading_mag_deg);
     last_heading_deg_ = s.heading_mag_deg;
     last_heading_ns_ = s.time_ns;
-    return GentleTurn::kQuiet;
+    return resolving_after_turn_ ? GentleTurn::kResolving : GentleTurn::kQuiet;
   }
   // The change across 0/360 taken the short way (at any sample rate a heading moves < 180 deg).
   double change_deg = s.heading_mag_deg - last_heading_deg_;
@@ -118,12 +117,7 @@ AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
   // past: the roll-in's jump cancelled a 1 deg/s turn's slope 12 s into the turn, the roll-out's
   // held a straight heading invalid for 11 s. So while the turn gate's heading rate is above its
   // limit the line starts again, and until it can rule out a gentle turn the outputs are held off.
-  if (!gates_.heading_rate_quiet(s.heading_rate_deg_s, rate_noise_limit_deg_s_)) {
-    sustained_rate_.reset();
-    resolving_after_turn_ = true;
-    in_gentle_turn_ = false;
-    restarted_ns_ = s.time_ns;
-  }
+  if (!gates_.heading_rate_quiet(s.heading_rate_deg_s, rate_noise_limit_deg_s_)) restart_line(s.time_ns, true);
   sustained_rate_.update(s.time_ns, Eigen::Matrix<double, 1, 1>(change_deg));
   period_s_ = period_s_ > 0.0 ? period_s_ + (dt_s - period_s_) / 64.0 : dt_s;
   const double span_s = sustained_rate_.span_s();
@@ -146,7 +140,9 @@ AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
       // Clipped at 3 sigma once measured: a roll-in's first half second (the heading jumps by
       // the tilt error before the turn gate closes) is not noise -- unclipped it raised the
       // measured noise 20x and kept a straight heading invalid 4 s after the next roll-out;
-      // clipped, a real rise of the noise (vibration starting) is still followed within seconds.
+      // clipped, a real rise of the noise (vibration starting) is still followed within seconds
+      // -- while the turn gate lets a line grow to tau: a rise that trips it every few seconds
+      // is not measured, and the heading stays invalid on those trips, as without this gate.
       if (noise_time_s_ >= kNoiseMeasured_s) {
         density_deg2_s = std::min(density_deg2_s, kNoiseClip_sigma * kNoiseClip_sigma * noise_sum_deg2_s_ / noise_sum_w_);
       }
@@ -163,15 +159,16 @@ AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
   // Its noise not measured yet (start-up: the first 4.5 s of headings): the turn gate judges
   // alone, and the heading is valid at rest within the hold, as before (held off until the noise
   // was measured, a MEMS compass at rest was first valid at 5.4 s instead of 2.9 s: the filters'
-  // settling at start trips the turn gate once). Not a line yet after a turn: held off.
+  // settling at start trips the turn gate once).
   if (noise_time_s_ < kNoiseMeasured_s) return GentleTurn::kQuiet;
+  if (cannot_defend_) return GentleTurn::kTurning;
+  // Not a line yet after a turn: held off.
   if (span_s < 3.0 * period_s_) return resolving_after_turn_ ? GentleTurn::kResolving : GentleTurn::kQuiet;
   // The slope's noise from the heading's: noise of density N gives an exponentially weighted
   // slope variance N / (4 tau^3), and a line through a span S shorter than that 12 N / S^3.
   // Judged in squares: no square root a sample.
   const double slope_var = density_deg2_s_ * (12.0 / (span_s * span_s * span_s) + full_window_var_per_density_);
   const double noise_limit2 = kSignificance_sigma * kSignificance_sigma * slope_var;
-  if (cannot_defend_) return GentleTurn::kTurning;
   const double rate_deg_s = sustained_rate_.slope_per_s()(0);
   if (resolving_after_turn_) {
     // The roll-out's last transient (the tilt error unwinding from the heading) is in the line
@@ -190,7 +187,7 @@ AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
         // again; later it is a turn, and the line goes on (starting it again and again would
         // draw lots until the noise let one through: measured, a 0.5 deg/s turn valid 3.2 deg off).
         if (to_seconds(s.time_ns - restarted_ns_) < kRollOutTransient_s) {
-          sustained_rate_.reset();
+          restart_line(restarted_ns_, true);  // the transient's 2 s still count from the turn
           return GentleTurn::kResolving;
         }
         return GentleTurn::kTurning;
@@ -209,14 +206,31 @@ AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
   return in_gentle_turn_ ? GentleTurn::kTurning : GentleTurn::kQuiet;
 }
 
+void AccelMonitor::restart_line(TimeNs now_ns, bool resolve) {
+  sustained_rate_.reset();
+  in_gentle_turn_ = false;
+  // A partial block of distances from the old line is not mixed with the new line's.
+  block_sum_deg_ = 0.0;
+  block_samples_ = 0;
+  block_s_ = 0.0;
+  if (resolve) {
+    resolving_after_turn_ = true;
+    restarted_ns_ = now_ns;
+  }
+}
+
 void AccelMonitor::noise_measured(double density_deg2_s) {
   density_deg2_s_ = density_deg2_s;
   // The turn gate's own rate (tau = its window / 2) has the same noise: 3 sigma of it is its
   // floor -- 3, not 4: on a MEMS compass at 100 Hz 4 sigma is 1.6-2 deg/s, above the 1.5
   // threshold, and a roll-in was flagged later (3.06 deg of heading on its last valid sample,
   // 2.92 before); at 50 Hz 3 sigma still lifts it above the noise (level: valid 57-66 % -> 96-98 %).
+  // Capped at twice the threshold: lifted further (a compass that can still see a 0.45 deg/s
+  // turn on the long window can have 3 sigma of 5 deg/s on the short one) a standard-rate roll-in
+  // would no longer restart the line; its noise's crests above the cap trip the gate, honestly.
   rate_noise_limit_deg_s_ =
-      kRateNoise_sigma * std::sqrt(density_deg2_s / (4.0 * rate_tau_s_ * rate_tau_s_ * rate_tau_s_));
+      std::min(kRateNoiseCap * gates_.heading_rate_limit(0.0),
+               kRateNoise_sigma * std::sqrt(density_deg2_s / (4.0 * rate_tau_s_ * rate_tau_s_ * rate_tau_s_)));
   // A compass whose noise hides a turn of 3x the threshold even on a full window cannot defend
   // its heading against one (4 deg of bank at 160 kt; a 10 Hz compass with 4 deg of heading
   // noise): not quiet, whatever its slope says.
@@ -232,8 +246,13 @@ void AccelMonitor::assess(AttitudeSolution& s) {
   }
   // Judged on the low-passed specific force; a rate not known yet is not a quiet rate.
   if (!accel_quiet(s)) s.flags |= flag::kAccelGate;
-  const GentleTurn gentle = gentle_turn(s);
-  const double rate_noise_deg_s = s.gyro_present ? 0.0 : rate_noise_limit_deg_s_;
+  // With a usable gyro the AHRS sees turns on the gyro itself (gentle ones too) and its alignment
+  // and fallbacks were measured with the turn gate as it is without these two rules; the line
+  // and its noise run on, so a gyro fault (the compass-only solution published) finds them ready.
+  const bool gyro_usable = s.gyro_present && (s.flags & flag::kGyroFaults) == 0;
+  const GentleTurn verdict = gentle_turn(s);
+  const GentleTurn gentle = gyro_usable ? GentleTurn::kQuiet : verdict;
+  const double rate_noise_deg_s = gyro_usable ? 0.0 : rate_noise_limit_deg_s_;
   if (gentle == GentleTurn::kTurning ||
       !gates_.turn_quiet(s.heading_rate_deg_s, s.dip_rate_deg_s, s.rates_known, rate_noise_deg_s)) {
     s.flags |= flag::kTurnGate;

@@ -56,6 +56,8 @@ class AccelMonitor final : public Runnable {
   enum class GentleTurn { kQuiet, kTurning, kResolving };
   GentleTurn gentle_turn(const AttitudeSolution& s);
   void noise_measured(double density_deg2_s);  // a new measure of the heading's noise density
+  // Starts the line again; resolve: the outputs wait for it to rule out a gentle turn.
+  void restart_line(TimeNs now_ns, bool resolve);
 
   SolutionQueue& in_;
   SolutionQueue& out_;
@@ -70,12 +72,12 @@ class AccelMonitor final : public Runnable {
   TimeNs hold_ns_;
   // The gentle-turn gate: the heading's slope over a longer window, restarted while the turn gate
   // sees a turn (so it does not carry a turn's rate past the roll-out), judged against the larger
-  // of its threshold and 4 sigma of its own noise (measured: the heading's scatter about the line).
+  // of its threshold and 4 sigma of its own noise (measured from the heading's distance from the line).
   double sustained_turn_rate_deg_s_;
   double sustained_tau_s_;
   double full_window_var_per_density_;  // 1 / (4 tau^3): the full window's slope variance per density
   double rate_tau_s_;                   // the turn gate's heading rate: its slope's tau (window / 2)
-  double rate_noise_limit_deg_s_ = 0.0;  // 4 sigma of that rate's noise (0: not measured yet)
+  double rate_noise_limit_deg_s_ = 0.0;  // 3 sigma of that rate's noise, capped (0: not measured yet)
   SlopeEstimator<1> sustained_rate_;
   bool have_heading_ = false;
   double last_heading_deg_ = 0.0;
@@ -90,8 +92,8 @@ class AccelMonitor final : public Runnable {
   double block_s_ = 0.0;        // and its length, s
   double period_s_ = 0.0;            // the learnt sample period, s
   bool in_gentle_turn_ = false;        // the gate closed by the line's slope (ends at half the limit)
-  bool resolving_after_turn_ = false;
-  TimeNs restarted_ns_ = 0;            // the line's last restart by a turn  // the line restarted by a turn and not yet able to see a gentle one
+  bool resolving_after_turn_ = false;  // the line restarted (a turn, a gap) and not yet able to rule out a gentle turn
+  TimeNs restarted_ns_ = 0;            // the line's last restart by a turn
   bool started_ = false;
   TimeNs last_disturbed_ns_ = 0;       // last time anything made the heading invalid
   TimeNs last_tilt_disturbed_ns_ = 0;  // last time the accelerometer was no gravity reference

@@ -632,7 +632,8 @@ std::vector<std::string> rate_errors(const NodeConfig& c, double rate_Hz) {
   // difference again, with all its noise.
   constexpr double kMinSamplesPerWindow = 3.0;
   for (const auto& [key, window_s] : {std::pair{"attitude.heading_rate_window_s", c.attitude.heading_rate_window_s},
-                                      std::pair{"attitude.dip_rate_window_s", c.attitude.dip_rate_window_s}}) {
+                                      std::pair{"attitude.dip_rate_window_s", c.attitude.dip_rate_window_s},
+                                      std::pair{"monitor.sustained_turn_window_s", c.monitor.sustained_turn_window_s}}) {
     if (window_s * rate_Hz < kMinSamplesPerWindow) {
       std::ostringstream m;
       m << "key '" << key << "' = " << window_s << " s holds fewer than " << kMinSamplesPerWindow << " samples at "
@@ -656,6 +657,10 @@ std::vector<std::string> rate_errors(const NodeConfig& c, double rate_Hz) {
   if (c.attitude.max_sample_gap_s >= std::min(c.attitude.heading_rate_window_s, c.attitude.dip_rate_window_s)) {
     errors.push_back("key 'attitude.max_sample_gap_s' must be shorter than 'attitude.heading_rate_window_s' and "
                      "'attitude.dip_rate_window_s' (a window must never span a gap)");
+  }
+  if (c.monitor.sustained_turn_rate_deg_s > 0.0 && c.monitor.sustained_turn_window_s <= c.attitude.heading_rate_window_s) {
+    errors.push_back("key 'monitor.sustained_turn_window_s' must be longer than 'attitude.heading_rate_window_s' (the "
+                     "gentle-turn slope sees what the turn gate's rate is too noisy to see)");
   }
   return errors;
 }

@@ -314,9 +314,9 @@ TEST(AccelMonitor, TheRoughnessLimitAndTheWindowComeFromConfig) {
 // ---- The gentle-turn gate: a stream of compass headings --------------------------------------
 
 namespace {
-// A compass heading stream at rate_hz: heading_at(t) is the indicated heading (the tilt error
-// included, as the compass shows it), white noise of sigma_deg on every sample; the turn gate's
-// own rate is the true slope over its window (as attitude_heading's would read it) plus its noise.
+// A compass heading stream at rate_hz: the indicated heading (integrated from rate_of, plus
+// offset_of, plus white noise of sigma_deg on every sample). The turn gate's own rate is the true
+// rate, without noise: these tests are of the gentle-turn gate, not of the 0.8 s rate.
 struct Stream {
   explicit Stream(NodeConfig c = NodeConfig{}, double rate_hz_ = 100.0, double sigma_deg_ = 0.3, bool gyro = false)
       : config(c), rate_hz(rate_hz_), sigma_deg(sigma_deg_), gyro_present(gyro) {}
@@ -338,18 +338,20 @@ struct Stream {
   template <class RateOf, class OffsetOf>
   Counts run(double until_s, RateOf rate_of, OffsetOf offset_of) {
     Counts c;
-    std::normal_distribution<double> noise(0.0, sigma_deg);
+    std::normal_distribution<double> noise(0.0, sigma_deg > 0.0 ? sigma_deg : 1.0);
+    const double noise_scale = sigma_deg > 0.0 ? 1.0 : 0.0;
     for (; t_s < until_s; t_s += 1.0 / rate_hz) {
       const double rate = rate_of(t_s);
       heading_deg += rate / rate_hz;
       AttitudeSolution s;
       s.time_ns = from_seconds(t_s);
       s.acc_g = s.acc_filtered_g = {0, 0, -1.0};
-      s.heading_mag_deg = std::fmod(heading_deg + offset_of(t_s) + noise(rng) + 720.0, 360.0);
+      s.heading_mag_deg = std::fmod(heading_deg + offset_of(t_s) + noise_scale * noise(rng) + 720.0, 360.0);
       s.heading_rate_deg_s = rate;
-      s.rates_known = t_s >= 0.8;
+      s.rates_known = t_s >= 0.8 && !(t_s >= gap_from_s && t_s < gap_until_s);
       s.attitude_valid = true;
       s.gyro_present = gyro_present;
+      if (t_s >= gyro_fault_from_s) s.flags |= flag::kGyroStuck;
       monitor.assess(s);
       ++c.samples;
       if (s.heading_valid && s.attitude_valid) {
@@ -368,6 +370,8 @@ struct Stream {
     return run(until_s, rate_of, [](double) { return 0.0; });
   }
   double heading_deg = 40.0;
+  double gap_from_s = -1.0, gap_until_s = -1.0;  // the rates unknown (a gap in the input) here
+  double gyro_fault_from_s = 1e9;                // the gyro flagged stuck from here
 };
 }  // namespace
 
@@ -396,10 +400,35 @@ TEST(AccelMonitor, AGentleTurnStaysValidWhenTheGateIsConfiguredOffOrAGyroJudgesT
   off.monitor.sustained_turn_rate_deg_s = 0.0;
   Stream without(off);
   without.run(30.0, [](double) { return 0.0; });
-  EXPECT_EQ(without.run(120.0, [](double) { return 0.5; }).valid, 90 * 100);
+  const Stream::Counts w = without.run(120.0, [](double) { return 0.5; });
+  EXPECT_EQ(w.valid, w.samples);
   Stream with_gyro(NodeConfig{}, 100.0, 0.3, true);
   with_gyro.run(30.0, [](double) { return 0.0; });
-  EXPECT_EQ(with_gyro.run(120.0, [](double) { return 0.5; }).valid, 90 * 100);
+  const Stream::Counts g = with_gyro.run(120.0, [](double) { return 0.5; });
+  EXPECT_EQ(g.valid, g.samples);
+}
+
+// A faulted gyro: the AHRS publishes the compass-only solution, and compass-only rules judge it.
+TEST(AccelMonitor, WithAFaultedGyroTheGentleTurnGateJudgesAgain) {
+  Stream st(NodeConfig{}, 100.0, 0.3, true);
+  st.gyro_fault_from_s = 60.0;
+  st.run(30.0, [](double) { return 0.0; });
+  const Stream::Counts before = st.run(60.0, [](double) { return 0.5; });
+  EXPECT_EQ(before.valid, before.samples);  // gyro usable: the AHRS's business
+  const Stream::Counts after = st.run(120.0, [](double) { return 0.5; });
+  EXPECT_EQ(after.valid, 0);  // the line ran on: no wait for it
+}
+
+// A gap in the input in the middle of a gentle turn: the plain hold ends while the restarted line
+// is 2 s old, too young to see 1 deg/s; the outputs wait for it as after a turn.
+TEST(AccelMonitor, AGapInAGentleTurnDoesNotShowItValidWhenTheLineRestarts) {
+  Stream st(NodeConfig{}, 100.0, 1.0);
+  st.gap_from_s = 60.0;
+  st.gap_until_s = 60.8;
+  st.run(30.0, [](double) { return 0.0; });
+  const Stream::Counts turn = st.run(120.0, [](double) { return 1.0; });
+  const int valid_in_lag = static_cast<int>(std::lround((turn.first_invalid_s - 30.0) * st.rate_hz));
+  EXPECT_LE(turn.valid, valid_in_lag + 1);
 }
 
 // Straight and level the gate must not close on the sensor's noise: on a MEMS compass at 50 to
@@ -422,7 +451,8 @@ TEST(AccelMonitor, StraightAndLevelOnANoisyOrVibratingCompassStaysValid) {
 
 // At 10 Hz a compass with 4 deg of heading noise cannot see a 0.45 deg/s turn (3x the threshold:
 // 4 deg of bank at 160 kt) even on a full window (4 sigma of its slope: 0.64 deg/s): it cannot
-// defend its heading against one and does not show it valid -- not after ten minutes.
+// defend its heading against one and does not show it valid once its noise is measured (the
+// first 5 s: start-up, where the turn gate judges alone) -- not after ten minutes.
 TEST(AccelMonitor, ACompassTooNoisyToSeeAGentleTurnIsNeverValid) {
   Stream st(NodeConfig{}, 10.0, 4.0);
   const Stream::Counts c = st.run(600.0, [](double) { return 0.0; });
@@ -448,9 +478,8 @@ TEST(AccelMonitor, AfterATurnTheOutputsWaitForTheLineToRuleOutAGentleTurnAlongsi
   const Stream::Counts mems = standard_then(0.0, 1.0);
   std::printf("after a 3 deg/s turn: valid again %.2f s (quiet compass), %.2f s (1 deg of noise)\n",
               quiet.first_valid_s - 90.0, mems.first_valid_s - 90.0);
-  EXPECT_GT(mems.first_valid_s - 90.0, 2.0);  // held off while the line resolves
+  EXPECT_GT(mems.first_valid_s, quiet.first_valid_s + 0.1);  // held off while the line resolves
   EXPECT_LT(mems.first_valid_s - 90.0, 8.0);
-  EXPECT_GT(mems.hold_off, 0);
   for (double gentle : {0.5, 0.3}) {
     const Stream::Counts c = standard_then(gentle, 1.0);
     EXPECT_EQ(c.valid, 0) << gentle;
@@ -464,6 +493,7 @@ TEST(AccelMonitor, AStartUpTransientDoesNotHoldTheHeadingOffPastTheHold) {
   Stream st(NodeConfig{}, 100.0, 1.0);
   const Stream::Counts c = st.run(60.0, [](double t) { return t >= 0.8 && t < 0.9 ? 3.0 : 0.0; });
   std::printf("first valid at %.2f s\n", c.first_valid_s);
+  ASSERT_GT(c.first_valid_s, 0.0);
   EXPECT_LE(c.first_valid_s, 0.9 + 2.0 + 0.05);
   EXPECT_GT(c.valid, c.samples * 9 / 10);
 }

@@ -110,10 +110,22 @@ TEST(NodeConfig, SettleTimesThatDoNotFitInAFrameAreRejected) {
 }
 
 TEST(NodeConfig, AnyRateWindowFitsAtAThousandHertzBecauseNothingIsBufferedBySamples) {
-  // The old 1024-entry history refused (or silently shortened) a 2 s window at 1 kHz.
-  const ConfigResult r =
-      parse_config(std::string("[frame]\nrate_Hz = 1000\n[attitude]\nheading_rate_window_s = 30\n") + kBudgetsFor1kHz, "t");
+  // The old 1024-entry history refused (or silently shortened) a 2 s window at 1 kHz. (The
+  // gentle-turn slope must be the longer window: 60 s here.)
+  const ConfigResult r = parse_config(std::string("[frame]\nrate_Hz = 1000\n[attitude]\nheading_rate_window_s = 30\n"
+                                                  "[monitor]\nsustained_turn_window_s = 60\n") +
+                                          kBudgetsFor1kHz,
+                                      "t");
   EXPECT_TRUE(r.config.has_value()) << all_errors(r);
+}
+
+TEST(NodeConfig, AGentleTurnWindowNoLongerThanTheHeadingRateWindowIsAnErrorNamingTheKey) {
+  const ConfigResult r = parse_config("[attitude]\nheading_rate_window_s = 5\n[monitor]\nsustained_turn_window_s = 5\n", "t");
+  EXPECT_FALSE(r.config.has_value());
+  EXPECT_THAT(all_errors(r), HasSubstr("monitor.sustained_turn_window_s"));
+  const ConfigResult off = parse_config(
+      "[attitude]\nheading_rate_window_s = 5\n[monitor]\nsustained_turn_window_s = 5\nsustained_turn_rate_deg_s = 0\n", "t");
+  EXPECT_TRUE(off.config.has_value()) << all_errors(off);  // the gate off: nothing to compare
 }
 
 TEST(NodeConfig, AWindowHoldingTooFewSamplesAtTheFrameRateIsAnErrorNamingTheKey) {
