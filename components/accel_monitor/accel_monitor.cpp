@@ -1,5 +1,7 @@
 #include "components/accel_monitor/accel_monitor.hpp"
 
+#include "interfaces/frames.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -107,9 +109,7 @@ AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
     return resolving_after_turn_ ? GentleTurn::kResolving : GentleTurn::kQuiet;
   }
   // The change across 0/360 taken the short way (at any sample rate a heading moves < 180 deg).
-  double change_deg = s.heading_mag_deg - last_heading_deg_;
-  if (change_deg > 180.0) change_deg -= 360.0;
-  if (change_deg < -180.0) change_deg += 360.0;
+  const double change_deg = wrap_180(s.heading_mag_deg - last_heading_deg_);
   last_heading_deg_ = s.heading_mag_deg;
   last_heading_ns_ = s.time_ns;
   // A roll shows as a jump of the compass heading (by the bank's tilt error; away from north and
@@ -229,7 +229,7 @@ void AccelMonitor::noise_measured(double density_deg2_s) {
   // turn on the long window can have 3 sigma of 5 deg/s on the short one) a standard-rate roll-in
   // would no longer restart the line; its noise's crests above the cap trip the gate, honestly.
   rate_noise_limit_deg_s_ =
-      std::min(kRateNoiseCap * gates_.heading_rate_limit(0.0),
+      std::min(kRateNoiseCap * gates_.turn_rate_threshold_deg_s(),
                kRateNoise_sigma * std::sqrt(density_deg2_s / (4.0 * rate_tau_s_ * rate_tau_s_ * rate_tau_s_)));
   // A compass whose noise hides a turn of 3x the threshold even on a full window cannot defend
   // its heading against one (4 deg of bank at 160 kt; a 10 Hz compass with 4 deg of heading

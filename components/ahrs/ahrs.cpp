@@ -53,7 +53,7 @@ constexpr ahrs::MahonyFilter::Gains kMahonyNormal{0.2, 0.01, 0.05, 0.002};
 constexpr double kGravityNoise_rad_rt_s = 0.005;
 constexpr double kHeadingNoise_rad_rt_s = 0.01;
 // The gravity observation's error measured from its innovations (process() has the why): their
-// mean square over 5 s, as noise correlated over a second (turbulence's upsets).
+// scatter about their own 5 s mean, as noise correlated over a second (turbulence's upsets).
 constexpr double kGravityInnovationTau_s = 5.0;
 constexpr double kGravityErrorCorrelation_s = 1.0;
 constexpr double kGravityNoiseMaxRatio = 100.0;
@@ -812,7 +812,7 @@ void Ahrs::process(AttitudeSolution& s) {
   // the 300 s limit alone (measured: the cruise profile's 0.15 g gusts and speed changes,
   // uncalibrated MEMS at 400 Hz; the sigma passes 1.5 deg near 3.8 deg of error, the worst valid
   // is now 3.7 deg). A standard-rate turn's stays below 0.7 deg.
-  const bool tilt_unsure = config_.filter == AhrsFilterKind::kMekf && rad_to_deg(mekf_.tilt_sigma_rad()) > config_.tilt_sigma_limit_deg;
+  const bool tilt_unsure = tilt_sigma_deg() > config_.tilt_sigma_limit_deg;  // Mahony: NaN, never unsure
   s.attitude_valid = attitude_free_s_ <= config_.free_attitude_limit_s && !tilt_unsure;
   // Free, the heading is only as good as the gyro bias about the vertical the filter has learned:
   // its own heading sigma grows with that bias's uncertainty. A heading snapped in gusts and never

@@ -27,9 +27,7 @@ class MotionGates {
     return acc_g.allFinite() && std::abs(acc_g.norm() - 1.0) <= accel_threshold_g_;
   }
   // |heading rate| within turn_rate_threshold_deg_s (not finite: not quiet).
-  bool turn_quiet(double heading_rate_deg_s) const {
-    return std::isfinite(heading_rate_deg_s) && std::abs(heading_rate_deg_s) <= turn_rate_threshold_deg_s_;
-  }
+  bool turn_quiet(double heading_rate_deg_s) const { return heading_rate_quiet(heading_rate_deg_s, 0.0); }
   // The full turn gate: heading rate and dip rate both within their thresholds, and both known
   // (a rate not known yet is not a quiet rate; not finite: not quiet).
   bool turn_quiet(double heading_rate_deg_s, double dip_rate_deg_s, bool rates_known) const {
@@ -48,6 +46,7 @@ class MotionGates {
   double heading_rate_limit(double heading_rate_noise_deg_s) const {
     return std::max(turn_rate_threshold_deg_s_, heading_rate_noise_deg_s);
   }
+  double turn_rate_threshold_deg_s() const { return turn_rate_threshold_deg_s_; }
   // Both gates quiet, with the dip rate and "rates known" (acc_g: the low-passed specific force).
   bool quiet(const Eigen::Vector3d& acc_g, double heading_rate_deg_s, double dip_rate_deg_s, bool rates_known,
              bool acc_is_specific_force) const {
