@@ -276,23 +276,39 @@ def main():
                 if c1 != (c0 + 1) % 256 and not (events["down"] - 0.1 <= t1 <= events["up"] + 1.5)]
         check(not gaps and len(seq) > 10, f"A: ID {ident} message codes count up without gaps over {len(seq)} frames"
               + (f" (gaps: {gaps[:3]})" if gaps else ""))
-    # Values per the DBC (canmatrix), after the start-up (first valid at 2.8 s of node time, see
-    # components/accel_monitor/README.md; +1.2 s for the process start in the guest), through the
-    # random and flood phases.
-    value_window = [(t, i, d) for (t, i, d) in frames if t0 + 4.0 <= t <= events["down"] - 0.1]
+    # Values per the DBC (canmatrix), after the start-up, through the random and flood phases.
+    # The node's clock starts at its first frame (it publishes from its first cycle, invalid), not
+    # at the process start: in an emulated guest on a loaded host that took 1.2 s on one run and
+    # more on another (CI: 7 frames still invalid at 4.0 s after the start, 2.8 s of node time
+    # plus 1.2 s). First valid at 2.8 s of node time (components/accel_monitor/README.md), +0.5 s
+    # for the guest's scheduling.
+    own_a = [t for (t, i, d) in frames if i in (311, 312, 321, 1069) and len(d) == 8 and d[0] == 1]
+    node_start = own_a[0] if own_a else t0
+    results["A_first_frame_after_start_s"] = round(node_start - t0, 3)
+    print(f"measured A: first frame {node_start - t0:.2f} s after the process start", flush=True)
+    value_window = [(t, i, d) for (t, i, d) in frames if node_start + 3.3 <= t <= events["down"] - 0.1]
     worst = {"pitch": 0.0, "roll": 0.0, "heading": 0.0}
-    bad_codes = 0
+    bad_codes = []
+    first_valid = {}
     for ident, sig, key in ((311, "BodyPitchAngle", "pitch"), (312, "BodyRollAngle", "roll"),
                             (321, "HeadingAngle", "heading"), (1069, "MagneticHeading", "heading")):
+        for (t, d) in own(frames, ident, 1, 8):
+            if decode(cas_db, ident, d)["ServiceCode"] == 0:
+                first_valid[ident] = round(t - node_start, 2)
+                break
         sel = own(value_window, ident, 1, 8)
         for (t, d) in sel[::3]:
             v = decode(cas_db, ident, d)
             worst[key] = max(worst[key], angle_error(v[sig], truth[key]))
-            bad_codes += v["ServiceCode"] != 0
+            if v["ServiceCode"] != 0:
+                bad_codes.append((ident, round(t - node_start, 2), v["ServiceCode"]))
     results["A_worst_error_deg"] = {k: round(v, 3) for k, v in worst.items()}
+    results["A_first_valid_node_s"] = first_valid
+    print(f"measured A: first valid frame per ID at node time {first_valid} s", flush=True)
     check(worst["pitch"] < 0.5 and worst["roll"] < 0.5, f"A: pitch/roll within 0.5 deg of truth (worst {worst})")
     check(worst["heading"] < 1.5, f"A: heading within 1.5 deg of truth (worst {worst['heading']:.3f})")
-    check(bad_codes == 0, f"A: service code 0 on every decoded pitch/roll/heading frame ({bad_codes} not)")
+    check(len(sel) > 10 and not bad_codes, f"A: service code 0 on every decoded pitch/roll/heading frame "
+          f"from 3.3 s of node time ({len(bad_codes)} not: (ID, node time s, code) {bad_codes[:8]})")
     # IDS answers and their response time (request and response both time-stamped by candump's socket).
     requests = [(t, d) for (t, i, d) in frames if i == 128]
     responses = [(t, d) for (t, i, d) in frames if i == 129 and len(d) >= 4 and d[0] == 1]
