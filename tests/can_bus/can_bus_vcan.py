@@ -258,6 +258,12 @@ def main():
     print("node A: " + results["node_a_can"])
 
     # ---- checks A ---------------------------------------------------------------------------
+    # The node's clock starts at its first frame (it publishes from its first cycle), not at the
+    # process start: that took 0.56 s in the guest on a quiet host, 1.25 s on a loaded one.
+    own_a = [t for (t, i, d) in frames if i in (311, 312, 321, 1069) and len(d) == 8 and d[0] == 1]
+    node_start = own_a[0] if own_a else t0
+    results["A_first_frame_after_start_s"] = round(node_start - t0, 3)
+    print(f"measured A: first frame {node_start - t0:.2f} s after the process start", flush=True)
     check(rc_a == 0, f"A: node exited {rc_a} after IDS/TIS/random/flood/bus-off/down-up")
     # Node A has no gyro: the body-rate frames (303-305) are not sent at all.
     gyro_only = {303, 304, 305}
@@ -265,7 +271,7 @@ def main():
     rates_without_gyro = [i for (t, i, d) in frames if i in gyro_only and len(d) == 8 and d[0] == 1]
     check(not rates_without_gyro, f"A: no body-rate frame from a node without a gyro ({len(rates_without_gyro)})")
     for m in periodic:
-        rate_check("A", frames, m.arbitration_id.id, int(m.cycle_time), t0 + 1.0, events["ids"] - 0.1, tol, 1, 8)
+        rate_check("A", frames, m.arbitration_id.id, int(m.cycle_time), node_start + 0.4, events["ids"] - 0.1, tol, 1, 8)
     # 1133 after the TIS change, until the interface goes down.
     rate_check("A_after_TIS", frames, 1133, 200, events["tis"] + 0.5, events["down"] - 0.1, tol, 1, 8)
     # Message codes: +1 per frame per ID, everywhere except across the interface-down window.
@@ -282,10 +288,6 @@ def main():
     # more on another (CI: 7 frames still invalid at 4.0 s after the start, 2.8 s of node time
     # plus 1.2 s). First valid at 2.8 s of node time (components/accel_monitor/README.md), +0.5 s
     # for the guest's scheduling.
-    own_a = [t for (t, i, d) in frames if i in (311, 312, 321, 1069) and len(d) == 8 and d[0] == 1]
-    node_start = own_a[0] if own_a else t0
-    results["A_first_frame_after_start_s"] = round(node_start - t0, 3)
-    print(f"measured A: first frame {node_start - t0:.2f} s after the process start", flush=True)
     value_window = [(t, i, d) for (t, i, d) in frames if node_start + 3.3 <= t <= events["down"] - 0.1]
     worst = {"pitch": 0.0, "roll": 0.0, "heading": 0.0}
     bad_codes = []
@@ -362,23 +364,29 @@ def main():
 
     # ---- checks B (CAN-FIX) -------------------------------------------------------------------
     check(rc_b == 0, f"B: CAN-FIX node exited {rc_b}")
+    # Node B's clock starts at its first frame, as A's.
+    own_b = [t for (t, i, d) in frames if i in (384, 385, 389) and len(d) == 5 and d[0] == 1]
+    start_b = own_b[0] if own_b else t0b
+    results["B_first_frame_after_start_s"] = round(start_b - t0b, 3)
+    print(f"measured B: first frame {start_b - t0b:.2f} s after the process start", flush=True)
     node_b_out = open("/tmp/node-b.out").read()
     check("real time: SCHED_FIFO priority 50" in node_b_out and "real time: memory locked" in node_b_out,
           "B: the node ran SCHED_FIFO with its memory locked (as configured)")
     for m in fix_db.frames:
         if int(m.cycle_time or 0) == 0 or m.arbitration_id.id >= 1760:
             continue  # received requests; node status is checked per status type below
-        rate_check("B", frames, m.arbitration_id.id, int(m.cycle_time), t0b + 1.0, t0b + 5.5, tol, 1, m.size)
+        rate_check("B", frames, m.arbitration_id.id, int(m.cycle_time), start_b + 0.4, t0b + 5.5, tol, 1, m.size)
     # Node status (spec: control code 6, parameter type in bytes 1-2, value from byte 3): the
     # status word (type 0, WORD, DLC 5) and the CAN error counters (types 5-7, UDINT, DLC 7), each
     # once per status cycle.
     status_cycle_ms = int(fix_db.frame_by_id(canmatrix.ArbitrationId(1761)).cycle_time)
     for status_type, dlc in ((0, 5), (5, 7), (6, 7), (7, 7), (256, 7), (257, 7), (258, 7)):
         sel = [t for (t, i, d) in frames if i == 1761 and len(d) == dlc and d[0] == 6 and d[1] | (d[2] << 8) == status_type
-               and t0b + 1.0 <= t <= t0b + 5.5]
-        expected = 4500.0 / status_cycle_ms
+               and start_b + 0.4 <= t <= t0b + 5.5]
+        expected = (t0b + 5.5 - start_b - 0.4) * 1000.0 / status_cycle_ms
         check(abs(len(sel) - expected) <= 1.5,
-              f"B: node status type {status_type} (DLC {dlc}) sent {len(sel)} times in 4.5 s, expected {expected:.1f}")
+              f"B: node status type {status_type} (DLC {dlc}) sent {len(sel)} times in "
+              f"{t0b + 5.1 - start_b:.1f} s, expected {expected:.1f}")
     bad_status = [d.hex() for (t, i, d) in frames if t >= t0b and i == 1761 and d[:1] == b"\x06" and len(d) not in (5, 7)]
     check(not bad_status, f"B: every node status message has the spec's length ({bad_status[:3]})")
     # Node-specific responses, on node 1's channel 1761, addressed back to node 145 (byte 1).
@@ -429,24 +437,28 @@ def main():
         check(len(sel) > 20 and gap_ms < consumer_timeout_ms,
               f"B: CAN-FIX {m.name} ({m.arbitration_id.id}) under load: worst gap {gap_ms:.0f} ms < the "
               f"300 ms consumer timeout over {len(sel)} frames")
+    # Values from 3.3 s of node B's own time (its first frame) for 1.5 s, as for A.
+    window_b = (start_b + 3.3, start_b + 4.8)
     worst_b = {"pitch": 0.0, "roll": 0.0, "heading": 0.0}
-    flags_b = 0
+    flags_b = []
     for ident, sig, key in ((384, "PitchAngle", "pitch"), (385, "RollAngle", "roll"), (389, "Heading", "heading")):
-        for (t, d) in [x for x in own(frames, ident, 1, 5) if t0b + 4.0 <= x[0] <= t0b + 5.5][::2]:
+        for (t, d) in [x for x in own(frames, ident, 1, 5) if window_b[0] <= x[0] <= window_b[1]][::2]:
             v = decode(fix_db, ident, d)
             worst_b[key] = max(worst_b[key], angle_error(v[sig], truth[key]))
-            flags_b += v["Quality"] + v["Failure"]
+            if v["Quality"] or v["Failure"]:
+                flags_b.append((ident, round(t - start_b, 2), int(v["Quality"]), int(v["Failure"])))
     results["B_worst_error_deg"] = {k: round(v, 3) for k, v in worst_b.items()}
     check(worst_b["pitch"] < 0.5 and worst_b["roll"] < 0.5 and worst_b["heading"] < 1.5,
           f"B: CAN-FIX pitch/roll/heading match the truth (worst {worst_b})")
-    check(flags_b == 0, "B: quality and failure bits clear while the solution is valid")
+    check(not flags_b, "B: quality and failure bits clear while the solution is valid"
+          + (f" ({len(flags_b)} not: (ID, node time s, quality, failure) {flags_b[:8]})" if flags_b else ""))
     # Body rates (gyro): at rest each is the gyro noise less the AHRS's bias estimate, near 0:
     # the simulated turn-on bias (up to 0.2 deg/s, only partly estimated 4 s after start) + 4 sigma
     # of noise (0.07 deg/s rms at 100 Hz) + the 0.1 deg/s resolution bound it by 0.6 deg/s. Signs
     # and scale are tests/can_publisher's (BodyRatesGoOutBiasCorrectedOnlyWhenAGyroIsFitted).
     worst_rate, rate_flags, rate_frames = 0.0, 0, 0
     for ident, sig in ((1024, "PitchRate"), (1025, "RollRate"), (1026, "YawRate")):
-        for (t, d) in [x for x in own(frames, ident, 1, 5) if t0b + 4.0 <= x[0] <= t0b + 5.5]:
+        for (t, d) in [x for x in own(frames, ident, 1, 5) if window_b[0] <= x[0] <= window_b[1]]:
             v = decode(fix_db, ident, d)
             worst_rate = max(worst_rate, abs(v[sig]))
             rate_flags += v["Quality"] + v["Failure"]
