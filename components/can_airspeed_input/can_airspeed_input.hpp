@@ -1,11 +1,16 @@
-// can_airspeed_input: the airspeed port fed by CANaerospace true-airspeed frames from the bus
-// (dbc/strapdown-canaerospace.dbc's TrueAirspeed, ID 316: FLOAT m/s, the spec's type; the spec's
-// air data computer sends it every 100 ms).
+// can_airspeed_input: the airspeed port fed by true-airspeed frames from the bus, in the node's
+// CAN profile (the DBCs' TrueAirspeed):
+// - CANaerospace 316: FLOAT m/s, the spec's type; the spec's air data computer sends it every
+//   100 ms. Used when the service code is 0 (the sender's "data good").
+// - CAN-FIX 397 (0x18D): UINT 0.1 kn, 0-999.9, from any node; the spec asks airspeed no slower
+//   than twice a second. Used when the status has neither Quality nor Failure set (the spec: "an
+//   alternate means ... should be used") and Meta is 0 (1 and 2 are the parameter's Min and Max,
+//   not the value: counted as `meta` and ignored, not as errors); index 0 (TAS has one).
 //
-// A DLC other than 8, a data type other than FLOAT, a non-zero service code (the sender says the
-// data is not good), a non-finite or out-of-range value (below 0 or above 350 m/s) is counted and
-// ignored. A value is fresh for kFreshS after its frame; after that the port has none (the AHRS
-// falls back to ahrs.airspeed_kt, or to no airspeed), and the loss is counted once.
+// A DLC other than the DBC's, a data type (CAN-FIX: an index) other than the one expected, a
+// sender's "not good", a non-finite or out-of-range value (below 0 or above 350 m/s) is counted
+// and ignored. A value is fresh for fresh_s() after its frame; after that the port has none (the
+// AHRS falls back to ahrs.airspeed_kt, or to no airspeed), and the loss is counted once.
 #pragma once
 
 #include <cstdint>
@@ -20,23 +25,30 @@ namespace strapdown {
 struct CanAirspeedCounters {
   std::uint32_t accepted = 0;
   std::uint32_t wrong_length = 0;
-  std::uint32_t wrong_type = 0;
-  std::uint32_t not_good = 0;      // service code != 0
+  std::uint32_t wrong_type = 0;    // CANaerospace: not FLOAT; CAN-FIX: an index other than 0
+  std::uint32_t not_good = 0;      // CANaerospace: service code != 0; CAN-FIX: Quality or Failure set
   std::uint32_t out_of_range = 0;  // non-finite, < 0 or > kMaxM_s
+  std::uint32_t meta = 0;          // CAN-FIX: a meta value (Min, Max), not the airspeed; not an error
   std::uint32_t losses = 0;        // times a fresh airspeed went stale
 };
 
 class CanAirspeedInput final : public AirspeedPort, public CanDataConsumer {
  public:
-  static constexpr std::uint32_t kTrueAirspeedId = can::cas::TrueAirspeed::kFrameId;
-  static constexpr double kFreshS = 1.0;   // ten of the spec's 100 ms frames missed
+  static constexpr std::uint32_t kCanaerospaceId = can::cas::TrueAirspeed::kFrameId;
+  static constexpr std::uint32_t kCanfixId = can::fix::TrueAirspeed::kFrameId;
+  static constexpr double kCanaerospaceFreshS = 1.0;  // ten of the spec's 100 ms frames missed
+  static constexpr double kCanfixFreshS = 1.5;        // three of the slowest allowed (2 Hz) missed
   static constexpr double kMaxM_s = 350.0;
 
   // clock: when frames arrive and when the AHRS asks (the node's schedule clock).
-  explicit CanAirspeedInput(ClockPort& clock) : clock_(clock) {}
+  explicit CanAirspeedInput(ClockPort& clock, can::Profile profile = can::Profile::kCanaerospace)
+      : clock_(clock), profile_(profile) {}
 
   bool consume(const CanFrame& frame) override;
   bool latest_m_s(double& out) override;
+
+  std::uint32_t id() const { return profile_ == can::Profile::kCanfix ? kCanfixId : kCanaerospaceId; }
+  double fresh_s() const { return profile_ == can::Profile::kCanfix ? kCanfixFreshS : kCanaerospaceFreshS; }
 
   using Counters = CanAirspeedCounters;
   const Counters& counters() const { return counters_; }
@@ -45,7 +57,12 @@ class CanAirspeedInput final : public AirspeedPort, public CanDataConsumer {
   }
 
  private:
+  // The frame's airspeed in m/s, or false with the reason counted.
+  bool decode_canaerospace(const CanFrame& f, double& tas_m_s);
+  bool decode_canfix(const CanFrame& f, double& tas_m_s);
+
   ClockPort& clock_;
+  can::Profile profile_;
   double tas_m_s_ = 0.0;
   TimeNs received_ns_ = 0;
   bool have_ = false;  // a value arrived and has not yet gone stale

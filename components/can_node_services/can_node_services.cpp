@@ -45,8 +45,8 @@ void CanNodeServices::respond(const CanFrame& response) {
 std::span<const std::uint32_t> CanNodeServices::requests_consumed(can::Profile profile) {
   static constexpr std::array<std::uint32_t, 1> kCanaerospace{can::kServiceRequestId};
   static constexpr auto kCanfix = [] {
-    std::array<std::uint32_t, 255> ids{};
-    for (std::uint32_t n = 1; n <= 255; ++n) ids[n - 1] = can::kCanfixNodeSpecificBase + n;
+    std::array<std::uint32_t, kCanfixRequestIdCount> ids{};
+    for (std::uint32_t n = 1; n <= kCanfixRequestIdCount; ++n) ids[n - 1] = can::kCanfixNodeSpecificBase + n;
     return ids;
   }();
   if (profile == can::Profile::kCanfix) return kCanfix;

@@ -72,6 +72,7 @@ class CanNodeServices final : public Runnable {
   // The CAN IDs the node services take from the bus for a profile: CANaerospace channel 0's
   // request ID; CAN-FIX every other node's node-specific channel (1761-2015).
   static std::span<const std::uint32_t> requests_consumed(can::Profile profile);
+  static constexpr std::size_t kCanfixRequestIdCount = 255;  // 1760 + node ID 1-255
 
   struct Counters {
     std::uint32_t ids_answered = 0;

@@ -246,6 +246,11 @@ def main():
         fix_requests[name] = time.time()
         cansend(frame)
         time.sleep(0.12)
+    # CAN-FIX true airspeed (0x18D) from an air data node 48: good (146.8 kn), quality set, its
+    # Max (meta 2), too short. Node B's sensors are simulated, so it counts them only.
+    for frame in ("18D#300000BC05", "18D#300002BC05", "18D#300020BC05", "18D#300000BC"):
+        cansend(frame)
+        time.sleep(0.05)
     rc_b = node_b.wait(timeout=120)
     rc_c = node_c.wait(timeout=120)
     time.sleep(0.3)
@@ -372,6 +377,11 @@ def main():
     node_b_out = open("/tmp/node-b.out").read()
     check("real time: SCHED_FIFO priority 50" in node_b_out and "real time: memory locked" in node_b_out,
           "B: the node ran SCHED_FIFO with its memory locked (as configured)")
+    tas_line = [line.strip() for line in node_b_out.splitlines() if "CAN airspeed input" in line]
+    results["B_can_airspeed"] = tas_line[-1] if tas_line else ""
+    check(bool(tas_line) and "(TAS, 397): 1 frames; rejected 2 (length 1, type 0, not good 1, range 0); meta 1;" in tas_line[-1]
+          and "counted only" in tas_line[-1],
+          f"B: CAN-FIX true airspeed frames counted by reason ({results['B_can_airspeed']})")
     for m in fix_db.frames:
         if int(m.cycle_time or 0) == 0 or m.arbitration_id.id >= 1760:
             continue  # received requests; node status is checked per status type below

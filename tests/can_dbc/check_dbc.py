@@ -103,6 +103,15 @@ def main():
     d = fix.decode(bytes.fromhex("8100022EFB"))
     check(float(d["NodeId"].phys_value) == 129 and float(d["Quality"].phys_value) == 1
           and abs(float(d["PitchAngle"].phys_value) + 12.34) < 1e-9, "CAN-FIX example decodes wrongly")
+    # CAN-FIX true airspeed (received, 0x18D): node 48, index 0, status good, 146.8 kn (UINT 0.1 kn,
+    # little-endian), as tests/can_airspeed_input encodes it; and its Max (meta 2).
+    tas = load(files["canfix"]).frame_by_id(canmatrix.ArbitrationId(397))
+    d = tas.decode(bytes.fromhex("300000BC05"))
+    got = {k: round(float(v.phys_value), 6) for k, v in d.items()}
+    check(got == {"NodeId": 48, "Index": 0, "Annunciate": 0, "Quality": 0, "Failure": 0, "Meta": 0, "TrueAirspeed": 146.8},
+          f"CAN-FIX true airspeed decodes as {got}")
+    d = tas.decode(bytes.fromhex("300020BC05"))
+    check(float(d["Meta"].phys_value) == 2, "CAN-FIX true airspeed: Meta")
     # Calibration over CAN: the status word of a calibration response (state committing, 30 %,
     # 120 samples, 0.3 mG, as the node sent it), and the service codes and states documented.
     resp = load(files["canaerospace"]).frame_by_id(canmatrix.ArbitrationId(129))

@@ -30,14 +30,20 @@ std::optional<CanPositionInput> make_gps(bool wanted, const NodeConfig& config, 
 }  // namespace
 
 std::span<const std::uint32_t> NodeTopology::can_receive_ids(const NodeConfig& config, const CanTopologyPorts& can) {
-  static constexpr std::array<std::uint32_t, 2> kServicesOnly{can::kServiceRequestId, CanAirspeedInput::kTrueAirspeedId};
-  static constexpr std::array<std::uint32_t, 6> kWithGps{can::kServiceRequestId,      CanAirspeedInput::kTrueAirspeedId,
+  static constexpr std::array<std::uint32_t, 2> kServicesOnly{can::kServiceRequestId, CanAirspeedInput::kCanaerospaceId};
+  static constexpr std::array<std::uint32_t, 6> kWithGps{can::kServiceRequestId,      CanAirspeedInput::kCanaerospaceId,
                                                          CanPositionInput::kLatitudeId, CanPositionInput::kLongitudeId,
                                                          CanPositionInput::kHeightId,   CanPositionInput::kUtcId};
-  // CAN-FIX: the node-specific requests of every other node (1761-2015); no GPS input there.
-  if (can::profile_from_name(config.can.profile) == can::Profile::kCanfix) {
-    return CanNodeServices::requests_consumed(can::Profile::kCanfix);
-  }
+  // CAN-FIX: the true airspeed and the node-specific requests of every other node (1761-2015);
+  // no GPS input there.
+  static const std::array<std::uint32_t, 1 + CanNodeServices::kCanfixRequestIdCount> kCanfix = [] {
+    std::array<std::uint32_t, 1 + CanNodeServices::kCanfixRequestIdCount> ids{};
+    ids[0] = CanAirspeedInput::kCanfixId;
+    const std::span<const std::uint32_t> requests = CanNodeServices::requests_consumed(can::Profile::kCanfix);
+    std::copy(requests.begin(), requests.end(), ids.begin() + 1);
+    return ids;
+  }();
+  if (can::profile_from_name(config.can.profile) == can::Profile::kCanfix) return kCanfix;
   if (can::profile_from_name(config.can.profile) != can::Profile::kCanaerospace) return {};
   return can.gps_position ? std::span<const std::uint32_t>(kWithGps) : std::span<const std::uint32_t>(kServicesOnly);
 }
@@ -49,8 +55,9 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
       calibration_over_can_(can_profile_ == can::Profile::kCanaerospace),
       configured_position_(fix_from_config(config.position)),
       gps_(make_gps(calibration_over_can_ && ports.can.gps_position, config, *ports.schedule)),
-      airspeed_(calibration_over_can_ && ports.airspeed == nullptr ? std::optional<CanAirspeedInput>(std::in_place, *ports.schedule)
-                                                                   : std::nullopt),
+      airspeed_(can_profile_ && ports.airspeed == nullptr
+                    ? std::optional<CanAirspeedInput>(std::in_place, *ports.schedule, *can_profile_)
+                    : std::nullopt),
       acquisition_(config.mag, config.acc, config.temp, config.attitude, ports.sensor != nullptr ? &measurement_queue_ : nullptr,
                    ports.sensor != nullptr ? nullptr : ports.recording, sample_queue_,
                    calibration_over_can_ ? &raw_sample_tap_ : nullptr, config.gyro),
@@ -105,9 +112,9 @@ NodeTopology::NodeTopology(const NodeConfig& config, const TopologyPorts& ports)
   publisher_.add_sink(*can_sink, divisor);
   node_services_.emplace(*ports.can.port, *can_publisher_);
   executive_.add_task("can_node_services", *node_services_, b.can_node_services_us);
+  if (airspeed_) node_services_->add_consumer(*airspeed_);
   if (!calibration_over_can_) return;
   if (gps_) node_services_->add_consumer(*gps_);
-  if (airspeed_) node_services_->add_consumer(*airspeed_);
   calibration_service_.emplace(config.monitor, config.attitude, node_id, published_solution_tap_, raw_sample_tap_,
                                compass_heading_tap_, ports.calibration_store);
   node_services_->add_extension(*calibration_service_);

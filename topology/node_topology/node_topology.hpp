@@ -51,7 +51,7 @@ struct CanTopologyPorts {
   // position port (the configured [position] until the first fix); `position` below is unused.
   bool gps_position = false;
   bool measure_latency = false;   // wrap the publisher in a LatencyProbe (sample -> write())
-  // CANaerospace: the bus's true airspeed (316) feeds the AHRS. false: it is consumed and
+  // The bus's true airspeed (CANaerospace 316, CAN-FIX 397) feeds the AHRS. false: it is consumed and
   // counted only -- the node's sensors are simulated or recorded, and an airspeed on the bus now
   // belongs to some other flight than the one they describe.
   bool airspeed_to_ahrs = true;
@@ -70,8 +70,8 @@ struct TopologyPorts {
   // Loaded at start-up by the caller; null: no declination and no field checks (kNoPosition).
   const GeomagneticModel* geomagnetic_model = nullptr;
   PositionPort* position = nullptr;          // null: the configured [position]
-  // The true airspeed for the AHRS; null: the bus's (CANaerospace 316) when there is a CAN port
-  // with the CANaerospace profile, else ahrs.airspeed_kt alone.
+  // The true airspeed for the AHRS; null: the bus's (CANaerospace 316, CAN-FIX 397) when there is
+  // a CAN port, else ahrs.airspeed_kt alone.
   AirspeedPort* airspeed = nullptr;
   CanTopologyPorts can;
   // The service manager (systemd's notify protocol); null: no heartbeat task.
