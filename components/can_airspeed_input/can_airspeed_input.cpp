@@ -4,7 +4,7 @@
 
 namespace strapdown {
 namespace {
-constexpr double kMsPerKnot = 1852.0 / 3600.0;
+constexpr double kM_sPerKnot = 1852.0 / 3600.0;
 
 // Called once the frame's DLC is the DBC's, so every signal of it fits.
 double get(const can::SignalSpec& signal, const CanFrame& f) {
@@ -41,14 +41,14 @@ bool CanAirspeedInput::decode_canfix(const CanFrame& f, double& tas_m_s) {
     return false;
   }
   if (get(Tas::kIndex, f) != 0.0) {
-    ++counters_.wrong_type;
+    ++counters_.wrong_index;
     return false;
   }
   if (get(Tas::kQuality, f) != 0.0 || get(Tas::kFailure, f) != 0.0) {
     ++counters_.not_good;
     return false;
   }
-  tas_m_s = get(Tas::kTrueAirspeed, f) * kMsPerKnot;
+  tas_m_s = get(Tas::kTrueAirspeed, f) * kM_sPerKnot;
   return true;
 }
 

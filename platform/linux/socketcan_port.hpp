@@ -24,7 +24,8 @@ namespace strapdown {
 
 class SocketCanPort final : public CanPort {
  public:
-  static constexpr std::size_t kMaxFilters = 264;  // CAN-FIX: 255 node-specific channels (CAN_RAW_FILTER_MAX is 512)
+  // CAN-FIX: 255 node-specific channels and the true airspeed, 256 (CAN_RAW_FILTER_MAX is 512).
+  static constexpr std::size_t kMaxFilters = 264;
 
   SocketCanPort() = default;
   ~SocketCanPort() override;

@@ -1,12 +1,14 @@
-// can_airspeed_input: CANaerospace true-airspeed frames (316, FLOAT m/s) from the bus as the
-// airspeed the AHRS removes a turn's centripetal acceleration with -- decoding and refusals on
-// the component, and through the production topology on a simulated gentle turn.
+// can_airspeed_input: true-airspeed frames from the bus (CANaerospace 316, FLOAT m/s; CAN-FIX 397,
+// UINT 0.1 kn) as the airspeed the AHRS removes a turn's centripetal acceleration with --
+// decoding and refusals on the component, and through the production topology on a simulated
+// gentle turn.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <bit>
 #include <cmath>
 #include <limits>
+#include <string_view>
 
 #include "components/can_airspeed_input/can_airspeed_input.hpp"
 #include "interfaces/frames.hpp"
@@ -19,7 +21,7 @@ using namespace strapdown;
 using strapdown::testing::MemoryCanPort;
 
 namespace {
-constexpr double kMsPerKnot = 1852.0 / 3600.0;
+constexpr double kM_sPerKnot = 1852.0 / 3600.0;
 
 CanFrame tas_frame(float m_s, std::uint8_t type = can::data_type::kFloat, std::uint8_t service = 0) {
   const auto word = std::bit_cast<std::uint32_t>(m_s);
@@ -116,11 +118,11 @@ TEST(CanAirspeedInput, ACanfixFrameIsTheTrueAirspeedInTenthsOfAKnot) {
   EXPECT_TRUE(in.consume(fix_tas_frame(140.0)));
   double tas = 0.0;
   ASSERT_TRUE(in.latest_m_s(tas));
-  EXPECT_NEAR(tas, 140.0 * kMsPerKnot, 1e-9);
+  EXPECT_NEAR(tas, 140.0 * kM_sPerKnot, 1e-9);
   // The annunciate bit (an alarm limit passed, e.g. above Vne) is still a good value.
   EXPECT_TRUE(in.consume(fix_tas_frame(170.3, 0x01)));
   ASSERT_TRUE(in.latest_m_s(tas));
-  EXPECT_NEAR(tas, 170.3 * kMsPerKnot, 1e-9);
+  EXPECT_NEAR(tas, 170.3 * kM_sPerKnot, 1e-9);
   EXPECT_EQ(in.counters().accepted, 2u);
   EXPECT_EQ(in.rejected(), 0u);
 }
@@ -140,13 +142,14 @@ TEST(CanAirspeedInput, ACanfixFrameFlaggedBadOrNotTheValueChangesNothing) {
   const CanAirspeedCounters& c = in.counters();
   EXPECT_EQ(c.wrong_length, 1u);
   EXPECT_EQ(c.not_good, 2u);
-  EXPECT_EQ(c.wrong_type, 1u);
+  EXPECT_EQ(c.wrong_index, 1u);
+  EXPECT_EQ(c.wrong_type, 0u);
   EXPECT_EQ(c.meta, 1u);
   EXPECT_EQ(c.out_of_range, 1u);
   EXPECT_EQ(in.rejected(), 5u) << "a meta value is not an error";
   double tas = 0.0;
   ASSERT_TRUE(in.latest_m_s(tas));
-  EXPECT_NEAR(tas, 100.0 * kMsPerKnot, 1e-9) << "the last good value stands";
+  EXPECT_NEAR(tas, 100.0 * kM_sPerKnot, 1e-9) << "the last good value stands";
 }
 
 // The spec asks airspeed at least twice a second: a 2 Hz sender that misses one frame keeps it.
@@ -191,6 +194,11 @@ void gentle_turn_with_the_bus_airspeed(const char* profile, CanFrame (*tas_at_kt
   EXPECT_EQ(n.node.can_airspeed()->id(), tas_id);
   const std::span<const std::uint32_t> ids = NodeTopology::can_receive_ids(config, o.can);
   EXPECT_NE(std::find(ids.begin(), ids.end(), tas_id), ids.end()) << "the receive filter passes " << tas_id;
+  if (std::string_view(profile) == "canfix") {
+    // ... and still every node-specific channel, 1761-2015 (the node services' requests).
+    EXPECT_EQ(ids.size(), 256u);
+    for (std::uint32_t id = 1761; id <= 2015; ++id) EXPECT_NE(std::find(ids.begin(), ids.end(), id), ids.end()) << id;
+  }
 
   struct Sink final : SolutionSinkPort {
     void publish(const AttitudeSolution& s, const NodeStatus&) override { latest = s; }
@@ -236,7 +244,7 @@ void gentle_turn_with_the_bus_airspeed(const char* profile, CanFrame (*tas_at_kt
 
 TEST(CanAirspeedInput, TheBusAirspeedReachesTheAhrsThroughTheTopologyAndKeepsAGentleTurnsBank) {
   gentle_turn_with_the_bus_airspeed(
-      "canaerospace", [](double kt) { return tas_frame(static_cast<float>(kt * kMsPerKnot)); }, 0.1);
+      "canaerospace", [](double kt) { return tas_frame(static_cast<float>(kt * kM_sPerKnot)); }, 0.1);
 }
 
 // CAN-FIX at the spec's slowest airspeed rate, twice a second.
@@ -270,7 +278,7 @@ TEST(CanAirspeedInput, WithSimulatedSensorsTheBusAirspeedIsCountedButNotGivenToT
     const TimeNs t_ns = static_cast<TimeNs>(i) * 10'000'000;
     clock.set_ns(t_ns);
     // A foreign air data computer says 200 kt: taken, this turn's bank would be 11 deg wrong.
-    if (i % 10 == 0) can.inbox.push_back(tas_frame(static_cast<float>(200.0 * kMsPerKnot)));
+    if (i % 10 == 0) can.inbox.push_back(tas_frame(static_cast<float>(200.0 * kM_sPerKnot)));
     n.node.executive().run_frame(t_ns);
     const double t_s = to_seconds(sink.latest.time_ns);
     if (t_s < 20.0 || !sink.latest.attitude_valid) continue;

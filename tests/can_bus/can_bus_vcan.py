@@ -15,7 +15,8 @@ that log, and decode values with python3-canmatrix per dbc/*.dbc:
      error frame is counted in the status frame; `ip link set vcan0 down` / `up`: the node keeps
      running and resumes sending.
   B  CAN-FIX node 1, 6 s: the same rate and value checks with quality/failure bits clear, and
-     `strapdown monitor --can vcan0` decoding the live bus per the CAN-FIX DBC.
+     `strapdown monitor --can vcan0` decoding the live bus per the CAN-FIX DBC; four true
+     airspeed frames (397: good, quality set, meta, short) counted by reason.
   C  (alongside B) CANaerospace node 2, run A's arguments but 6 s instead of 16 s, under an
      LD_PRELOAD allocation counter: A and C allocate the same number of times, so the steady
      state allocates nothing (A's IDS/TIS/flood/down-up included).
@@ -88,6 +89,29 @@ def sh(*cmd):
 
 def cansend(frame):
     sh("cansend", "vcan0", frame)
+
+
+def send_raw(frames):
+    """Frames (id, data) from this process on one raw socket: no cansend process start per frame
+    (each is seconds in the emulated guest when the host is busy)."""
+    s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+    s.bind(("vcan0",))
+    for ident, data in frames:
+        s.send(struct.pack("=IB3x8s", ident, len(data), data.ljust(8, b"\0")))
+    s.close()
+
+
+def wait_for_first_frame(log, ident_hex, node_hex, timeout_s):
+    """Wall-clock time when candump's log first shows our node's frame on ident (the node's start:
+    it publishes from its first cycle), or None."""
+    end = time.time() + timeout_s
+    needle = f" {ident_hex}#{node_hex}"
+    while time.time() < end:
+        with open(log) as f:
+            if needle in f.read():
+                return time.time()
+        time.sleep(0.05)
+    return None
 
 
 def inject_bus_off():
@@ -163,10 +187,14 @@ def main():
     dump = subprocess.Popen(["candump", "-L", "-D", "-r", "16777216", "vcan0"], stdout=open(log_a, "w"), stderr=subprocess.DEVNULL)
     time.sleep(0.5)
     env_a = dict(env, LD_PRELOAD=a.alloc_lib, STRAPDOWN_ALLOC_COUNT_FILE="/tmp/alloc-a")
-    t0 = time.time()
+    t_start_a = time.time()
     node_a = subprocess.Popen([a.strapdown] + common + ["--node-id", "1", "--duration", "16"], env=env_a,
                               stdout=open("/tmp/node-a.out", "w"), stderr=subprocess.STDOUT)
     events = {}
+    # The disturbances are scheduled from the node's start (its first pitch frame, 311 = 0x137),
+    # not the process start: in the emulated guest on a busy host that took up to 1.8 s.
+    seen = wait_for_first_frame(log_a, "137", "01", 20.0)
+    t0 = seen if seen is not None else t_start_a
 
     def at(t):
         delay = t0 + t - time.time()
@@ -225,6 +253,8 @@ def main():
                               stdout=open("/tmp/node-b.out", "w"), stderr=subprocess.STDOUT)
     node_c = subprocess.Popen([a.strapdown] + common + ["--node-id", "2", "--duration", "06"], env=env_c,
                               stdout=open("/tmp/node-c.out", "w"), stderr=subprocess.STDOUT)
+    # B's schedule from its start (its first CAN-FIX pitch frame, 384 = 0x180), as A's.
+    wait_for_first_frame(log_a, "180", "01", 20.0)
     time.sleep(1.5)
     burners = [subprocess.Popen(["python3", "-c", "while True: pass"]) for _ in range(os.cpu_count() or 1)]
     time.sleep(1.5)
@@ -248,9 +278,9 @@ def main():
         time.sleep(0.12)
     # CAN-FIX true airspeed (0x18D) from an air data node 48: good (146.8 kn), quality set, its
     # Max (meta 2), too short. Node B's sensors are simulated, so it counts them only.
-    for frame in ("18D#300000BC05", "18D#300002BC05", "18D#300020BC05", "18D#300000BC"):
-        cansend(frame)
-        time.sleep(0.05)
+    results["B_running_at_tas"] = node_b.poll() is None
+    send_raw([(0x18D, bytes.fromhex("300000BC05")), (0x18D, bytes.fromhex("300002BC05")),
+              (0x18D, bytes.fromhex("300020BC05")), (0x18D, bytes.fromhex("300000BC"))])
     rc_b = node_b.wait(timeout=120)
     rc_c = node_c.wait(timeout=120)
     time.sleep(0.3)
@@ -267,8 +297,8 @@ def main():
     # process start: that took 0.56 s in the guest on a quiet host, 1.25 s on a loaded one.
     own_a = [t for (t, i, d) in frames if i in (311, 312, 321, 1069) and len(d) == 8 and d[0] == 1]
     node_start = own_a[0] if own_a else t0
-    results["A_first_frame_after_start_s"] = round(node_start - t0, 3)
-    print(f"measured A: first frame {node_start - t0:.2f} s after the process start", flush=True)
+    results["A_first_frame_after_start_s"] = round(node_start - t_start_a, 3)
+    print(f"measured A: first frame {node_start - t_start_a:.2f} s after the process start", flush=True)
     check(rc_a == 0, f"A: node exited {rc_a} after IDS/TIS/random/flood/bus-off/down-up")
     # Node A has no gyro: the body-rate frames (303-305) are not sent at all.
     gyro_only = {303, 304, 305}
@@ -297,6 +327,7 @@ def main():
     worst = {"pitch": 0.0, "roll": 0.0, "heading": 0.0}
     bad_codes = []
     first_valid = {}
+    decoded_a = {}
     for ident, sig, key in ((311, "BodyPitchAngle", "pitch"), (312, "BodyRollAngle", "roll"),
                             (321, "HeadingAngle", "heading"), (1069, "MagneticHeading", "heading")):
         for (t, d) in own(frames, ident, 1, 8):
@@ -304,6 +335,7 @@ def main():
                 first_valid[ident] = round(t - node_start, 2)
                 break
         sel = own(value_window, ident, 1, 8)
+        decoded_a[ident] = len(sel[::3])
         for (t, d) in sel[::3]:
             v = decode(cas_db, ident, d)
             worst[key] = max(worst[key], angle_error(v[sig], truth[key]))
@@ -312,9 +344,10 @@ def main():
     results["A_worst_error_deg"] = {k: round(v, 3) for k, v in worst.items()}
     results["A_first_valid_node_s"] = first_valid
     print(f"measured A: first valid frame per ID at node time {first_valid} s", flush=True)
+    check(all(n >= 10 for n in decoded_a.values()), f"A: at least 10 decoded frames per value ID ({decoded_a})")
     check(worst["pitch"] < 0.5 and worst["roll"] < 0.5, f"A: pitch/roll within 0.5 deg of truth (worst {worst})")
     check(worst["heading"] < 1.5, f"A: heading within 1.5 deg of truth (worst {worst['heading']:.3f})")
-    check(len(sel) > 10 and not bad_codes, f"A: service code 0 on every decoded pitch/roll/heading frame "
+    check(not bad_codes, f"A: service code 0 on every decoded pitch/roll/heading frame "
           f"from 3.3 s of node time ({len(bad_codes)} not: (ID, node time s, code) {bad_codes[:8]})")
     # IDS answers and their response time (request and response both time-stamped by candump's socket).
     requests = [(t, d) for (t, i, d) in frames if i == 128]
@@ -379,9 +412,11 @@ def main():
           "B: the node ran SCHED_FIFO with its memory locked (as configured)")
     tas_line = [line.strip() for line in node_b_out.splitlines() if "CAN airspeed input" in line]
     results["B_can_airspeed"] = tas_line[-1] if tas_line else ""
-    check(bool(tas_line) and "(TAS, 397): 1 frames; rejected 2 (length 1, type 0, not good 1, range 0); meta 1;" in tas_line[-1]
+    check(results["B_running_at_tas"] and bool(tas_line)
+          and "(TAS, 397): 1 frames; rejected 2 (length 1, type 0, index 0, not good 1, range 0); meta 1;" in tas_line[-1]
           and "counted only" in tas_line[-1],
-          f"B: CAN-FIX true airspeed frames counted by reason ({results['B_can_airspeed']})")
+          f"B: CAN-FIX true airspeed frames counted by reason (node running when sent: {results['B_running_at_tas']}; "
+          f"{results['B_can_airspeed']})")
     for m in fix_db.frames:
         if int(m.cycle_time or 0) == 0 or m.arbitration_id.id >= 1760:
             continue  # received requests; node status is checked per status type below
@@ -448,16 +483,20 @@ def main():
               f"B: CAN-FIX {m.name} ({m.arbitration_id.id}) under load: worst gap {gap_ms:.0f} ms < the "
               f"300 ms consumer timeout over {len(sel)} frames")
     # Values from 3.3 s of node B's own time (its first frame) for 1.5 s, as for A.
-    window_b = (start_b + 3.3, start_b + 4.8)
+    window_b = (start_b + 3.3, min(start_b + 4.8, fix_requests["disable"]))  # before 389 is disabled
     worst_b = {"pitch": 0.0, "roll": 0.0, "heading": 0.0}
     flags_b = []
+    decoded_b = {}
     for ident, sig, key in ((384, "PitchAngle", "pitch"), (385, "RollAngle", "roll"), (389, "Heading", "heading")):
-        for (t, d) in [x for x in own(frames, ident, 1, 5) if window_b[0] <= x[0] <= window_b[1]][::2]:
+        sel_b = [x for x in own(frames, ident, 1, 5) if window_b[0] <= x[0] <= window_b[1]][::2]
+        decoded_b[ident] = len(sel_b)
+        for (t, d) in sel_b:
             v = decode(fix_db, ident, d)
             worst_b[key] = max(worst_b[key], angle_error(v[sig], truth[key]))
             if v["Quality"] or v["Failure"]:
                 flags_b.append((ident, round(t - start_b, 2), int(v["Quality"]), int(v["Failure"])))
     results["B_worst_error_deg"] = {k: round(v, 3) for k, v in worst_b.items()}
+    check(all(n >= 5 for n in decoded_b.values()), f"B: at least 5 decoded frames per value ID ({decoded_b})")
     check(worst_b["pitch"] < 0.5 and worst_b["roll"] < 0.5 and worst_b["heading"] < 1.5,
           f"B: CAN-FIX pitch/roll/heading match the truth (worst {worst_b})")
     check(not flags_b, "B: quality and failure bits clear while the solution is valid"

@@ -21,7 +21,7 @@ strapdown_fuzzer(sensors_csv DEPENDS strapdown_linux)
 strapdown_fuzzer(node_config DEPENDS node_config)
 strapdown_fuzzer(calibration_store DEPENDS calibration_store)
 strapdown_fuzzer(candump_log DEPENDS strapdown_linux)
-strapdown_fuzzer(can_receive DEPENDS can_calibration_service can_node_services can_position_input can_publisher strapdown_sim)
+strapdown_fuzzer(can_receive DEPENDS can_airspeed_input can_calibration_service can_node_services can_position_input can_publisher strapdown_sim)
 
 # Regenerates the calibration_store seeds: calibration_store_seeds tests/fuzz/corpus/calibration_store
 add_executable(calibration_store_seeds calibration_store_seeds.cpp)

@@ -1,17 +1,19 @@
 // Fuzz target: the CAN receive path -- every frame the node consumes (node service requests:
-// IDS, TIS, the calibration and swing services 100-106; GPS latitude/longitude/height; UTC), for both
-// profiles. Input: a sequence of 11-byte records (id lo, id hi, dlc, 8 data bytes).
+// IDS, TIS, the calibration and swing services 100-106; GPS latitude/longitude/height; UTC; the
+// true airspeed, CANaerospace 316 and CAN-FIX 397), for both profiles. Input: a sequence of 11-byte records (id lo, id hi, dlc, 8 data bytes).
 // Invariants beyond "no crash":
 //   - a calibration request answered with a non-zero result code never changes the state;
 //   - a node that is not at rest never leaves idle, whatever it is sent;
 //   - every published interval stays within [frame period, 32767 ms];
 //   - the position, when valid, is finite and on the globe;
+//   - the airspeed, when there is one, is finite and within 0-350 m/s;
 //   - the CAN-FIX profile answers nothing.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
 
+#include "components/can_airspeed_input/can_airspeed_input.hpp"
 #include "components/can_calibration_service/can_calibration_service.hpp"
 #include "components/can_node_services/can_node_services.hpp"
 #include "components/can_position_input/can_position_input.hpp"
@@ -25,11 +27,11 @@ using namespace strapdown;
 namespace {
 
 // The IDs the node consumes, so most records hit a real decoder; other IDs still get through.
-constexpr std::uint32_t kConsumed[] = {128, 316, 1036, 1037, 1038, 1200};
+constexpr std::uint32_t kConsumed[] = {128, 316, 397, 1036, 1037, 1038, 1200};
 
 struct Node {
   explicit Node(can::Profile profile, bool at_rest) : publisher(profile, 1, port, clock, 10 * kNsPerMs),
-                                                      services(port, publisher) {
+                                                      services(port, publisher), airspeed(clock, profile) {
     solution.attitude_valid = solution.heading_valid = at_rest;
     solution.acc_g = {0, 0, at_rest ? -1.0 : -1.2};
     solution.flags = at_rest ? 0 : flag::kAccelGate;
@@ -40,6 +42,7 @@ struct Node {
     PositionFix configured;
     position = std::make_unique<CanPositionInput>(configured, 2027.0, clock);
     services.add_consumer(*position);
+    services.add_consumer(airspeed);
     services.add_extension(*calibration);
   }
   NodeConfig config;
@@ -47,6 +50,7 @@ struct Node {
   testing::MemoryCanPort port;
   CanPublisher publisher;
   CanNodeServices services;
+  CanAirspeedInput airspeed;
   AttitudeSolution solution;
   SensorSample sample;
   PublishedSolutionTapQueue solution_tap;  // fed every frame, as output_publisher and
@@ -104,6 +108,10 @@ void drive(Node& n, const std::uint8_t* data, std::size_t size, bool at_rest, bo
     FUZZ_CHECK(std::isfinite(fix.lat_deg) && std::abs(fix.lat_deg) <= 90.0, "latitude %g", fix.lat_deg);
     FUZZ_CHECK(std::isfinite(fix.lon_deg) && fix.lon_deg >= -180.0 && fix.lon_deg <= 360.0, "longitude %g", fix.lon_deg);
     FUZZ_CHECK(std::isfinite(fix.alt_m), "height %g", fix.alt_m);
+  }
+  double tas_m_s = 0.0;
+  if (n.airspeed.latest_m_s(tas_m_s)) {
+    FUZZ_CHECK(std::isfinite(tas_m_s) && tas_m_s >= 0.0 && tas_m_s <= CanAirspeedInput::kMaxM_s, "airspeed %g m/s", tas_m_s);
   }
   n.port.sent.clear();
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 
 namespace strapdown {
 namespace {
@@ -40,6 +41,7 @@ std::span<const std::uint32_t> NodeTopology::can_receive_ids(const NodeConfig& c
     std::array<std::uint32_t, 1 + CanNodeServices::kCanfixRequestIdCount> ids{};
     ids[0] = CanAirspeedInput::kCanfixId;
     const std::span<const std::uint32_t> requests = CanNodeServices::requests_consumed(can::Profile::kCanfix);
+    assert(requests.size() == CanNodeServices::kCanfixRequestIdCount);
     std::copy(requests.begin(), requests.end(), ids.begin() + 1);
     return ids;
   }();

@@ -115,8 +115,9 @@ class NodeTopology {
   NodeTopology& operator=(const NodeTopology&) = delete;
 
   // The CAN IDs this wiring consumes from the bus (the receive filter of a SocketCAN port, opened
-  // before the node is built): CANaerospace node service requests, and with the GPS input the
-  // position and UTC frames; none with CAN-FIX.
+  // before the node is built): CANaerospace node service requests and the true airspeed (316),
+  // and with the GPS input the position and UTC frames; CAN-FIX the true airspeed (397) and the
+  // node-specific requests of every node (1761-2015).
   static std::span<const std::uint32_t> can_receive_ids(const NodeConfig& config, const CanTopologyPorts& can);
 
   bool add_sink(SolutionSinkPort& sink, int divisor) { return publisher_.add_sink(sink, divisor); }

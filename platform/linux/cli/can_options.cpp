@@ -100,10 +100,10 @@ void CanNode::report(std::FILE* out, const NodeTopology& node) const {
   if (const CanAirspeedInput* airspeed = node.can_airspeed(); airspeed != nullptr) {
     const CanAirspeedCounters& a = n.can_airspeed;
     std::fprintf(out,
-                 "  CAN airspeed input (TAS, %u): %u frames; rejected %u (length %u, type %u, not good %u, range %u); "
-                 "meta %u; lost %u times; %s\n",
-                 airspeed->id(), a.accepted, airspeed->rejected(), a.wrong_length, a.wrong_type, a.not_good,
-                 a.out_of_range, a.meta, a.losses,
+                 "  CAN airspeed input (TAS, %u): %u frames; rejected %u (length %u, type %u, index %u, not good %u, "
+                 "range %u); meta %u; lost %u times; %s\n",
+                 airspeed->id(), a.accepted, airspeed->rejected(), a.wrong_length, a.wrong_type, a.wrong_index,
+                 a.not_good, a.out_of_range, a.meta, a.losses,
                  node.can_airspeed_feeds_ahrs() ? "feeds the AHRS" : "counted only (simulated or recorded sensors)");
   }
 }
