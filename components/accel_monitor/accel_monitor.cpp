@@ -119,7 +119,6 @@ AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
   // limit the line starts again, and until it can rule out a gentle turn the outputs are held off.
   if (!gates_.heading_rate_quiet(s.heading_rate_deg_s, rate_noise_limit_deg_s_)) restart_line(s.time_ns, true);
   sustained_rate_.update(s.time_ns, Eigen::Matrix<double, 1, 1>(change_deg));
-  period_s_ = period_s_ > 0.0 ? period_s_ + (dt_s - period_s_) / 64.0 : dt_s;
   const double span_s = sustained_rate_.span_s();
   // The heading's noise, measured where a slope feels it: at low frequency. The newest sample's
   // distance from the line, averaged over blocks of 0.5 s: for noise of density N (deg^2 s) a
@@ -163,7 +162,7 @@ AccelMonitor::GentleTurn AccelMonitor::gentle_turn(const AttitudeSolution& s) {
   if (noise_time_s_ < kNoiseMeasured_s) return GentleTurn::kQuiet;
   if (cannot_defend_) return GentleTurn::kTurning;
   // Not a line yet after a turn: held off.
-  if (span_s < 3.0 * period_s_) return resolving_after_turn_ ? GentleTurn::kResolving : GentleTurn::kQuiet;
+  if (sustained_rate_.samples() < 4) return resolving_after_turn_ ? GentleTurn::kResolving : GentleTurn::kQuiet;
   // The slope's noise from the heading's: noise of density N gives an exponentially weighted
   // slope variance N / (4 tau^3), and a line through a span S shorter than that 12 N / S^3.
   // Judged in squares: no square root a sample.

@@ -90,7 +90,6 @@ class AccelMonitor final : public Runnable {
   double block_sum_deg_ = 0.0;  // the block being filled: sum of distances from the line,
   long block_samples_ = 0;      // its samples
   double block_s_ = 0.0;        // and its length, s
-  double period_s_ = 0.0;            // the learnt sample period, s
   bool in_gentle_turn_ = false;        // the gate closed by the line's slope (ends at half the limit)
   bool resolving_after_turn_ = false;  // the line restarted (a turn, a gap) and not yet able to rule out a gentle turn
   TimeNs restarted_ns_ = 0;            // the line's last restart by a turn

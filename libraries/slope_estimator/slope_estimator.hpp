@@ -37,6 +37,7 @@ class SlopeEstimator {
   double weight() const { return s0_; }  // sum of weights: about rate x tau once settled
   // Seconds of samples since the last (re)start.
   double span_s() const { return started_ ? to_seconds(last_ns_ - start_ns_) : 0.0; }
+  long samples() const { return started_ ? count_ : 0; }  // since the last (re)start
 
  private:
   double tau_s_;
