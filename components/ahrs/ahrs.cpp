@@ -26,6 +26,13 @@ constexpr double kTurnRateTau_s = 1.0;
 // before the rate about the vertical says "turn".
 constexpr double kTiltRateTau_s = 1.0;
 constexpr double kTiltRateTolerance_dps = 1.0;
+// The gyro's rate moving away from its 2 s mean by this much, while aligning: the body is moving and
+// the compass-only solution lags it (0.6 deg at 0.2 s of lag) -- vibration's lines are far
+// below it after the 0.05 s low-pass, a roll-in at 3 deg/s or more is above it.
+constexpr double kGyroFastTau_s = 0.05;
+constexpr double kGyroStillTau_s = 2.0;
+constexpr double kGyroSteady_s = 2.0;
+constexpr double kAligningMotion_dps = 3.0;
 constexpr double kSustainedTurnTau_s = 10.0;
 constexpr double kLateralTiltTolerance_rad = 1.0 * kRadPerDeg;
 constexpr double kCompassAgreeShare = 0.5;
@@ -424,6 +431,30 @@ void Ahrs::process(AttitudeSolution& s) {
   // the aircraft turns.
   const Eigen::Vector3d gyro_rad_s = s.gyro_dps * kRadPerDeg;
   const Eigen::Vector3d rate = gyro_rad_s - bias_rad_s();
+  // While aligning, the compass-only solution is published, and its tilt is the accelerometer's
+  // about 0.2 s late (its low-pass stages) and blind to a coordinated roll: a sensor picked up and
+  // tilted at 30 deg/s was published valid 8-16 deg off before any gate saw it (independently
+  // generated hand-held motion, tests/independent_flight --plan bench), and a roll-in passes for
+  // its first 0.5 s. The gyro sees the motion at once, whatever its unknown bias: its rate over
+  // 0.05 s against its rate while last still (over 2 s, not updated while moving -- it would take
+  // the motion in and see motion for seconds after it). Beyond kAligningMotion_dps the fallback is
+  // invalid, held as for a turn. A rate that has stayed steady for kGyroSteady_s (a start-up in
+  // motion, a steady turn) becomes the new "still": the turn gates judge a steady turn.
+  if (!gyro_lp_started_) {
+    gyro_fast_lp_rad_s_ = gyro_still_lp_rad_s_ = gyro_steady_lp_rad_s_ = gyro_rad_s;
+    gyro_lp_started_ = true;
+  }
+  const double motion_rad_s = deg_to_rad(kAligningMotion_dps);
+  gyro_fast_lp_rad_s_ += lowpass_alpha(dt_s, kGyroFastTau_s) * (gyro_rad_s - gyro_fast_lp_rad_s_);
+  gyro_steady_lp_rad_s_ += lowpass_alpha(dt_s, kGyroStillTau_s) * (gyro_rad_s - gyro_steady_lp_rad_s_);
+  gyro_steady_s_ = (gyro_fast_lp_rad_s_ - gyro_steady_lp_rad_s_).norm() > motion_rad_s ? 0.0 : gyro_steady_s_ + dt_s;
+  const bool gyro_moving = (gyro_fast_lp_rad_s_ - gyro_still_lp_rad_s_).norm() > motion_rad_s;
+  if (!gyro_moving) {
+    gyro_still_lp_rad_s_ += lowpass_alpha(dt_s, kGyroStillTau_s) * (gyro_rad_s - gyro_still_lp_rad_s_);
+  } else if (gyro_steady_s_ >= kGyroSteady_s) {
+    gyro_still_lp_rad_s_ = gyro_steady_lp_rad_s_;
+  }
+  const bool moving_while_aligning = !attitude_aligned_ && gyro_moving;
   const Eigen::Quaterniond q_before = attitude();
   const Eigen::Vector3d predicted_down = ahrs::down_in_body(q_before);
   // The true airspeed: the bus's while fresh, else the configured one (0: none).
@@ -552,7 +583,7 @@ void Ahrs::process(AttitudeSolution& s) {
     }
   }
 
-  aligning_turn_hold_s_ = turn_seen_while_aligning ? hold_time_s_ : std::max(0.0, aligning_turn_hold_s_ - dt_s);
+  aligning_turn_hold_s_ = turn_seen_while_aligning || moving_while_aligning ? hold_time_s_ : std::max(0.0, aligning_turn_hold_s_ - dt_s);
 
   // A turn without an airspeed: its centripetal acceleration tilts the accelerometer's vertical
   // across the flight path by up to atan(rate x V_max / g), whatever the turn's speed. Along that

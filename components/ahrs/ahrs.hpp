@@ -117,6 +117,14 @@ class Ahrs final : public Runnable {
   double compass_turn_lp_deg_s_ = 0.0;    // the compass chain's heading rate over 10 s (while aligning)
   double compass_turn_s_ = 0.0;           // time the compass heading rate has been seen (its mean's start)
   double aligning_turn_hold_s_ = 0.0;     // > 0: a turn seen while aligning, the fallback invalid
+  // The gyro's raw rate (bias in) over 0.05 s, over 2 s while last still, and over 2 s always;
+  // the fast rate away from the still one is the body moving, whatever the unknown bias. Not reset
+  // by a restart: they describe the gyro, not the filter.
+  Eigen::Vector3d gyro_fast_lp_rad_s_{0, 0, 0};
+  Eigen::Vector3d gyro_still_lp_rad_s_{0, 0, 0};
+  Eigen::Vector3d gyro_steady_lp_rad_s_{0, 0, 0};
+  double gyro_steady_s_ = 0.0;  // time the fast rate has stayed near the 2 s one
+  bool gyro_lp_started_ = false;
   Eigen::Vector3d gravity_nav_lp_{0, 0, 1};  // the accelerometer's down in the filter's NED, over 10 s
   double aligned_s_ = 0.0;           // gravity-aided time since the last (re)start
   Eigen::Vector3d gravity_innovation_mean_nav_{0, 0, 0};  // the gravity innovation (nav frame), over 5 s

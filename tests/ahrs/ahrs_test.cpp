@@ -499,6 +499,78 @@ TEST(Ahrs, At10HzWithJitterTheStepsAreNotGapsButAHalfSecondIs) {
   EXPECT_FALSE(ahrs.attitude_aligned());
 }
 
+TEST(Ahrs, WhileAligningTheCompassSolutionIsInvalidTheMomentTheGyroSeesTheBodyMove) {
+  // A sensor at rest, then picked up and rolled at 30 deg/s for half a second, before the filter
+  // has aligned: the compass-only solution published meanwhile lags the accelerometer by ~0.2 s
+  // and would be valid and degrees off before the compass chain's gates see it. The gyro sees it:
+  // invalid within 0.03 s, held for monitor.hold_time_s after the motion. Neither the gyro's bias
+  // (unknown while aligning, up to 1.5 deg/s here) nor 1 deg/s of 40 Hz engine vibration sampled
+  // at 100 Hz is taken for motion.
+  NodeConfig config;
+  SolutionQueue in, out;
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+  const Eigen::Vector3d bias_dps{1.5, -1.0, 0.5};
+  auto gyro_at = [&](double t) {
+    return bias_dps + Eigen::Vector3d::Constant(std::sin(2.0 * std::numbers::pi * 40.0 * t));
+  };
+  AttitudeSolution s;
+  double t = 0.0;
+  for (; t < 3.0; t += 0.01) {
+    s = level_solution(t, gyro_at(t));
+    ahrs.process(s);
+    ASSERT_TRUE(s.attitude_valid) << "at rest, t " << t;
+  }
+  ASSERT_FALSE(ahrs.attitude_aligned());
+  const double motion_end_s = 3.5;
+  for (; t < motion_end_s; t += 0.01) {
+    s = level_solution(t, gyro_at(t) + Eigen::Vector3d(30.0, 0.0, 0.0));
+    ahrs.process(s);  // the compass chain has not seen it: its solution says valid
+    if (t > 3.03) {
+      ASSERT_FALSE(s.attitude_valid) << "moving, t " << t;
+      ASSERT_FALSE(s.heading_valid) << "moving, t " << t;
+    }
+  }
+  for (; t < motion_end_s + config.monitor.hold_time_s - 0.05; t += 0.01) {
+    s = level_solution(t, gyro_at(t));
+    ahrs.process(s);
+    ASSERT_FALSE(s.attitude_valid) << "within the hold, t " << t;
+  }
+  for (; t < 8.0; t += 0.01) {
+    s = level_solution(t, gyro_at(t));
+    ahrs.process(s);
+    // the 0.05 s rate's tail (0.12 s to fall under 3 deg/s), then the hold: nothing more
+    if (t > motion_end_s + config.monitor.hold_time_s + 0.15) {
+      ASSERT_TRUE(s.attitude_valid) << "after the hold, t " << t;
+    }
+  }
+  ASSERT_FALSE(ahrs.attitude_aligned()) << "the test is of the aligning fallback";
+}
+
+TEST(Ahrs, AStartUpInMotionIsNotTakenForMotionOnceTheGyroHasStayedSteady) {
+  // Started while turning at 20 deg/s: the first "still" rate is the turn's. Once the rate has
+  // stayed steady (at rest after the turn) it is the new still one, and the compass solution is
+  // passed through again -- not held invalid for as long as the first rate is remembered.
+  NodeConfig config;
+  SolutionQueue in, out;
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+  AttitudeSolution s;
+  double t = 0.0;
+  for (; t < 1.0; t += 0.01) {
+    s = level_solution(t, {0.0, 0.0, 20.5});
+    ahrs.process(s);
+  }
+  bool invalid_after_the_turn = false;
+  for (; t < 12.0; t += 0.01) {
+    s = level_solution(t, {0.0, 0.0, 0.5});
+    ahrs.process(s);
+    if (t < 1.5) invalid_after_the_turn = invalid_after_the_turn || !s.attitude_valid;
+    if (t > 10.0) {
+      ASSERT_TRUE(s.attitude_valid) << t;
+    }
+  }
+  EXPECT_TRUE(invalid_after_the_turn) << "the rate's change after start-up is motion";
+}
+
 TEST(Ahrs, NotAlignedWhileTheCompassChainSeesATurnAtStartUp) {
   // A restart in a coordinated turn: the accelerometer reads level, the compass turn gate is set.
   // The AHRS must not align to "wings level".

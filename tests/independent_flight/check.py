@@ -11,6 +11,8 @@ deg/s/rtHz gyro with up to 0.5 deg/s of bias; 100 Hz with 5 % time-stamp jitter 
     on >= 95 %, attitude within 1.5 deg and heading within 3 deg;
   * coordinated turbulence from the start, or moderate turbulence: never valid and wrong
     (attitude beyond 2 deg or heading beyond 3 deg on a valid sample);
+  * a hand-held IMU (rest, motion about every axis, rest), with a gyro: never valid and wrong by
+    more than 1 deg of attitude or 2 deg of heading;
   * compass-only: heading within 1.5 deg in calm level flight (valid >= 95 %); in a standard-rate
     turn no banked sample (|roll| > 5 deg) valid; never valid and wrong in turbulence.
 The generator itself is checked first: its gyro, integrated, must reproduce its own truth, and its
@@ -57,6 +59,13 @@ CASES = [
      NEVER_WRONG),
     ("ahrs_light_gentle_turn_from_start", "--plan turn --gyro --turn-rate-dps 0.5 --speed-kt 120 --turn-s 600 --turbulence light",
      NEVER_WRONG),
+    # A hand-held IMU (--plan bench: at rest, picked up, turned about every axis at tens of deg/s,
+    # put down): the compass-only solution published while the filter aligns lagged the motion and
+    # was valid 8-16 deg off at its onset; the gyro now sees the motion at once.
+    ("ahrs_bench_285Hz_dip65", "--plan bench --gyro --rate-hz 285.7 --dip-deg 65 --straight-s 10 --seed 51",
+     (0.02, 1.0, 0.02, 2.0, None)),
+    ("ahrs_bench_fast_200Hz_dip70", "--plan bench --gyro --rate-hz 200 --dip-deg 70 --straight-s 10 "
+     "--bench-yaw-rate-dps 90 --bench-tilt-deg 40 --seed 53", (0.02, 1.0, 0.02, 2.0, None)),
     ("compass_level_dip65", "--plan level --dip-deg 65", (0.95, 1.0, 0.95, 1.5, None)),
     ("compass_std_turn_100kt", "--plan turn --turn-rate-dps 3", (0.0, 3.0, 0.0, 3.0, 0.0)),
     ("compass_s_turns_6dps", "--plan s-turns --turn-rate-dps 6 --turn-s 30 --seed 16", (0.0, 3.0, 0.0, 3.0, 0.0)),
@@ -91,13 +100,8 @@ def wrap180(x):
     return (x + 180.0) % 360.0 - 180.0
 
 
-def check_generator(work):
-    """The gyro integrated reproduces the truth; the accelerometer reads the truth's tilt."""
-    d = os.path.join(work, "generator_self_check")
-    os.makedirs(d, exist_ok=True)
-    sensors, truth = generate("--plan turn --gyro --turn-rate-dps 3 --gyro-bias-dps 0 --gyro-noise-dps-rthz 0 "
-                              "--acc-noise-g 0 --acc-bias-g 0 --mag-noise-mG 0 --jitter 0 --straight-s 20 --turn-s 120", d)
-    s, t = rows(sensors), rows(truth)
+def integrated_gyro_worst_deg(s, t):
+    """The generator's gyro integrated from the first truth attitude: its worst distance from the truth."""
 
     def matrix(h, p, r):
         ch, sh, cp, sp, cr, sr = math.cos(h), math.sin(h), math.cos(p), math.sin(p), math.cos(r), math.sin(r)
@@ -126,6 +130,17 @@ def check_generator(work):
         e = max(abs(wrap180(math.degrees(h) - float(t[k]["heading_mag_deg"]))),
                 abs(math.degrees(p) - float(t[k]["pitch_deg"])), abs(wrap180(math.degrees(ro) - float(t[k]["roll_deg"]))))
         worst = max(worst, e)
+    return worst
+
+
+def check_generator(work):
+    """The gyro integrated reproduces the truth; the accelerometer reads the truth's tilt."""
+    d = os.path.join(work, "generator_self_check")
+    os.makedirs(d, exist_ok=True)
+    exact = "--gyro-bias-dps 0 --gyro-noise-dps-rthz 0 --acc-noise-g 0 --acc-bias-g 0 --mag-noise-mG 0 --jitter 0"
+    sensors, truth = generate(f"--plan turn --gyro --turn-rate-dps 3 {exact} --straight-s 20 --turn-s 120", d)
+    s, t = rows(sensors), rows(truth)
+    worst = integrated_gyro_worst_deg(s, t)
     # Steady level flight: the accelerometer's pitch is the truth's (gravity is the only force).
     k = 1000
     ax, ay, az = (float(s[k][c]) for c in ("acc_x_g", "acc_y_g", "acc_z_g"))
@@ -137,7 +152,21 @@ def check_generator(work):
     ok = worst < 0.05 and pitch_error < 0.01 and side_g < 0.01
     print(f"generator self-check: gyro integrated vs truth worst {worst:.4f} deg (< 0.05), accelerometer pitch "
           f"{pitch_error:.4f} deg (< 0.01), side force in the turn {side_g:.4f} g (< 0.01): {'ok' if ok else 'FAILED'}")
-    return ok
+    # The hand-held plan: its fast rotations integrate to its truth too -- within 0.2 deg over 90 s,
+    # not 0.05: a rate averaged over a sample, as a real gyro's is, leaves the coning of rotations
+    # about changing axes out (0.07 deg here), which is the sensor's, not the truth's -- and at
+    # rest (segment 0, after the motion) the accelerometer reads the truth's level.
+    sensors, truth = generate(f"--plan bench --gyro --rate-hz 285.7 {exact} --straight-s 5 --duration-s 90 --seed 2", d)
+    s, t = rows(sensors), rows(truth)
+    bench_worst = integrated_gyro_worst_deg(s, t)
+    rest = [k for k in range(1, len(t)) if t[k]["segment"] == "0" and t[k - 1]["segment"] == "0" and float(t[k]["time_s"]) > 10.0]
+    rest_tilt = max(abs(math.degrees(math.atan2(float(s[k]["acc_x_g"]), -float(s[k]["acc_z_g"])))) +
+                    abs(math.degrees(math.atan2(float(s[k]["acc_y_g"]), -float(s[k]["acc_z_g"])))) for k in rest)
+    moved = max(abs(float(x["roll_deg"])) for x in t)
+    bench_ok = bench_worst < 0.2 and rest_tilt < 0.01 and moved > 20.0 and len(rest) > 0
+    print(f"generator self-check, hand-held: gyro integrated vs truth worst {bench_worst:.4f} deg (< 0.2), tilt at rest "
+          f"{rest_tilt:.4f} deg (< 0.01), largest roll {moved:.1f} deg (> 20): {'ok' if bench_ok else 'FAILED'}")
+    return ok and bench_ok
 
 
 def fly(binary, work, case):

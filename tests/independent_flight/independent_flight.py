@@ -244,6 +244,96 @@ def generate(args):
     tru.close()
 
 
+def generate_bench(args):
+    """A hand-held IMU, as the recorded data sets with optical ground truth are: the sensor lies
+    still, is picked up, turned by hand about every axis (tilts of tens of degrees, rates of tens
+    of deg/s) and moved about (accelerations of a few tenths of a g), and is put down again at a
+    new heading. No flight: nothing here is coordinated or slow. Motion and rest alternate with
+    random lengths; the attitude is a smooth path in heading, pitch and roll, the sensors derived
+    from it as for a flight (gyro from the change of the attitude matrix, accelerometer the specific
+    force R^T (a - g), magnetometer R^T m)."""
+    rng = random.Random(args.seed)
+    fs = args.rate_hz
+    sub = max(2, int(math.ceil(400.0 / fs)))
+    dt = 1.0 / (fs * sub)
+    total_s = args.duration_s
+    # Phases: (start_s, end_s) of motion; rest between them.
+    phases = []
+    t0 = args.straight_s  # still at first (the node's start-up)
+    while t0 < total_s - 10.0:
+        move = rng.uniform(4.0, 15.0)
+        phases.append((t0, min(total_s - 5.0, t0 + move)))
+        t0 += move + rng.uniform(args.rest_min_s, args.rest_max_s)
+
+    def envelope(t):  # 0 at rest, 1 in motion, 1 s smooth ramps (a hand does not jerk instantly)
+        for a, b in phases:
+            if a - 1.0 < t < b + 1.0:
+                x = max(0.0, min(1.0, (t - a + 1.0) / 1.0, (b + 1.0 - t) / 1.0))
+                return x * x * (3.0 - 2.0 * x)
+        return 0.0
+
+    tilt = math.radians(args.bench_tilt_deg)
+    gm_pitch = SmoothNoise(rng, tilt * 0.6, 1.2)
+    gm_roll = SmoothNoise(rng, tilt, 1.0)
+    gm_yaw_rate = SmoothNoise(rng, math.radians(args.bench_yaw_rate_dps), 0.8)
+    gm_acc = [SmoothNoise(rng, args.bench_accel_g * G0, 0.3) for _ in range(3)]
+
+    dip = math.radians(args.dip_deg)
+    m_nav = [args.field_G * math.cos(dip), 0.0, args.field_G * math.sin(dip)]
+    gyro_bias = [math.radians(rng.uniform(-args.gyro_bias_dps, args.gyro_bias_dps)) for _ in range(3)]
+    acc_bias = [rng.uniform(-args.acc_bias_g, args.acc_bias_g) for _ in range(3)]
+    gyro_sigma = math.radians(args.gyro_noise_dps_rthz) * math.sqrt(fs / 2.0)
+
+    out = open(args.output, "w", newline="")
+    tru = open(args.truth, "w", newline="")
+    ow, tw = csv.writer(out), csv.writer(tru)
+    ow.writerow(["time_s", "mag_x_G", "mag_y_G", "mag_z_G", "acc_x_g", "acc_y_g", "acc_z_g", "temp_C"] +
+                (["gyro_x_dps", "gyro_y_dps", "gyro_z_dps"] if args.gyro else []))
+    tw.writerow(["time_s", "heading_mag_deg", "pitch_deg", "roll_deg", "turn_rate_deg_s", "acc_norm_g", "segment"])
+    yaw = math.radians(args.heading_deg)
+    t = 0.0
+    prev_r = None
+    rate_sum, force_sum, n_sum = [0.0] * 3, [0.0] * 3, 0
+    next_sample_t, sample_index = 0.0, 0
+    while t < total_s:
+        e = envelope(t)
+        p_dev, r_dev, y_rate = gm_pitch.step(dt), gm_roll.step(dt), gm_yaw_rate.step(dt)
+        acc_dev = [g.step(dt) for g in gm_acc]
+        yaw += e * y_rate * dt
+        r = matmul(matmul(rot_z(yaw), rot_y(e * p_dev)), rot_x(e * r_dev))
+        a_nav = [e * x for x in acc_dev]
+        if prev_r is not None:
+            rate = log_so3(matmul(transpose(prev_r), r))
+            f_body = matvec(transpose(r), [a_nav[0], a_nav[1], a_nav[2] - G0])
+            for i in range(3):
+                rate_sum[i] += rate[i] / dt
+                force_sum[i] += f_body[i]
+            n_sum += 1
+        prev_r = r
+        t += dt
+        if t >= next_sample_t and n_sum > 0:
+            ts = next_sample_t + rng.uniform(-args.jitter, args.jitter) / fs
+            rate_b = [x / n_sum for x in rate_sum]
+            force_b = [x / n_sum for x in force_sum]
+            rate_sum, force_sum, n_sum = [0.0] * 3, [0.0] * 3, 0
+            m_b = matvec(transpose(r), m_nav)
+            acc = [force_b[i] / G0 + acc_bias[i] + rng.gauss(0, args.acc_noise_g) for i in range(3)]
+            mag = [m_b[i] + rng.gauss(0, args.mag_noise_mG * 1e-3) for i in range(3)]
+            row = [f"{ts:.6f}"] + [f"{x:.6f}" for x in mag] + [f"{x:.6f}" for x in acc] + ["20"]
+            if args.gyro:
+                row += [f"{math.degrees(rate_b[i] + gyro_bias[i] + rng.gauss(0, gyro_sigma)):.5f}" for i in range(3)]
+            ow.writerow(row)
+            psi, theta, phi = euler(r)
+            fn = math.sqrt(sum(x * x for x in force_b)) / G0
+            tw.writerow([f"{ts:.6f}", f"{math.degrees(psi) % 360.0:.6f}", f"{math.degrees(theta):.6f}",
+                         f"{math.degrees(phi):.6f}", f"{math.degrees(rate_b[2]):.4f}", f"{fn:.5f}",
+                         1 if e > 0.0 else 0])
+            sample_index += 1
+            next_sample_t = sample_index / fs
+    out.close()
+    tru.close()
+
+
 def wrap180(x):
     return (x + 180.0) % 360.0 - 180.0
 
@@ -302,7 +392,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sp = p.add_subparsers(dest="cmd", required=True)
     g = sp.add_parser("generate")
-    g.add_argument("--plan", choices=["level", "turn", "s-turns", "climbing-turn"], default="turn")
+    g.add_argument("--plan", choices=["level", "turn", "s-turns", "climbing-turn", "bench"], default="turn")
     g.add_argument("--output", required=True)
     g.add_argument("--truth", required=True)
     g.add_argument("--rate-hz", type=float, default=100.0)
@@ -330,13 +420,23 @@ def main():
     g.add_argument("--acc-noise-g", type=float, default=0.003)
     g.add_argument("--acc-bias-g", type=float, default=0.002)
     g.add_argument("--mag-noise-mG", type=float, default=7.0)
+    g.add_argument("--bench-tilt-deg", type=float, default=30.0, help="bench: roll sigma in motion (pitch 0.6 of it)")
+    g.add_argument("--bench-yaw-rate-dps", type=float, default=40.0, help="bench: yaw rate sigma in motion")
+    g.add_argument("--bench-accel-g", type=float, default=0.2, help="bench: acceleration sigma per axis in motion")
+    g.add_argument("--rest-min-s", type=float, default=5.0)
+    g.add_argument("--rest-max-s", type=float, default=20.0)
     g.add_argument("--seed", type=int, default=1)
     s = sp.add_parser("score")
     s.add_argument("--truth", required=True)
     s.add_argument("--solution", required=True)
     s.add_argument("--json", action="store_true")
     args = p.parse_args()
-    generate(args) if args.cmd == "generate" else score(args)
+    if args.cmd == "score":
+        score(args)
+    elif args.plan == "bench":
+        generate_bench(args)
+    else:
+        generate(args)
 
 
 if __name__ == "__main__":
