@@ -571,6 +571,39 @@ TEST(Ahrs, AStartUpInMotionIsNotTakenForMotionOnceTheGyroHasStayedSteady) {
   EXPECT_TRUE(invalid_after_the_turn) << "the rate's change after start-up is motion";
 }
 
+TEST(Ahrs, AtRestAfterTheSensorWasTurnedByHandTheCompassSolutionIsPassedThroughAgain) {
+  // A sensor at rest, turned 90 deg by hand in 3 s, put down. The 10 s turn means that judge a
+  // gentle turn held while aligning must not take the hand's turn for one: they skip what the gyro
+  // sees as motion, and the compass solution is passed through again as soon as the compass chain
+  // says it is valid -- not held invalid for the ~30 s the hand's 30 deg/s takes to leave them.
+  NodeConfig config;
+  SolutionQueue in, out;
+  Ahrs ahrs(config.ahrs, config.attitude, config.monitor, in, out);
+  const Eigen::Vector3d bias_dps{0.2, -0.1, 0.3};
+  AttitudeSolution s;
+  double t = 0.0;
+  auto step = [&](double gyro_z_dps, double compass_rate_dps, bool chain_valid) {
+    s = level_solution(t, bias_dps + Eigen::Vector3d(0.0, 0.0, gyro_z_dps), chain_valid);
+    s.heading_rate_deg_s = compass_rate_dps;
+    s.attitude_valid = chain_valid;
+    if (!chain_valid) s.flags |= flag::kTurnGate;
+    ahrs.process(s);
+  };
+  for (; t < 3.0; t += 0.01) step(0.0, 0.0, true);
+  for (; t < 6.0; t += 0.01) step(30.0, 30.0, false);
+  // The compass chain's heading rate is a slope over its window: it lets the turn go over 5 s,
+  // its turn gate (1.5 deg/s) and hold after that.
+  const double chain_valid_s = 6.0 + 5.0 * (1.0 - 1.5 / 30.0) + config.monitor.hold_time_s;
+  for (; t < 20.0; t += 0.01) {
+    const double tail_dps = std::max(0.0, 30.0 * (1.0 - (t - 6.0) / 5.0));
+    step(0.0, tail_dps, t >= chain_valid_s);
+    if (t >= chain_valid_s) {
+      ASSERT_TRUE(s.attitude_valid) << t;
+    }
+  }
+  ASSERT_FALSE(ahrs.attitude_aligned()) << "the test is of the aligning fallback";
+}
+
 TEST(Ahrs, NotAlignedWhileTheCompassChainSeesATurnAtStartUp) {
   // A restart in a coordinated turn: the accelerometer reads level, the compass turn gate is set.
   // The AHRS must not align to "wings level".

@@ -61,11 +61,12 @@ CASES = [
      NEVER_WRONG),
     # A hand-held IMU (--plan bench: at rest, picked up, turned about every axis at tens of deg/s,
     # put down): the compass-only solution published while the filter aligns lagged the motion and
-    # was valid 8-16 deg off at its onset; the gyro now sees the motion at once.
+    # was valid 8-16 deg off at its onset (the gyro now sees the motion at once), and the hand's
+    # turns kept the filter from aligning at all (valid 3-10 %; measured now 89.6 and 23.8 %).
     ("ahrs_bench_285Hz_dip65", "--plan bench --gyro --rate-hz 285.7 --dip-deg 65 --straight-s 10 --seed 51",
-     (0.02, 1.0, 0.02, 2.0, None)),
+     (0.80, 1.0, 0.80, 2.0, None)),
     ("ahrs_bench_fast_200Hz_dip70", "--plan bench --gyro --rate-hz 200 --dip-deg 70 --straight-s 10 "
-     "--bench-yaw-rate-dps 90 --bench-tilt-deg 40 --seed 53", (0.02, 1.0, 0.02, 2.0, None)),
+     "--bench-yaw-rate-dps 90 --bench-tilt-deg 40 --seed 53", (0.15, 1.0, 0.15, 2.0, None)),
     ("compass_level_dip65", "--plan level --dip-deg 65", (0.95, 1.0, 0.95, 1.5, None)),
     ("compass_std_turn_100kt", "--plan turn --turn-rate-dps 3", (0.0, 3.0, 0.0, 3.0, 0.0)),
     ("compass_s_turns_6dps", "--plan s-turns --turn-rate-dps 6 --turn-s 30 --seed 16", (0.0, 3.0, 0.0, 3.0, 0.0)),
