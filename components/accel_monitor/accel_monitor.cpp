@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace strapdown {
 
@@ -237,6 +238,61 @@ void AccelMonitor::noise_measured(double density_deg2_s) {
   cannot_defend_ = !(floor_deg_s <= kResolvedAfterTurn * sustained_turn_rate_deg_s_);
 }
 
+namespace {
+// The field's direction over this long is what the compass solution's low-passed inputs follow
+// at once; a turn of the field away from where it last stood still beyond kFieldTurnFloor_rad (or
+// five sigma of its measured scatter) is the body turning faster than that solution follows.
+constexpr double kFieldFastTau_s = 0.05;
+constexpr double kFieldStillTau_s = 2.0;
+constexpr double kFieldSteady_s = 2.0;  // steady this long at a new direction: still there
+constexpr double kFieldScatterTau_s = 10.0;
+constexpr double kFieldTurnFloor_rad = 3.0 * std::numbers::pi / 180.0;
+constexpr double kFieldTurnSigma = 5.0;
+double angle_rad(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+}  // namespace
+
+bool AccelMonitor::field_rotating(const AttitudeSolution& s) {
+  const double norm = s.mag_cal_G.norm();
+  if (!(norm > 1e-6) || !s.mag_cal_G.allFinite()) {
+    field_last_ns_ = -1;
+    return false;
+  }
+  const Eigen::Vector3d u = s.mag_cal_G / norm;
+  const double dt_s = field_last_ns_ < 0 ? -1.0 : to_seconds(s.time_ns - field_last_ns_);
+  field_last_ns_ = s.time_ns;
+  if (dt_s <= 0.0 || dt_s > kFieldFastTau_s * 10.0) {  // first sample, a gap, time backwards: start again
+    field_fast_ = field_still_ = field_steady_ = u;
+    field_steady_s_ = 0.0;
+    return false;
+  }
+  auto alpha = [dt_s](double tau_s) { return dt_s / (tau_s + dt_s); };
+  field_fast_ += alpha(kFieldFastTau_s) * (u - field_fast_);
+  const double limit_rad = std::max(kFieldTurnFloor_rad, kFieldTurnSigma * std::sqrt(field_scatter_rad2_));
+  // The mean since the direction last moved away from it: where the body has come to rest.
+  if (angle_rad(field_fast_, field_steady_) > limit_rad) {
+    field_steady_ = field_fast_;
+    field_steady_s_ = 0.0;
+  } else {
+    field_steady_ += alpha(kFieldStillTau_s) * (u - field_steady_);
+    field_steady_s_ += dt_s;
+  }
+  const double away_rad = angle_rad(field_fast_, field_still_);
+  const bool rotating = away_rad > limit_rad;
+  if (!rotating) {
+    field_still_ += alpha(kFieldStillTau_s) * (u - field_still_);
+    // The sensor's scatter, measured where the body has been steady for a while: a slow turn
+    // under the limit taken in as scatter raised the limit until a hand's 50 deg/s roll passed.
+    if (field_steady_s_ >= kFieldSteady_s) {
+      field_scatter_rad2_ += alpha(kFieldScatterTau_s) * (away_rad * away_rad - field_scatter_rad2_);
+    }
+  } else if (field_steady_s_ >= kFieldSteady_s) {
+    field_still_ = field_steady_;
+  }
+  return rotating;
+}
+
 void AccelMonitor::assess(AttitudeSolution& s) {
   if (!started_) {
     // At start-up nothing has been quiet for the hold time yet.
@@ -252,7 +308,8 @@ void AccelMonitor::assess(AttitudeSolution& s) {
   const GentleTurn verdict = gentle_turn(s);
   const GentleTurn gentle = gyro_usable ? GentleTurn::kQuiet : verdict;
   const double rate_noise_deg_s = gyro_usable ? 0.0 : rate_noise_limit_deg_s_;
-  if (gentle == GentleTurn::kTurning ||
+  const bool rotating = field_rotating(s) && !gyro_usable;
+  if (gentle == GentleTurn::kTurning || rotating ||
       !gates_.turn_quiet(s.heading_rate_deg_s, s.dip_rate_deg_s, s.rates_known, rate_noise_deg_s)) {
     s.flags |= flag::kTurnGate;
   }

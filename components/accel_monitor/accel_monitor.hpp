@@ -10,6 +10,8 @@
 //               gate misses: a standard-rate turn at 60 kt raises |a| by only 1.3 %), or the
 //               measured dip changing faster than dip_rate_threshold_deg_s (the accelerometer no
 //               longer follows the attitude: roll-in, roll-out), or either rate not known yet;
+//               or the field's direction leaving where it stood still by 3 deg (the body picked
+//               up and turned faster than the compass solution follows; compass only);
 //               or a gentle turn held: the heading's slope over sustained_turn_window_s above
 //               sustained_turn_rate_deg_s and above its own noise (a 1 deg/s turn at 160 kt
 //               banks 8 deg under the 1.5 deg/s threshold, and the accelerometer reads level).
@@ -19,6 +21,9 @@
 #pragma once
 
 #include <cstdint>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "interfaces/queues.hpp"
 #include "libraries/motion_gates/motion_gates.hpp"
@@ -55,6 +60,9 @@ class AccelMonitor final : public Runnable {
   // the turn gate closes); or, after a turn, its line not yet able to see one (a hold-off).
   enum class GentleTurn { kQuiet, kTurning, kResolving };
   GentleTurn gentle_turn(const AttitudeSolution& s);
+  // The field turning in the body faster than the compass solution follows it (compass only):
+  // the body picked up and turned, a roll-in. See the README.
+  bool field_rotating(const AttitudeSolution& s);
   void noise_measured(double density_deg2_s);  // a new measure of the heading's noise density
   // Starts the line again; resolve: the outputs wait for it to rule out a gentle turn.
   void restart_line(TimeNs now_ns, bool resolve);
@@ -93,6 +101,14 @@ class AccelMonitor final : public Runnable {
   bool in_gentle_turn_ = false;        // the gate closed by the line's slope (ends at half the limit)
   bool resolving_after_turn_ = false;  // the line restarted (a turn, a gap) and not yet able to rule out a gentle turn
   TimeNs restarted_ns_ = 0;            // the line's last restart by a turn
+  // The field's direction in the body over 0.05 s, while last still (2 s, not updated while it
+  // rotates), and over 2 s always; the fast one's scatter about the still one while still (rad^2).
+  Eigen::Vector3d field_fast_{0, 0, 0};
+  Eigen::Vector3d field_still_{0, 0, 0};
+  Eigen::Vector3d field_steady_{0, 0, 0};
+  double field_scatter_rad2_ = 0.0;
+  double field_steady_s_ = 0.0;  // time the fast direction has stayed near the 2 s one
+  TimeNs field_last_ns_ = -1;    // < 0: no field yet (or after a gap)
   bool started_ = false;
   TimeNs last_disturbed_ns_ = 0;       // last time anything made the heading invalid
   TimeNs last_tilt_disturbed_ns_ = 0;  // last time the accelerometer was no gravity reference

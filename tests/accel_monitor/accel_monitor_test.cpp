@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <cstdio>
 #include <random>
 #include <utility>
@@ -496,4 +497,71 @@ TEST(AccelMonitor, AStartUpTransientDoesNotHoldTheHeadingOffPastTheHold) {
   ASSERT_GT(c.first_valid_s, 0.0);
   EXPECT_LE(c.first_valid_s, 0.9 + 2.0 + 0.05);
   EXPECT_GT(c.valid, c.samples * 9 / 10);
+}
+
+// ---- The field turning in the body (compass only) ---------------------------------------------
+
+namespace {
+// A field at dip 60 deg seen by a body rolled by roll_deg (about x) and yawed by yaw_deg, with
+// noise; every other gate quiet.
+struct FieldRig {
+  NodeConfig config = per_sample_config();
+  SolutionQueue in, out;
+  AccelMonitor monitor{config.monitor, config.attitude, in, out};
+  std::mt19937 rng{3};
+  std::normal_distribution<double> noise_G{0.0, 0.007};  // MEMS: 7 mG per axis
+  AttitudeSolution at(double t_s, double roll_deg, double yaw_deg = 0.0, bool gyro = false) {
+    const double dip = 60.0 * std::numbers::pi / 180.0, r = roll_deg * std::numbers::pi / 180.0,
+                 y = yaw_deg * std::numbers::pi / 180.0;
+    const Eigen::Vector3d nav(0.5 * std::cos(dip) * std::cos(y), -0.5 * std::cos(dip) * std::sin(y), 0.5 * std::sin(dip));
+    const Eigen::Vector3d body(nav.x(), std::cos(r) * nav.y() + std::sin(r) * nav.z(), -std::sin(r) * nav.y() + std::cos(r) * nav.z());
+    AttitudeSolution s;
+    s.time_ns = from_seconds(t_s);
+    s.acc_g = s.acc_filtered_g = {0, 0, -1};
+    s.rates_known = true;
+    s.attitude_valid = true;
+    s.gyro_present = gyro;
+    s.mag_cal_G = body + Eigen::Vector3d(noise_G(rng), noise_G(rng), noise_G(rng));
+    monitor.assess(s);
+    return s;
+  }
+};
+}  // namespace
+
+TEST(AccelMonitor, ASensorPickedUpAndRolledClosesTheTurnGateWithinATenthOfASecond) {
+  // Compass only, the tilt is the accelerometer's ~0.2 s late: a hand's 50 deg/s roll was valid
+  // and 10-15 deg off before the heading-rate or dip-rate gates saw it. The field's direction
+  // leaving where it stood still by 3 deg (5 sigma of its scatter, at least) closes the turn gate.
+  FieldRig r;
+  double t = 0.0;
+  for (; t < 10.0; t += 0.01) ASSERT_FALSE(r.at(t, 0.0).flags & flag::kTurnGate) << "at rest (7 mG of noise), t " << t;
+  const double onset_s = t;
+  bool closed = false;
+  for (; t < onset_s + 0.5 && !closed; t += 0.01) closed = (r.at(t, 50.0 * (t - onset_s)).flags & flag::kTurnGate) != 0;
+  EXPECT_TRUE(closed);
+  EXPECT_LT(t - onset_s, 0.13) << "closed once the body had rolled " << 50.0 * (t - onset_s) << " deg";
+  // Put down at the new attitude: open again once the field has stood still there for 2 s.
+  const double rolled_deg = 50.0 * (t - onset_s);
+  const double rest_s = t;
+  for (; t < rest_s + 1.9; t += 0.01) ASSERT_TRUE(r.at(t, rolled_deg).flags & flag::kTurnGate) << t;
+  for (; t < rest_s + 10.0; t += 0.01) {
+    const bool closed_now = (r.at(t, rolled_deg).flags & flag::kTurnGate) != 0;
+    if (t > rest_s + 2.2) {
+      ASSERT_FALSE(closed_now) << "at rest again, " << t - rest_s << " s after";
+    }
+  }
+}
+
+TEST(AccelMonitor, AGentleTurnDoesNotCloseTheFieldRotationGateAndAGyroLeavesItToTheAhrs) {
+  // 0.5 deg/s of heading turns the field 0.5 deg behind its 2 s mean: not the body picked up. (A
+  // gentle turn is the gentle-turn gate's to judge, and it is off in this rig.) With a usable gyro
+  // the AHRS sees motion on the gyro itself.
+  FieldRig turning;
+  for (double t = 0.0; t < 60.0; t += 0.01) {
+    ASSERT_FALSE(turning.at(t, 0.0, 0.5 * t).flags & flag::kTurnGate) << t;
+  }
+  FieldRig with_gyro;
+  for (double t = 0.0; t < 12.0; t += 0.01) {
+    ASSERT_FALSE(with_gyro.at(t, t < 10.0 ? 0.0 : 50.0 * (t - 10.0), 0.0, true).flags & flag::kTurnGate) << t;
+  }
 }

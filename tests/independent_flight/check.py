@@ -13,6 +13,7 @@ deg/s/rtHz gyro with up to 0.5 deg/s of bias; 100 Hz with 5 % time-stamp jitter 
     (attitude beyond 2 deg or heading beyond 3 deg on a valid sample);
   * a hand-held IMU (rest, motion about every axis, rest), with a gyro: never valid and wrong by
     more than 1 deg of attitude or 2 deg of heading;
+  * a hand-held IMU without a gyro: within the bound of its motion detection (5 deg / 6 deg);
   * compass-only: heading within 1.5 deg in calm level flight (valid >= 95 %); in a standard-rate
     turn no banked sample (|roll| > 5 deg) valid; never valid and wrong in turbulence.
 The generator itself is checked first: its gyro, integrated, must reproduce its own truth, and its
@@ -68,6 +69,11 @@ CASES = [
     ("ahrs_bench_fast_200Hz_dip70", "--plan bench --gyro --rate-hz 200 --dip-deg 70 --straight-s 10 "
      "--bench-yaw-rate-dps 90 --bench-tilt-deg 40 --seed 53", (0.15, 1.0, 0.15, 2.0, None)),
     ("compass_level_dip65", "--plan level --dip-deg 65", (0.95, 1.0, 0.95, 1.5, None)),
+    # The same hand-held motion without a gyro: the field turning in the body closes the turn gate
+    # 3 deg into a motion. Its bound is that detection, not a target: the tilt the solution has
+    # then lagged and a hand's first acceleration (4.5 / 5.7 deg measured; 14.8 deg before).
+    ("compass_bench_285Hz_dip65", "--plan bench --rate-hz 285.7 --dip-deg 65 --straight-s 10 --seed 51",
+     (0.20, 5.0, 0.20, 6.0, None)),
     ("compass_std_turn_100kt", "--plan turn --turn-rate-dps 3", (0.0, 3.0, 0.0, 3.0, 0.0)),
     ("compass_s_turns_6dps", "--plan s-turns --turn-rate-dps 6 --turn-s 30 --seed 16", (0.0, 3.0, 0.0, 3.0, 0.0)),
     ("compass_light_after_calm", "--plan level --dip-deg 65 --turbulence light --turbulence-from-s 60", NEVER_WRONG),
