@@ -248,8 +248,11 @@ constexpr double kFieldSteady_s = 2.0;  // steady this long at a new direction: 
 constexpr double kFieldScatterTau_s = 10.0;
 constexpr double kFieldTurnFloor_rad = 3.0 * std::numbers::pi / 180.0;
 constexpr double kFieldTurnSigma = 5.0;
-double angle_rad(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b));
+// The square of the angle between two directions, as its sine's square (the same to 0.1 % at the
+// few degrees judged here; no atan2, no square root: this runs every sample). Beyond 90 deg: 1.
+double angle_sq_rad2(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  if (a.dot(b) <= 0.0) return 1.0;
+  return a.cross(b).squaredNorm() / (a.squaredNorm() * b.squaredNorm());
 }
 }  // namespace
 
@@ -269,23 +272,24 @@ bool AccelMonitor::field_rotating(const AttitudeSolution& s) {
   }
   auto alpha = [dt_s](double tau_s) { return dt_s / (tau_s + dt_s); };
   field_fast_ += alpha(kFieldFastTau_s) * (u - field_fast_);
-  const double limit_rad = std::max(kFieldTurnFloor_rad, kFieldTurnSigma * std::sqrt(field_scatter_rad2_));
+  const double limit_rad2 =
+      std::max(kFieldTurnFloor_rad * kFieldTurnFloor_rad, kFieldTurnSigma * kFieldTurnSigma * field_scatter_rad2_);
   // The mean since the direction last moved away from it: where the body has come to rest.
-  if (angle_rad(field_fast_, field_steady_) > limit_rad) {
+  if (angle_sq_rad2(field_fast_, field_steady_) > limit_rad2) {
     field_steady_ = field_fast_;
     field_steady_s_ = 0.0;
   } else {
     field_steady_ += alpha(kFieldStillTau_s) * (u - field_steady_);
     field_steady_s_ += dt_s;
   }
-  const double away_rad = angle_rad(field_fast_, field_still_);
-  const bool rotating = away_rad > limit_rad;
+  const double away_rad2 = angle_sq_rad2(field_fast_, field_still_);
+  const bool rotating = away_rad2 > limit_rad2;
   if (!rotating) {
     field_still_ += alpha(kFieldStillTau_s) * (u - field_still_);
     // The sensor's scatter, measured where the body has been steady for a while: a slow turn
     // under the limit taken in as scatter raised the limit until a hand's 50 deg/s roll passed.
     if (field_steady_s_ >= kFieldSteady_s) {
-      field_scatter_rad2_ += alpha(kFieldScatterTau_s) * (away_rad * away_rad - field_scatter_rad2_);
+      field_scatter_rad2_ += alpha(kFieldScatterTau_s) * (away_rad2 - field_scatter_rad2_);
     }
   } else if (field_steady_s_ >= kFieldSteady_s) {
     field_still_ = field_steady_;
