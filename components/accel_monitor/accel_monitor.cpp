@@ -1,6 +1,7 @@
 #include "components/accel_monitor/accel_monitor.hpp"
 
 #include "interfaces/frames.hpp"
+#include "interfaces/units.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -241,19 +242,28 @@ void AccelMonitor::noise_measured(double density_deg2_s) {
 namespace {
 // The field's direction over this long is what the compass solution's low-passed inputs follow
 // at once; a turn of the field away from where it last stood still beyond kFieldTurnFloor_rad (or
-// five sigma of its measured scatter) is the body turning faster than that solution follows.
+// five sigma of the sensor's own scatter, at most kFieldTurnCap_rad) is the body turning faster
+// than that solution follows.
 constexpr double kFieldFastTau_s = 0.05;
 constexpr double kFieldStillTau_s = 2.0;
-constexpr double kFieldSteady_s = 2.0;  // steady this long at a new direction: still there
-constexpr double kFieldScatterTau_s = 10.0;
-constexpr double kFieldTurnFloor_rad = 3.0 * std::numbers::pi / 180.0;
+// Steady this long at a new direction: still there. No longer than the turn gate's own memory of a
+// turn (its 0.8 s rate window and the 0.2 s filters): 2 s held the heading invalid 0.3 s longer
+// after a standard-rate turn's roll-out than the turn gate does.
+constexpr double kFieldSteady_s = 1.0;
+constexpr double kFieldNoiseTau_s = 10.0;
+constexpr double kFieldSlowTau_s = 6.0;  // a slower mean: the still one is moving if they part
+constexpr double kFieldMeanMoving_rad = 1.5 * kRadPerDeg;
+constexpr double kFieldTurnFloor_rad = 3.0 * kRadPerDeg;
+constexpr double kFieldTurnCap_rad = 6.0 * kRadPerDeg;
 constexpr double kFieldTurnSigma = 5.0;
+constexpr double kFieldGap_s = 0.5;  // a longer step (or one backwards) starts the gate again
 // The square of the angle between two directions, as its sine's square (the same to 0.1 % at the
 // few degrees judged here; no atan2, no square root: this runs every sample). Beyond 90 deg: 1.
 double angle_sq_rad2(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   if (a.dot(b) <= 0.0) return 1.0;
   return a.cross(b).squaredNorm() / (a.squaredNorm() * b.squaredNorm());
 }
+double lowpass_alpha(double dt_s, double tau_s) { return dt_s / (tau_s + dt_s); }
 }  // namespace
 
 bool AccelMonitor::field_rotating(const AttitudeSolution& s) {
@@ -265,35 +275,52 @@ bool AccelMonitor::field_rotating(const AttitudeSolution& s) {
   const Eigen::Vector3d u = s.mag_cal_G / norm;
   const double dt_s = field_last_ns_ < 0 ? -1.0 : to_seconds(s.time_ns - field_last_ns_);
   field_last_ns_ = s.time_ns;
-  if (dt_s <= 0.0 || dt_s > kFieldFastTau_s * 10.0) {  // first sample, a gap, time backwards: start again
-    field_fast_ = field_still_ = field_steady_ = u;
+  if (dt_s <= 0.0 || dt_s > kFieldGap_s) {
+    // First sample, a gap, time backwards: start again from here. Not "quiet" by itself: the
+    // turn gate's rates are not known after a gap either (rates_known), which keeps it closed.
+    field_fast_ = field_still_ = field_steady_ = field_previous_ = field_slow_ = u;
     field_steady_s_ = 0.0;
     return false;
   }
-  auto alpha = [dt_s](double tau_s) { return dt_s / (tau_s + dt_s); };
-  field_fast_ += alpha(kFieldFastTau_s) * (u - field_fast_);
-  const double limit_rad2 =
-      std::max(kFieldTurnFloor_rad * kFieldTurnFloor_rad, kFieldTurnSigma * kFieldTurnSigma * field_scatter_rad2_);
+  // The limit is five sigma of the fast direction's scatter about the still one, from two
+  // measures: the sensor's noise from successive samples (half the mean square step, which a
+  // rotation barely changes: (rate x dt)^2, 0.04 deg^2 at 20 deg/s and 100 Hz against MEMS
+  // noise's ~1.3 deg^2), as a low-pass of white noise scatters (alpha / (2 - alpha) of it); and
+  // the scatter itself -- a chop's rocking, which the compass solution follows well enough --
+  // measured only where the body has stood still a while and the still mean is not moving (it
+  // and a 6 s mean agree within 1.5 deg). Measured without that last condition, a slow turn was
+  // taken for rocking and raised the limit until a hand's 50 deg/s roll passed unseen (found by
+  // review, 2026-12-25). At most 6 deg.
+  const double a_fast = lowpass_alpha(dt_s, kFieldFastTau_s);
+  field_noise_rad2_ += lowpass_alpha(dt_s, kFieldNoiseTau_s) *
+                       (0.5 * (u - field_previous_).squaredNorm() - field_noise_rad2_);
+  field_previous_ = u;
+  field_slow_ += lowpass_alpha(dt_s, kFieldSlowTau_s) * (u - field_slow_);
+  const double noise_scatter_rad2 = field_noise_rad2_ * a_fast / (2.0 - a_fast);
+  const double fast_scatter_rad2 = std::max(noise_scatter_rad2, field_scatter_rad2_);
+  const double limit_rad2 = std::clamp(kFieldTurnSigma * kFieldTurnSigma * fast_scatter_rad2,
+                                       kFieldTurnFloor_rad * kFieldTurnFloor_rad, kFieldTurnCap_rad * kFieldTurnCap_rad);
+  field_fast_ += a_fast * (u - field_fast_);
   // The mean since the direction last moved away from it: where the body has come to rest.
   if (angle_sq_rad2(field_fast_, field_steady_) > limit_rad2) {
     field_steady_ = field_fast_;
     field_steady_s_ = 0.0;
   } else {
-    field_steady_ += alpha(kFieldStillTau_s) * (u - field_steady_);
+    field_steady_ += lowpass_alpha(dt_s, kFieldStillTau_s) * (u - field_steady_);
     field_steady_s_ += dt_s;
   }
   const double away_rad2 = angle_sq_rad2(field_fast_, field_still_);
   const bool rotating = away_rad2 > limit_rad2;
   if (!rotating) {
-    field_still_ += alpha(kFieldStillTau_s) * (u - field_still_);
-    // The sensor's scatter, measured where the body has been steady for a while: a slow turn
-    // under the limit taken in as scatter raised the limit until a hand's 50 deg/s roll passed.
-    if (field_steady_s_ >= kFieldSteady_s) {
-      field_scatter_rad2_ += alpha(kFieldScatterTau_s) * (away_rad2 - field_scatter_rad2_);
-    }
-  } else if (field_steady_s_ >= kFieldSteady_s) {
-    field_still_ = field_steady_;
+    field_still_ += lowpass_alpha(dt_s, kFieldStillTau_s) * (u - field_still_);
   }
+  // Where it cannot be measured (moving, or the still mean moving) it returns to the sensor's
+  // own: what a turn's first seconds put into it does not stay.
+  const bool scatter_measurable = !rotating && field_steady_s_ >= kFieldSteady_s &&
+                                  angle_sq_rad2(field_still_, field_slow_) < kFieldMeanMoving_rad * kFieldMeanMoving_rad;
+  field_scatter_rad2_ += lowpass_alpha(dt_s, kFieldNoiseTau_s) *
+                         ((scatter_measurable ? away_rad2 : noise_scatter_rad2) - field_scatter_rad2_);
+  if (rotating && field_steady_s_ >= kFieldSteady_s) field_still_ = field_steady_;
   return rotating;
 }
 

@@ -101,13 +101,17 @@ class AccelMonitor final : public Runnable {
   bool in_gentle_turn_ = false;        // the gate closed by the line's slope (ends at half the limit)
   bool resolving_after_turn_ = false;  // the line restarted (a turn, a gap) and not yet able to rule out a gentle turn
   TimeNs restarted_ns_ = 0;            // the line's last restart by a turn
-  // The field's direction in the body over 0.05 s, while last still (2 s, not updated while it
-  // rotates), and over 2 s always; the fast one's scatter about the still one while still (rad^2).
+  // The field's direction in the body over 0.05 s; where it last stood still (2 s, not updated
+  // while it turns); its mean since it last moved away by more than the limit (2 s, restarted
+  // then); the previous sample's, and the sensor's noise per sample from the steps (rad^2).
   Eigen::Vector3d field_fast_{0, 0, 0};
   Eigen::Vector3d field_still_{0, 0, 0};
   Eigen::Vector3d field_steady_{0, 0, 0};
-  double field_scatter_rad2_ = 0.0;
-  double field_steady_s_ = 0.0;  // time the fast direction has stayed near the 2 s one
+  Eigen::Vector3d field_previous_{0, 0, 0};
+  Eigen::Vector3d field_slow_{0, 0, 0};  // over 6 s: the still mean is moving where they part
+  double field_noise_rad2_ = 0.0;
+  double field_scatter_rad2_ = 0.0;  // the fast direction's scatter about the still one, measured at rest
+  double field_steady_s_ = 0.0;  // time the fast direction has stayed near field_steady_
   TimeNs field_last_ns_ = -1;    // < 0: no field yet (or after a gap)
   bool started_ = false;
   TimeNs last_disturbed_ns_ = 0;       // last time anything made the heading invalid

@@ -265,7 +265,7 @@ double Ahrs::gap_limit_s() const {
 }
 
 void Ahrs::fallback(AttitudeSolution& s) const {
-  if (aligning_turn_hold_s_ > 0.0) {  // the gyro and the compass agree on a turn: not a gravity reference
+  if (aligning_turn_hold_s_ > 0.0) {  // a turn both see, or motion the gyro sees: not a gravity reference
     s.attitude_valid = false;
     s.heading_valid = false;
     s.heading_true_valid = false;

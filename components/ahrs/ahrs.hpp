@@ -116,7 +116,7 @@ class Ahrs final : public Runnable {
   double unconfirmed_turn_s_ = 0.0;  // the gyro says a lateral-tilting turn, the compass does not (yet)
   double compass_turn_lp_deg_s_ = 0.0;    // the compass chain's heading rate over 10 s (while aligning)
   double compass_turn_s_ = 0.0;           // time the compass heading rate has been seen (its mean's start)
-  double aligning_turn_hold_s_ = 0.0;     // > 0: a turn seen while aligning, the fallback invalid
+  double aligning_turn_hold_s_ = 0.0;     // > 0: a turn or motion seen while aligning, the fallback invalid
   // The gyro's raw rate (bias in) over 0.05 s, over 2 s while last still, and over 2 s always;
   // the fast rate away from the still one is the body moving, whatever the unknown bias. Not reset
   // by a restart: they describe the gyro, not the filter.

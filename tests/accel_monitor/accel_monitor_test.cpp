@@ -528,7 +528,7 @@ struct FieldRig {
 };
 }  // namespace
 
-TEST(AccelMonitor, ASensorPickedUpAndRolledClosesTheTurnGateWithinATenthOfASecond) {
+TEST(AccelMonitor, ASensorPickedUpAndRolledClosesTheTurnGateWithin013Seconds) {
   // Compass only, the tilt is the accelerometer's ~0.2 s late: a hand's 50 deg/s roll was valid
   // and 10-15 deg off before the heading-rate or dip-rate gates saw it. The field's direction
   // leaving where it stood still by 3 deg (5 sigma of its scatter, at least) closes the turn gate.
@@ -540,20 +540,40 @@ TEST(AccelMonitor, ASensorPickedUpAndRolledClosesTheTurnGateWithinATenthOfASecon
   for (; t < onset_s + 0.5 && !closed; t += 0.01) closed = (r.at(t, 50.0 * (t - onset_s)).flags & flag::kTurnGate) != 0;
   EXPECT_TRUE(closed);
   EXPECT_LT(t - onset_s, 0.13) << "closed once the body had rolled " << 50.0 * (t - onset_s) << " deg";
-  // Put down at the new attitude: open again once the field has stood still there for 2 s.
+  // Put down at the new attitude: open again once the field has stood still there for 1 s.
   const double rolled_deg = 50.0 * (t - onset_s);
   const double rest_s = t;
-  for (; t < rest_s + 1.9; t += 0.01) ASSERT_TRUE(r.at(t, rolled_deg).flags & flag::kTurnGate) << t;
+  for (; t < rest_s + 0.9; t += 0.01) ASSERT_TRUE(r.at(t, rolled_deg).flags & flag::kTurnGate) << t;
   for (; t < rest_s + 10.0; t += 0.01) {
     const bool closed_now = (r.at(t, rolled_deg).flags & flag::kTurnGate) != 0;
-    if (t > rest_s + 2.2) {
+    if (t > rest_s + 1.2) {
       ASSERT_FALSE(closed_now) << "at rest again, " << t - rest_s << " s after";
     }
   }
 }
 
+TEST(AccelMonitor, ASlowTurnBeforeDoesNotBlindTheFieldRotationGateToAFastRoll) {
+  // A minute of yaw at 1, 2 and 2.8 deg/s (the field's lag behind its means under the limit) and
+  // then a 50 deg/s roll: closed as fast as from rest. Measured from the scatter about the still
+  // mean, the slow turn was taken for noise and the limit rose: 0.18-0.44 s, 22 deg rolled.
+  for (const double yaw_dps : {1.0, 2.0, 2.8}) {
+    FieldRig r;
+    double t = 0.0;
+    for (; t < 60.0; t += 0.01) r.at(t, 0.0, yaw_dps * t);
+    const double yaw_deg = yaw_dps * t;
+    // 6 s still: the still mean has caught up with where the turn stopped.
+    for (; t < 66.0; t += 0.01) r.at(t, 0.0, yaw_deg);
+    ASSERT_FALSE(r.at(t, 0.0, yaw_deg).flags & flag::kTurnGate) << yaw_dps;
+    const double onset_s = t;
+    bool closed = false;
+    for (; t < onset_s + 0.5 && !closed; t += 0.01) closed = (r.at(t, 50.0 * (t - onset_s), yaw_deg).flags & flag::kTurnGate) != 0;
+    EXPECT_LT(t - onset_s, 0.13) << "after " << yaw_dps << " deg/s of yaw";
+  }
+}
+
 TEST(AccelMonitor, AGentleTurnDoesNotCloseTheFieldRotationGateAndAGyroLeavesItToTheAhrs) {
-  // 0.5 deg/s of heading turns the field 0.5 deg behind its 2 s mean: not the body picked up. (A
+  // 0.5 deg/s of heading turns the field ~0.5 deg behind its 2 s mean at dip 60 (up to 1 deg at
+  // dip 0): not the body picked up. (A
   // gentle turn is the gentle-turn gate's to judge, and it is off in this rig.) With a usable gyro
   // the AHRS sees motion on the gyro itself.
   FieldRig turning;

@@ -11,9 +11,10 @@ deg/s/rtHz gyro with up to 0.5 deg/s of bias; 100 Hz with 5 % time-stamp jitter 
     on >= 95 %, attitude within 1.5 deg and heading within 3 deg;
   * coordinated turbulence from the start, or moderate turbulence: never valid and wrong
     (attitude beyond 2 deg or heading beyond 3 deg on a valid sample);
-  * a hand-held IMU (rest, motion about every axis, rest), with a gyro: never valid and wrong by
-    more than 1 deg of attitude or 2 deg of heading;
-  * a hand-held IMU without a gyro: within the bound of its motion detection (5 deg / 6 deg);
+  * a hand-held IMU (rest, motion about every axis, rest): the two cases with a gyro within 1 deg
+    of attitude and 2 deg of heading on valid samples (other seeds and faster motion are not:
+    components/ahrs/README.md has the known limits); the case without a gyro within the bound of
+    its motion detection (5 deg / 6 deg);
   * compass-only: heading within 1.5 deg in calm level flight (valid >= 95 %); in a standard-rate
     turn no banked sample (|roll| > 5 deg) valid; never valid and wrong in turbulence.
 The generator itself is checked first: its gyro, integrated, must reproduce its own truth, and its

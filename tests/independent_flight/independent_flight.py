@@ -272,6 +272,8 @@ def generate_bench(args):
                 return x * x * (3.0 - 2.0 * x)
         return 0.0
 
+    # The hand's acceleration is a random process of its own, not the second derivative of a
+    # bounded position (the sensors stay consistent with the motion; its velocity wanders).
     tilt = math.radians(args.bench_tilt_deg)
     gm_pitch = SmoothNoise(rng, tilt * 0.6, 1.2)
     gm_roll = SmoothNoise(rng, tilt, 1.0)
@@ -423,7 +425,8 @@ def main():
     g.add_argument("--bench-tilt-deg", type=float, default=30.0, help="bench: roll sigma in motion (pitch 0.6 of it)")
     g.add_argument("--bench-yaw-rate-dps", type=float, default=40.0, help="bench: yaw rate sigma in motion")
     g.add_argument("--bench-accel-g", type=float, default=0.2, help="bench: acceleration sigma per axis in motion")
-    g.add_argument("--rest-min-s", type=float, default=5.0)
+    g.add_argument("--rest-min-s", type=float, default=5.0,
+                   help="bench: rests between motions (each motion's 1 s ramps take 1 s of either rest)")
     g.add_argument("--rest-max-s", type=float, default=20.0)
     g.add_argument("--seed", type=int, default=1)
     s = sp.add_parser("score")
