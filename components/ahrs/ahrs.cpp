@@ -34,8 +34,11 @@ constexpr double kGyroStillTau_s = 2.0;
 constexpr double kGyroSteady_s = 2.0;
 constexpr double kAligningMotion_dps = 3.0;
 // Beyond this the motion is a hand's or a vehicle's on the ground, not flight (light turbulence
-// rocks at ~2 deg/s, moderate ~5): while aligning, the 10 s turn means skip it.
+// rocks at ~2 deg/s, moderate ~5): the 10 s turn means skip it -- while aligning beyond 10 deg/s,
+// aligned beyond 30 (the simulator's light-turbulence gusts pass 10 deg/s against the still rate,
+// and skipping them moved a gentle turn's heading in light turbulence 2.45 -> 3.28 deg off, valid).
 constexpr double kAligningHandledMotion_dps = 10.0;
+constexpr double kAlignedHandledMotion_dps = 30.0;
 constexpr double kSustainedTurnTau_s = 10.0;
 constexpr double kLateralTiltTolerance_rad = 1.0 * kRadPerDeg;
 constexpr double kCompassAgreeShare = 0.5;
@@ -458,8 +461,8 @@ void Ahrs::process(AttitudeSolution& s) {
     gyro_still_lp_rad_s_ = gyro_steady_lp_rad_s_;
   }
   const bool moving_while_aligning = !attitude_aligned_ && gyro_moving;
-  const bool handled_while_aligning =
-      !attitude_aligned_ && (gyro_fast_lp_rad_s_ - gyro_still_lp_rad_s_).norm() > deg_to_rad(kAligningHandledMotion_dps);
+  const double motion_now_rad_s = (gyro_fast_lp_rad_s_ - gyro_still_lp_rad_s_).norm();
+  const bool hand_motion = motion_now_rad_s > deg_to_rad(attitude_aligned_ ? kAlignedHandledMotion_dps : kAligningHandledMotion_dps);
   const Eigen::Quaterniond q_before = attitude();
   const Eigen::Vector3d predicted_down = ahrs::down_in_body(q_before);
   // The true airspeed: the bus's while fresh, else the configured one (0: none).
@@ -493,18 +496,19 @@ void Ahrs::process(AttitudeSolution& s) {
   }
   turn_rate_lp_rad_s_ += lowpass_alpha(dt_s, kTurnRateTau_s) * (predicted_down.dot(rate) - turn_rate_lp_rad_s_);
   raw_turn_lp_rad_s_ += lowpass_alpha(dt_s, kTurnRateTau_s) * (predicted_down.dot(gyro_rad_s) - raw_turn_lp_rad_s_);
-  // The 10 s turn means judge a gentle turn held while aligning (below the compass chain's turn
-  // gate). A hand's motion is not one: turning the sensor 90 deg left both means above the
-  // 0.5 deg/s of a confirmed turn for ~30 s after it, and the compass solution at rest after it
-  // invalid, gravity kept out and the filter never aligned (hand-held flights: rests with every
-  // gate quiet invalid throughout). While aligning they skip motion beyond
-  // kAligningHandledMotion_dps. (Skipping all of the 3 deg/s motion, light turbulence's gusts
-  // left the means blind to a 0.5 deg/s turn: aligned in it, valid and 3.4 deg off.)
-  const bool aligning_motion = handled_while_aligning;
-  if (!aligning_motion) {
+  // The 10 s turn means judge a gentle turn held (below the compass chain's turn gate). A hand's
+  // motion is not one: turning the sensor 90 deg left both means above the 0.5 deg/s of a
+  // confirmed turn for ~30 s after it, and the compass solution at rest after it invalid,
+  // gravity kept out and the filter never aligned (hand-held flights: rests with every gate quiet
+  // invalid throughout); aligned, gravity kept out of the rests between motions let the tilt and
+  // the free heading drift to 2.6 and 6.5 deg off, valid. They skip motion beyond
+  // kAligningHandledMotion_dps / kAlignedHandledMotion_dps. (Skipping all of the 3 deg/s motion,
+  // light turbulence's gusts left the means blind to a 0.5 deg/s turn: aligned in it, valid and
+  // 3.4 deg off.)
+  if (!hand_motion) {
     sustained_turn_lp_rad_s_ += lowpass_alpha(dt_s, kSustainedTurnTau_s) * (predicted_down.dot(rate) - sustained_turn_lp_rad_s_);
   }
-  if (std::isfinite(s.heading_rate_deg_s) && !aligning_motion) {
+  if (std::isfinite(s.heading_rate_deg_s) && !hand_motion) {
     // A mean over the time seen until the low-pass's own time constant has passed: a turn flown
     // from start-up shows within a second or two, not only as the low-pass climbs.
     compass_turn_s_ += dt_s;

@@ -69,6 +69,11 @@ CASES = [
      (0.80, 1.0, 0.80, 2.0, None)),
     ("ahrs_bench_fast_200Hz_dip70", "--plan bench --gyro --rate-hz 200 --dip-deg 70 --straight-s 10 "
      "--bench-yaw-rate-dps 90 --bench-tilt-deg 40 --seed 53", (0.15, 1.0, 0.15, 2.0, None)),
+    # Aligned, then motion after motion with short rests: a hand's turns held the aligned filter's
+    # 10 s turn means up and kept gravity out of the rests, and the tilt and free heading drifted
+    # to 2.6 / 6.5 deg off, valid (found by review); measured now 0.86 / 1.13 deg, valid 77 %.
+    ("ahrs_bench_100Hz_dip65_short_rests", "--plan bench --gyro --rate-hz 100 --dip-deg 65 --straight-s 10 --seed 62",
+     (0.60, 1.0, 0.60, 2.0, None)),
     ("compass_level_dip65", "--plan level --dip-deg 65", (0.95, 1.0, 0.95, 1.5, None)),
     # The same hand-held motion without a gyro: the field turning in the body closes the turn gate
     # 3 deg into a motion. Its bound is that detection, not a target: the tilt the solution has
