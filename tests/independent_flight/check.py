@@ -11,7 +11,8 @@ deg/s/rtHz gyro with up to 0.5 deg/s of bias; 100 Hz with 5 % time-stamp jitter 
     on >= 95 %, attitude within 1.5 deg and heading within 3 deg;
   * coordinated turbulence from the start, or moderate turbulence: never valid and wrong
     (attitude beyond 2 deg or heading beyond 3 deg on a valid sample);
-  * a hand-held IMU (rest, motion about every axis, rest): the two cases with a gyro within 1 deg
+  * a hand-held IMU (rest, motion about every axis, rest; put down level or at a tilt): the cases
+    with a gyro within 1 deg
     of attitude and 2 deg of heading on valid samples (other seeds and faster motion are not:
     components/ahrs/README.md has the known limits); the case without a gyro within the bound of
     its motion detection (5 deg / 6 deg);
@@ -74,12 +75,18 @@ CASES = [
     # to 2.6 / 6.5 deg off, valid (found by review); measured now 0.86 / 1.13 deg, valid 77 %.
     ("ahrs_bench_100Hz_dip65_short_rests", "--plan bench --gyro --rate-hz 100 --dip-deg 65 --straight-s 10 --seed 62",
      (0.60, 1.0, 0.60, 2.0, None)),
+    # Put down at a tilt (up to 20 deg of roll, 15 of pitch) after each motion, aligned in the
+    # 20 s of rest first: 1.25 deg of attitude before the aligned means skipped a hand's motion.
+    ("ahrs_bench_tilted_rests", "--plan bench --gyro --rate-hz 100 --dip-deg 65 --straight-s 20 --seed 81 "
+     "--bench-rest-tilt-deg 20", (0.95, 1.0, 0.95, 2.0, None)),
     ("compass_level_dip65", "--plan level --dip-deg 65", (0.95, 1.0, 0.95, 1.5, None)),
     # The same hand-held motion without a gyro: the field turning in the body closes the turn gate
     # 3 deg into a motion. Its bound is that detection, not a target: the tilt the solution has
     # then lagged and a hand's first acceleration (4.5 / 5.7 deg measured; 14.8 deg before).
     ("compass_bench_285Hz_dip65", "--plan bench --rate-hz 285.7 --dip-deg 65 --straight-s 10 --seed 51",
      (0.20, 5.0, 0.20, 6.0, None)),
+    ("compass_bench_tilted_rests", "--plan bench --rate-hz 100 --dip-deg 65 --straight-s 20 --seed 81 --bench-rest-tilt-deg 20",
+     (0.20, 5.0, 0.20, 6.0, None)),  # 12.8 deg before the field-rotation gate; 4.5 now
     ("compass_std_turn_100kt", "--plan turn --turn-rate-dps 3", (0.0, 3.0, 0.0, 3.0, 0.0)),
     ("compass_s_turns_6dps", "--plan s-turns --turn-rate-dps 6 --turn-s 30 --seed 16", (0.0, 3.0, 0.0, 3.0, 0.0)),
     ("compass_light_after_calm", "--plan level --dip-deg 65 --turbulence light --turbulence-from-s 60", NEVER_WRONG),
@@ -179,7 +186,23 @@ def check_generator(work):
     bench_ok = bench_worst < 0.2 and rest_tilt < 0.01 and moved > 20.0 and len(rest) > 0
     print(f"generator self-check, hand-held: gyro integrated vs truth worst {bench_worst:.4f} deg (< 0.2), tilt at rest "
           f"{rest_tilt:.4f} deg (< 0.01), largest roll {moved:.1f} deg (> 20): {'ok' if bench_ok else 'FAILED'}")
-    return ok and bench_ok
+    # Put down at a tilt: at rest the accelerometer's pitch and roll are the truth's.
+    sensors, truth = generate(f"--plan bench --gyro --rate-hz 100 {exact} --straight-s 5 --duration-s 90 --seed 2 "
+                              "--bench-rest-tilt-deg 20", d)
+    s, t = rows(sensors), rows(truth)
+    tilted = [k for k in range(1, len(t)) if t[k]["segment"] == "0" and t[k - 1]["segment"] == "0" and float(t[k]["time_s"]) > 10.0]
+
+    def acc_tilt_error(k):
+        ax, ay, az = (float(s[k][c]) for c in ("acc_x_g", "acc_y_g", "acc_z_g"))
+        pitch = math.degrees(math.atan2(ax, math.hypot(ay, az)))
+        roll = math.degrees(math.atan2(-ay, -az))
+        return max(abs(pitch - float(t[k]["pitch_deg"])), abs(wrap180(roll - float(t[k]["roll_deg"]))))
+    tilted_error = max(acc_tilt_error(k) for k in tilted)
+    tilted_largest = max(abs(float(t[k]["roll_deg"])) for k in tilted)
+    tilted_ok = tilted_error < 0.01 and tilted_largest > 5.0 and integrated_gyro_worst_deg(s, t) < 0.2
+    print(f"generator self-check, hand-held put down tilted: accelerometer tilt vs truth at rest worst {tilted_error:.4f} "
+          f"deg (< 0.01), largest roll at rest {tilted_largest:.1f} deg (> 5): {'ok' if tilted_ok else 'FAILED'}")
+    return ok and bench_ok and tilted_ok
 
 
 def fly(binary, work, case):

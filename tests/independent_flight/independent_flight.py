@@ -274,6 +274,12 @@ def generate_bench(args):
 
     # The hand's acceleration is a random process of its own, not the second derivative of a
     # bounded position (the sensors stay consistent with the motion; its velocity wanders).
+    # Where each rest is: level (a table), or with --bench-rest-tilt-deg at a random pitch and roll
+    # within it (put down on something). The first rest is level. Each motion blends from the rest
+    # before it into the motion and out of it into the rest after it (switching at its middle).
+    rest_tilt = math.radians(args.bench_rest_tilt_deg)
+    rest_tilts = [(0.0, 0.0)] + [(rng.uniform(-0.75 * rest_tilt, 0.75 * rest_tilt), rng.uniform(-rest_tilt, rest_tilt))
+                                 for _ in range(len(phases))] if rest_tilt > 0.0 else None
     tilt = math.radians(args.bench_tilt_deg)
     gm_pitch = SmoothNoise(rng, tilt * 0.6, 1.2)
     gm_roll = SmoothNoise(rng, tilt, 1.0)
@@ -302,7 +308,12 @@ def generate_bench(args):
         p_dev, r_dev, y_rate = gm_pitch.step(dt), gm_roll.step(dt), gm_yaw_rate.step(dt)
         acc_dev = [g.step(dt) for g in gm_acc]
         yaw += e * y_rate * dt
-        r = matmul(matmul(rot_z(yaw), rot_y(e * p_dev)), rot_x(e * r_dev))
+        if rest_tilts is None:
+            r = matmul(matmul(rot_z(yaw), rot_y(e * p_dev)), rot_x(e * r_dev))
+        else:
+            k = next((i for i, (a, b) in enumerate(phases) if t < 0.5 * (a + b)), len(phases))
+            rest_p, rest_r = rest_tilts[k]
+            r = matmul(matmul(rot_z(yaw), rot_y(e * p_dev + (1.0 - e) * rest_p)), rot_x(e * r_dev + (1.0 - e) * rest_r))
         a_nav = [e * x for x in acc_dev]
         if prev_r is not None:
             rate = log_so3(matmul(transpose(prev_r), r))
@@ -425,6 +436,8 @@ def main():
     g.add_argument("--bench-tilt-deg", type=float, default=30.0, help="bench: roll sigma in motion (pitch 0.6 of it)")
     g.add_argument("--bench-yaw-rate-dps", type=float, default=40.0, help="bench: yaw rate sigma in motion")
     g.add_argument("--bench-accel-g", type=float, default=0.2, help="bench: acceleration sigma per axis in motion")
+    g.add_argument("--bench-rest-tilt-deg", type=float, default=0.0,
+                   help="bench: each rest after the first at a random roll within this (pitch 0.75 of it); 0: level")
     g.add_argument("--rest-min-s", type=float, default=5.0,
                    help="bench: rests between motions (each motion's 1 s ramps take 1 s of either rest)")
     g.add_argument("--rest-max-s", type=float, default=20.0)
