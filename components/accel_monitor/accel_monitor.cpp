@@ -3,9 +3,10 @@
 #include "interfaces/frames.hpp"
 #include "interfaces/units.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 namespace strapdown {
 
@@ -339,6 +340,8 @@ void AccelMonitor::assess(AttitudeSolution& s) {
   const GentleTurn verdict = gentle_turn(s);
   const GentleTurn gentle = gyro_usable ? GentleTurn::kQuiet : verdict;
   const double rate_noise_deg_s = gyro_usable ? 0.0 : rate_noise_limit_deg_s_;
+  // Followed on every sample (a gyro fault then finds it ready, as the gentle-turn line); judged
+  // only without a usable gyro.
   const bool rotating = field_rotating(s) && !gyro_usable;
   if (gentle == GentleTurn::kTurning || rotating ||
       !gates_.turn_quiet(s.heading_rate_deg_s, s.dip_rate_deg_s, s.rates_known, rate_noise_deg_s)) {

@@ -23,7 +23,6 @@
 #include <cstdint>
 
 #include <Eigen/Core>
-#include <Eigen/Geometry>
 
 #include "interfaces/queues.hpp"
 #include "libraries/motion_gates/motion_gates.hpp"

@@ -116,6 +116,18 @@ def bank_for_rate(rate_dps, speed_kt):
     return math.degrees(math.atan(math.radians(rate_dps) * speed_kt * KT / G0))
 
 
+def open_outputs(args):
+    """The sensors file (sensors.csv's columns, the gyro's if asked for) and the truth file, their
+    headers written: (sensor file, truth file, sensor writer, truth writer)."""
+    out = open(args.output, "w", newline="")
+    tru = open(args.truth, "w", newline="")
+    ow, tw = csv.writer(out), csv.writer(tru)
+    ow.writerow(["time_s", "mag_x_G", "mag_y_G", "mag_z_G", "acc_x_g", "acc_y_g", "acc_z_g", "temp_C"] +
+                (["gyro_x_dps", "gyro_y_dps", "gyro_z_dps"] if args.gyro else []))
+    tw.writerow(["time_s", "heading_mag_deg", "pitch_deg", "roll_deg", "turn_rate_deg_s", "acc_norm_g", "segment"])
+    return out, tru, ow, tw
+
+
 def generate(args):
     rng = random.Random(args.seed)
     fs = args.rate_hz
@@ -155,12 +167,7 @@ def generate(args):
     def body_matrix(chi_, gamma_, mu_, alpha_):
         return matmul(matmul(matmul(rot_z(chi_), rot_y(gamma_)), rot_x(mu_)), rot_y(alpha_))
 
-    out = open(args.output, "w", newline="")
-    tru = open(args.truth, "w", newline="")
-    ow, tw = csv.writer(out), csv.writer(tru)
-    ow.writerow(["time_s", "mag_x_G", "mag_y_G", "mag_z_G", "acc_x_g", "acc_y_g", "acc_z_g", "temp_C"] +
-                (["gyro_x_dps", "gyro_y_dps", "gyro_z_dps"] if args.gyro else []))
-    tw.writerow(["time_s", "heading_mag_deg", "pitch_deg", "roll_deg", "turn_rate_deg_s", "acc_norm_g", "segment"])
+    out, tru, ow, tw = open_outputs(args)
 
     seg_index, seg_t = 0, 0.0
     gamma = 0.0
@@ -292,12 +299,7 @@ def generate_bench(args):
     acc_bias = [rng.uniform(-args.acc_bias_g, args.acc_bias_g) for _ in range(3)]
     gyro_sigma = math.radians(args.gyro_noise_dps_rthz) * math.sqrt(fs / 2.0)
 
-    out = open(args.output, "w", newline="")
-    tru = open(args.truth, "w", newline="")
-    ow, tw = csv.writer(out), csv.writer(tru)
-    ow.writerow(["time_s", "mag_x_G", "mag_y_G", "mag_z_G", "acc_x_g", "acc_y_g", "acc_z_g", "temp_C"] +
-                (["gyro_x_dps", "gyro_y_dps", "gyro_z_dps"] if args.gyro else []))
-    tw.writerow(["time_s", "heading_mag_deg", "pitch_deg", "roll_deg", "turn_rate_deg_s", "acc_norm_g", "segment"])
+    out, tru, ow, tw = open_outputs(args)
     yaw = math.radians(args.heading_deg)
     t = 0.0
     prev_r = None
